@@ -11,6 +11,14 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
+pub mod formation;
+pub mod framework;
+pub mod graph;
 pub mod scalar;
 
+pub use formation::{Formation, FormationError};
+pub use framework::{
+    Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
+};
+pub use graph::{Edge, Graph, GraphError, Neighbour};
 pub use scalar::Real;

@@ -1,0 +1,337 @@
+//! The prescribed shape: graph + desired distances, errors (7), potential (8).
+
+use core::fmt;
+
+use heapless::Vec;
+use nalgebra::SVector;
+
+use crate::framework::{FrameworkError, check_positions};
+use crate::graph::{Graph, GraphError};
+use crate::scalar::{Real, c};
+
+/// What is wrong with a formation, or with the data passed to one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FormationError {
+    /// The number of distances differs from the number of edges.
+    DistanceCount {
+        /// Edges in the graph.
+        expected: usize,
+        /// Distances given.
+        got: usize,
+    },
+    /// A prescribed distance is zero or negative.
+    NonPositiveDistance {
+        /// The edge label `k`.
+        edge: usize,
+    },
+    /// A prescribed distance is NaN or infinite.
+    NonFiniteDistance {
+        /// The edge label `k`.
+        edge: usize,
+    },
+    /// The reference configuration puts both ends of an edge at the same
+    /// point, so it prescribes a zero distance.
+    ZeroLengthEdge {
+        /// The edge label `k`.
+        edge: usize,
+    },
+    /// A graph error.
+    Graph(GraphError),
+    /// A position or buffer error.
+    Framework(FrameworkError),
+}
+
+impl fmt::Display for FormationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::DistanceCount { expected, got } => {
+                write!(f, "{got} distances given for {expected} edges")
+            }
+            Self::NonPositiveDistance { edge } => {
+                write!(f, "prescribed distance of edge {edge} is not positive")
+            }
+            Self::NonFiniteDistance { edge } => {
+                write!(f, "prescribed distance of edge {edge} is not finite")
+            }
+            Self::ZeroLengthEdge { edge } => write!(
+                f,
+                "reference configuration gives edge {edge} zero length (coincident agents)"
+            ),
+            Self::Graph(e) => write!(f, "graph: {e}"),
+            Self::Framework(e) => write!(f, "framework: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for FormationError {}
+
+impl From<GraphError> for FormationError {
+    fn from(e: GraphError) -> Self {
+        Self::Graph(e)
+    }
+}
+
+impl From<FrameworkError> for FormationError {
+    fn from(e: FrameworkError) -> Self {
+        Self::Framework(e)
+    }
+}
+
+/// A prescribed formation shape: a sensing graph `G` (at most `N` agents, `E`
+/// edges) and a desired distance `d_k > 0` (m) for every edge `k`.
+///
+/// The shape is the set `E_{z*}` of configurations with `|z_k| = d_k` for all
+/// `k` (eq. 4); it is defined up to rotations, translations (and reflections)
+/// as a whole, which is why the graph must be rigid for the distances to pin
+/// it down.
+///
+/// ```
+/// use hitl_formation::{Formation, Graph};
+/// use nalgebra::Vector2;
+/// let g = Graph::<3, 3>::triangle().unwrap();
+/// let f = Formation::from_distances(g, &[1.0, 1.0, 1.0]).unwrap();
+/// let h = 3f64.sqrt() / 2.0;
+/// let x = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.5, h)];
+/// assert!(f.potential(&x).unwrap() < 1e-20);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Formation<T: Real, const N: usize, const E: usize> {
+    graph: Graph<N, E>,
+    d: Vec<T, E>,
+    d2: Vec<T, E>,
+}
+
+impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
+    /// A formation with the prescribed distances `d[k]` (m), one per edge in
+    /// label order.
+    ///
+    /// # Errors
+    /// [`FormationError::DistanceCount`], [`FormationError::NonFiniteDistance`]
+    /// or [`FormationError::NonPositiveDistance`] naming the first bad edge.
+    pub fn from_distances(graph: Graph<N, E>, d: &[T]) -> Result<Self, FormationError> {
+        if d.len() != graph.edge_count() {
+            return Err(FormationError::DistanceCount {
+                expected: graph.edge_count(),
+                got: d.len(),
+            });
+        }
+        let mut dv = Vec::new();
+        let mut d2 = Vec::new();
+        for (edge, &dk) in d.iter().enumerate() {
+            if !dk.finite() {
+                return Err(FormationError::NonFiniteDistance { edge });
+            }
+            if dk <= T::zero() {
+                return Err(FormationError::NonPositiveDistance { edge });
+            }
+            // Lengths match the edge count, which is at most E.
+            let _ = dv.push(dk);
+            let _ = d2.push(dk * dk);
+        }
+        Ok(Self { graph, d: dv, d2 })
+    }
+
+    /// A formation whose prescribed distances are those of a reference
+    /// configuration `x_ref` (m): `d_k = |x_i − x_j|`.
+    ///
+    /// # Errors
+    /// [`FormationError::Framework`] for a wrong count or a non-finite
+    /// position, [`FormationError::ZeroLengthEdge`] for coincident endpoints.
+    pub fn from_reference<const D: usize>(
+        graph: Graph<N, E>,
+        x_ref: &[SVector<T, D>],
+    ) -> Result<Self, FormationError> {
+        check_positions(graph.agent_count(), x_ref)?;
+        let mut d: Vec<T, E> = Vec::new();
+        for (edge, e) in graph.edges().iter().enumerate() {
+            let dk = (x_ref[e.i] - x_ref[e.j]).norm();
+            if dk <= T::zero() {
+                return Err(FormationError::ZeroLengthEdge { edge });
+            }
+            let _ = d.push(dk);
+        }
+        Self::from_distances(graph, &d)
+    }
+
+    /// The sensing graph.
+    #[inline]
+    pub fn graph(&self) -> &Graph<N, E> {
+        &self.graph
+    }
+
+    /// The prescribed distances `d_k` (m), by edge label.
+    #[inline]
+    pub fn distances(&self) -> &[T] {
+        &self.d
+    }
+
+    /// The squared prescribed distances `d_k²` (m²), by edge label.
+    #[inline]
+    pub fn distances_squared(&self) -> &[T] {
+        &self.d2
+    }
+
+    /// Writes the errors `e_k = |z_k|² − d_k²` (eq. 7, m²) into `out[..|E|]`.
+    /// Positive `e_k`: the edge is too long.
+    ///
+    /// # Errors
+    /// [`FormationError::Framework`] for a wrong position count, a
+    /// non-finite position or a short `out`.
+    pub fn errors<const D: usize>(
+        &self,
+        x: &[SVector<T, D>],
+        out: &mut [T],
+    ) -> Result<(), FormationError> {
+        check_positions(self.graph.agent_count(), x)?;
+        let m = self.graph.edge_count();
+        if out.len() < m {
+            return Err(FrameworkError::BufferTooSmall {
+                buffer: "error output",
+                needed: m,
+                got: out.len(),
+            }
+            .into());
+        }
+        for ((o, e), d2) in out.iter_mut().zip(self.graph.edges()).zip(self.d2.iter()) {
+            *o = (x[e.i] - x[e.j]).norm_squared() - *d2;
+        }
+        Ok(())
+    }
+
+    /// The potential `V = ¼ Σ_k e_k²` (eq. 8, m⁴): zero exactly on the
+    /// prescribed shape.
+    ///
+    /// # Errors
+    /// [`FormationError::Framework`] for a wrong count or non-finite
+    /// position.
+    pub fn potential<const D: usize>(&self, x: &[SVector<T, D>]) -> Result<T, FormationError> {
+        check_positions(self.graph.agent_count(), x)?;
+        let mut v = T::zero();
+        for (e, d2) in self.graph.edges().iter().zip(self.d2.iter()) {
+            let ek = (x[e.i] - x[e.j]).norm_squared() - *d2;
+            v += ek * ek;
+        }
+        Ok(v * c(0.25))
+    }
+
+    /// Writes the gradient `∇_x V = R(x)ᵀ e` (eq. 8, m³) into `out[..n]`:
+    /// `∂V/∂x_i = Σ_{j ∈ N_i} e_k z_ij`.
+    ///
+    /// # Errors
+    /// [`FormationError::Framework`] for a wrong count, a non-finite
+    /// position or a short `out`.
+    pub fn gradient<const D: usize>(
+        &self,
+        x: &[SVector<T, D>],
+        out: &mut [SVector<T, D>],
+    ) -> Result<(), FormationError> {
+        let n = self.graph.agent_count();
+        check_positions(n, x)?;
+        if out.len() < n {
+            return Err(FrameworkError::BufferTooSmall {
+                buffer: "gradient output",
+                needed: n,
+                got: out.len(),
+            }
+            .into());
+        }
+        out[..n].fill(SVector::zeros());
+        for (e, d2) in self.graph.edges().iter().zip(self.d2.iter()) {
+            let z = x[e.i] - x[e.j];
+            let g = z * (z.norm_squared() - *d2);
+            out[e.i] += g;
+            out[e.j] -= g;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn constructor_errors_name_the_edge() {
+        let g = Graph::<3, 3>::triangle().unwrap();
+        assert_eq!(
+            Formation::from_distances(g.clone(), &[1.0f64, 1.0]),
+            Err(FormationError::DistanceCount {
+                expected: 3,
+                got: 2
+            })
+        );
+        assert_eq!(
+            Formation::from_distances(g.clone(), &[1.0f64, 0.0, 1.0]),
+            Err(FormationError::NonPositiveDistance { edge: 1 })
+        );
+        assert_eq!(
+            Formation::from_distances(g.clone(), &[1.0f64, 1.0, -2.0]),
+            Err(FormationError::NonPositiveDistance { edge: 2 })
+        );
+        assert_eq!(
+            Formation::from_distances(g.clone(), &[f64::NAN, 1.0, 1.0]),
+            Err(FormationError::NonFiniteDistance { edge: 0 })
+        );
+        assert_eq!(
+            Formation::from_distances(g.clone(), &[1.0, f64::INFINITY, 1.0]),
+            Err(FormationError::NonFiniteDistance { edge: 1 })
+        );
+        let x = [
+            Vector2::new(0.0f64, 0.0),
+            Vector2::new(1.0, 0.0),
+            Vector2::new(1.0, 0.0),
+        ];
+        assert_eq!(
+            Formation::from_reference(g.clone(), &x),
+            Err(FormationError::ZeroLengthEdge { edge: 2 })
+        );
+        let bad = [
+            Vector2::new(0.0f64, 0.0),
+            Vector2::new(f64::NAN, 0.0),
+            Vector2::new(1.0, 0.0),
+        ];
+        assert_eq!(
+            Formation::from_reference(g.clone(), &bad),
+            Err(FormationError::Framework(
+                FrameworkError::NonFinitePosition { agent: 1 }
+            ))
+        );
+        assert_eq!(
+            Formation::from_reference(g, &x[..2]),
+            Err(FormationError::Framework(FrameworkError::PositionCount {
+                expected: 3,
+                got: 2
+            }))
+        );
+    }
+
+    #[test]
+    fn errors_sign_and_buffers() {
+        let g = Graph::<2, 1>::from_edges(2, &[(0, 1)]).unwrap();
+        let f = Formation::from_distances(g, &[1.0f64]).unwrap();
+        let x = [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.0)];
+        let mut e = [0.0; 1];
+        f.errors(&x, &mut e).unwrap();
+        assert_eq!(e[0], 3.0); // too long: positive
+        assert_eq!(f.potential(&x).unwrap(), 2.25);
+        let mut g = [Vector2::zeros(); 2];
+        f.gradient(&x, &mut g).unwrap();
+        // dV/dx_0 = e z_01 = 3 * (-2, 0)
+        assert_eq!(g[0], Vector2::new(-6.0, 0.0));
+        assert_eq!(g[1], Vector2::new(6.0, 0.0));
+        assert!(matches!(
+            f.errors(&x, &mut []),
+            Err(FormationError::Framework(
+                FrameworkError::BufferTooSmall { .. }
+            ))
+        ));
+        assert!(matches!(
+            f.gradient(&x, &mut g[..1]),
+            Err(FormationError::Framework(
+                FrameworkError::BufferTooSmall { .. }
+            ))
+        ));
+    }
+}

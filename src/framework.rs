@@ -1,0 +1,651 @@
+//! Frameworks `(G, x)` and their rigidity (paper §II, DESIGN §3).
+//!
+//! A framework is a graph `G` with a position `x_i ∈ R^D` for every agent
+//! (`D` = 2 or 3; any `D ≥ 1` works). For an edge `k = (i, j)`:
+//!
+//! * edge vector `z_k = x_i − x_j` (metres);
+//! * edge function `f_G(x) = col(|z_k|²)` (m²), whose Jacobian is `2 R(x)`;
+//! * rigidity matrix `R(x)`, `|E| × (D n)`: row `k` holds `z_kᵀ` in the
+//!   column block of agent `i` and `−z_kᵀ` in the block of agent `j`.
+//!
+//! **Infinitesimal rigidity.** `(G, x)` is infinitesimally rigid in `R^D`
+//! when `rank R(x) = r_full`, with `r_full = D n − D(D+1)/2` for `n ≥ D` and
+//! `n(n−1)/2` for `n < D` (the complete graph's rank). The rank is read from
+//! the eigenvalues `λ_1 ≤ … ≤ λ_{Dn}` of `R(x)ᵀR(x)` (the squared singular
+//! values of `R`): an eigenvalue counts as non-zero when
+//! `λ > tol · λ_max`, with `tol` given explicitly ([`Real::RANK_TOL`] is a
+//! sensible default). The *rigidity eigenvalue* (margin) is the smallest
+//! eigenvalue that a rigid framework has non-zero, `λ_{Dn − r_full + 1}`
+//! (1-based), in m²: it is 0 for a flexible framework and grows with how far
+//! the positions are from a degenerate (e.g. collinear) configuration.
+//!
+//! **Generic rigidity** is a property of the graph alone: the rank of
+//! `R(x)` at generic positions. In the plane it is decided exactly by the
+//! (2,3) pebble game ([`pebble_game_2d`], Laman's condition); in any
+//! dimension, with probability one, by the rank at seeded random positions
+//! ([`generic_rigidity`]).
+//!
+//! No function here allocates: the eigenvalue computation works in a
+//! caller-provided workspace of `(D n)²` scalars. With the `std` feature,
+//! [`Framework::rigidity_report`] allocates it for you.
+
+use core::fmt;
+
+use nalgebra::SVector;
+
+use crate::graph::Graph;
+use crate::scalar::{Real, c};
+
+/// What is wrong with a framework, its positions or a buffer passed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FrameworkError {
+    /// The number of positions differs from the number of agents.
+    PositionCount {
+        /// Agents in the graph.
+        expected: usize,
+        /// Positions given.
+        got: usize,
+    },
+    /// A position has a NaN or infinite coordinate.
+    NonFinitePosition {
+        /// The agent.
+        agent: usize,
+    },
+    /// An output buffer or workspace is too short.
+    BufferTooSmall {
+        /// Which buffer.
+        buffer: &'static str,
+        /// Length needed.
+        needed: usize,
+        /// Length given.
+        got: usize,
+    },
+}
+
+impl fmt::Display for FrameworkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::PositionCount { expected, got } => {
+                write!(f, "{got} positions given for {expected} agents")
+            }
+            Self::NonFinitePosition { agent } => {
+                write!(f, "position of agent {agent} is not finite")
+            }
+            Self::BufferTooSmall {
+                buffer,
+                needed,
+                got,
+            } => write!(f, "{buffer} has length {got}, {needed} needed"),
+        }
+    }
+}
+
+impl core::error::Error for FrameworkError {}
+
+/// Checks that `x` has one finite position per agent of a graph of `n`
+/// agents.
+///
+/// # Errors
+/// [`FrameworkError::PositionCount`] or [`FrameworkError::NonFinitePosition`]
+/// (the first offending agent).
+pub fn check_positions<T: Real, const D: usize>(
+    n: usize,
+    x: &[SVector<T, D>],
+) -> Result<(), FrameworkError> {
+    if x.len() != n {
+        return Err(FrameworkError::PositionCount {
+            expected: n,
+            got: x.len(),
+        });
+    }
+    match x.iter().position(|p| p.iter().any(|v| !v.finite())) {
+        Some(agent) => Err(FrameworkError::NonFinitePosition { agent }),
+        None => Ok(()),
+    }
+}
+
+fn check_len(buffer: &'static str, needed: usize, got: usize) -> Result<(), FrameworkError> {
+    if got < needed {
+        Err(FrameworkError::BufferTooSmall {
+            buffer,
+            needed,
+            got,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// A framework `(G, x)`: a borrowed graph and one position per agent in
+/// `R^D`, checked finite at construction.
+#[derive(Clone, Copy, Debug)]
+pub struct Framework<'a, T: Real, const D: usize, const N: usize, const E: usize> {
+    graph: &'a Graph<N, E>,
+    x: &'a [SVector<T, D>],
+}
+
+/// The result of an infinitesimal-rigidity test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidityReport<T> {
+    /// Numerical rank of `R(x)` at the tolerance used.
+    pub rank: usize,
+    /// The rank a rigid framework of this many agents has (`r_full`).
+    pub full_rank: usize,
+    /// `rank == full_rank`.
+    pub infinitesimally_rigid: bool,
+    /// Infinitesimally rigid with exactly `full_rank` edges (no redundant
+    /// edge).
+    pub minimally_rigid: bool,
+    /// The rigidity eigenvalue `λ_{Dn − r_full + 1}` of `RᵀR` (m²): zero for
+    /// a flexible framework.
+    pub margin: T,
+    /// The largest eigenvalue `λ_max` of `RᵀR` (m²).
+    pub lambda_max: T,
+}
+
+/// `r_full`: the rank of `R(x)` of an infinitesimally rigid framework of `n`
+/// agents in `R^D`.
+pub const fn full_rank(n: usize, d: usize) -> usize {
+    if n >= d {
+        d * n - d * (d + 1) / 2
+    } else {
+        n * n.saturating_sub(1) / 2
+    }
+}
+
+impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, T, D, N, E> {
+    /// A framework of `graph` at positions `x` (m).
+    ///
+    /// # Errors
+    /// See [`check_positions`].
+    pub fn try_new(graph: &'a Graph<N, E>, x: &'a [SVector<T, D>]) -> Result<Self, FrameworkError> {
+        check_positions(graph.agent_count(), x)?;
+        Ok(Self { graph, x })
+    }
+
+    /// The graph.
+    pub fn graph(&self) -> &'a Graph<N, E> {
+        self.graph
+    }
+
+    /// The positions.
+    pub fn positions(&self) -> &'a [SVector<T, D>] {
+        self.x
+    }
+
+    /// The edge vector `z_k = x_i − x_j` of edge `k`, or `None` when there is
+    /// no edge `k`.
+    #[inline]
+    pub fn edge_vector(&self, k: usize) -> Option<SVector<T, D>> {
+        let e = self.graph.edge(k)?;
+        Some(self.x[e.i] - self.x[e.j])
+    }
+
+    /// The edge vectors `z_k` in label order.
+    pub fn edge_vectors(&self) -> impl Iterator<Item = SVector<T, D>> + '_ {
+        self.graph.edges().iter().map(|e| self.x[e.i] - self.x[e.j])
+    }
+
+    /// Writes the edge function `f_G(x)_k = |z_k|²` (m²) into `out[..|E|]`.
+    ///
+    /// # Errors
+    /// [`FrameworkError::BufferTooSmall`] when `out.len() < |E|`.
+    pub fn edge_function(&self, out: &mut [T]) -> Result<(), FrameworkError> {
+        check_len("edge function output", self.graph.edge_count(), out.len())?;
+        for (o, z) in out.iter_mut().zip(self.edge_vectors()) {
+            *o = z.norm_squared();
+        }
+        Ok(())
+    }
+
+    /// Writes the rigidity matrix `R(x)` (`|E| × D n`, row-major, entries in
+    /// metres) into `out[..|E|·D·n]`; the rest of that range is zeroed.
+    ///
+    /// # Errors
+    /// [`FrameworkError::BufferTooSmall`] when `out` is shorter than
+    /// `|E|·D·n`.
+    pub fn rigidity_matrix(&self, out: &mut [T]) -> Result<(), FrameworkError> {
+        let cols = D * self.graph.agent_count();
+        let len = cols * self.graph.edge_count();
+        check_len("rigidity matrix output", len, out.len())?;
+        let out = &mut out[..len];
+        out.fill(T::zero());
+        for (row, (e, z)) in out
+            .chunks_exact_mut(cols)
+            .zip(self.graph.edges().iter().zip(self.edge_vectors()))
+        {
+            for d in 0..D {
+                row[D * e.i + d] = z[d];
+                row[D * e.j + d] = -z[d];
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes `R(x)ᵀ R(x)` (`D n × D n`, m²) into `out[..(D n)²]`, built edge by
+    /// edge without forming `R`: edge `k = (i, j)` adds `z_k z_kᵀ` to blocks
+    /// `(i, i)` and `(j, j)` and subtracts it from `(i, j)` and `(j, i)`.
+    ///
+    /// # Errors
+    /// [`FrameworkError::BufferTooSmall`].
+    pub fn rigidity_gram(&self, out: &mut [T]) -> Result<(), FrameworkError> {
+        gram_into(self.graph, |a| self.x[a], out)
+    }
+
+    /// Tests infinitesimal rigidity at tolerance `tol` (relative, on the
+    /// eigenvalues of `RᵀR`: see the module docs), using `workspace` of at
+    /// least `(D n)²` scalars.
+    ///
+    /// The eigenvalues come from cyclic Jacobi rotations on `RᵀR`; the cost is
+    /// `O((D n)³)` per sweep, meant for analysis and set-up, not for the
+    /// control loop.
+    ///
+    /// # Errors
+    /// [`FrameworkError::BufferTooSmall`].
+    pub fn rigidity(
+        &self,
+        tol: T,
+        workspace: &mut [T],
+    ) -> Result<RigidityReport<T>, FrameworkError> {
+        self.rigidity_gram(workspace)?;
+        Ok(report_from_gram(
+            self.graph.agent_count(),
+            D,
+            self.graph.edge_count(),
+            tol,
+            workspace,
+        ))
+    }
+
+    /// [`Framework::rigidity`] with a workspace allocated on the heap.
+    #[cfg(feature = "std")]
+    pub fn rigidity_report(&self, tol: T) -> RigidityReport<T> {
+        extern crate alloc;
+        let m = D * self.graph.agent_count();
+        let mut ws = alloc::vec![T::zero(); m * m];
+        match self.rigidity(tol, &mut ws) {
+            Ok(r) => r,
+            // The workspace is sized above: this arm is unreachable.
+            Err(_) => RigidityReport {
+                rank: 0,
+                full_rank: full_rank(self.graph.agent_count(), D),
+                infinitesimally_rigid: false,
+                minimally_rigid: false,
+                margin: T::zero(),
+                lambda_max: T::zero(),
+            },
+        }
+    }
+}
+
+/// Builds `RᵀR` for positions given by `pos(agent)` into `out`.
+fn gram_into<T: Real, const D: usize, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    pos: impl Fn(usize) -> SVector<T, D>,
+    out: &mut [T],
+) -> Result<(), FrameworkError> {
+    let m = D * graph.agent_count();
+    check_len("rigidity workspace", m * m, out.len())?;
+    let a = &mut out[..m * m];
+    a.fill(T::zero());
+    for e in graph.edges() {
+        let z = pos(e.i) - pos(e.j);
+        for r in 0..D {
+            for s in 0..D {
+                let v = z[r] * z[s];
+                a[(D * e.i + r) * m + D * e.i + s] += v;
+                a[(D * e.j + r) * m + D * e.j + s] += v;
+                a[(D * e.i + r) * m + D * e.j + s] -= v;
+                a[(D * e.j + r) * m + D * e.i + s] -= v;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Eigen-decomposes the Gram matrix in `a[..m²]` (destroying it) and reads
+/// off rank and margin.
+fn report_from_gram<T: Real>(
+    n: usize,
+    d: usize,
+    edges: usize,
+    tol: T,
+    a: &mut [T],
+) -> RigidityReport<T> {
+    let m = d * n;
+    let full = full_rank(n, d);
+    if m == 0 {
+        return RigidityReport {
+            rank: 0,
+            full_rank: full,
+            infinitesimally_rigid: true,
+            minimally_rigid: edges == 0,
+            margin: T::zero(),
+            lambda_max: T::zero(),
+        };
+    }
+    let eig = symmetric_eigenvalues(m, &mut a[..m * m]);
+    let lambda_max = eig.iter().copied().fold(T::zero(), |acc, v| acc.max(v));
+    let threshold = tol * lambda_max;
+    let rank = eig.iter().filter(|&&v| v > threshold).count();
+    // Eigenvalues come back sorted ascending.
+    let margin = eig
+        .get(m - full.min(m))
+        .copied()
+        .unwrap_or(T::zero())
+        .max(T::zero());
+    let margin = if full == 0 { T::zero() } else { margin };
+    let rigid = rank >= full;
+    RigidityReport {
+        rank,
+        full_rank: full,
+        infinitesimally_rigid: rigid,
+        minimally_rigid: rigid && edges == full,
+        margin,
+        lambda_max,
+    }
+}
+
+/// Eigenvalues of the symmetric `m × m` matrix stored row-major in `a`, by
+/// cyclic Jacobi rotations (at most 60 sweeps; stops when the off-diagonal
+/// mass falls below `ε²` of the total). Returns them sorted ascending in the
+/// first `m` entries of `a` (the rest of `a` is left scrambled).
+fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
+    let total: T = a.iter().fold(T::zero(), |s, &v| s + v * v);
+    let stop = total * T::EPSILON * T::EPSILON;
+    for _sweep in 0..60 {
+        let mut off = T::zero();
+        for p in 0..m {
+            for q in (p + 1)..m {
+                off += a[p * m + q] * a[p * m + q];
+            }
+        }
+        if off <= stop {
+            break;
+        }
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let apq = a[p * m + q];
+                if apq == T::zero() {
+                    continue;
+                }
+                let app = a[p * m + p];
+                let aqq = a[q * m + q];
+                let theta = (aqq - app) / (c::<T>(2.0) * apq);
+                // t = tan of the rotation angle, the smaller root.
+                let t = if theta.abs() > c(1e15) {
+                    c::<T>(0.5) / theta
+                } else {
+                    let s = if theta < T::zero() {
+                        -T::one()
+                    } else {
+                        T::one()
+                    };
+                    s / (theta.abs() + (theta * theta + T::one()).sqrt())
+                };
+                let cs = T::one() / (t * t + T::one()).sqrt();
+                let sn = t * cs;
+                let tau = sn / (T::one() + cs);
+                a[p * m + p] = app - t * apq;
+                a[q * m + q] = aqq + t * apq;
+                a[p * m + q] = T::zero();
+                a[q * m + p] = T::zero();
+                for r in 0..m {
+                    if r == p || r == q {
+                        continue;
+                    }
+                    let g = a[r * m + p];
+                    let h = a[r * m + q];
+                    let rp = g - sn * (h + g * tau);
+                    let rq = h + sn * (g - h * tau);
+                    a[r * m + p] = rp;
+                    a[p * m + r] = rp;
+                    a[r * m + q] = rq;
+                    a[q * m + r] = rq;
+                }
+            }
+        }
+    }
+    for i in 0..m {
+        a[i] = a[i * m + i];
+    }
+    let eig = &mut a[..m];
+    eig.sort_unstable_by(|x, y| x.partial_cmp(y).unwrap_or(core::cmp::Ordering::Equal));
+    eig
+}
+
+/// The result of the (2,3) pebble game on a graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PebbleReport {
+    /// Edges accepted as independent: the rank of the graph in the generic
+    /// 2D rigidity matroid (equals `rank R(x)` at generic positions).
+    pub independent: usize,
+    /// Edges rejected as redundant (`|E| − independent`).
+    pub redundant: usize,
+    /// Generically rigid in the plane: `independent == r_full(n, 2)`.
+    pub rigid: bool,
+    /// Generically minimally rigid (Laman): rigid with no redundant edge.
+    pub minimally_rigid: bool,
+}
+
+/// Decides generic rigidity in the plane by the (2,3) pebble game
+/// (Jacobs & Hendrickson 1997), exactly and combinatorially.
+///
+/// Every agent starts with two pebbles. An edge `(u, v)` is independent iff
+/// four pebbles can be gathered on `u` and `v` by reversing directed paths;
+/// it then takes one pebble and is directed away from the agent that paid.
+/// The number of independent edges is the generic rank of `R`, and the graph
+/// is generically rigid iff it reaches `2n − 3` (Laman's theorem).
+///
+/// Fixed storage of `O(N + E)`; time `O(n·|E|)` per pebble search.
+pub fn pebble_game_2d<const N: usize, const E: usize>(graph: &Graph<N, E>) -> PebbleReport {
+    let n = graph.agent_count();
+    let edges = graph.edges();
+    let mut pebbles = [2u8; N];
+    // accepted[k]: edge k is in the independent set; tail[k]: the agent the
+    // accepted edge is directed away from (it "owns" the edge).
+    let mut accepted = [false; E];
+    let mut tail = [0usize; E];
+    let mut visited = [false; N];
+    let mut via = [0usize; N];
+    let mut stack = [0usize; N];
+    let mut independent = 0usize;
+
+    for (k, e) in edges.iter().enumerate() {
+        let (u, v) = (e.i, e.j);
+        for &root in &[u, v] {
+            while pebbles[root] < 2 {
+                visited[..n].fill(false);
+                visited[u] = true;
+                visited[v] = true;
+                if !find_pebble(
+                    root,
+                    edges,
+                    &accepted,
+                    &mut tail,
+                    &mut pebbles,
+                    &mut visited,
+                    &mut via,
+                    &mut stack,
+                ) {
+                    break;
+                }
+            }
+        }
+        if pebbles[u] + pebbles[v] == 4 {
+            accepted[k] = true;
+            tail[k] = u;
+            pebbles[u] -= 1;
+            independent += 1;
+        }
+    }
+    let full = full_rank(n, 2);
+    PebbleReport {
+        independent,
+        redundant: edges.len() - independent,
+        rigid: independent == full,
+        minimally_rigid: independent == full && edges.len() == full,
+    }
+}
+
+/// Searches along directed accepted edges from `root` for an agent with a
+/// free pebble; on success moves it to `root`, reversing the path.
+#[allow(clippy::too_many_arguments)]
+fn find_pebble<const N: usize>(
+    root: usize,
+    edges: &[crate::graph::Edge],
+    accepted: &[bool],
+    tail: &mut [usize],
+    pebbles: &mut [u8; N],
+    visited: &mut [bool; N],
+    via: &mut [usize; N],
+    stack: &mut [usize; N],
+) -> bool {
+    let mut top = 1;
+    stack[0] = root;
+    while top > 0 {
+        top -= 1;
+        let x = stack[top];
+        for (k, e) in edges.iter().enumerate() {
+            if !accepted[k] || tail[k] != x {
+                continue;
+            }
+            let y = if e.i == x { e.j } else { e.i };
+            if visited[y] {
+                continue;
+            }
+            visited[y] = true;
+            via[y] = k;
+            if pebbles[y] > 0 {
+                // Move the pebble from y back to root: each edge on the path
+                // is re-covered by its head, so it reverses.
+                pebbles[y] -= 1;
+                let mut w = y;
+                while w != root {
+                    let kk = via[w];
+                    let prev = tail[kk];
+                    tail[kk] = w;
+                    w = prev;
+                }
+                pebbles[root] += 1;
+                return true;
+            }
+            stack[top] = y;
+            top += 1;
+        }
+    }
+    false
+}
+
+/// A reproducible pseudo-random coordinate in `[−1, 1)`: SplitMix64 of
+/// `seed` and the coordinate's index.
+fn random_coordinate(seed: u64, index: u64) -> f64 {
+    let mut z = seed ^ index.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    // 53 random bits to [0, 1), then to [-1, 1).
+    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+/// Tests generic rigidity in `R^D` from the rank of `R(x)` at seeded
+/// pseudo-random positions (uniform in `[−1, 1)^D`, a function of `seed` and
+/// the agent index only, so no position buffer is needed).
+///
+/// A graph that is generically rigid is infinitesimally rigid at almost all
+/// positions, so the answer is right with probability one; a rank deficit at
+/// an unlucky seed can only under-report rigidity, never over-report it.
+/// `tol` and `workspace` are as in [`Framework::rigidity`].
+///
+/// # Errors
+/// [`FrameworkError::BufferTooSmall`] when `workspace` is shorter than
+/// `(D n)²`.
+pub fn generic_rigidity<T: Real, const D: usize, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    seed: u64,
+    tol: T,
+    workspace: &mut [T],
+) -> Result<RigidityReport<T>, FrameworkError> {
+    let pos = |a: usize| {
+        SVector::<T, D>::from_fn(|r, _| T::of_f64(random_coordinate(seed, (a * D + r) as u64)))
+    };
+    gram_into(graph, pos, workspace)?;
+    Ok(report_from_gram(
+        graph.agent_count(),
+        D,
+        graph.edge_count(),
+        tol,
+        workspace,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Vector2, Vector3};
+
+    #[test]
+    fn full_rank_formula() {
+        assert_eq!(full_rank(3, 2), 3);
+        assert_eq!(full_rank(4, 3), 6);
+        assert_eq!(full_rank(3, 3), 3);
+        assert_eq!(full_rank(2, 3), 1);
+        assert_eq!(full_rank(1, 3), 0);
+        assert_eq!(full_rank(2, 2), 1);
+    }
+
+    #[test]
+    fn rigidity_matrix_layout() {
+        let g = Graph::<2, 1>::from_edges(2, &[(0, 1)]).unwrap();
+        let x = [Vector2::new(1.0, 2.0), Vector2::new(0.5, -1.0)];
+        let f = Framework::try_new(&g, &x).unwrap();
+        let mut r = [0.0f64; 4];
+        f.rigidity_matrix(&mut r).unwrap();
+        assert_eq!(r, [0.5, 3.0, -0.5, -3.0]);
+        let mut short = [0.0f64; 3];
+        assert_eq!(
+            f.rigidity_matrix(&mut short),
+            Err(FrameworkError::BufferTooSmall {
+                buffer: "rigidity matrix output",
+                needed: 4,
+                got: 3
+            })
+        );
+    }
+
+    #[test]
+    fn jacobi_matches_known_spectrum() {
+        // [[2,1,0],[1,2,0],[0,0,5]] has eigenvalues 1, 3, 5.
+        let mut a = [2.0f64, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 5.0];
+        let e = symmetric_eigenvalues(3, &mut a);
+        for (got, want) in e.iter().zip([1.0, 3.0, 5.0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn triangle_margin_is_positive() {
+        let g = Graph::<3, 3>::triangle().unwrap();
+        let x = [
+            Vector3::new(0.0f64, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+        ];
+        let f = Framework::try_new(&g, &x).unwrap();
+        let mut ws = [0.0f64; 81];
+        let r = f.rigidity(1e-9, &mut ws).unwrap();
+        assert_eq!((r.rank, r.full_rank), (3, 3));
+        assert!(r.infinitesimally_rigid && r.minimally_rigid);
+        assert!(r.margin > 0.1);
+    }
+
+    #[test]
+    fn random_coordinates_in_range() {
+        for i in 0..1000 {
+            let v = random_coordinate(7, i);
+            assert!((-1.0..1.0).contains(&v));
+        }
+        assert_ne!(random_coordinate(1, 0), random_coordinate(2, 0));
+    }
+}
