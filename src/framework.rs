@@ -524,9 +524,7 @@ fn find_pebble<const N: usize>(
                 let mut w = y;
                 while w != root {
                     let kk = via[w];
-                    let prev = tail[kk];
-                    tail[kk] = w;
-                    w = prev;
+                    core::mem::swap(&mut tail[kk], &mut w);
                 }
                 pebbles[root] += 1;
                 return true;

@@ -544,8 +544,8 @@ mod tests {
 
     #[test]
     fn display_names_the_problem() {
-        extern crate std;
-        use std::string::ToString;
+        extern crate alloc;
+        use alloc::string::ToString;
         let s = GraphError::DuplicateEdge { i: 0, j: 1 }.to_string();
         assert!(s.contains("(0, 1)"));
     }
