@@ -551,23 +551,25 @@ fn random_coordinate(seed: u64, index: u64) -> f64 {
 /// pseudo-random positions (uniform in `[−1, 1)^D`, a function of `seed` and
 /// the agent index only, so no position buffer is needed).
 ///
-/// A graph that is generically rigid is infinitesimally rigid at almost all
-/// positions, so the answer is right with probability one; a rank deficit at
-/// an unlucky seed can only under-report rigidity, never over-report it.
-/// `tol` and `workspace` are as in [`Framework::rigidity`].
+/// Generic rigidity is a property of the graph, so this computes in `f64`
+/// whatever scalar the rest of the program uses: `f32` cannot separate a
+/// small genuine eigenvalue from rounding on larger graphs. A graph that is
+/// generically rigid is infinitesimally rigid at almost all positions, so the
+/// answer is right with probability one; an unlucky seed can only
+/// under-report the rank, never over-report it. `tol` is as in
+/// [`Framework::rigidity`] ([`Real::RANK_TOL`] of `f64`, `1e-9`, is a good
+/// choice); `workspace` needs `(D n)²` entries.
 ///
 /// # Errors
-/// [`FrameworkError::BufferTooSmall`] when `workspace` is shorter than
-/// `(D n)²`.
-pub fn generic_rigidity<T: Real, const D: usize, const N: usize, const E: usize>(
+/// [`FrameworkError::BufferTooSmall`] when `workspace` is too short.
+pub fn generic_rigidity<const D: usize, const N: usize, const E: usize>(
     graph: &Graph<N, E>,
     seed: u64,
-    tol: T,
-    workspace: &mut [T],
-) -> Result<RigidityReport<T>, FrameworkError> {
-    let pos = |a: usize| {
-        SVector::<T, D>::from_fn(|r, _| T::of_f64(random_coordinate(seed, (a * D + r) as u64)))
-    };
+    tol: f64,
+    workspace: &mut [f64],
+) -> Result<RigidityReport<f64>, FrameworkError> {
+    let pos =
+        |a: usize| SVector::<f64, D>::from_fn(|r, _| random_coordinate(seed, (a * D + r) as u64));
     gram_into(graph, pos, workspace)?;
     Ok(report_from_gram(
         graph.agent_count(),
@@ -576,6 +578,25 @@ pub fn generic_rigidity<T: Real, const D: usize, const N: usize, const E: usize>
         tol,
         workspace,
     ))
+}
+
+/// [`generic_rigidity`] with seed 1, tolerance `1e-9` and a workspace
+/// allocated on the heap.
+#[cfg(feature = "std")]
+pub fn generic_rigidity_report<const D: usize, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+) -> RigidityReport<f64> {
+    extern crate alloc;
+    let m = D * graph.agent_count();
+    let mut ws = alloc::vec![0.0; m * m];
+    generic_rigidity::<D, N, E>(graph, 1, f64::RANK_TOL, &mut ws).unwrap_or(RigidityReport {
+        rank: 0,
+        full_rank: full_rank(graph.agent_count(), D),
+        infinitesimally_rigid: false,
+        minimally_rigid: false,
+        margin: 0.0,
+        lambda_max: 0.0,
+    })
 }
 
 #[cfg(test)]
