@@ -15,6 +15,7 @@ pub mod formation;
 pub mod framework;
 pub mod graph;
 pub mod scalar;
+pub mod sim;
 
 pub use formation::{Formation, FormationError};
 pub use framework::{
