@@ -11,6 +11,8 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
+pub mod impedance;
 pub mod scalar;
 
+pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
 pub use scalar::Real;

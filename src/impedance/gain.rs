@@ -1,0 +1,158 @@
+//! Validation of symmetric positive semi-definite 3×3 gain matrices and
+//! their eigenvalues (fixed-iteration cyclic Jacobi, no allocation).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::ImpedanceError;
+use crate::Real;
+use crate::scalar::c;
+
+/// Number of cyclic Jacobi sweeps. Jacobi converges quadratically; for a
+/// 3×3 matrix scaled to unit max-norm, five sweeps reach machine precision
+/// in `f64` from any start, so eight leave a wide margin.
+const JACOBI_SWEEPS: usize = 8;
+
+/// Largest absolute entry of `a` (0 for the zero matrix).
+pub(crate) fn max_abs<T: Real>(a: &Matrix3<T>) -> T {
+    a.iter().fold(T::zero(), |m, x| {
+        let ax = x.abs();
+        if ax > m { ax } else { m }
+    })
+}
+
+/// Eigenvalues of the symmetric matrix `a` in ascending order.
+///
+/// Cyclic Jacobi with a fixed number of sweeps on `a` scaled to unit
+/// max-norm (so no square overflows); accurate to a few ulps of
+/// `max |a_ij|` whatever the eigenvalue multiplicities, unlike the
+/// trigonometric closed form, which loses half the digits near a double
+/// eigenvalue. Only the symmetric part of `a` is used. Finite input gives
+/// finite output.
+pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
+    let scale = max_abs(a);
+    if scale == T::zero() || !scale.finite() {
+        return Vector3::repeat(scale * T::zero());
+    }
+    let mut m = (a + a.transpose()) * (c::<T>(0.5) / scale);
+    for _ in 0..JACOBI_SWEEPS {
+        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
+            let apq = m[(p, q)];
+            let app = m[(p, p)];
+            let aqq = m[(q, q)];
+            if apq.abs() <= T::EPSILON * c::<T>(0.25) * (app.abs() + aqq.abs() + T::EPSILON) {
+                m[(p, q)] = T::zero();
+                m[(q, p)] = T::zero();
+                continue;
+            }
+            // Classic stable rotation (Golub & Van Loan §8.5.2).
+            let theta = (aqq - app) / (c::<T>(2.0) * apq);
+            let sign = if theta >= T::zero() {
+                T::one()
+            } else {
+                -T::one()
+            };
+            let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt());
+            let cs = T::one() / (t * t + T::one()).sqrt();
+            let sn = t * cs;
+            let mut g = Matrix3::identity();
+            g[(p, p)] = cs;
+            g[(q, q)] = cs;
+            g[(p, q)] = sn;
+            g[(q, p)] = -sn;
+            m = g.transpose() * m * g;
+            m[(p, q)] = T::zero();
+            m[(q, p)] = T::zero();
+        }
+    }
+    let mut d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
+    // Three-element sort network.
+    for (i, j) in [(0usize, 1usize), (1, 2), (0, 1)] {
+        if d[j] < d[i] {
+            d.swap(i, j);
+        }
+    }
+    Vector3::new(d[0], d[1], d[2]) * scale
+}
+
+/// Validates a gain matrix and returns its symmetrised copy.
+///
+/// Checks, in order, naming `name` in the error:
+/// 1. every entry finite — [`ImpedanceError::NonFinite`];
+/// 2. `|a_ij − a_ji| ≤ tol · max|a|` — [`ImpedanceError::Asymmetric`];
+/// 3. every diagonal entry `≥ 0` — [`ImpedanceError::Negative`];
+/// 4. smallest eigenvalue `≥ −tol · max|a|` —
+///    [`ImpedanceError::NotPositiveSemidefinite`];
+///
+/// with `tol = T::RANK_TOL` (`1e-4` for `f32`, `1e-9` for `f64`).
+pub(crate) fn validate_psd<T: Real>(
+    a: &Matrix3<T>,
+    name: &'static str,
+) -> Result<Matrix3<T>, ImpedanceError> {
+    if !a.iter().all(|x| x.finite()) {
+        return Err(ImpedanceError::NonFinite(name));
+    }
+    let scale = max_abs(a);
+    let tol = T::RANK_TOL * scale;
+    for (i, j) in [(0usize, 1usize), (0, 2), (1, 2)] {
+        if (a[(i, j)] - a[(j, i)]).abs() > tol {
+            return Err(ImpedanceError::Asymmetric(name));
+        }
+    }
+    if a.diagonal().iter().any(|&x| x < T::zero()) {
+        return Err(ImpedanceError::Negative(name));
+    }
+    let sym = (a + a.transpose()) * c::<T>(0.5);
+    let eig = sym_eigenvalues(&sym);
+    if eig.x < -tol {
+        return Err(ImpedanceError::NotPositiveSemidefinite(name));
+    }
+    Ok(sym)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eig_known<T: Real>(tol: f64) {
+        // Rotated diag(3, 1, 1): a double eigenvalue, the hard case for
+        // the trigonometric closed form.
+        let r = nalgebra::Rotation3::from_euler_angles(c::<T>(0.3), c::<T>(-0.7), c::<T>(1.1));
+        let d = Matrix3::from_diagonal(&Vector3::new(c::<T>(3.0), c::<T>(1.0), c::<T>(1.0)));
+        let a = r.matrix() * d * r.matrix().transpose();
+        let e = sym_eigenvalues(&a);
+        assert!((e.x.as_f64() - 1.0).abs() < tol, "{e}");
+        assert!((e.y.as_f64() - 1.0).abs() < tol, "{e}");
+        assert!((e.z.as_f64() - 3.0).abs() < tol, "{e}");
+        // Indefinite.
+        let b = Matrix3::new(
+            c::<T>(1.0),
+            c::<T>(2.0),
+            c::<T>(0.0),
+            c::<T>(2.0),
+            c::<T>(1.0),
+            c::<T>(0.0),
+            c::<T>(0.0),
+            c::<T>(0.0),
+            c::<T>(5.0),
+        );
+        let e = sym_eigenvalues(&b);
+        assert!((e.x.as_f64() + 1.0).abs() < tol, "{e}");
+        assert!((e.y.as_f64() - 3.0).abs() < tol, "{e}");
+        assert!((e.z.as_f64() - 5.0).abs() < tol, "{e}");
+        assert_eq!(
+            validate_psd(&b, "stiffness"),
+            Err(ImpedanceError::NotPositiveSemidefinite("stiffness"))
+        );
+        assert_eq!(sym_eigenvalues(&Matrix3::<T>::zeros()), Vector3::zeros());
+    }
+
+    #[test]
+    fn eigenvalues_f32() {
+        eig_known::<f32>(1e-5);
+    }
+
+    #[test]
+    fn eigenvalues_f64() {
+        eig_known::<f64>(1e-13);
+    }
+}
