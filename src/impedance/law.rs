@@ -388,3 +388,41 @@ fn scale_uniform<T: Real>(
     // Rounding guard: g + s·h is within the limits up to an ulp.
     clamp(&(g + haptic * s), lim, &mut unused)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corrupted_state_faults<T: Real>() {
+        let cfg = Impedance::<T>::builder(T::of_f64(1e-3), T::of_f64(100.0))
+            .stiffness_diagonal(Vector3::repeat(T::of_f64(10.0)))
+            .build()
+            .expect("valid");
+        let e = Vector3::repeat(T::of_f64(0.01));
+        let mut st = ImpedanceState::new();
+        cfg.update(&mut st, &e);
+        st.vel.y = T::of_f64(f64::NAN);
+        let out = cfg.step(&mut st, &e, &Matrix3::identity(), None);
+        assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
+        assert_eq!(
+            (out.force, out.torque),
+            (Vector3::zeros(), Vector3::zeros())
+        );
+        assert_eq!(st.fault(), Some(Fault::NonFiniteState));
+        st.reset();
+        assert!(cfg.update(&mut st, &e).status.is_nominal());
+        st.tau_prev.x = T::of_f64(f64::INFINITY);
+        let out = cfg.update(&mut st, &e);
+        assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
+    }
+
+    #[test]
+    fn corrupted_state_faults_f32() {
+        corrupted_state_faults::<f32>();
+    }
+
+    #[test]
+    fn corrupted_state_faults_f64() {
+        corrupted_state_faults::<f64>();
+    }
+}
