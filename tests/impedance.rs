@@ -110,8 +110,6 @@ fn bad_inputs<T: Real>() {
         Err(NotPositiveSemidefinite("stiffness"))
     );
     // Display names the parameter.
-    extern crate std;
-    use std::string::ToString;
     assert!(NotPositive("period").to_string().contains("period"));
     assert!(Fault::NonFiniteInput("error").to_string().contains("error"));
 }
@@ -547,13 +545,13 @@ fn passivity_matrix_margin<T: Real>() {
     let r = cfg.passivity(b);
     // S = (T/2)(K + ω_c D + ω_c² M): row sums (T/2)(1200 + 100 + 100), …
     let req = [0.7, 0.6, 0.35];
-    for i in 0..3 {
+    for (i, want) in req.iter().enumerate() {
         assert!(
-            (r.required_damping[i].as_f64() - req[i]).abs() < 1e-5,
+            (r.required_damping[i].as_f64() - want).abs() < 1e-5,
             "{}",
             r.required_damping
         );
-        assert!((r.margin[i].as_f64() - (3.0 - req[i])).abs() < 1e-5);
+        assert!((r.margin[i].as_f64() - (3.0 - want)).abs() < 1e-5);
     }
     // Gershgorin is conservative: λ_min(P) ≥ min margin.
     assert!(r.matrix_margin.as_f64() >= r.margin.min().as_f64() - 1e-6);
@@ -675,7 +673,7 @@ fn torque_modes<T: Real>() {
     let raw = to64(&(cfg_f.stiffness() * e));
     assert!(out.status.force_saturated);
     assert!((to64(&out.force) - raw * (5.0 / raw.norm())).norm() < 1e-5);
-    assert_eq!(Status::default().is_nominal(), true);
+    assert!(Status::default().is_nominal());
 }
 
 // ---------------------------------------------------------------- proptest

@@ -157,8 +157,8 @@ fn norm3<T: Real>(v: &Vector3<T>) -> T {
 impl<T: Real> Impedance<T> {
     /// One sample of law (13): the force for error `e = x_m − x_h` (m).
     ///
-    /// Implements, with `(β, γ)` from [`filter_coefficients`]
-    /// (`Self::filter_coefficients`):
+    /// Implements, with `(β, γ)` from
+    /// [`filter_coefficients`](Self::filter_coefficients):
     ///
     /// ```text
     /// v_k = β v_{k−1} + γ (e_k − e_{k−1})        ė estimate (m/s)
@@ -167,8 +167,8 @@ impl<T: Real> Impedance<T> {
     /// ```
     ///
     /// then scales `F_k` to `|F_k| ≤ f_max` if a force limit is set. The
-    /// first update after [`ImpedanceState::new`]/[`reset`]
-    /// (ImpedanceState::reset) uses `e_{−1} = e_0`, `v = a = 0`.
+    /// first update after [`ImpedanceState::new`] or
+    /// [`ImpedanceState::reset`] uses `e_{−1} = e_0`, `v = a = 0`.
     ///
     /// Never panics, never allocates. A non-finite `e` or state, or an
     /// overflowing force, returns zero force with
@@ -374,15 +374,15 @@ fn scale_uniform<T: Real>(
         } else {
             continue;
         };
-        if *h * s > room && *h > T::zero() || *h * s < room && *h < T::zero() {
-            s = room / *h;
+        // room/h ≥ 0: g is within the limits here.
+        let s_i = room / *h;
+        if s_i < s {
+            s = s_i;
             binding = Some(i);
         }
     }
-    if let Some(i) = binding {
-        if let Some(flag) = status.torque_limited.get_mut(i) {
-            *flag = true;
-        }
+    if let Some(flag) = binding.and_then(|i| status.torque_limited.get_mut(i)) {
+        *flag = true;
     }
     let mut unused = [false; 3];
     // Rounding guard: g + s·h is within the limits up to an ulp.
