@@ -14,6 +14,7 @@ compile_error!(
 pub mod formation;
 pub mod framework;
 pub mod graph;
+pub mod impedance;
 pub mod scalar;
 pub mod sim;
 
@@ -22,4 +23,5 @@ pub use framework::{
     Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
 };
 pub use graph::{Edge, Graph, GraphError, Neighbour};
+pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
 pub use scalar::Real;
