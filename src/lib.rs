@@ -11,6 +11,8 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
+pub mod arm;
 pub mod scalar;
 
+pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
 pub use scalar::Real;

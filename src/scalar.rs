@@ -87,7 +87,6 @@ impl Real for f32 {
 
 /// Shorthand for [`Real::of_f64`], used for literals in generic code.
 #[inline]
-#[allow(dead_code)]
 pub(crate) fn c<T: Real>(x: f64) -> T {
     T::of_f64(x)
 }

@@ -1,0 +1,489 @@
+//! Inverse kinematics: analytic (every branch) for the presets, damped least
+//! squares for any chain.
+
+use heapless::Vec;
+use nalgebra::Vector3;
+
+use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
+use super::rate::dls_solve;
+use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
+use crate::Real;
+use crate::scalar::c;
+
+/// Every analytic inverse-kinematics branch for one target (at most 4).
+///
+/// Branch order per preset: elbow — (shoulder front, back) × (elbow with
+/// `q3 ≥ 0`, `q3 < 0`); SCARA — `q2 ≥ 0`, `q2 < 0`; spherical — (`ρ ≥ 0`,
+/// `ρ < 0`) × (`q3 ≥ 0`, `q3 < 0`); cylindrical — `q3 ≥ 0`, `q3 < 0`;
+/// Cartesian — the one solution. Coinciding branches (on a workspace
+/// boundary) are listed once; branches outside the joint limits are dropped.
+///
+/// On a singular target a joint can be free (a continuum of solutions, e.g.
+/// the wrist over the base axis leaves `q1` free): [`IkSolutions::free_joint`]
+/// names the first such joint and the listed solutions set it to 0 (or the
+/// value nearest 0 within its limits).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkSolutions<T> {
+    sols: Vec<Vector3<T>, 4>,
+    free: Option<usize>,
+}
+
+impl<T: Real> IkSolutions<T> {
+    fn new() -> Self {
+        Self {
+            sols: Vec::new(),
+            free: None,
+        }
+    }
+
+    fn push(&mut self, q: Vector3<T>) {
+        // At most 4 pushes per preset by construction; a full list drops.
+        let _ = self.sols.push(q);
+    }
+
+    /// The solutions.
+    pub fn as_slice(&self) -> &[Vector3<T>] {
+        &self.sols
+    }
+
+    /// Number of solutions.
+    pub fn len(&self) -> usize {
+        self.sols.len()
+    }
+
+    /// `true` when there is no solution (never returned by [`Arm3::ik`],
+    /// which reports an error instead).
+    pub fn is_empty(&self) -> bool {
+        self.sols.is_empty()
+    }
+
+    /// Iterates over the solutions.
+    pub fn iter(&self) -> core::slice::Iter<'_, Vector3<T>> {
+        self.sols.iter()
+    }
+
+    /// The first joint left free by a singular target (`0`-based), if any.
+    pub fn free_joint(&self) -> Option<usize> {
+        self.free
+    }
+
+    /// The solution nearest `q_ref` in the Euclidean joint norm.
+    pub fn nearest(&self, q_ref: &Vector3<T>) -> Option<Vector3<T>> {
+        let mut best: Option<(T, Vector3<T>)> = None;
+        for q in &self.sols {
+            let d = (q - q_ref).norm_squared();
+            let better = match best {
+                None => true,
+                Some((bd, _)) => d < bd,
+            };
+            if better {
+                best = Some((d, *q));
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
+
+/// Options of the damped-least-squares IK ([`Arm3::ik_dls`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DlsOptions<T> {
+    /// Position tolerance `|p(q) − target| ≤ tol` (m), `> 0`.
+    pub tol: T,
+    /// Iteration budget, `≥ 1`.
+    pub max_iter: u32,
+    /// Step cap: `max_i |Δq_i| ≤ max_step` per iteration (rad or m), `> 0`.
+    pub max_step: T,
+    /// Damping law (same as resolved rate).
+    pub damping: RateOptions<T>,
+}
+
+impl<T: Real> Default for DlsOptions<T> {
+    /// `tol = 1e-5` m (f64) or `1e-4` m (f32, its resolution at 1 m is
+    /// ~1e-7 m but the iteration stalls earlier), `max_iter = 100`,
+    /// `max_step = 0.3`, default damping.
+    fn default() -> Self {
+        let tol = if T::EPSILON > c(1e-10) { 1e-4 } else { 1e-5 };
+        Self {
+            tol: c(tol),
+            max_iter: 100,
+            max_step: c(0.3),
+            damping: RateOptions::default(),
+        }
+    }
+}
+
+impl<T: Real> DlsOptions<T> {
+    fn validate(&self) -> Result<(), ArmError> {
+        if !(self.tol.finite() && self.tol > T::zero()) {
+            return Err(ArmError::InvalidParameter("tol must be finite and > 0"));
+        }
+        if self.max_iter == 0 {
+            return Err(ArmError::InvalidParameter("max_iter must be >= 1"));
+        }
+        if !(self.max_step.finite() && self.max_step > T::zero()) {
+            return Err(ArmError::InvalidParameter(
+                "max_step must be finite and > 0",
+            ));
+        }
+        self.damping.validate()
+    }
+}
+
+/// A converged damped-least-squares solution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DlsSolution<T> {
+    /// Joint values, within the joint limits.
+    pub q: Vector3<T>,
+    /// Iterations used.
+    pub iterations: u32,
+    /// Final `|p(q) − target|` (m), `≤ tol`.
+    pub residual: T,
+}
+
+/// Wraps an angle into `(−π, π]`.
+fn wrap<T: Real>(a: T) -> T {
+    let two_pi = T::two_pi();
+    if a > T::pi() {
+        a - two_pi
+    } else if a <= -T::pi() {
+        a + two_pi
+    } else {
+        a
+    }
+}
+
+/// Reachability slack on cosines: `|cos| ≤ 1 + slack` counts as reachable.
+fn slack<T: Real>() -> T {
+    T::EPSILON.sqrt() * c(4.0)
+}
+
+/// `c` clamped to `[−1, 1]`, or `None` when clearly beyond (unreachable).
+fn cos_in_range<T: Real>(cv: T) -> Option<T> {
+    if !cv.finite() || cv.abs() > T::one() + slack() {
+        return None;
+    }
+    Some(if cv > T::one() {
+        T::one()
+    } else if cv < -T::one() {
+        -T::one()
+    } else {
+        cv
+    })
+}
+
+/// The two-link planar solution for `(x, y) = a (c_a, s_a) + b (c_ab, s_ab)`:
+/// the elbow angles `±acos(...)` (one if stretched/folded) and the matching
+/// first angles. Returns `None` when unreachable.
+fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
+    let cv = cos_in_range((x * x + y * y - a * a - b * b) / (c::<T>(2.0) * a * b))?;
+    let s = (T::one() - cv * cv).sqrt();
+    let mut out = Vec::new();
+    for sv in [s, -s] {
+        let elbow = sv.atan2(cv);
+        let first = wrap(y.atan2(x) - (b * sv).atan2(a + b * cv));
+        let _ = out.push((first, elbow));
+        if s == T::zero() {
+            break;
+        }
+    }
+    Some(out)
+}
+
+fn tiny<T: Real>(x: T, scale: T) -> bool {
+    x.abs() <= T::EPSILON * c(8.0) * scale
+}
+
+impl<T: Real> ElbowDims<T> {
+    fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
+        let mut out = IkSolutions::new();
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let h = p.z - self.d1;
+        let free = tiny(rho, self.a2 + self.a3);
+        if free {
+            out.free = Some(0);
+        }
+        for sigma in [T::one(), -T::one()] {
+            let q1 = if free {
+                T::zero()
+            } else {
+                (sigma * p.y).atan2(sigma * p.x)
+            };
+            let r = if free { T::zero() } else { sigma * rho };
+            for (q2, q3) in planar2(r, h, self.a2, self.a3).ok_or(ArmError::Unreachable)? {
+                out.push(Vector3::new(q1, q2, q3));
+            }
+            if free {
+                break;
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl<T: Real> ScaraDims<T> {
+    fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
+        let mut out = IkSolutions::new();
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        if tiny(rho, self.a1 + self.a2) {
+            out.free = Some(0);
+        }
+        let q3 = self.d1 - p.z;
+        for (q1, q2) in planar2(p.x, p.y, self.a1, self.a2).ok_or(ArmError::Unreachable)? {
+            out.push(Vector3::new(q1, q2, q3));
+        }
+        Ok(out)
+    }
+}
+
+impl<T: Real> SphericalDims<T> {
+    fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
+        let mut out = IkSolutions::new();
+        let h = p.z - self.d1;
+        let rr = p.x * p.x + p.y * p.y;
+        let scale = rr.sqrt() + h.abs() + self.d2.abs();
+        let rho2 = rr - self.d2 * self.d2;
+        if rho2 < -slack::<T>() * scale * scale {
+            return Err(ArmError::Unreachable);
+        }
+        let rho0 = if rho2 > T::zero() {
+            rho2.sqrt()
+        } else {
+            T::zero()
+        };
+        let len = (rho0 * rho0 + h * h).sqrt();
+        let rho_free = tiny(rr.sqrt(), scale);
+        let len_free = tiny(len, scale);
+        if rho_free && !len_free {
+            out.free = Some(0);
+        } else if len_free {
+            out.free = Some(1);
+        }
+        for sr in [T::one(), -T::one()] {
+            let rho = sr * rho0;
+            let q1 = if rho_free {
+                T::zero()
+            } else {
+                wrap(p.y.atan2(p.x) - self.d2.atan2(rho))
+            };
+            for sl in [T::one(), -T::one()] {
+                let q2 = if len_free {
+                    T::zero()
+                } else {
+                    (sl * rho).atan2(sl * h)
+                };
+                out.push(Vector3::new(q1, q2, sl * len));
+                if len_free {
+                    break;
+                }
+            }
+            if rho0 == T::zero() {
+                break;
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl<T: Real> CylindricalDims<T> {
+    fn ik(&self, p: &Vector3<T>) -> IkSolutions<T> {
+        let mut out = IkSolutions::new();
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let q2 = p.z - self.d1;
+        if tiny(rho, rho + q2.abs()) {
+            out.free = Some(0);
+            out.push(Vector3::new(T::zero(), q2, T::zero()));
+            return out;
+        }
+        out.push(Vector3::new((-p.x).atan2(p.y), q2, rho));
+        out.push(Vector3::new(p.x.atan2(-p.y), q2, -rho));
+        out
+    }
+}
+
+impl<T: Real> CartesianDims<T> {
+    fn ik(&self, p: &Vector3<T>) -> IkSolutions<T> {
+        let mut out = IkSolutions::new();
+        let d = p - self.offset;
+        out.push(Vector3::new(d.z, d.y, d.x));
+        out
+    }
+}
+
+impl<T: Real> Arm3<T> {
+    /// Every analytic IK branch reaching the world point `target` (m), within
+    /// the joint limits (see [`IkSolutions`] for the branch order).
+    ///
+    /// Revolute solutions are computed in `(−π, π]` and shifted by `±2π`
+    /// when that brings them inside the limits; prismatic ones must lie in
+    /// the limits as they are.
+    ///
+    /// Errors: [`ArmError::NonFinite`]`("target")`; [`ArmError::Unreachable`]
+    /// outside the workspace (a slack of `4√ε` on the cosines accepts points
+    /// on the boundary, which are then solved on the boundary);
+    /// [`ArmError::OutOfLimits`] when every branch violates a limit;
+    /// [`ArmError::NoClosedForm`] for a general DH chain (use
+    /// [`Arm3::ik_dls`]).
+    pub fn ik(&self, target: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
+        if !target.iter().all(|x| x.finite()) {
+            return Err(ArmError::NonFinite("target"));
+        }
+        let p = self.world_to_base(target);
+        let raw = match self.kinematics() {
+            Kinematics::Elbow(k) => k.ik(&p)?,
+            Kinematics::Scara(k) => k.ik(&p)?,
+            Kinematics::Spherical(k) => k.ik(&p)?,
+            Kinematics::Cylindrical(k) => k.ik(&p),
+            Kinematics::Cartesian(k) => k.ik(&p),
+            Kinematics::Dh(_) => return Err(ArmError::NoClosedForm),
+        };
+        let kinds = self.kinematics().kinds();
+        let lim = self.limits();
+        let mut out = IkSolutions::new();
+        out.free = raw.free;
+        for q in raw.iter() {
+            let mut fitted = *q;
+            let mut ok = true;
+            for i in 0..3 {
+                let (lo, hi) = (lim.lo[i], lim.hi[i]);
+                let inside = |x: T| lo <= x && x <= hi;
+                let x = q[i];
+                let v = match kinds[i] {
+                    JointKind::Prismatic => Some(x),
+                    JointKind::Revolute if raw.free == Some(i) => Some(lim.clamp_one(i, x)),
+                    JointKind::Revolute => [x, x + T::two_pi(), x - T::two_pi()]
+                        .into_iter()
+                        .find(|&y| inside(y)),
+                };
+                match v {
+                    Some(y) if inside(y) => fitted[i] = y,
+                    _ => ok = false,
+                }
+            }
+            if ok {
+                out.push(fitted);
+            }
+        }
+        if out.is_empty() {
+            return Err(ArmError::OutOfLimits);
+        }
+        Ok(out)
+    }
+
+    /// The solution nearest `q_ref` (joint norm): the nearest analytic branch
+    /// for a preset, damped least squares seeded at `q_ref` (with default
+    /// [`DlsOptions`]) for a general chain. Errors as [`Arm3::ik`] and
+    /// [`Arm3::ik_dls`].
+    pub fn ik_nearest(
+        &self,
+        target: &Vector3<T>,
+        q_ref: &Vector3<T>,
+    ) -> Result<Vector3<T>, ArmError> {
+        if !q_ref.iter().all(|x| x.finite()) {
+            return Err(ArmError::NonFinite("q_ref"));
+        }
+        match self.ik(target) {
+            Ok(s) => s.nearest(q_ref).ok_or(ArmError::OutOfLimits),
+            Err(ArmError::NoClosedForm) => self
+                .ik_dls(target, q_ref, &DlsOptions::default())
+                .map(|s| s.q),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Damped-least-squares IK for any chain, from `seed`.
+    ///
+    /// Iterates `Δq = J⁻¹ e` when `σ3 ≥ σ0`, else
+    /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` with the damping law of [`RateOptions`]
+    /// (`e = target − p(q)`, world frame), scales `Δq` uniformly so that
+    /// `max_i |Δq_i| ≤ max_step`, and clamps `q + Δq` into the joint limits.
+    /// The seed is clamped into the limits first.
+    ///
+    /// Errors: [`ArmError::NonFinite`] (`"target"`, `"seed"`, or
+    /// `"iteration"` if the iteration left the finite range);
+    /// [`ArmError::InvalidParameter`] for bad options;
+    /// [`ArmError::Unreachable`] when the target is farther from the base than
+    /// [`Arm3::reach`]; [`ArmError::LocalMinimum`] when the residual stops
+    /// decreasing (relative decrease below `1e-6` for 5 iterations in a row)
+    /// above `tol` — the target lies outside the workspace or the limits, or
+    /// the seed led to a local minimum; [`ArmError::NoConvergence`] when the
+    /// budget runs out.
+    pub fn ik_dls(
+        &self,
+        target: &Vector3<T>,
+        seed: &Vector3<T>,
+        opts: &DlsOptions<T>,
+    ) -> Result<DlsSolution<T>, ArmError> {
+        opts.validate()?;
+        if !target.iter().all(|x| x.finite()) {
+            return Err(ArmError::NonFinite("target"));
+        }
+        if !seed.iter().all(|x| x.finite()) {
+            return Err(ArmError::NonFinite("seed"));
+        }
+        let dist = (target - self.base().translation.vector).norm();
+        if dist > self.reach() * (T::one() + slack::<T>()) + opts.tol {
+            return Err(ArmError::Unreachable);
+        }
+        let lim = self.limits();
+        let mut q = lim.clamp(seed);
+        let mut last = T::one() / T::zero();
+        let mut stalled = 0u32;
+        for k in 0..opts.max_iter {
+            let (p, j) = self.fk_jacobian(&q);
+            let e = target - p;
+            let n = e.norm();
+            if !n.finite() {
+                return Err(ArmError::NonFinite("iteration"));
+            }
+            if n <= opts.tol {
+                return Ok(DlsSolution {
+                    q,
+                    iterations: k,
+                    residual: n,
+                });
+            }
+            if n > last * (T::one() - c(1e-6)) {
+                stalled += 1;
+                if stalled >= 5 {
+                    return Err(ArmError::LocalMinimum { iterations: k });
+                }
+            } else {
+                stalled = 0;
+            }
+            if n < last {
+                last = n;
+            }
+            let lambda = opts.damping.damping(singular_values(&j).z);
+            let mut dq = if lambda == T::zero() {
+                j.try_inverse().map(|ji| ji * e)
+            } else {
+                None
+            }
+            .unwrap_or_else(|| {
+                let l = if lambda > T::zero() {
+                    lambda
+                } else {
+                    opts.damping.lambda_max
+                };
+                dls_solve(&j, &e, l)
+            });
+            let m = dq.amax();
+            if m > opts.max_step {
+                dq *= opts.max_step / m;
+            }
+            q = lim.clamp(&(q + dq));
+        }
+        // One last check after the final step.
+        let n = (target - self.fk(&q)).norm();
+        if n <= opts.tol {
+            return Ok(DlsSolution {
+                q,
+                iterations: opts.max_iter,
+                residual: n,
+            });
+        }
+        Err(ArmError::NoConvergence {
+            iterations: opts.max_iter,
+        })
+    }
+}

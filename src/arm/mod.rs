@@ -1,0 +1,408 @@
+//! Kinematics of 3-DOF arms: DH chains, closed forms, Jacobians, inverse
+//! kinematics, resolved rate, singularity measures and gravity torques.
+//!
+//! An [`Arm3`] is a kinematic model ([`Kinematics`]: a closed-form preset or
+//! a general [`DhChain`]), a base isometry (the pose of the arm's base frame
+//! `0` in the world) and joint limits. Every output is in the world frame:
+//!
+//! ```text
+//! p_w(q) = R_b p(q) + t_b,   J_w(q) = R_b J(q),   (J̇q̇)_w = R_b J̇q̇
+//! ```
+//!
+//! Units: m, rad, s, N, N·m. Joint values are rad (revolute) or m
+//! (prismatic). All calls are allocation-free and never panic:
+//!
+//! - constructors validate parameters once (`try_new` and friends) and name
+//!   the parameter at fault in an [`ArmError`];
+//! - [`Arm3::fk`], [`Arm3::jacobian`], [`Arm3::fk_jacobian`] and
+//!   [`Arm3::jdot_qdot`] are total: a non-finite `q` gives a non-finite
+//!   output (NaN propagates), never a panic. [`Arm3::try_fk_jacobian`] checks
+//!   the input and the output and returns [`ArmError::NonFinite`];
+//! - inverse kinematics, resolved rate and gravity torques return `Result`s.
+//!
+//! ```
+//! use hitl_formation::arm::{Arm3, ElbowDims, JointLimits, Kinematics};
+//! use nalgebra::{Isometry3, Vector3};
+//!
+//! let arm = Arm3::<f64>::try_new(
+//!     Kinematics::Elbow(ElbowDims { d1: 0.3, a2: 0.4, a3: 0.35 }),
+//!     Isometry3::translation(1.0, 0.0, 0.0),
+//!     JointLimits::unbounded(),
+//! )
+//! .unwrap();
+//! let (p, j) = arm.fk_jacobian(&Vector3::new(0.1, 0.5, -0.8));
+//! let sols = arm.ik(&p).unwrap();
+//! assert_eq!(sols.len(), 4); // shoulder front/back × elbow up/down
+//! assert!(arm.singularity(&j).manipulability > 0.0);
+//! ```
+
+mod dh;
+mod error;
+mod gravity;
+mod ik;
+mod presets;
+mod rate;
+mod singular;
+
+pub use dh::{DhChain, DhConvention, DhJoint, JointKind};
+pub use error::ArmError;
+pub use gravity::{GravityModel, LinkMass};
+pub use ik::{DlsOptions, DlsSolution, IkSolutions};
+pub use presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
+pub use rate::{RateOptions, RateReport};
+pub use singular::{Singularity, singular_values};
+
+use core::cmp::Ordering;
+
+use nalgebra::{Isometry3, Matrix3, Vector3};
+
+use crate::Real;
+
+/// The kinematic model of a 3-DOF arm: a closed-form preset or a general DH
+/// chain. All closed forms are in the arm's base frame `0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kinematics<T> {
+    /// Anthropomorphic (elbow) RRR arm.
+    Elbow(ElbowDims<T>),
+    /// SCARA-type RRP arm.
+    Scara(ScaraDims<T>),
+    /// Spherical (Stanford-type) RRP arm.
+    Spherical(SphericalDims<T>),
+    /// Cylindrical RPP arm.
+    Cylindrical(CylindricalDims<T>),
+    /// Cartesian PPP arm.
+    Cartesian(CartesianDims<T>),
+    /// Any three-joint DH chain (general product, no closed-form IK).
+    Dh(DhChain<T>),
+}
+
+impl<T: Real> Kinematics<T> {
+    /// The same kinematics as a DH chain (the presets' tables are documented
+    /// on their dimension types).
+    pub fn to_dh(&self) -> DhChain<T> {
+        match self {
+            Self::Elbow(k) => k.dh(),
+            Self::Scara(k) => k.dh(),
+            Self::Spherical(k) => k.dh(),
+            Self::Cylindrical(k) => k.dh(),
+            Self::Cartesian(k) => k.dh(),
+            Self::Dh(k) => *k,
+        }
+    }
+
+    /// Joint kinds, base outwards.
+    pub fn kinds(&self) -> [JointKind; 3] {
+        use JointKind::{Prismatic as P, Revolute as R};
+        match self {
+            Self::Elbow(_) => [R, R, R],
+            Self::Scara(_) | Self::Spherical(_) => [R, R, P],
+            Self::Cylindrical(_) => [R, P, P],
+            Self::Cartesian(_) => [P, P, P],
+            Self::Dh(k) => k.kinds(),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ArmError> {
+        match self {
+            Self::Elbow(k) => k.validate(),
+            Self::Scara(k) => k.validate(),
+            Self::Spherical(k) => k.validate(),
+            Self::Cylindrical(k) => k.validate(),
+            Self::Cartesian(k) => k.validate(),
+            Self::Dh(k) => k.validate(),
+        }
+    }
+
+    #[inline]
+    fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
+        match self {
+            Self::Elbow(k) => k.fk(q),
+            Self::Scara(k) => k.fk(q),
+            Self::Spherical(k) => k.fk(q),
+            Self::Cylindrical(k) => k.fk(q),
+            Self::Cartesian(k) => k.fk(q),
+            Self::Dh(k) => k.fk(q),
+        }
+    }
+
+    #[inline]
+    fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        match self {
+            Self::Elbow(k) => k.fk_jacobian(q),
+            Self::Scara(k) => k.fk_jacobian(q),
+            Self::Spherical(k) => k.fk_jacobian(q),
+            Self::Cylindrical(k) => k.fk_jacobian(q),
+            Self::Cartesian(k) => k.fk_jacobian(q),
+            Self::Dh(k) => k.fk_jacobian(q),
+        }
+    }
+
+    #[inline]
+    fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
+        match self {
+            Self::Elbow(k) => k.jdot_qdot(q, qd),
+            Self::Scara(k) => k.jdot_qdot(q, qd),
+            Self::Spherical(k) => k.jdot_qdot(q, qd),
+            Self::Cylindrical(k) => k.jdot_qdot(q, qd),
+            Self::Cartesian(_) => Vector3::zeros(),
+            Self::Dh(k) => k.jdot_qdot(q, qd),
+        }
+    }
+}
+
+/// Joint position limits `lo ≤ q ≤ hi` (rad or m) and joint-rate limits
+/// `|q̇_i| ≤ rate_i` (rad/s or m/s). Infinite values mean "no limit".
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits<T> {
+    /// Lower position limits.
+    pub lo: Vector3<T>,
+    /// Upper position limits.
+    pub hi: Vector3<T>,
+    /// Rate limits (`> 0`, may be `+∞`).
+    pub rate: Vector3<T>,
+}
+
+impl<T: Real> JointLimits<T> {
+    /// No position or rate limit.
+    pub fn unbounded() -> Self {
+        let inf = T::one() / T::zero();
+        Self {
+            lo: Vector3::repeat(-inf),
+            hi: Vector3::repeat(inf),
+            rate: Vector3::repeat(inf),
+        }
+    }
+
+    /// Validated limits: `lo_i ≤ hi_i`, no NaN, `lo_i < +∞`, `hi_i > −∞`,
+    /// `rate_i > 0` (`+∞` allowed).
+    pub fn try_new(lo: Vector3<T>, hi: Vector3<T>, rate: Vector3<T>) -> Result<Self, ArmError> {
+        let s = Self { lo, hi, rate };
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn validate(&self) -> Result<(), ArmError> {
+        const LO: [&str; 3] = [
+            "lo[0] must be <= hi[0], < +inf",
+            "lo[1] must be <= hi[1], < +inf",
+            "lo[2] must be <= hi[2], < +inf",
+        ];
+        const HI: [&str; 3] = [
+            "hi[0] must be > -inf",
+            "hi[1] must be > -inf",
+            "hi[2] must be > -inf",
+        ];
+        const RATE: [&str; 3] = [
+            "rate[0] must be > 0",
+            "rate[1] must be > 0",
+            "rate[2] must be > 0",
+        ];
+        let inf = T::one() / T::zero();
+        for i in 0..3 {
+            let (lo, hi, r) = (self.lo[i], self.hi[i], self.rate[i]);
+            // `!(a <= b)` also rejects NaN.
+            let ordered = matches!(lo.partial_cmp(&hi), Some(Ordering::Less | Ordering::Equal));
+            if !ordered || lo == inf {
+                return Err(ArmError::InvalidLimits(LO[i]));
+            }
+            if hi == -inf {
+                return Err(ArmError::InvalidLimits(HI[i]));
+            }
+            if r.partial_cmp(&T::zero()) != Some(Ordering::Greater) {
+                return Err(ArmError::InvalidLimits(RATE[i]));
+            }
+        }
+        Ok(())
+    }
+
+    /// `true` when every `lo_i ≤ q_i ≤ hi_i` (false for NaN).
+    pub fn contains(&self, q: &Vector3<T>) -> bool {
+        (0..3).all(|i| self.lo[i] <= q[i] && q[i] <= self.hi[i])
+    }
+
+    /// `x` clamped into the limits of joint `i` (`i < 3`; other `i` return
+    /// `x`).
+    pub fn clamp_one(&self, i: usize, x: T) -> T {
+        match (self.lo.get(i), self.hi.get(i)) {
+            (Some(&lo), Some(_)) if x < lo => lo,
+            (Some(_), Some(&hi)) if x > hi => hi,
+            _ => x,
+        }
+    }
+
+    /// `q` clamped into the limits, component-wise (NaN stays NaN).
+    pub fn clamp(&self, q: &Vector3<T>) -> Vector3<T> {
+        Vector3::from_fn(|i, _| {
+            let x = q[i];
+            if x < self.lo[i] {
+                self.lo[i]
+            } else if x > self.hi[i] {
+                self.hi[i]
+            } else {
+                x
+            }
+        })
+    }
+}
+
+/// A 3-DOF arm: kinematics, base pose in the world, joint limits.
+///
+/// Immutable once built; one `Arm3` serves every tick of a control loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arm3<T: Real> {
+    kin: Kinematics<T>,
+    base: Isometry3<T>,
+    rot: Matrix3<T>,
+    limits: JointLimits<T>,
+    reach: T,
+}
+
+fn vec_finite<T: Real>(v: &Vector3<T>) -> bool {
+    v.x.finite() && v.y.finite() && v.z.finite()
+}
+
+impl<T: Real> Arm3<T> {
+    /// Builds an arm, validating every parameter (finite dimensions, link
+    /// lengths positive where the closed form needs it, a finite base with a
+    /// unit quaternion, `lo ≤ hi` limits).
+    pub fn try_new(
+        kin: Kinematics<T>,
+        base: Isometry3<T>,
+        limits: JointLimits<T>,
+    ) -> Result<Self, ArmError> {
+        kin.validate()?;
+        limits.validate()?;
+        let qv = base.rotation.quaternion().coords;
+        if !(vec_finite(&base.translation.vector) && qv.iter().all(|x| x.finite())) {
+            return Err(ArmError::NonFinite("base"));
+        }
+        let tol = T::EPSILON.sqrt() * crate::scalar::c(16.0);
+        if (qv.norm() - T::one()).abs() > tol {
+            return Err(ArmError::InvalidParameter(
+                "base rotation must be a unit quaternion",
+            ));
+        }
+        let reach = reach_bound(&kin.to_dh(), &limits);
+        Ok(Self {
+            kin,
+            base,
+            rot: base.rotation.to_rotation_matrix().into_inner(),
+            limits,
+            reach,
+        })
+    }
+
+    /// The same arm with another base pose.
+    pub fn with_base(self, base: Isometry3<T>) -> Result<Self, ArmError> {
+        Self::try_new(self.kin, base, self.limits)
+    }
+
+    /// The same arm with other joint limits.
+    pub fn with_limits(self, limits: JointLimits<T>) -> Result<Self, ArmError> {
+        Self::try_new(self.kin, self.base, limits)
+    }
+
+    /// The same arm evaluated by the general DH product instead of its
+    /// closed form (for cross-checks; slower).
+    pub fn as_dh(&self) -> Self {
+        Self {
+            kin: Kinematics::Dh(self.kin.to_dh()),
+            ..*self
+        }
+    }
+
+    /// The kinematic model.
+    pub fn kinematics(&self) -> &Kinematics<T> {
+        &self.kin
+    }
+
+    /// The base pose in the world.
+    pub fn base(&self) -> &Isometry3<T> {
+        &self.base
+    }
+
+    /// The base rotation as a matrix `R_b`.
+    pub fn base_rotation(&self) -> &Matrix3<T> {
+        &self.rot
+    }
+
+    /// The joint limits.
+    pub fn limits(&self) -> &JointLimits<T> {
+        &self.limits
+    }
+
+    /// An upper bound `R` on the distance from the base origin to the tool
+    /// point over all joint values within the limits (m; `+∞` with an
+    /// unbounded prismatic joint): `R = Σ_i √(a_i² + max|d_i|²) + |t|`.
+    pub fn reach(&self) -> T {
+        self.reach
+    }
+
+    /// Tool-point position `p(q)` in the world (m). Total: NaN in, NaN out.
+    #[inline]
+    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
+        self.rot * self.kin.fk(q) + self.base.translation.vector
+    }
+
+    /// Position Jacobian `J(q) = ∂p/∂q` in the world (m/rad or m/m).
+    #[inline]
+    pub fn jacobian(&self, q: &Vector3<T>) -> Matrix3<T> {
+        self.rot * self.kin.fk_jacobian(q).1
+    }
+
+    /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
+    /// per-tick call.
+    #[inline]
+    pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        let (p, j) = self.kin.fk_jacobian(q);
+        (self.rot * p + self.base.translation.vector, self.rot * j)
+    }
+
+    /// [`Arm3::fk_jacobian`] with its input and output checked:
+    /// `Err(NonFinite("q"))` for a non-finite `q`,
+    /// `Err(NonFinite("fk output"))` if the result overflowed.
+    pub fn try_fk_jacobian(&self, q: &Vector3<T>) -> Result<(Vector3<T>, Matrix3<T>), ArmError> {
+        if !vec_finite(q) {
+            return Err(ArmError::NonFinite("q"));
+        }
+        let (p, j) = self.fk_jacobian(q);
+        if !(vec_finite(&p) && j.iter().all(|x| x.finite())) {
+            return Err(ArmError::NonFinite("fk output"));
+        }
+        Ok((p, j))
+    }
+
+    /// `J̇(q, q̇) q̇` in the world (m/s²): the velocity-product part of the
+    /// tool acceleration `p̈ = J q̈ + J̇ q̇`.
+    #[inline]
+    pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
+        self.rot * self.kin.jdot_qdot(q, qd)
+    }
+
+    /// Singularity measures of a Jacobian (see [`Singularity`]).
+    pub fn singularity(&self, j: &Matrix3<T>) -> Singularity<T> {
+        Singularity::of(j)
+    }
+
+    /// A world point expressed in the base frame: `R_bᵀ (x − t_b)`.
+    #[inline]
+    pub(crate) fn world_to_base(&self, x: &Vector3<T>) -> Vector3<T> {
+        self.rot.transpose() * (x - self.base.translation.vector)
+    }
+}
+
+fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
+    let mut r = chain.tool.norm();
+    for (i, j) in chain.joints.iter().enumerate() {
+        let d = match j.kind {
+            JointKind::Revolute => j.d.abs(),
+            JointKind::Prismatic => {
+                let a = (limits.lo[i] + j.d).abs();
+                let b = (limits.hi[i] + j.d).abs();
+                if a > b { a } else { b }
+            }
+        };
+        r += (j.a * j.a + d * d).sqrt();
+    }
+    r
+}
