@@ -140,6 +140,9 @@ pub struct DlsSolution<T> {
     pub residual: T,
 }
 
+/// Iterations without progress after which damped least squares stalls.
+const STALL_ITERS: u32 = 10;
+
 /// Wraps an angle into `(−π, π]`.
 fn wrap<T: Real>(a: T) -> T {
     let two_pi = T::two_pi();
@@ -393,8 +396,12 @@ impl<T: Real> Arm3<T> {
     /// Damped-least-squares IK for any chain, from `seed`.
     ///
     /// Iterates `Δq = J⁻¹ e` when `σ3 ≥ σ0`, else
-    /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` with the damping law of [`RateOptions`]
-    /// (`e = target − p(q)`, world frame), scales `Δq` uniformly so that
+    /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` (`e = target − p(q)`, world frame) with
+    /// `λ = min(λ_law(σ3), |e|)`: the singular-value law of [`RateOptions`],
+    /// capped by the error norm as in Sugihara's error-dependent
+    /// Levenberg–Marquardt damping (IEEE T-RO 27(5), 2011), so the iteration
+    /// keeps Newton's fast convergence on reachable targets near a
+    /// singularity and stays damped far from them. It scales `Δq` uniformly so that
     /// `max_i |Δq_i| ≤ max_step`, and clamps `q + Δq` into the joint limits.
     /// The seed is clamped into the limits first.
     ///
@@ -403,7 +410,8 @@ impl<T: Real> Arm3<T> {
     /// [`ArmError::InvalidParameter`] for bad options;
     /// [`ArmError::Unreachable`] when the target is farther from the base than
     /// [`Arm3::reach`]; [`ArmError::LocalMinimum`] when the residual stops
-    /// decreasing (relative decrease below `1e-6` for 5 iterations in a row)
+    /// decreasing (no new best residual by a relative `1e-6` for 10 iterations
+    /// in a row)
     /// above `tol` — the target lies outside the workspace or the limits, or
     /// the seed led to a local minimum; [`ArmError::NoConvergence`] when the
     /// budget runs out.
@@ -444,7 +452,7 @@ impl<T: Real> Arm3<T> {
             }
             if n > last * (T::one() - c(1e-6)) {
                 stalled += 1;
-                if stalled >= 5 {
+                if stalled >= STALL_ITERS {
                     return Err(ArmError::LocalMinimum { iterations: k });
                 }
             } else {
@@ -453,7 +461,8 @@ impl<T: Real> Arm3<T> {
             if n < last {
                 last = n;
             }
-            let lambda = opts.damping.damping(singular_values(&j).z);
+            let law = opts.damping.damping(singular_values(&j).z);
+            let lambda = if n < law { n } else { law };
             let mut dq = if lambda == T::zero() {
                 j.try_inverse().map(|ji| ji * e)
             } else {

@@ -13,7 +13,10 @@ use crate::scalar::c;
 /// `λ1 = q + 2p cos φ`, `λ3 = q + 2p cos(φ + 2π/3)`, `λ2 = 3q − λ1 − λ3`;
 /// `σ_i = √max(λ_i, 0)`. The smallest value is then refined as
 /// `σ3 = |det J| / (σ1 σ2)`, which keeps its accuracy near a singularity
-/// (the eigenvalue route alone loses half the digits there). Non-finite
+/// (the eigenvalue route alone loses half the digits there). Accuracy:
+/// `σ3` and the products `σ1 σ2`, `σ1 σ2 σ3` to a few ε·σ1; `σ1` and `σ2`
+/// individually to ~√ε·σ1 when they nearly coincide (the `acos` of the
+/// cubic is ill-conditioned there), to a few ε·σ1 otherwise. Non-finite
 /// input gives non-finite output; never panics.
 pub fn singular_values<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
     let a = j.transpose() * j;

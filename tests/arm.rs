@@ -1,0 +1,761 @@
+//! Integration and property tests of the arm module, run for `f32` and `f64`.
+//!
+//! Cross-checks use independent methods: closed forms against the general DH
+//! product, analytic Jacobians against central finite differences, `J̇q̇`
+//! against differences of `J` along `q̇`, gravity torques against differences
+//! of the potential energy, IK round trips on every branch.
+
+use core::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+use hitl_formation::Real;
+use hitl_formation::arm::{
+    Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhJoint, DlsOptions, ElbowDims,
+    GravityModel, JointKind, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims,
+    Singularity, SphericalDims, singular_values,
+};
+use nalgebra::{Isometry3, Matrix3, Vector3};
+use proptest::prelude::*;
+
+// ---------------------------------------------------------------- helpers
+
+fn r<T: Real>(x: f64) -> T {
+    T::of_f64(x)
+}
+
+fn v<T: Real>(a: [f64; 3]) -> Vector3<T> {
+    Vector3::new(r(a[0]), r(a[1]), r(a[2]))
+}
+
+fn to64<T: Real>(x: &Vector3<T>) -> Vector3<f64> {
+    x.map(|e| e.as_f64())
+}
+
+fn m64<T: Real>(x: &Matrix3<T>) -> Matrix3<f64> {
+    x.map(|e| e.as_f64())
+}
+
+fn is_f32<T: Real>() -> bool {
+    T::EPSILON.as_f64() > 1e-10
+}
+
+/// Picks a tolerance by scalar type.
+fn tol<T: Real>(t32: f64, t64: f64) -> f64 {
+    if is_f32::<T>() { t32 } else { t64 }
+}
+
+fn base<T: Real>() -> Isometry3<T> {
+    Isometry3::new(v([0.5, -0.3, 0.1]), v([0.2, -0.4, 0.7]))
+}
+
+fn elbow_dims<T: Real>() -> ElbowDims<T> {
+    ElbowDims {
+        d1: r(0.3),
+        a2: r(0.4),
+        a3: r(0.35),
+    }
+}
+
+fn kinematics<T: Real>() -> [Kinematics<T>; 5] {
+    [
+        Kinematics::Elbow(elbow_dims()),
+        Kinematics::Scara(ScaraDims {
+            d1: r(0.5),
+            a1: r(0.35),
+            a2: r(0.25),
+        }),
+        Kinematics::Spherical(SphericalDims {
+            d1: r(0.4),
+            d2: r(0.1),
+        }),
+        Kinematics::Cylindrical(CylindricalDims { d1: r(0.2) }),
+        Kinematics::Cartesian(CartesianDims {
+            offset: v([0.1, -0.2, 0.3]),
+        }),
+    ]
+}
+
+/// The five presets, on a tilted and shifted base, without limits.
+fn presets<T: Real>() -> [Arm3<T>; 5] {
+    kinematics::<T>().map(|k| Arm3::try_new(k, base(), JointLimits::unbounded()).unwrap())
+}
+
+/// A general chain mixing conventions and joint kinds, with a tool point.
+fn mixed_chain<T: Real>() -> Arm3<T> {
+    let chain = DhChain {
+        joints: [
+            DhJoint::revolute(r(0.1), r(0.9), r(0.2), r(0.3)),
+            DhJoint::prismatic(r(0.05), r(-0.6), r(0.3), r(0.4)).modified(),
+            DhJoint::revolute(r(0.3), r(0.2), r(-0.1), r(-0.5)).modified(),
+        ],
+        tool: v([0.05, -0.02, 0.1]),
+    };
+    Arm3::try_new(Kinematics::Dh(chain), base(), JointLimits::unbounded()).unwrap()
+}
+
+/// Maps `u ∈ [-1, 1]³` to joint values: ±3 rad revolute, ±0.6 m prismatic.
+fn joints<T: Real>(arm: &Arm3<T>, u: [f64; 3]) -> Vector3<T> {
+    let k = arm.kinematics().kinds();
+    Vector3::from_fn(|i, _| {
+        r(match k[i] {
+            JointKind::Revolute => 3.0 * u[i],
+            JointKind::Prismatic => 0.6 * u[i],
+        })
+    })
+}
+
+fn close(a: &Vector3<f64>, b: &Vector3<f64>, t: f64) -> Result<(), String> {
+    let d = (a - b).amax();
+    if d <= t {
+        Ok(())
+    } else {
+        Err(format!("|{a:?} - {b:?}|∞ = {d:e} > {t:e}"))
+    }
+}
+
+fn close_m(a: &Matrix3<f64>, b: &Matrix3<f64>, t: f64) -> Result<(), String> {
+    let d = (a - b).amax();
+    if d <= t {
+        Ok(())
+    } else {
+        Err(format!("matrices differ by {d:e} > {t:e}: {a} vs {b}"))
+    }
+}
+
+fn unit3() -> impl Strategy<Value = [f64; 3]> {
+    prop::array::uniform3(-1.0f64..1.0)
+}
+
+/// Runs a generic check for f32 and f64 as two proptest cases.
+macro_rules! prop_both {
+    ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+), $check:ident) => {
+        mod $name {
+            use super::*;
+            proptest! {
+                #![proptest_config(ProptestConfig::with_cases($cases))]
+                #[test]
+                fn f32($($arg in $strat),+) {
+                    $check::<f32>($($arg),+).map_err(TestCaseError::fail)?;
+                }
+                #[test]
+                fn f64($($arg in $strat),+) {
+                    $check::<f64>($($arg),+).map_err(TestCaseError::fail)?;
+                }
+            }
+        }
+    };
+}
+
+/// Runs a generic test function for f32 and f64.
+macro_rules! both {
+    ($name:ident) => {
+        mod $name {
+            #[test]
+            fn f32() {
+                super::$name::<f32>();
+            }
+            #[test]
+            fn f64() {
+                super::$name::<f64>();
+            }
+        }
+    };
+}
+
+// ------------------------------------------- closed form vs DH product
+
+fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
+    let t = tol::<T>(2e-5, 1e-12);
+    for arm in presets::<T>() {
+        let dh = arm.as_dh();
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let (p, j) = arm.fk_jacobian(&q);
+        let (p2, j2) = dh.fk_jacobian(&q);
+        close(&to64(&p), &to64(&p2), t)?;
+        close(&to64(&arm.fk(&q)), &to64(&p2), t)?;
+        close_m(&m64(&j), &m64(&j2), t)?;
+        close_m(&m64(&arm.jacobian(&q)), &m64(&j2), t)?;
+        close(
+            &to64(&arm.jdot_qdot(&q, &qd)),
+            &to64(&dh.jdot_qdot(&q, &qd)),
+            t * 10.0,
+        )?;
+    }
+    Ok(())
+}
+prop_both!(closed_form_equals_dh_product, 256, (u in unit3(), w in unit3()), check_closed_vs_dh);
+
+// ------------------------------------------------ J vs finite differences
+
+fn all_arms<T: Real>() -> [Arm3<T>; 7] {
+    let [a, b, c, d, e] = presets::<T>();
+    [a.as_dh(), a, b, c, d, e, mixed_chain()]
+}
+
+fn check_jacobian_fd<T: Real>(u: [f64; 3]) -> Result<(), String> {
+    // f32: step 3e-3 balances rounding (ε/h) against truncation (h²).
+    let h = tol::<T>(3e-3, 1e-6);
+    let t = tol::<T>(5e-3, 1e-8);
+    for arm in all_arms::<T>() {
+        let q = joints(&arm, u);
+        let j = arm.jacobian(&q);
+        for k in 0..3 {
+            let mut qp = q;
+            let mut qm = q;
+            qp[k] += r(h);
+            qm[k] -= r(h);
+            let fd = (to64(&arm.fk(&qp)) - to64(&arm.fk(&qm))) / (2.0 * h);
+            close(&to64(&j.column(k).into_owned()), &fd, t)?;
+        }
+    }
+    Ok(())
+}
+prop_both!(jacobian_matches_central_differences, 128, (u in unit3()), check_jacobian_fd);
+
+fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
+    let h = tol::<T>(3e-3, 1e-6);
+    let t = tol::<T>(1e-2, 1e-7);
+    for arm in all_arms::<T>() {
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let step = qd * r::<T>(h);
+        let dj = (m64(&arm.jacobian(&(q + step))) - m64(&arm.jacobian(&(q - step)))) / (2.0 * h);
+        close(&to64(&arm.jdot_qdot(&q, &qd)), &(dj * to64(&qd)), t)?;
+    }
+    Ok(())
+}
+prop_both!(jdot_qdot_matches_differences_of_j, 128, (u in unit3(), w in unit3()), check_jdot_fd);
+
+// -------------------------------------------- documented DH table values
+
+/// Siciliano, Sciavicco, Villani, Oriolo, *Robotics: Modelling, Planning and
+/// Control*, Springer 2009, §2.9.4, Table 2.3 (anthropomorphic arm):
+///
+/// | link | a_i | α_i | d_i | θ_i |
+/// |------|-----|-----|-----|-----|
+/// | 1    | 0   | π/2 | d1  | θ1  |
+/// | 2    | a2  | 0   | 0   | θ2  |
+/// | 3    | a3  | 0   | 0   | θ3  |
+///
+/// with eq. (2.66) `p = (c1 (a2 c2 + a3 c23), s1 (a2 c2 + a3 c23), d1 + a2 s2
+/// + a3 s23)` (the book has `d1 = 0`). Values below by hand for
+/// `d1 = 0.3`, `a2 = 0.5`, `a3 = 0.4`.
+fn textbook_anthropomorphic<T: Real>() {
+    let chain = DhChain::<T> {
+        joints: [
+            DhJoint::revolute(r(0.0), r(FRAC_PI_2), r(0.3), r(0.0)),
+            DhJoint::revolute(r(0.5), r(0.0), r(0.0), r(0.0)),
+            DhJoint::revolute(r(0.4), r(0.0), r(0.0), r(0.0)),
+        ],
+        tool: Vector3::zeros(),
+    };
+    let dh = Arm3::try_new(
+        Kinematics::Dh(chain),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let closed = Arm3::<T>::try_new(
+        Kinematics::Elbow(ElbowDims {
+            d1: r(0.3),
+            a2: r(0.5),
+            a3: r(0.4),
+        }),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let s = FRAC_PI_4.sin(); // √2/2
+    let cases: [([f64; 3], [f64; 3]); 4] = [
+        // stretched horizontally along x0
+        ([0.0, 0.0, 0.0], [0.9, 0.0, 0.3]),
+        // straight up
+        ([0.0, FRAC_PI_2, 0.0], [0.0, 0.0, 1.2]),
+        // θ1 = 90°, θ2 = 45°, θ3 = −90°: r = 0.9·√2/2, z = 0.3 + 0.1·√2/2
+        (
+            [FRAC_PI_2, FRAC_PI_4, -FRAC_PI_2],
+            [0.0, 0.9 * s, 0.3 + 0.1 * s],
+        ),
+        // θ2 = 0, θ3 = 90°: forearm vertical
+        ([PI, 0.0, FRAC_PI_2], [-0.5, 0.0, 0.7]),
+    ];
+    let t = tol::<T>(1e-6, 1e-14);
+    for (q, p) in cases {
+        close(&to64(&dh.fk(&v(q))), &Vector3::from(p), t).unwrap();
+        close(&to64(&closed.fk(&v(q))), &Vector3::from(p), t).unwrap();
+    }
+    // The same arm in modified DH (Craig): (α_{i-1}, a_{i-1}, d_i, θ_i) =
+    // (0, 0, d1, θ1), (π/2, 0, 0, θ2), (0, a2, 0, θ3), tool (a3, 0, 0).
+    let craig = DhChain::<T> {
+        joints: [
+            DhJoint::revolute(r(0.0), r(0.0), r(0.3), r(0.0)).modified(),
+            DhJoint::revolute(r(0.0), r(FRAC_PI_2), r(0.0), r(0.0)).modified(),
+            DhJoint::revolute(r(0.5), r(0.0), r(0.0), r(0.0)).modified(),
+        ],
+        tool: v([0.4, 0.0, 0.0]),
+    };
+    let craig = Arm3::try_new(
+        Kinematics::Dh(craig),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    for (q, p) in cases {
+        close(&to64(&craig.fk(&v(q))), &Vector3::from(p), t).unwrap();
+        close_m(
+            &m64(&craig.jacobian(&v(q))),
+            &m64(&closed.jacobian(&v(q))),
+            t,
+        )
+        .unwrap();
+    }
+}
+both!(textbook_anthropomorphic);
+
+/// Siciliano et al. (2009) §2.9.3, Table 2.4 (spherical arm, `d1` added):
+/// `(0, −π/2, d1, θ1)`, `(0, π/2, d2, θ2)`, `(0, 0, d3, 0)`, eq. (2.65)
+/// `p = (c1 s2 d3 − s1 d2, s1 s2 d3 + c1 d2, d1 + c2 d3)`.
+/// Spong et al. (2006) §3.3: cylindrical `p = (−s1 d3, c1 d3, d1 + d2)`.
+fn textbook_spherical_cylindrical<T: Real>() {
+    let id = Isometry3::<T>::identity;
+    let sph = Arm3::try_new(
+        Kinematics::Spherical(SphericalDims {
+            d1: r(0.4),
+            d2: r(0.1),
+        }),
+        id(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let cyl = Arm3::try_new(
+        Kinematics::Cylindrical(CylindricalDims { d1: r(0.2) }),
+        id(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let t = tol::<T>(1e-6, 1e-14);
+    for arm in [sph, sph.as_dh()] {
+        // θ2 = 90°: horizontal extension 0.5 along x0, offset 0.1 along y0
+        close(
+            &to64(&arm.fk(&v([0.0, FRAC_PI_2, 0.5]))),
+            &Vector3::new(0.5, 0.1, 0.4),
+            t,
+        )
+        .unwrap();
+        // θ1 = 90°, θ2 = 0: straight up, offset now along −x0
+        close(
+            &to64(&arm.fk(&v([FRAC_PI_2, 0.0, 0.5]))),
+            &Vector3::new(-0.1, 0.0, 0.9),
+            t,
+        )
+        .unwrap();
+    }
+    for arm in [cyl, cyl.as_dh()] {
+        close(
+            &to64(&arm.fk(&v([0.0, 0.3, 0.5]))),
+            &Vector3::new(0.0, 0.5, 0.5),
+            t,
+        )
+        .unwrap();
+        close(
+            &to64(&arm.fk(&v([FRAC_PI_2, 0.0, 0.5]))),
+            &Vector3::new(-0.5, 0.0, 0.2),
+            t,
+        )
+        .unwrap();
+    }
+}
+both!(textbook_spherical_cylindrical);
+
+// ------------------------------------------------------- analytic IK
+
+fn angle_eq(a: f64, b: f64, t: f64) -> bool {
+    let d = (a - b).rem_euclid(2.0 * PI);
+    d <= t || 2.0 * PI - d <= t
+}
+
+fn check_ik_roundtrip<T: Real>(u: [f64; 3]) -> Result<(), String> {
+    let t = tol::<T>(2e-4, 1e-9);
+    let expected = [4usize, 2, 4, 2, 1];
+    for (arm, n) in presets::<T>().into_iter().zip(expected) {
+        let q = joints(&arm, u);
+        let target = arm.fk(&q);
+        let sols = arm.ik(&target).map_err(|e| format!("{e} for q = {q:?}"))?;
+        // Generic configurations (away from singular sets) have every branch.
+        let sing = Singularity::of(&arm.jacobian(&q));
+        if sing.sigma_min.as_f64() > 1e-2 && sols.len() != n {
+            return Err(format!("{} branches, expected {n}", sols.len()));
+        }
+        for s in sols.iter() {
+            close(&to64(&arm.fk(s)), &to64(&target), t)?;
+        }
+        // The configuration we started from is one of the branches.
+        if sing.sigma_min.as_f64() > 1e-2 {
+            let kinds = arm.kinematics().kinds();
+            let found = sols.iter().any(|s| {
+                (0..3).all(|i| match kinds[i] {
+                    JointKind::Revolute => angle_eq(s[i].as_f64(), q[i].as_f64(), 1e3 * t),
+                    JointKind::Prismatic => (s[i] - q[i]).as_f64().abs() <= 1e3 * t,
+                })
+            });
+            if !found {
+                return Err(format!("q = {q:?} not among {:?}", sols.as_slice()));
+            }
+        }
+    }
+    Ok(())
+}
+prop_both!(analytic_ik_round_trip_every_branch, 256, (u in unit3()), check_ik_roundtrip);
+
+fn ik_respects_and_wraps_limits<T: Real>() {
+    let lim = JointLimits::try_new(
+        v([0.0, -PI, -PI]),
+        v([2.0 * PI, PI, 0.0]),
+        Vector3::repeat(r(1.0)),
+    )
+    .unwrap();
+    let arm = Arm3::try_new(Kinematics::Elbow(elbow_dims()), Isometry3::identity(), lim).unwrap();
+    // Needs q1 = −π/2 (or +π/2 from behind): wrapped to 3π/2 inside [0, 2π].
+    let q = v::<T>([-FRAC_PI_2, 0.4, -0.9]);
+    let target = arm.fk(&q);
+    let sols = arm.ik(&target).unwrap();
+    assert_eq!(sols.len(), 2, "q3 ≤ 0 keeps one elbow per shoulder");
+    for s in sols.iter() {
+        assert!(arm.limits().contains(s));
+        close(&to64(&arm.fk(s)), &to64(&target), tol::<T>(1e-4, 1e-10)).unwrap();
+    }
+    assert!(sols.iter().any(|s| angle_eq(s[0].as_f64(), 1.5 * PI, 1e-5)));
+    // The nearest branch to the generating configuration is that one.
+    let near = arm
+        .ik_nearest(&target, &(q + v([2.0 * PI, 0.0, 0.0])))
+        .unwrap();
+    close(
+        &to64(&near),
+        &(to64(&q) + Vector3::new(2.0 * PI, 0.0, 0.0)),
+        1e-3,
+    )
+    .unwrap();
+    // A SCARA quill that cannot go that low: reachable, but not within limits.
+    let scara = Arm3::try_new(
+        kinematics::<T>()[1],
+        Isometry3::identity(),
+        JointLimits::try_new(
+            v([-3.0, -3.0, 0.0]),
+            v([3.0, 3.0, 0.2]),
+            Vector3::repeat(r(1.0)),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(scara.ik(&v([0.3, 0.2, 0.0])), Err(ArmError::OutOfLimits));
+}
+both!(ik_respects_and_wraps_limits);
+
+// -------------------------------------------------- damped least squares
+
+fn check_dls_converges<T: Real>(u: [f64; 3], s: [f64; 3]) -> Result<(), String> {
+    let opts = DlsOptions {
+        max_iter: 200,
+        ..DlsOptions::default()
+    };
+    for arm in [
+        presets::<T>()[0].as_dh(),
+        presets::<T>()[1].as_dh(),
+        mixed_chain(),
+    ] {
+        let target = arm.fk(&joints(&arm, u));
+        let sol = arm
+            .ik_dls(&target, &joints(&arm, s), &opts)
+            .map_err(|e| format!("{e}"))?;
+        if sol.residual > opts.tol {
+            return Err("residual above tol".into());
+        }
+        // Independent check of the claim.
+        let res = (to64(&arm.fk(&sol.q)) - to64(&target)).norm();
+        if res > opts.tol.as_f64() * 1.01 {
+            return Err(format!("residual {res:e}"));
+        }
+    }
+    Ok(())
+}
+prop_both!(dls_ik_converges_on_reachable_targets, 128, (u in unit3(), s in unit3()), check_dls_converges);
+
+fn dls_reports_unreachable<T: Real>() {
+    let arm = presets::<T>()[0].as_dh();
+    let o = arm.base().translation.vector;
+    let opts = DlsOptions::default();
+    // Beyond the reach bound: rejected before iterating.
+    let far = o + v([2.0, 0.0, 0.0]);
+    assert_eq!(
+        arm.ik_dls(&far, &Vector3::zeros(), &opts),
+        Err(ArmError::Unreachable)
+    );
+    // Inside the reach bound (measured from the base origin) but outside the
+    // workspace sphere about the shoulder: the iteration stalls on the
+    // stretched arm and says so.
+    let shoulder = arm.fk(&v([0.0, FRAC_PI_2, 0.0])) - arm.base_rotation() * v([0.0, 0.0, 0.75]);
+    let dir = arm.base_rotation() * v([1.0, 0.0, 0.0]);
+    let beyond = shoulder + dir * r::<T>(0.8);
+    assert!((beyond - o).norm() < arm.reach());
+    match arm.ik_dls(&beyond, &v([0.1, 0.2, 0.3]), &opts) {
+        Err(ArmError::LocalMinimum { .. } | ArmError::NoConvergence { .. }) => {}
+        other => panic!("expected a stall, got {other:?}"),
+    }
+    // The analytic solver knows exactly.
+    assert_eq!(presets::<T>()[0].ik(&beyond), Err(ArmError::Unreachable));
+    // Bad options are rejected, not looped on.
+    let bad = DlsOptions {
+        max_iter: 0,
+        ..opts
+    };
+    assert!(matches!(
+        arm.ik_dls(&o, &Vector3::zeros(), &bad),
+        Err(ArmError::InvalidParameter(_))
+    ));
+}
+both!(dls_reports_unreachable);
+
+// ------------------------------------------------------- resolved rate
+
+fn check_resolved_rate<T: Real>(u: [f64; 3], x: [f64; 3], lim: f64) -> Result<(), String> {
+    let opts = RateOptions::default();
+    for free in presets::<T>() {
+        let limited = free
+            .with_limits(
+                JointLimits::try_new(
+                    Vector3::repeat(r(-10.0)),
+                    Vector3::repeat(r(10.0)),
+                    v([lim, 2.0 * lim, 0.5 * lim]),
+                )
+                .unwrap(),
+            )
+            .unwrap();
+        let q = joints(&free, u);
+        let xd = v::<T>(x);
+        let (qd0, rep0) = free
+            .resolved_rate(&q, &xd, &opts)
+            .map_err(|e| e.to_string())?;
+        let (qd, rep) = limited
+            .resolved_rate(&q, &xd, &opts)
+            .map_err(|e| e.to_string())?;
+        if rep0.scale != T::one() || rep0.saturated {
+            return Err("unbounded arm scaled".into());
+        }
+        // Limits hold.
+        for i in 0..3 {
+            if qd[i].abs() > limited.limits().rate[i] * r(1.0 + 1e-6) {
+                return Err(format!("rate {i} over limit: {qd:?}"));
+            }
+        }
+        // Direction kept: q̇ = s q̇_free with the reported scale.
+        let t = tol::<T>(1e-4, 1e-10) * (1.0 + to64(&qd0).amax());
+        close(&to64(&qd), &(to64(&qd0) * rep.scale.as_f64()), t)?;
+        if rep.saturated != (rep.scale < T::one()) {
+            return Err("saturated flag".into());
+        }
+        // Away from singularities the task velocity is realised exactly
+        // (scaled).
+        if !rep.damped {
+            let j = free.jacobian(&q);
+            close(&to64(&(j * qd)), &(to64(&xd) * rep.scale.as_f64()), t)?;
+        } else if rep.sigma_min >= opts.sigma0 {
+            return Err("damped away from singularity".into());
+        }
+    }
+    Ok(())
+}
+prop_both!(resolved_rate_respects_limits_and_keeps_direction, 128,
+    (u in unit3(), x in unit3(), lim in 0.05f64..3.0), check_resolved_rate);
+
+fn resolved_rate_at_singularities<T: Real>() {
+    let arm = presets::<T>()[0];
+    let opts = RateOptions::default();
+    let e = elbow_dims::<f64>();
+    // Stretched arm (q3 = 0) and wrist over the base axis (r = 0).
+    let c23 = -e.a2 * 0.7f64.cos() / e.a3;
+    let q3 = c23.acos() - 0.7;
+    for q in [v::<T>([0.3, 0.4, 0.0]), v([0.3, 0.7, q3])] {
+        let j = arm.jacobian(&q);
+        assert!(
+            Singularity::of(&j).sigma_min.as_f64() < 1e-3,
+            "{q:?} not singular"
+        );
+        let (qd, rep) = arm.resolved_rate(&q, &v([0.1, -0.2, 0.05]), &opts).unwrap();
+        assert!(rep.damped && rep.damping > T::zero());
+        assert!(qd.iter().all(|x| x.finite()));
+        // Damped least squares bounds the rates by |ẋ| / (2 λ).
+        assert!(qd.norm().as_f64() <= 0.25 / (2.0 * rep.damping.as_f64()) + 1e-3);
+    }
+}
+both!(resolved_rate_at_singularities);
+
+// ------------------------------------------------- singularity measures
+
+fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
+    for arm in all_arms::<T>() {
+        let q = joints(&arm, u);
+        let j = arm.jacobian(&q);
+        let s = to64(&singular_values(&j));
+        let mut reference: Vec<f64> = m64(&j)
+            .svd(false, false)
+            .singular_values
+            .iter()
+            .copied()
+            .collect();
+        reference.sort_by(|a, b| b.total_cmp(a));
+        // σ1, σ2 to ~√ε when they nearly coincide (the cubic's acos is
+        // ill-conditioned there); σ3 and the products to ~ε.
+        let t = tol::<T>(2e-3, 1e-7) * reference[0].max(1.0);
+        close(&s, &Vector3::from_vec(reference.clone()), t)?;
+        let t = tol::<T>(2e-3, 1e-9) * reference[0].max(1.0);
+        if (s.z - reference[2]).abs() > t {
+            return Err(format!("sigma_min {} vs {}", s.z, reference[2]));
+        }
+        let m = Singularity::of(&j);
+        if (m.manipulability.as_f64() - reference.iter().product::<f64>()).abs() > t {
+            return Err("manipulability".into());
+        }
+        let ic = m.inverse_condition.as_f64();
+        if !(0.0..=1.0 + 1e-6).contains(&ic) {
+            return Err(format!("inverse condition {ic}"));
+        }
+    }
+    Ok(())
+}
+prop_both!(singular_values_match_svd, 128, (u in unit3()), check_singular_values);
+
+fn elbow_manipulability_formula<T: Real>() {
+    let arm = presets::<T>()[0];
+    let e = elbow_dims::<f64>();
+    for q in [[0.1f64, 0.2, 0.3], [-2.0, 1.0, -1.5], [0.0, 0.5, 2.5]] {
+        let (c2, s3) = (q[1].cos(), q[2].sin());
+        let rr = e.a2 * c2 + e.a3 * (q[1] + q[2]).cos();
+        let w = Singularity::of(&arm.jacobian(&v(q)))
+            .manipulability
+            .as_f64();
+        assert!((w - e.a2 * e.a3 * s3.abs() * rr.abs()).abs() < tol::<T>(1e-5, 1e-13));
+    }
+    // Small singular value stays accurate near the stretched arm: σ3 ∝ |s3|.
+    let s_a = Singularity::of(&arm.jacobian(&v([0.2, 0.3, 1e-3])))
+        .sigma_min
+        .as_f64();
+    let s_b = Singularity::of(&arm.jacobian(&v([0.2, 0.3, 2e-3])))
+        .sigma_min
+        .as_f64();
+    assert!(
+        (s_b / s_a - 2.0).abs() < tol::<T>(2e-2, 1e-4),
+        "{s_a} {s_b}"
+    );
+}
+both!(elbow_manipulability_formula);
+
+// ------------------------------------------------------- gravity torques
+
+fn check_gravity_fd<T: Real>(u: [f64; 3], m: [f64; 3], c: [f64; 3]) -> Result<(), String> {
+    let links = [0, 1, 2].map(|i| LinkMass {
+        mass: r::<T>(1.0 + m[i]),
+        com: v([0.1 * c[i], -0.05 * c[(i + 1) % 3], 0.08 * c[(i + 2) % 3]]),
+    });
+    let g = GravityModel::try_with_standard_gravity(links).map_err(|e| e.to_string())?;
+    let h = tol::<T>(3e-3, 1e-6);
+    let t = tol::<T>(5e-2, 1e-6);
+    for arm in all_arms::<T>() {
+        let q = joints(&arm, u);
+        let tau = to64(&g.torques(&arm, &q).map_err(|e| e.to_string())?);
+        let mut fd = Vector3::zeros();
+        for k in 0..3 {
+            let mut qp = q;
+            let mut qm = q;
+            qp[k] += r(h);
+            qm[k] -= r(h);
+            fd[k] = (g.potential(&arm, &qp).unwrap().as_f64()
+                - g.potential(&arm, &qm).unwrap().as_f64())
+                / (2.0 * h);
+        }
+        close(&tau, &fd, t)?;
+    }
+    Ok(())
+}
+prop_both!(gravity_torques_match_potential_differences, 128,
+    (u in unit3(), m in unit3(), c in unit3()), check_gravity_fd);
+
+fn gravity_known_values<T: Real>() {
+    // Elbow arm, identity base, point masses at the elbow (1 kg) and tool
+    // (2 kg), arm stretched horizontally: τ2 = 9.81 (1·a2 + 2·(a2 + a3)),
+    // τ3 = 9.81·2·a3, τ1 = 0. Sign: torque needed to hold the arm up.
+    let e = elbow_dims::<f64>();
+    let arm = Arm3::try_new(
+        Kinematics::Elbow(elbow_dims::<T>()),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let links = [
+        LinkMass {
+            mass: r(0.0),
+            com: Vector3::zeros(),
+        },
+        LinkMass {
+            mass: r(1.0),
+            com: Vector3::zeros(),
+        },
+        LinkMass {
+            mass: r(2.0),
+            com: Vector3::zeros(),
+        },
+    ];
+    let g = GravityModel::try_with_standard_gravity(links).unwrap();
+    let tau = to64(&g.torques(&arm, &Vector3::zeros()).unwrap());
+    let want = Vector3::new(0.0, 9.81 * (e.a2 + 2.0 * (e.a2 + e.a3)), 9.81 * 2.0 * e.a3);
+    close(&tau, &want, tol::<T>(1e-4, 1e-12)).unwrap();
+    // Straight up: no gravity torque.
+    let up = to64(&g.torques(&arm, &v([0.4, FRAC_PI_2, 0.0])).unwrap());
+    close(&up, &Vector3::zeros(), tol::<T>(1e-5, 1e-12)).unwrap();
+}
+both!(gravity_known_values);
+
+// ----------------------------------------------------------- bad input
+
+fn non_finite_inputs<T: Real>() {
+    let bad = [r::<T>(f64::NAN), r(f64::INFINITY), r(f64::NEG_INFINITY)];
+    let g = GravityModel::try_with_standard_gravity(
+        [LinkMass {
+            mass: r::<T>(1.0),
+            com: Vector3::zeros(),
+        }; 3],
+    )
+    .unwrap();
+    for arm in all_arms::<T>() {
+        for b in bad {
+            for k in 0..3 {
+                let mut q = v::<T>([0.1, 0.2, 0.3]);
+                q[k] = b;
+                // Total functions: no panic, non-finite position out.
+                let (p, _) = arm.fk_jacobian(&q);
+                let _ = (arm.fk(&q), arm.jacobian(&q), arm.jdot_qdot(&q, &q));
+                assert!(!p.iter().all(|x| x.finite()), "{q:?} gave {p:?}");
+                assert_eq!(arm.try_fk_jacobian(&q), Err(ArmError::NonFinite("q")));
+                assert_eq!(
+                    arm.resolved_rate(&q, &Vector3::zeros(), &RateOptions::default()),
+                    Err(ArmError::NonFinite("q"))
+                );
+                assert_eq!(g.torques(&arm, &q), Err(ArmError::NonFinite("q")));
+                let ok = v::<T>([0.1, 0.2, 0.3]);
+                assert_eq!(
+                    arm.resolved_rate(&ok, &q, &RateOptions::default()),
+                    Err(ArmError::NonFinite("xd"))
+                );
+                assert_eq!(arm.ik(&q), Err(ArmError::NonFinite("target")));
+                assert_eq!(
+                    arm.ik_dls(&q, &ok, &DlsOptions::default()),
+                    Err(ArmError::NonFinite("target"))
+                );
+                assert_eq!(
+                    arm.ik_dls(&ok, &q, &DlsOptions::default()),
+                    Err(ArmError::NonFinite("seed"))
+                );
+            }
+        }
+    }
+}
+both!(non_finite_inputs);
