@@ -759,3 +759,140 @@ fn non_finite_inputs<T: Real>() {
     }
 }
 both!(non_finite_inputs);
+
+fn constructors_name_the_bad_parameter<T: Real>() {
+    let lim = JointLimits::<T>::unbounded;
+    let id = Isometry3::<T>::identity;
+    let elbow = |d1: f64, a2: f64, a3: f64| {
+        Arm3::<T>::try_new(
+            Kinematics::Elbow(ElbowDims {
+                d1: r(d1),
+                a2: r(a2),
+                a3: r(a3),
+            }),
+            id(),
+            lim(),
+        )
+    };
+    assert_eq!(
+        elbow(f64::NAN, 0.4, 0.3).unwrap_err(),
+        ArmError::NonFinite("d1")
+    );
+    assert_eq!(
+        elbow(0.3, f64::INFINITY, 0.3).unwrap_err(),
+        ArmError::NonFinite("a2")
+    );
+    assert_eq!(
+        elbow(0.3, 0.4, 0.0).unwrap_err(),
+        ArmError::InvalidParameter("a3 must be > 0")
+    );
+    let mut chain = presets::<T>()[0].kinematics().to_dh();
+    chain.joints[1].alpha = r(f64::NAN);
+    assert_eq!(
+        Arm3::try_new(Kinematics::Dh(chain), id(), lim()).unwrap_err(),
+        ArmError::NonFinite("DH alpha")
+    );
+    let one = Vector3::repeat(r::<T>(1.0));
+    assert_eq!(
+        JointLimits::try_new(v([0.0, 1.0, 0.0]), v([1.0, 0.5, 1.0]), one).unwrap_err(),
+        ArmError::InvalidLimits("lo[1] must be <= hi[1], < +inf")
+    );
+    assert!(matches!(
+        JointLimits::try_new(v([0.0, f64::NAN, 0.0]), one, one),
+        Err(ArmError::InvalidLimits(_))
+    ));
+    assert_eq!(
+        JointLimits::try_new(-one, one, v([1.0, 1.0, 0.0])).unwrap_err(),
+        ArmError::InvalidLimits("rate[2] must be > 0")
+    );
+    let mut b = base::<T>();
+    b.rotation = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+        r(2.0),
+        r(0.0),
+        r(0.0),
+        r(0.0),
+    ));
+    assert_eq!(
+        presets::<T>()[0].with_base(b).unwrap_err(),
+        ArmError::InvalidParameter("base rotation must be a unit quaternion")
+    );
+    b.translation.vector.x = r(f64::NAN);
+    assert_eq!(
+        presets::<T>()[0].with_base(b).unwrap_err(),
+        ArmError::NonFinite("base")
+    );
+    assert_eq!(
+        GravityModel::try_with_standard_gravity(
+            [LinkMass {
+                mass: r::<T>(-1.0),
+                com: Vector3::zeros(),
+            }; 3]
+        )
+        .unwrap_err(),
+        ArmError::InvalidParameter("link mass must be >= 0")
+    );
+    assert!(RateOptions::<T>::try_new(r(0.0), r(0.1)).is_err());
+    // Errors display a message naming the culprit.
+    assert!(ArmError::NonFinite("a2").to_string().contains("a2"));
+    let _: &dyn core::error::Error = &ArmError::Unreachable;
+}
+both!(constructors_name_the_bad_parameter);
+
+fn ik_outside_workspace_is_unreachable<T: Real>() {
+    let [elbow, scara, sph, _, _] = presets::<T>();
+    let o = elbow.base().translation.vector;
+    let up = elbow.base_rotation() * v([0.0, 0.0, 1.0]);
+    // Beyond the stretched elbow (shoulder at d1 = 0.3, reach 0.75).
+    assert_eq!(
+        elbow.ik(&(o + up * r::<T>(1.1))),
+        Err(ArmError::Unreachable)
+    );
+    // Inside the inner hole of the elbow (|a2 − a3| = 0.05 about the shoulder).
+    assert_eq!(
+        elbow.ik(&(o + up * r::<T>(0.31))),
+        Err(ArmError::Unreachable)
+    );
+    // SCARA: horizontally beyond a1 + a2 = 0.6.
+    let x = scara.base_rotation() * v([1.0, 0.0, 0.0]);
+    assert_eq!(scara.ik(&(o + x * r::<T>(0.7))), Err(ArmError::Unreachable));
+    // Spherical: inside the cylinder of radius |d2| = 0.1 about the base axis.
+    assert_eq!(sph.ik(&(o + x * r::<T>(0.05))), Err(ArmError::Unreachable));
+}
+both!(ik_outside_workspace_is_unreachable);
+
+fn ik_at_singular_targets<T: Real>() {
+    let elbow = presets::<T>()[0];
+    let t = tol::<T>(1e-4, 1e-9);
+    // Stretched arm: the target on the workspace boundary gives the two
+    // shoulder branches, each with one (merged) elbow branch.
+    let q = v::<T>([0.4, 0.3, 0.0]);
+    let target = elbow.fk(&q);
+    let sols = elbow.ik(&target).unwrap();
+    assert_eq!(sols.len(), 2, "{:?}", sols.as_slice());
+    for s in sols.iter() {
+        close(&to64(&elbow.fk(s)), &to64(&target), t).unwrap();
+    }
+    // Wrist over the base axis: q1 is free, flagged, solutions set it to 0.
+    let o = elbow.base().translation.vector;
+    let up = elbow.base_rotation() * v([0.0, 0.0, 1.0]);
+    let over = o + up * r::<T>(0.8);
+    let sols = elbow.ik(&over).unwrap();
+    assert_eq!(sols.free_joint(), Some(0));
+    assert_eq!(sols.len(), 2);
+    for s in sols.iter() {
+        assert_eq!(s[0], T::zero());
+        close(&to64(&elbow.fk(s)), &to64(&over), t).unwrap();
+        // The configuration is singular and the measures say so.
+        let m = Singularity::of(&elbow.jacobian(s));
+        assert!(m.sigma_min.as_f64() < 1e-5 && m.condition().as_f64() > 1e4);
+    }
+    // Cylindrical arm with the tool on the column axis: q1 free.
+    let cyl = presets::<T>()[3];
+    let sols = cyl.ik(&(o + up * r::<T>(0.5))).unwrap();
+    assert_eq!((sols.len(), sols.free_joint()), (1, Some(0)));
+    // Cartesian: never singular.
+    let cart = presets::<T>()[4];
+    let m = Singularity::of(&cart.jacobian(&Vector3::zeros()));
+    assert!((m.manipulability.as_f64() - 1.0).abs() < 1e-6);
+}
+both!(ik_at_singular_targets);

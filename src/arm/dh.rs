@@ -301,3 +301,40 @@ impl<T: Real> DhChain<T> {
         acc
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::c;
+
+    /// One link `(a, α, d, θ)` places the next origin at
+    /// `(a cθ, a sθ, d)` in standard DH and at `(a, −d sα, d cα)` in
+    /// modified DH (translation along the new `z` after `Rx(α)`).
+    fn single_link<T: Real>() {
+        let (a, al, d, th) = (c::<T>(0.3), c::<T>(0.5), c::<T>(0.2), c::<T>(0.7));
+        let z = DhJoint::revolute(T::zero(), T::zero(), T::zero(), T::zero());
+        let std_chain = DhChain {
+            joints: [DhJoint::revolute(a, al, d, th), z, z],
+            tool: Vector3::zeros(),
+        };
+        let p = std_chain.fk(&Vector3::zeros());
+        let tol = c::<T>(1e-6);
+        assert!((p - Vector3::new(a * th.cos(), a * th.sin(), d)).amax() < tol);
+        let mod_chain = DhChain {
+            joints: [DhJoint::revolute(a, al, d, th).modified(), z, z],
+            ..std_chain
+        };
+        let p = mod_chain.fk(&Vector3::zeros());
+        assert!((p - Vector3::new(a, -d * al.sin(), d * al.cos())).amax() < tol);
+    }
+
+    #[test]
+    fn single_link_f32() {
+        single_link::<f32>();
+    }
+
+    #[test]
+    fn single_link_f64() {
+        single_link::<f64>();
+    }
+}

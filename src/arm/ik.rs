@@ -160,14 +160,17 @@ fn slack<T: Real>() -> T {
     T::EPSILON.sqrt() * c(4.0)
 }
 
-/// `c` clamped to `[−1, 1]`, or `None` when clearly beyond (unreachable).
+/// `c` clamped to `[−1, 1]` (and snapped to `±1` within `4ε`, so a
+/// boundary target gives one merged branch), or `None` when clearly beyond
+/// (unreachable).
 fn cos_in_range<T: Real>(cv: T) -> Option<T> {
     if !cv.finite() || cv.abs() > T::one() + slack() {
         return None;
     }
-    Some(if cv > T::one() {
+    let snap = T::one() - T::EPSILON * c(4.0);
+    Some(if cv >= snap {
         T::one()
-    } else if cv < -T::one() {
+    } else if cv <= -snap {
         -T::one()
     } else {
         cv
@@ -494,5 +497,39 @@ impl<T: Real> Arm3<T> {
         Err(ArmError::NoConvergence {
             iterations: opts.max_iter,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planar<T: Real>() {
+        let (a, b) = (c::<T>(0.4), c::<T>(0.3));
+        let tol = c::<T>(1e-5);
+        // Two branches, both reach the point.
+        let sols = planar2(c::<T>(0.5), c(0.2), a, b).unwrap();
+        assert_eq!(sols.len(), 2);
+        for (t1, t2) in sols {
+            let x = a * t1.cos() + b * (t1 + t2).cos();
+            let y = a * t1.sin() + b * (t1 + t2).sin();
+            assert!((x - c(0.5)).abs() < tol && (y - c(0.2)).abs() < tol);
+        }
+        // Stretched: one branch; beyond: none.
+        assert_eq!(planar2(c::<T>(0.7), c(0.0), a, b).unwrap().len(), 1);
+        assert!(planar2(c::<T>(0.8), c(0.0), a, b).is_none());
+        assert!(planar2(c::<T>(f64::NAN), c(0.0), a, b).is_none());
+        assert!((wrap(c::<T>(4.0)) - c(4.0 - 2.0 * core::f64::consts::PI)).abs() < tol);
+        assert_eq!(wrap(c::<T>(-1.0)), c(-1.0));
+    }
+
+    #[test]
+    fn planar_f32() {
+        planar::<f32>();
+    }
+
+    #[test]
+    fn planar_f64() {
+        planar::<f64>();
     }
 }

@@ -406,3 +406,46 @@ fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
     }
     r
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::c;
+
+    fn limits_and_reach<T: Real>() {
+        let lim = JointLimits::<T>::try_new(
+            Vector3::new(c(-1.0), c(0.0), c(0.1)),
+            Vector3::new(c(1.0), c(2.0), c(0.5)),
+            Vector3::repeat(c(1.0)),
+        )
+        .unwrap();
+        assert!(lim.contains(&Vector3::new(c(0.0), c(1.0), c(0.2))));
+        assert!(!lim.contains(&Vector3::new(c(0.0), c(1.0), c(f64::NAN))));
+        let cl = lim.clamp(&Vector3::new(c(-5.0), c(1.0), c(9.0)));
+        assert_eq!(cl, Vector3::new(c(-1.0), c(1.0), c(0.5)));
+        assert_eq!(lim.clamp_one(7, c(3.0)), c(3.0));
+        // Reach of a spherical arm with d2 = 0, q3 in [0.1, 0.5]: |d1| + 0.5.
+        let arm = Arm3::try_new(
+            Kinematics::Spherical(SphericalDims {
+                d1: c(0.4),
+                d2: c(0.0),
+            }),
+            Isometry3::identity(),
+            lim,
+        )
+        .unwrap();
+        assert!((arm.reach() - c(0.9)).abs() < c(1e-6));
+        let unb = arm.with_limits(JointLimits::unbounded()).unwrap();
+        assert!(!unb.reach().finite());
+    }
+
+    #[test]
+    fn limits_and_reach_f32() {
+        limits_and_reach::<f32>();
+    }
+
+    #[test]
+    fn limits_and_reach_f64() {
+        limits_and_reach::<f64>();
+    }
+}
