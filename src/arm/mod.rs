@@ -354,6 +354,9 @@ impl<T: Real> Arm3<T> {
     /// per-tick call.
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        if let Kinematics::Elbow(k) = &self.kin {
+            return k.fk_jacobian_world(q, &self.rot, &self.base.translation.vector);
+        }
         let (p, j) = self.kin.fk_jacobian(q);
         (self.rot * p + self.base.translation.vector, self.rot * j)
     }

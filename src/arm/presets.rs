@@ -196,6 +196,36 @@ impl<T: Real> ElbowDims<T> {
         (p, j)
     }
 
+    /// `(p, J)` in the world, the base `(R_b, t_b)` folded in: with
+    /// `u = R_b (c1, s1, 0)`, `u⊥ = R_b (−s1, c1, 0)`, `z = R_b e_z`,
+    /// `p = t_b + r u + (d1 + h) z`, `J = [r u⊥, −h u + r z, −a3 s23 u + a3 c23 z]`
+    /// (fewer operations than `R_b · J`).
+    #[inline]
+    pub(crate) fn fk_jacobian_world(
+        &self,
+        q: &Vector3<T>,
+        rb: &Matrix3<T>,
+        tb: &Vector3<T>,
+    ) -> (Vector3<T>, Matrix3<T>) {
+        let (s1, c1) = q.x.sin_cos_fast();
+        let (s2, c2) = q.y.sin_cos_fast();
+        let (s3, c3) = q.z.sin_cos_fast();
+        let s23 = s2 * c3 + c2 * s3;
+        let c23 = c2 * c3 - s2 * s3;
+        let e = self.a3 * c23;
+        let f = self.a3 * s23;
+        let r = self.a2 * c2 + e;
+        let h = self.a2 * s2 + f;
+        let bx = rb.column(0);
+        let by = rb.column(1);
+        let z = rb.column(2).into_owned();
+        let u = bx * c1 + by * s1;
+        let up = by * c1 - bx * s1;
+        let p = tb + u * r + z * (self.d1 + h);
+        let j = Matrix3::from_columns(&[up * r, z * r - u * h, z * e - u * f]);
+        (p, j)
+    }
+
     /// `J̇ q̇` in the base frame (m/s²). With `ṙ`, `r̈ = −(a2 c2 q̇2² + a3 c23
     /// ω²)` and `ḧ = −(a2 s2 q̇2² + a3 s23 ω²)`, `ω = q̇2 + q̇3`:
     /// `(c1 (r̈ − r q̇1²) − 2 s1 q̇1 ṙ, s1 (r̈ − r q̇1²) + 2 c1 q̇1 ṙ, ḧ)`.
