@@ -11,6 +11,7 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
+pub mod arm;
 pub mod formation;
 pub mod framework;
 pub mod graph;
@@ -18,6 +19,7 @@ pub mod impedance;
 pub mod scalar;
 pub mod sim;
 
+pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
 pub use formation::{Formation, FormationError};
 pub use framework::{
     Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
