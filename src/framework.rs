@@ -351,7 +351,7 @@ fn report_from_gram<T: Real>(
 /// cyclic Jacobi rotations (at most 60 sweeps; stops when the off-diagonal
 /// mass falls below `ε²` of the total). Returns them sorted ascending in the
 /// first `m` entries of `a` (the rest of `a` is left scrambled).
-fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
+pub(crate) fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
     let total: T = a.iter().fold(T::zero(), |s, &v| s + v * v);
     let stop = total * T::EPSILON * T::EPSILON;
     for _sweep in 0..60 {

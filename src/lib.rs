@@ -16,7 +16,12 @@ pub mod framework;
 pub mod graph;
 pub mod scalar;
 
-pub use formation::{Formation, FormationError};
+pub use formation::{
+    AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
+    FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
+    ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
+    SolverReport, StepBound, VelocityLimit,
+};
 pub use framework::{
     Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
 };

@@ -1,0 +1,397 @@
+//! The per-robot (decentralised) controller that one robot's firmware runs.
+
+use heapless::Vec;
+use nalgebra::SVector;
+
+use crate::formation::law::{COLLAPSED_LENGTH_RATIO, check_gain};
+use crate::formation::{
+    DifferenceFilter, FormationError, GradientLaw, LawError, ModifiedLaw, RateSource,
+};
+use crate::scalar::{Real, c};
+
+/// The configuration of one neighbour slot of an [`AgentController`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeighbourGains<T> {
+    /// The neighbour's agent number `j` (a label for the caller; the law
+    /// does not use it).
+    pub agent: usize,
+    /// The edge label `k` of `{i, j}` (a label too).
+    pub edge: usize,
+    /// The prescribed distance `d_k` (m), `> 0`.
+    pub distance: T,
+    /// The proportional gain `δ_k` (1/(m²·s)), `> 0`.
+    pub delta: T,
+    /// The derivative gain `η_k` (1/m²), `≥ 0` (ignored by
+    /// [`AgentRate::Proportional`]).
+    pub eta: T,
+}
+
+/// Where a per-robot controller gets `ė_k`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AgentRate<T> {
+    /// No derivative term: law (6).
+    Proportional,
+    /// Law (9) with `ė_k = 2 pᵀw` from the measured relative velocity
+    /// ([`NeighbourReading::velocity`]).
+    Measured,
+    /// Law (9) with a [`DifferenceFilter`] of `e_k` per neighbour; call the
+    /// controller once per period.
+    Filtered(DifferenceFilter<T>),
+}
+
+/// What agent `i` measures of neighbour `j` at one tick, **in its own body
+/// frame** (any rotation and origin: the law never needs the global frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeighbourReading<T: Real, const D: usize> {
+    /// Where the neighbour is, seen from agent `i`: `p = x_j − x_i` (m) in
+    /// `i`'s frame. (The law's `z_ij` is `−p`.)
+    pub offset: SVector<T, D>,
+    /// The neighbour's velocity relative to `i`, `w = ẋ_j − ẋ_i` (m/s) in
+    /// `i`'s frame, when measured. Read only by [`AgentRate::Measured`].
+    pub velocity: Option<SVector<T, D>>,
+    /// Age of the measurement (s): `0` when taken this tick. A reading
+    /// older than the controller's `max_age`, or with a negative or NaN
+    /// age, is stale and dropped.
+    pub age: T,
+}
+
+/// The per-neighbour memory of an [`AgentController`] (derivative filters).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentState<T: Real, const K: usize> {
+    prev: [T; K],
+    rate: [T; K],
+    primed: u64,
+}
+
+impl<T: Real, const K: usize> AgentState<T, K> {
+    /// Fresh memory: every filter un-primed.
+    pub fn new() -> Self {
+        Self {
+            prev: [T::zero(); K],
+            rate: [T::zero(); K],
+            primed: 0,
+        }
+    }
+
+    /// Un-primes every filter.
+    pub fn reset(&mut self) {
+        self.primed = 0;
+    }
+}
+
+impl<T: Real, const K: usize> Default for AgentState<T, K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The output of one [`AgentController`] tick. Bit `s` of each mask refers
+/// to neighbour slot `s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentOutput<T: Real, const D: usize> {
+    /// The input `u_i` (m/s) in the agent's own frame; always finite.
+    pub u: SVector<T, D>,
+    /// Neighbours that contributed.
+    pub used: usize,
+    /// Neighbours left out of `u_i`: missing, stale or rejected.
+    pub dropped: u64,
+    /// The subset of `dropped` whose reading was present and fresh but not
+    /// finite (or whose contribution overflowed).
+    pub rejected: u64,
+    /// Neighbours at `|p| < COLLAPSED_LENGTH_RATIO · d` (coincident):
+    /// contributing, but unable to recover their distance.
+    pub collapsed: u64,
+    /// With [`AgentRate::Measured`]: neighbours without a finite relative
+    /// velocity, whose derivative term was left out (the proportional term
+    /// still counts).
+    pub rate_missing: u64,
+    /// The sum of the contributions overflowed; `u` was set to zero.
+    pub overflow: bool,
+}
+
+impl<T: Real, const D: usize> AgentOutput<T, D> {
+    /// `true` when every neighbour contributed fully and nothing is flagged.
+    pub fn is_clean(&self) -> bool {
+        self.dropped == 0 && self.collapsed == 0 && self.rate_missing == 0 && !self.overflow
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Slot<T> {
+    agent: usize,
+    edge: usize,
+    d2: T,
+    delta: T,
+    eta: T,
+}
+
+/// The formation law as one robot runs it (laws (6) and (9), DESIGN §4):
+///
+/// ```text
+/// u_i = − Σ_{j ∈ N_i} (δ_k e_k + η_k ė_k) z_ij = Σ_j (δ_k e_k + η_k ė_k) p_j
+/// e_k = |p_j|² − d_k²,     ė_k = 2 p_jᵀ w_j
+/// ```
+///
+/// from the neighbours' offsets `p_j = x_j − x_i` (and relative velocities
+/// `w_j`) in the robot's own frame; `u_i` comes out in that frame, so
+/// rotating the frame rotates `u_i` the same way. It holds at most `K ≤ 64`
+/// neighbour slots (checked at compile time) and never allocates.
+///
+/// A missing, stale (`age > max_age`) or non-finite reading is **dropped**:
+/// it contributes nothing, is flagged in [`AgentOutput::dropped`], and its
+/// derivative filter restarts when it comes back (no derivative kick).
+/// With every reading valid and fresh, the output equals the agent's entry
+/// of the whole-formation call ([`GradientLaw::inputs`],
+/// [`ModifiedLaw::inputs`] with measured or filtered rates), rotated into
+/// the agent's frame. The exact closed loop is a centralised solve and has
+/// no per-robot form.
+///
+/// ```
+/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::formation::{AgentController, AgentState, GradientLaw, NeighbourReading};
+/// use nalgebra::Vector2;
+/// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
+/// let law = GradientLaw::uniform(f, 1.0).unwrap();
+/// let ctl = AgentController::<f64, 2>::from_gradient(&law, 0, 0.05).unwrap();
+/// let mut st = AgentState::new();
+/// // Neighbour 1 at 2 m (too far), neighbour 2's reading is stale.
+/// let r1 = NeighbourReading { offset: Vector2::new(2.0, 0.0), velocity: None, age: 0.0 };
+/// let r2 = NeighbourReading { offset: Vector2::new(0.0, 1.0), velocity: None, age: 0.5 };
+/// let out = ctl.compute(&mut st, &[Some(r1), Some(r2)]).unwrap();
+/// assert_eq!(out.dropped, 0b10);
+/// assert_eq!(out.u, Vector2::new(6.0, 0.0)); // δ e p = 1 · 3 · (2, 0)
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentController<T: Real, const K: usize> {
+    slots: Vec<Slot<T>, K>,
+    rate: AgentRate<T>,
+    max_age: T,
+}
+
+impl<T: Real, const K: usize> AgentController<T, K> {
+    /// A controller with one slot per entry of `neighbours` (the order of
+    /// the readings later), edge rates from `rate`, and readings older than
+    /// `max_age` (s; `≥ 0`, `∞` allowed) treated as stale.
+    ///
+    /// # Errors
+    /// [`LawError::NeighbourCapacity`]; [`LawError::InvalidParameter`]
+    /// (`"max_age"`); per slot `s` (as the `edge` of the error):
+    /// [`FormationError::NonFiniteDistance`],
+    /// [`FormationError::NonPositiveDistance`], [`LawError::NonFiniteGain`],
+    /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`].
+    pub fn try_new(
+        neighbours: &[NeighbourGains<T>],
+        rate: AgentRate<T>,
+        max_age: T,
+    ) -> Result<Self, LawError> {
+        const { assert!(K <= 64, "AgentController holds at most 64 neighbours") };
+        if neighbours.len() > K {
+            return Err(LawError::NeighbourCapacity {
+                requested: neighbours.len(),
+                capacity: K,
+            });
+        }
+        if !matches!(
+            max_age.partial_cmp(&T::zero()),
+            Some(core::cmp::Ordering::Greater | core::cmp::Ordering::Equal)
+        ) {
+            return Err(LawError::InvalidParameter {
+                parameter: "max_age",
+            });
+        }
+        let mut slots = Vec::new();
+        for (s, nb) in neighbours.iter().enumerate() {
+            if !nb.distance.finite() {
+                return Err(FormationError::NonFiniteDistance { edge: s }.into());
+            }
+            if nb.distance <= T::zero() {
+                return Err(FormationError::NonPositiveDistance { edge: s }.into());
+            }
+            check_gain("delta", nb.delta, s, true)?;
+            check_gain("eta", nb.eta, s, false)?;
+            let _ = slots.push(Slot {
+                agent: nb.agent,
+                edge: nb.edge,
+                d2: nb.distance * nb.distance,
+                delta: nb.delta,
+                eta: nb.eta,
+            });
+        }
+        Ok(Self {
+            slots,
+            rate,
+            max_age,
+        })
+    }
+
+    /// The controller of `agent` under the gradient law `law`: slots in the
+    /// order of [`Graph::neighbours`](crate::Graph::neighbours).
+    ///
+    /// # Errors
+    /// [`LawError::AgentOutOfRange`], [`LawError::NeighbourCapacity`],
+    /// [`LawError::InvalidParameter`] (`"max_age"`).
+    pub fn from_gradient<const N: usize, const E: usize>(
+        law: &GradientLaw<T, N, E>,
+        agent: usize,
+        max_age: T,
+    ) -> Result<Self, LawError> {
+        Self::from_parts(law, None, AgentRate::Proportional, agent, max_age)
+    }
+
+    /// The controller of `agent` under the modified law `law` (measured or
+    /// filtered rates).
+    ///
+    /// # Errors
+    /// As [`AgentController::from_gradient`], and
+    /// [`LawError::InvalidParameter`] (`"rate"`) for
+    /// [`RateSource::Exact`], which has no per-robot form.
+    pub fn from_modified<const N: usize, const E: usize>(
+        law: &ModifiedLaw<T, N, E>,
+        agent: usize,
+        max_age: T,
+    ) -> Result<Self, LawError> {
+        let rate = match law.rate() {
+            RateSource::Measured => AgentRate::Measured,
+            RateSource::Filtered(f) => AgentRate::Filtered(f),
+            RateSource::Exact(_) => return Err(LawError::InvalidParameter { parameter: "rate" }),
+        };
+        Self::from_parts(law.gradient(), Some(law.eta()), rate, agent, max_age)
+    }
+
+    fn from_parts<const N: usize, const E: usize>(
+        law: &GradientLaw<T, N, E>,
+        eta: Option<&[T]>,
+        rate: AgentRate<T>,
+        agent: usize,
+        max_age: T,
+    ) -> Result<Self, LawError> {
+        let f = law.formation();
+        let n = f.graph().agent_count();
+        if agent >= n {
+            return Err(LawError::AgentOutOfRange { agent, n });
+        }
+        let mut nbs: Vec<NeighbourGains<T>, K> = Vec::new();
+        for nb in f.graph().neighbours(agent) {
+            let k = nb.edge;
+            let g = NeighbourGains {
+                agent: nb.agent,
+                edge: k,
+                distance: f.distances().get(k).copied().unwrap_or(T::one()),
+                delta: law.delta().get(k).copied().unwrap_or(T::one()),
+                eta: eta.and_then(|e| e.get(k).copied()).unwrap_or(T::zero()),
+            };
+            if nbs.push(g).is_err() {
+                return Err(LawError::NeighbourCapacity {
+                    requested: f.graph().degree(agent),
+                    capacity: K,
+                });
+            }
+        }
+        Self::try_new(&nbs, rate, max_age)
+    }
+
+    /// The number of neighbour slots.
+    pub fn neighbour_count(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The `(agent, edge)` labels of the slots, in reading order.
+    pub fn slots(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.slots.iter().map(|s| (s.agent, s.edge))
+    }
+
+    /// The edge-rate source.
+    pub fn rate(&self) -> AgentRate<T> {
+        self.rate
+    }
+
+    /// One tick: `readings[s]` is the reading of slot `s` (`None` when
+    /// missing). Never panics; the output is always finite.
+    ///
+    /// # Errors
+    /// [`LawError::ReadingCount`] when `readings.len()` differs from the
+    /// number of slots (the state is then untouched).
+    pub fn compute<const D: usize>(
+        &self,
+        state: &mut AgentState<T, K>,
+        readings: &[Option<NeighbourReading<T, D>>],
+    ) -> Result<AgentOutput<T, D>, LawError> {
+        if readings.len() != self.slots.len() {
+            return Err(LawError::ReadingCount {
+                expected: self.slots.len(),
+                got: readings.len(),
+            });
+        }
+        let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
+        let two: T = c(2.0);
+        let mut out = AgentOutput {
+            u: SVector::zeros(),
+            used: 0,
+            dropped: 0,
+            rejected: 0,
+            collapsed: 0,
+            rate_missing: 0,
+            overflow: false,
+        };
+        let slots = self.slots.iter().zip(readings);
+        let mem = state.prev.iter_mut().zip(state.rate.iter_mut());
+        for (s, ((slot, reading), (prev, rate))) in slots.zip(mem).enumerate() {
+            let bit = 1u64 << s;
+            let fresh = match reading {
+                Some(r) if r.age >= T::zero() && r.age <= self.max_age => Some(r),
+                _ => None,
+            };
+            let Some(r) = fresh else {
+                out.dropped |= bit;
+                state.primed &= !bit;
+                continue;
+            };
+            let p = r.offset;
+            let n2 = p.norm_squared();
+            if !n2.finite() {
+                out.dropped |= bit;
+                out.rejected |= bit;
+                state.primed &= !bit;
+                continue;
+            }
+            let e = n2 - slot.d2;
+            let edot = match self.rate {
+                AgentRate::Proportional => T::zero(),
+                AgentRate::Measured => match r.velocity {
+                    Some(w) => {
+                        let d = two * p.dot(&w);
+                        if d.finite() {
+                            d
+                        } else {
+                            out.rate_missing |= bit;
+                            T::zero()
+                        }
+                    }
+                    None => {
+                        out.rate_missing |= bit;
+                        T::zero()
+                    }
+                },
+                AgentRate::Filtered(f) => f.step(prev, rate, state.primed & bit != 0, e),
+            };
+            let g = p * (slot.delta * e + slot.eta * edot);
+            if g.iter().any(|v| !v.finite()) {
+                out.dropped |= bit;
+                out.rejected |= bit;
+                state.primed &= !bit;
+                continue;
+            }
+            if n2 < rho2 * slot.d2 {
+                out.collapsed |= bit;
+            }
+            state.primed |= bit;
+            out.u += g;
+            out.used += 1;
+        }
+        if out.u.iter().any(|v| !v.finite()) {
+            out.u = SVector::zeros();
+            out.overflow = true;
+        }
+        Ok(out)
+    }
+}

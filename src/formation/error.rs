@@ -1,0 +1,213 @@
+//! Errors of the formation laws, the per-robot controller, saturation and
+//! the step bound.
+
+use core::fmt;
+
+use crate::formation::FormationError;
+use crate::framework::FrameworkError;
+
+/// What is wrong with a law's configuration or with the data passed to it.
+///
+/// Configuration errors (gains, periods, leaders) come from the `try_new`
+/// constructors; data errors (counts, non-finite inputs) come from the
+/// control-path calls, which then leave their outputs zeroed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LawError {
+    /// The number of gains differs from the number of edges.
+    GainCount {
+        /// Which gain (`"delta"` or `"eta"`).
+        gain: &'static str,
+        /// Edges in the graph.
+        expected: usize,
+        /// Gains given.
+        got: usize,
+    },
+    /// A gain is NaN or infinite.
+    NonFiniteGain {
+        /// Which gain (`"delta"` or `"eta"`).
+        gain: &'static str,
+        /// The edge label `k` (for the per-robot controller: the neighbour
+        /// slot).
+        edge: usize,
+    },
+    /// A proportional gain `δ_k` is zero or negative (it must be `> 0`).
+    NonPositiveDelta {
+        /// The edge label `k` (or neighbour slot).
+        edge: usize,
+    },
+    /// A derivative gain `η_k` is negative (it must be `≥ 0`).
+    NegativeEta {
+        /// The edge label `k` (or neighbour slot).
+        edge: usize,
+    },
+    /// A scalar parameter is out of its documented range (e.g. a sample
+    /// period that is not finite and positive).
+    InvalidParameter {
+        /// The parameter's name.
+        parameter: &'static str,
+    },
+    /// A leader index names no agent.
+    LeaderOutOfRange {
+        /// The index given.
+        agent: usize,
+        /// The number of agents.
+        n: usize,
+    },
+    /// The same agent was named leader twice.
+    DuplicateLeader {
+        /// The agent.
+        agent: usize,
+    },
+    /// The number of positions differs from the number of agents.
+    PositionCount {
+        /// Agents in the formation.
+        expected: usize,
+        /// Positions given.
+        got: usize,
+    },
+    /// A position has a NaN or infinite coordinate.
+    NonFinitePosition {
+        /// The agent.
+        agent: usize,
+    },
+    /// An output buffer or workspace is too short.
+    BufferTooSmall {
+        /// Which buffer.
+        buffer: &'static str,
+        /// Length needed.
+        needed: usize,
+        /// Length given.
+        got: usize,
+    },
+    /// The call needs velocities (measured edge rates, or the exact closed
+    /// loop with leaders) and none were given.
+    MissingVelocities,
+    /// The number of velocities differs from the number of agents.
+    VelocityCount {
+        /// Agents in the graph.
+        expected: usize,
+        /// Velocities given.
+        got: usize,
+    },
+    /// A velocity has a NaN or infinite coordinate.
+    NonFiniteVelocity {
+        /// The agent.
+        agent: usize,
+    },
+    /// All inputs were finite but the law overflowed (absurdly large
+    /// positions or gains); the output was zeroed.
+    NonFiniteOutput {
+        /// The first agent whose input came out non-finite.
+        agent: usize,
+    },
+    /// The per-robot controller got a different number of readings than it
+    /// has neighbour slots.
+    ReadingCount {
+        /// Neighbour slots configured.
+        expected: usize,
+        /// Readings given.
+        got: usize,
+    },
+    /// An agent index names no agent of the formation.
+    AgentOutOfRange {
+        /// The index given.
+        agent: usize,
+        /// The number of agents.
+        n: usize,
+    },
+    /// More neighbours than the per-robot controller's capacity `K`.
+    NeighbourCapacity {
+        /// Neighbours asked for.
+        requested: usize,
+        /// The capacity `K`.
+        capacity: usize,
+    },
+    /// A formation error (positions, distances, buffers).
+    Formation(FormationError),
+    /// A framework error (position count, non-finite position, buffer size).
+    Framework(FrameworkError),
+}
+
+impl fmt::Display for LawError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::GainCount {
+                gain,
+                expected,
+                got,
+            } => write!(f, "{got} values of {gain} given for {expected} edges"),
+            Self::NonFiniteGain { gain, edge } => {
+                write!(f, "gain {gain} of edge {edge} is not finite")
+            }
+            Self::NonPositiveDelta { edge } => {
+                write!(f, "gain delta of edge {edge} is not positive")
+            }
+            Self::NegativeEta { edge } => write!(f, "gain eta of edge {edge} is negative"),
+            Self::InvalidParameter { parameter } => {
+                write!(f, "parameter {parameter} is out of range")
+            }
+            Self::LeaderOutOfRange { agent, n } => {
+                write!(
+                    f,
+                    "leader {agent} does not exist (the formation has {n} agents)"
+                )
+            }
+            Self::DuplicateLeader { agent } => write!(f, "agent {agent} named leader twice"),
+            Self::PositionCount { expected, got } => {
+                write!(f, "{got} positions given for {expected} agents")
+            }
+            Self::NonFinitePosition { agent } => {
+                write!(f, "position of agent {agent} is not finite")
+            }
+            Self::BufferTooSmall {
+                buffer,
+                needed,
+                got,
+            } => write!(f, "{buffer} has length {got}, {needed} needed"),
+            Self::MissingVelocities => write!(f, "this law needs velocities and none were given"),
+            Self::VelocityCount { expected, got } => {
+                write!(f, "{got} velocities given for {expected} agents")
+            }
+            Self::NonFiniteVelocity { agent } => {
+                write!(f, "velocity of agent {agent} is not finite")
+            }
+            Self::NonFiniteOutput { agent } => write!(
+                f,
+                "law output of agent {agent} overflowed (inputs finite but too large)"
+            ),
+            Self::ReadingCount { expected, got } => {
+                write!(f, "{got} neighbour readings given for {expected} slots")
+            }
+            Self::AgentOutOfRange { agent, n } => {
+                write!(
+                    f,
+                    "agent {agent} does not exist (the formation has {n} agents)"
+                )
+            }
+            Self::NeighbourCapacity {
+                requested,
+                capacity,
+            } => write!(
+                f,
+                "{requested} neighbours asked for, the controller holds at most {capacity}"
+            ),
+            Self::Formation(e) => write!(f, "formation: {e}"),
+            Self::Framework(e) => write!(f, "framework: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for LawError {}
+
+impl From<FormationError> for LawError {
+    fn from(e: FormationError) -> Self {
+        Self::Formation(e)
+    }
+}
+
+impl From<FrameworkError> for LawError {
+    fn from(e: FrameworkError) -> Self {
+        Self::Framework(e)
+    }
+}

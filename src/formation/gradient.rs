@@ -1,0 +1,166 @@
+//! The distance-based gradient law (6).
+
+use heapless::Vec;
+use nalgebra::SVector;
+
+use crate::formation::law::{Leaders, check_gain, check_gains, edge_pass, finish, prepare, report};
+use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
+use crate::scalar::Real;
+
+/// The gradient law (6): for every agent `i`,
+///
+/// ```text
+/// u_i = − Σ_{j ∈ N_i} δ_k e_k z_ij          stacked: u = −R(x)ᵀ Δ e
+/// ```
+///
+/// with `z_ij = x_i − x_j` (m), `e_k = |z_k|² − d_k²` (eq. 7, m²),
+/// `Δ = diag δ`, and gains `δ_k > 0` in **1/(m²·s)**, so that `u_i` is in
+/// m/s. Sign: an edge that is too long (`e_k > 0`) pulls its two agents
+/// together; too short pushes them apart.
+///
+/// It is the negative gradient `u = −∇_x V_δ` of the gain-weighted potential
+/// `V_δ = ¼ Σ_k δ_k e_k²` (eq. 8 with weights; `V_δ = δ V` for uniform
+/// gains), so along `ẋ = u`, `dV_δ/dt = −|∇V_δ|² ≤ 0`. The law is
+/// decentralised: `u_i` needs only the relative positions `z_ij` of `i`'s
+/// neighbours and rotates with them (see
+/// [`AgentController`](crate::formation::AgentController)).
+///
+/// Cost: one pass over the edges (no square root), plus `O(n)` to zero the
+/// output and check finiteness once.
+///
+/// ```
+/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::formation::GradientLaw;
+/// use nalgebra::Vector2;
+/// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
+/// let law = GradientLaw::uniform(f, 2.0).unwrap();
+/// let x = [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.0), Vector2::new(1.0, 1.0)];
+/// let mut u = [Vector2::zeros(); 3];
+/// law.inputs(&x, &mut u).unwrap();
+/// // Every edge is too long: the formation contracts, and Σ u_i = 0.
+/// assert!(u[0].x > 0.0 && u[1].x < 0.0);
+/// assert!((u[0] + u[1] + u[2]).norm() < 1e-12);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
+    formation: Formation<T, N, E>,
+    delta: Vec<T, E>,
+    leaders: Leaders<N>,
+}
+
+impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
+    /// The law with gains `delta[k]` (1/(m²·s)), one per edge in label
+    /// order.
+    ///
+    /// # Errors
+    /// [`LawError::GainCount`], [`LawError::NonFiniteGain`] or
+    /// [`LawError::NonPositiveDelta`] naming the first bad edge.
+    pub fn try_new(formation: Formation<T, N, E>, delta: &[T]) -> Result<Self, LawError> {
+        check_gains("delta", delta, formation.graph().edge_count(), true)?;
+        let mut d = Vec::new();
+        for &v in delta {
+            // Length checked against the edge count, which is at most E.
+            let _ = d.push(v);
+        }
+        Ok(Self {
+            formation,
+            delta: d,
+            leaders: Leaders::none(),
+        })
+    }
+
+    /// The law with the same gain `delta` (1/(m²·s)) on every edge.
+    ///
+    /// # Errors
+    /// As [`GradientLaw::try_new`] (edge 0 is named).
+    pub fn uniform(formation: Formation<T, N, E>, delta: T) -> Result<Self, LawError> {
+        check_gain("delta", delta, 0, true)?;
+        let mut d = Vec::new();
+        for _ in 0..formation.graph().edge_count() {
+            let _ = d.push(delta);
+        }
+        Ok(Self {
+            formation,
+            delta: d,
+            leaders: Leaders::none(),
+        })
+    }
+
+    /// The same law with `leaders` as leader agents (replacing any earlier
+    /// set). Leaders change nothing in the formula of (6); they mark which
+    /// outputs are commands and which are the leaders' law outputs.
+    ///
+    /// # Errors
+    /// [`LawError::LeaderOutOfRange`], [`LawError::DuplicateLeader`].
+    pub fn with_leaders(mut self, leaders: &[usize]) -> Result<Self, LawError> {
+        self.leaders = Leaders::try_new(leaders, self.formation.graph().agent_count())?;
+        Ok(self)
+    }
+
+    /// The formation.
+    #[inline]
+    pub fn formation(&self) -> &Formation<T, N, E> {
+        &self.formation
+    }
+
+    /// The gains `δ_k` (1/(m²·s)) by edge label.
+    #[inline]
+    pub fn delta(&self) -> &[T] {
+        &self.delta
+    }
+
+    /// The leader agents, in increasing order.
+    pub fn leaders(&self) -> impl Iterator<Item = usize> + '_ {
+        self.leaders.iter()
+    }
+
+    pub(crate) fn leader_set(&self) -> &Leaders<N> {
+        &self.leaders
+    }
+
+    /// Computes (6) into `u[..n]` (m/s) from positions `x` (m). See
+    /// [`FormationLaw`] for the output layout and error behaviour.
+    ///
+    /// # Errors
+    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
+    /// [`LawError::NonFinitePosition`], [`LawError::NonFiniteOutput`].
+    pub fn inputs<const D: usize>(
+        &self,
+        x: &[SVector<T, D>],
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        let n = self.formation.graph().agent_count();
+        let u = prepare(n, x, u)?;
+        let edges = self.formation.graph().edges();
+        let d2 = self.formation.distances_squared();
+        let delta = &self.delta[..];
+        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| delta[k] * e);
+        finish(x, None, u)?;
+        Ok(report(slack, edges, d2, x))
+    }
+}
+
+impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
+    for GradientLaw<T, N, E>
+{
+    type State = ();
+
+    fn new_state(&self) -> Self::State {}
+
+    fn agent_count(&self) -> usize {
+        self.formation.graph().agent_count()
+    }
+
+    fn is_leader(&self, agent: usize) -> bool {
+        self.leaders.contains(agent)
+    }
+
+    fn compute(
+        &self,
+        _state: &mut (),
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        self.inputs(input.positions, u)
+    }
+}

@@ -1,0 +1,399 @@
+//! The common interface of the whole-formation laws and the pieces they
+//! share: inputs, reports, gain validation, leaders and the edge pass.
+
+use nalgebra::SVector;
+
+use crate::formation::LawError;
+use crate::graph::Edge;
+use crate::scalar::{Real, c};
+
+/// An edge counts as *collapsed* when `|z_k| < COLLAPSED_LENGTH_RATIO · d_k`.
+///
+/// A collapsed edge (coincident or nearly coincident agents) is not an
+/// error: the law's output stays finite and is the exact formula (the edge
+/// contributes `δ_k e_k z_ij ≈ 0`, since the gradient has no direction to
+/// push along), but the edge cannot recover its length by itself, so every
+/// law reports it ([`LawReport::collapsed_edges`]).
+pub const COLLAPSED_LENGTH_RATIO: f64 = 1e-3;
+
+/// What a whole-formation law is given at one call.
+#[derive(Clone, Copy, Debug)]
+pub struct LawInput<'a, T: Real, const D: usize> {
+    /// Positions `x_i` (m), one per agent, in one common frame. Leaders'
+    /// entries are their actual (or, in the HITL loop, reference) positions.
+    pub positions: &'a [SVector<T, D>],
+    /// Velocities `ẋ_i` (m/s), one per agent, when measured. Needed by
+    /// [`RateSource::Measured`](crate::formation::RateSource::Measured); with
+    /// [`RateSource::Exact`](crate::formation::RateSource::Exact) and leaders,
+    /// the leaders' entries give their velocity `v_L` (the other entries are
+    /// not read).
+    pub velocities: Option<&'a [SVector<T, D>]>,
+}
+
+impl<'a, T: Real, const D: usize> LawInput<'a, T, D> {
+    /// Positions only.
+    #[inline]
+    pub fn positions(positions: &'a [SVector<T, D>]) -> Self {
+        Self {
+            positions,
+            velocities: None,
+        }
+    }
+
+    /// Positions and velocities.
+    #[inline]
+    pub fn with_velocities(
+        positions: &'a [SVector<T, D>],
+        velocities: &'a [SVector<T, D>],
+    ) -> Self {
+        Self {
+            positions,
+            velocities: Some(velocities),
+        }
+    }
+}
+
+/// How the conjugate-gradient solve of the exact closed loop went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverReport<T> {
+    /// Conjugate-gradient iterations used.
+    pub iterations: usize,
+    /// Final relative residual `|b − A u| / |b|` (as recurred by CG); `0`
+    /// when the right-hand side is zero.
+    pub relative_residual: T,
+    /// The residual reached the configured tolerance within the iteration
+    /// budget. When `false` the output is the last (finite) iterate.
+    pub converged: bool,
+}
+
+/// What a successful law call reports beside its output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawReport<T> {
+    /// Edges with `|z_k| < COLLAPSED_LENGTH_RATIO · d_k` (coincident agents):
+    /// see [`COLLAPSED_LENGTH_RATIO`]. Zero in normal operation.
+    pub collapsed_edges: usize,
+    /// The lowest-labelled collapsed edge, if any.
+    pub first_collapsed: Option<usize>,
+    /// The linear solve of the exact closed loop
+    /// ([`RateSource::Exact`](crate::formation::RateSource::Exact)); `None`
+    /// for the other laws.
+    pub solver: Option<SolverReport<T>>,
+}
+
+impl<T> LawReport<T> {
+    /// `true` when nothing is flagged (no collapsed edge, solver converged).
+    pub fn is_clean(&self) -> bool {
+        self.collapsed_edges == 0 && self.solver.as_ref().is_none_or(|s| s.converged)
+    }
+}
+
+/// A whole-formation law: from the positions (and velocities) of all agents
+/// in one frame, the input `u_i` (m/s) of every agent.
+///
+/// Configuration (formation, gains, leaders) lives in the implementing type
+/// and is immutable; whatever changes from call to call (derivative-filter
+/// memory, solver scratch) lives in [`FormationLaw::State`], so one law can
+/// drive several independent simulations.
+///
+/// **Output layout.** `u[..n]` receives one vector per agent. A follower's
+/// entry is its velocity command. A leader's entry is the law's output for
+/// the leader — what the law would command it, evaluated at the position
+/// given for it — which the caller does not apply to the leader (its motion
+/// is given from outside) but may feed back, e.g. as the `u_0` of the
+/// master reference `ẋ_m = ẋ_h + u_0` (DESIGN §7).
+///
+/// **Never panics.** Wrong lengths or non-finite inputs return an error and
+/// leave `u[..n]` zeroed (when `u` is long enough); a successful call never
+/// writes NaN or ±∞.
+pub trait FormationLaw<T: Real, const D: usize> {
+    /// Per-simulation mutable state (`()` for memoryless laws).
+    type State;
+
+    /// A fresh state (filters un-primed).
+    fn new_state(&self) -> Self::State;
+
+    /// The number of agents `n`.
+    fn agent_count(&self) -> usize;
+
+    /// `true` when `agent` is a leader.
+    fn is_leader(&self, agent: usize) -> bool;
+
+    /// Computes the inputs into `u[..n]`.
+    ///
+    /// # Errors
+    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
+    /// [`LawError::NonFinitePosition`], velocity errors where velocities
+    /// are read, [`LawError::NonFiniteOutput`] on overflow.
+    fn compute(
+        &self,
+        state: &mut Self::State,
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError>;
+}
+
+/// Validates a gain vector: one finite value per edge, `> 0` (`positive`)
+/// or `≥ 0`.
+pub(crate) fn check_gains<T: Real>(
+    gain: &'static str,
+    values: &[T],
+    edges: usize,
+    positive: bool,
+) -> Result<(), LawError> {
+    if values.len() != edges {
+        return Err(LawError::GainCount {
+            gain,
+            expected: edges,
+            got: values.len(),
+        });
+    }
+    for (edge, &v) in values.iter().enumerate() {
+        check_gain(gain, v, edge, positive)?;
+    }
+    Ok(())
+}
+
+/// Validates one gain (see [`check_gains`]).
+pub(crate) fn check_gain<T: Real>(
+    gain: &'static str,
+    v: T,
+    edge: usize,
+    positive: bool,
+) -> Result<(), LawError> {
+    if !v.finite() {
+        return Err(LawError::NonFiniteGain { gain, edge });
+    }
+    if positive && v <= T::zero() {
+        return Err(LawError::NonPositiveDelta { edge });
+    }
+    if !positive && v < T::zero() {
+        return Err(LawError::NegativeEta { edge });
+    }
+    Ok(())
+}
+
+/// Validates a scalar parameter: finite and `> 0`.
+pub(crate) fn check_positive<T: Real>(parameter: &'static str, v: T) -> Result<(), LawError> {
+    if v.finite() && v > T::zero() {
+        Ok(())
+    } else {
+        Err(LawError::InvalidParameter { parameter })
+    }
+}
+
+/// The set of leaders, as a mask over the agent capacity `N`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Leaders<const N: usize> {
+    mask: [bool; N],
+    count: usize,
+}
+
+impl<const N: usize> Leaders<N> {
+    pub(crate) fn none() -> Self {
+        Self {
+            mask: [false; N],
+            count: 0,
+        }
+    }
+
+    pub(crate) fn try_new(agents: &[usize], n: usize) -> Result<Self, LawError> {
+        let mut l = Self::none();
+        for &a in agents {
+            if a >= n || a >= N {
+                return Err(LawError::LeaderOutOfRange { agent: a, n });
+            }
+            if l.mask[a] {
+                return Err(LawError::DuplicateLeader { agent: a });
+            }
+            l.mask[a] = true;
+            l.count += 1;
+        }
+        Ok(l)
+    }
+
+    #[inline]
+    pub(crate) fn contains(&self, agent: usize) -> bool {
+        self.mask.get(agent).copied().unwrap_or(false)
+    }
+
+    #[inline]
+    pub(crate) fn count(&self) -> usize {
+        self.count
+    }
+
+    #[inline]
+    pub(crate) fn mask(&self) -> &[bool; N] {
+        &self.mask
+    }
+
+    pub(crate) fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.mask
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &l)| l.then_some(i))
+    }
+}
+
+/// Checks the lengths of positions and output, then zeroes `u[..n]`.
+/// Returns the output re-sliced to `n`.
+#[inline]
+pub(crate) fn prepare<'u, T: Real, const D: usize>(
+    n: usize,
+    x: &[SVector<T, D>],
+    u: &'u mut [SVector<T, D>],
+) -> Result<&'u mut [SVector<T, D>], LawError> {
+    if u.len() < n {
+        return Err(LawError::BufferTooSmall {
+            buffer: "law output",
+            needed: n,
+            got: u.len(),
+        });
+    }
+    let u = &mut u[..n];
+    u.fill(SVector::zeros());
+    if x.len() != n {
+        return Err(LawError::PositionCount {
+            expected: n,
+            got: x.len(),
+        });
+    }
+    Ok(u)
+}
+
+/// Checks the velocity count.
+#[inline]
+pub(crate) fn check_velocity_count<T: Real, const D: usize>(
+    n: usize,
+    v: &[SVector<T, D>],
+) -> Result<(), LawError> {
+    if v.len() != n {
+        return Err(LawError::VelocityCount {
+            expected: n,
+            got: v.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The post-pass check that folds input validation into one sum: if
+/// `Σ_i (u_i + x_i [+ v_i])` is finite, every term is (NaN and ±∞
+/// propagate through sums). Otherwise a cold re-scan names the culprit and
+/// `u` is zeroed; a spurious alarm (a finite but overflowing sum) passes.
+#[inline]
+pub(crate) fn finish<T: Real, const D: usize>(
+    x: &[SVector<T, D>],
+    v: Option<&[SVector<T, D>]>,
+    u: &mut [SVector<T, D>],
+) -> Result<(), LawError> {
+    let mut acc = SVector::<T, D>::zeros();
+    for (ui, xi) in u.iter().zip(x) {
+        acc += ui + xi;
+    }
+    if let Some(v) = v {
+        for vi in v {
+            acc += vi;
+        }
+    }
+    if acc.iter().all(|a| a.finite()) {
+        return Ok(());
+    }
+    finish_cold(x, v, u)
+}
+
+#[cold]
+#[inline(never)]
+fn finish_cold<T: Real, const D: usize>(
+    x: &[SVector<T, D>],
+    v: Option<&[SVector<T, D>]>,
+    u: &mut [SVector<T, D>],
+) -> Result<(), LawError> {
+    let bad = |p: &SVector<T, D>| p.iter().any(|a| !a.finite());
+    let err = if let Some(agent) = x.iter().position(bad) {
+        Some(LawError::NonFinitePosition { agent })
+    } else if let Some(agent) = v.and_then(|v| v.iter().position(bad)) {
+        Some(LawError::NonFiniteVelocity { agent })
+    } else {
+        u.iter()
+            .position(bad)
+            .map(|agent| LawError::NonFiniteOutput { agent })
+    };
+    match err {
+        Some(e) => {
+            u.fill(SVector::zeros());
+            Err(e)
+        }
+        None => Ok(()),
+    }
+}
+
+/// One pass over the edges: for edge `k = (i, j)` with `z = x_i − x_j` and
+/// `e = |z|² − d_k²`, adds `−c_k z` to `u_i` and `+c_k z` to `u_j`, where
+/// `c_k = coef(k, edge, z, e)`. Returns the smallest `|z_k|² − ρ² d_k²` (negative
+/// when some edge is collapsed, `ρ` = [`COLLAPSED_LENGTH_RATIO`]).
+///
+/// The caller guarantees `x.len() == u.len() == n` and that the edges come
+/// from a graph of `n` agents (so every index is in range); `d2` has one
+/// entry per edge.
+#[inline(always)]
+pub(crate) fn edge_pass<T: Real, const D: usize>(
+    edges: &[Edge],
+    d2: &[T],
+    x: &[SVector<T, D>],
+    u: &mut [SVector<T, D>],
+    mut coef: impl FnMut(usize, &Edge, &SVector<T, D>, T) -> T,
+) -> T {
+    let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
+    let mut slack = T::max_value().unwrap_or(T::one());
+    for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
+        let z = x[e.i] - x[e.j];
+        let n2 = z.norm_squared();
+        slack = slack.min(n2 - rho2 * d2k);
+        let ck = coef(k, e, &z, n2 - d2k);
+        let g = z * ck;
+        u[e.i] -= g;
+        u[e.j] += g;
+    }
+    slack
+}
+
+/// Builds the report after an edge pass; counts collapsed edges (cold) only
+/// when the pass flagged one.
+#[inline]
+pub(crate) fn report<T: Real, const D: usize>(
+    slack: T,
+    edges: &[Edge],
+    d2: &[T],
+    x: &[SVector<T, D>],
+) -> LawReport<T> {
+    if slack >= T::zero() {
+        return LawReport {
+            collapsed_edges: 0,
+            first_collapsed: None,
+            solver: None,
+        };
+    }
+    collapsed_cold(edges, d2, x)
+}
+
+#[cold]
+#[inline(never)]
+fn collapsed_cold<T: Real, const D: usize>(
+    edges: &[Edge],
+    d2: &[T],
+    x: &[SVector<T, D>],
+) -> LawReport<T> {
+    let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
+    let mut count = 0;
+    let mut first = None;
+    for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
+        if (x[e.i] - x[e.j]).norm_squared() < rho2 * d2k {
+            count += 1;
+            first = first.or(Some(k));
+        }
+    }
+    LawReport {
+        collapsed_edges: count,
+        first_collapsed: first,
+        solver: None,
+    }
+}

@@ -1,0 +1,582 @@
+//! The modified law (9) with a derivative term, and the three sources of
+//! the edge rates `ė_k`.
+
+use heapless::Vec;
+use nalgebra::SVector;
+
+use crate::formation::law::{
+    check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
+    report,
+};
+use crate::formation::{
+    Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
+};
+use crate::scalar::{Real, c};
+
+/// A filtered backward difference: the estimate `r_n` of `ė` from samples
+/// `e_n` taken every `T` seconds.
+///
+/// It is a first-order low-pass filter of cutoff `ω_c` (rad/s),
+/// discretised by backward Euler, applied to the backward difference:
+///
+/// ```text
+/// r_n = r_{n−1} + α · ((e_n − e_{n−1}) / T − r_{n−1}),    α = ω_c T / (1 + ω_c T)
+/// ```
+///
+/// `0 < α ≤ 1` for every `ω_c T > 0`, so the filter is stable at any loop
+/// rate; `α = 1` ([`DifferenceFilter::raw`], `ω_c = ∞`) is the plain
+/// backward difference. A ramp `e = a t` is tracked exactly in steady state
+/// (`r → a`); the estimate lags by about `T/2 + 1/ω_c`.
+///
+/// **First call, no derivative kick.** The first sample after creation or
+/// [`reset`](ModifiedState::reset) (and, in the per-robot controller, after
+/// a neighbour was dropped) only primes the memory: `e_{n−1} := e_n`,
+/// `r_n := 0`. The filter assumes it is called exactly once per period `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DifferenceFilter<T> {
+    period: T,
+    cutoff: Option<T>,
+    alpha: T,
+    gain: T,
+}
+
+impl<T: Real> DifferenceFilter<T> {
+    /// A filter for sample period `period` (s) and cutoff `cutoff` (rad/s).
+    ///
+    /// # Errors
+    /// [`LawError::InvalidParameter`] (`"period"` or `"cutoff"`) unless both
+    /// are finite and positive.
+    pub fn try_new(period: T, cutoff: T) -> Result<Self, LawError> {
+        check_positive("period", period)?;
+        check_positive("cutoff", cutoff)?;
+        let wt = cutoff * period;
+        let alpha = wt / (T::one() + wt);
+        Ok(Self {
+            period,
+            cutoff: Some(cutoff),
+            alpha,
+            gain: alpha / period,
+        })
+    }
+
+    /// The unfiltered backward difference `r_n = (e_n − e_{n−1}) / T`.
+    ///
+    /// # Errors
+    /// [`LawError::InvalidParameter`] (`"period"`).
+    pub fn raw(period: T) -> Result<Self, LawError> {
+        check_positive("period", period)?;
+        Ok(Self {
+            period,
+            cutoff: None,
+            alpha: T::one(),
+            gain: T::one() / period,
+        })
+    }
+
+    /// The sample period `T` (s).
+    pub fn period(&self) -> T {
+        self.period
+    }
+
+    /// The cutoff `ω_c` (rad/s), `None` for the raw difference.
+    pub fn cutoff(&self) -> Option<T> {
+        self.cutoff
+    }
+
+    /// The smoothing factor `α = ω_c T / (1 + ω_c T)`.
+    pub fn alpha(&self) -> T {
+        self.alpha
+    }
+
+    /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`.
+    #[inline(always)]
+    pub(crate) fn step(&self, prev: &mut T, rate: &mut T, primed: bool, e: T) -> T {
+        let r = if primed {
+            *rate + self.gain * (e - *prev) - self.alpha * *rate
+        } else {
+            T::zero()
+        };
+        *prev = e;
+        *rate = r;
+        r
+    }
+}
+
+/// Settings of the conjugate-gradient solve of the exact closed loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactSolver<T> {
+    rel_tol: T,
+    max_iterations: usize,
+}
+
+impl<T: Real> ExactSolver<T> {
+    /// Stops when the residual falls to `rel_tol · |b|` or after
+    /// `max_iterations` iterations, whichever comes first.
+    ///
+    /// # Errors
+    /// [`LawError::InvalidParameter`]: `"rel_tol"` unless finite and
+    /// positive, `"max_iterations"` when zero.
+    pub fn try_new(rel_tol: T, max_iterations: usize) -> Result<Self, LawError> {
+        check_positive("rel_tol", rel_tol)?;
+        if max_iterations == 0 {
+            return Err(LawError::InvalidParameter {
+                parameter: "max_iterations",
+            });
+        }
+        Ok(Self {
+            rel_tol,
+            max_iterations,
+        })
+    }
+
+    /// The relative residual tolerance.
+    pub fn rel_tol(&self) -> T {
+        self.rel_tol
+    }
+
+    /// The iteration budget.
+    pub fn max_iterations(&self) -> usize {
+        self.max_iterations
+    }
+}
+
+impl<T: Real> Default for ExactSolver<T> {
+    /// `rel_tol = √ε / 10` (≈ 1.5·10⁻⁹ for `f64`, 3.5·10⁻⁵ for `f32`),
+    /// `max_iterations = 500`.
+    fn default() -> Self {
+        Self {
+            rel_tol: T::EPSILON.sqrt() * c(0.1),
+            max_iterations: 500,
+        }
+    }
+}
+
+/// Where the edge rates `ė_k` of law (9) come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RateSource<T> {
+    /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
+    /// needs [`LawInput::velocities`].
+    Measured,
+    /// (b) From a [`DifferenceFilter`] of `e_k` with memory per edge in the
+    /// [`ModifiedState`]; call once per sample period.
+    Filtered(DifferenceFilter<T>),
+    /// (c) For simulating single integrators `ẋ = u`: the exact closed loop,
+    /// where `ė = 2 R u` and (9) becomes the linear system
+    /// `(I + 2RᵀHR) u = −RᵀΔe` (`H = diag η`), solved by matrix-free
+    /// conjugate gradients ([`ExactSolver`]). With leaders moving at given
+    /// velocities `v_L`, the followers solve
+    /// `(I + 2R_FᵀHR_F) u_F = −R_Fᵀ(Δe + 2HR_L v_L)`.
+    Exact(ExactSolver<T>),
+}
+
+/// The mutable state of a [`ModifiedLaw`]: derivative-filter memory (one
+/// `e_{k}` and one `r_k` per edge, capacity `E`) and conjugate-gradient
+/// scratch (three vectors of capacity `N`).
+///
+/// Its size is `(2E + 3DN)` scalars; for large capacities, box it.
+#[derive(Clone, Debug)]
+pub struct ModifiedState<T: Real, const D: usize, const N: usize, const E: usize> {
+    prev: [T; E],
+    rate: [T; E],
+    primed: bool,
+    r: [SVector<T, D>; N],
+    p: [SVector<T, D>; N],
+    q: [SVector<T, D>; N],
+}
+
+impl<T: Real, const D: usize, const N: usize, const E: usize> ModifiedState<T, D, N, E> {
+    /// A fresh state (filter un-primed).
+    pub fn new() -> Self {
+        Self {
+            prev: [T::zero(); E],
+            rate: [T::zero(); E],
+            primed: false,
+            r: [SVector::zeros(); N],
+            p: [SVector::zeros(); N],
+            q: [SVector::zeros(); N],
+        }
+    }
+
+    /// Forgets the filter memory: the next call primes it (`ė = 0`).
+    pub fn reset(&mut self) {
+        self.primed = false;
+    }
+
+    /// The filtered edge rates `r_k` (m²/s) of the last call, by edge label
+    /// (only meaningful with [`RateSource::Filtered`]).
+    pub fn filtered_rates(&self) -> &[T] {
+        &self.rate
+    }
+}
+
+impl<T: Real, const D: usize, const N: usize, const E: usize> Default
+    for ModifiedState<T, D, N, E>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The modified law (9): for every agent `i`,
+///
+/// ```text
+/// u_i = − Σ_{j ∈ N_i} (δ_k e_k + η_k ė_k) z_ij,      ė_k = 2 z_kᵀ ż_k
+/// ```
+///
+/// with `δ_k > 0` in **1/(m²·s)** and `η_k ≥ 0` in **1/m²** (so `η ė` and
+/// `δ e` are both in 1/s and `u_i` in m/s); signs as in [`GradientLaw`]: an
+/// edge that is too long and still lengthening pulls harder. With `η = 0`
+/// it is exactly (6). `ė_k` comes from a [`RateSource`].
+///
+/// **Stability (exact closed loop).** For single integrators `ẋ = u`,
+/// `ė = 2R u`, so (9) reads `u = −RᵀΔe − 2RᵀHR u`, i.e.
+///
+/// ```text
+/// u = −(I + 2RᵀHR)⁻¹ RᵀΔe
+/// ```
+///
+/// a gradient flow preconditioned by the symmetric positive definite
+/// `(I + 2RᵀHR)⁻¹` (eigenvalues in `(0, 1]`). For uniform `δ`,
+/// `∇V = Rᵀe` and
+///
+/// ```text
+/// dV/dt = ∇Vᵀ u = −δ eᵀR (I + 2RᵀHR)⁻¹ Rᵀe ≤ 0
+/// ```
+///
+/// with equality only where `Rᵀe = 0` (the critical points of `V`, which
+/// include the prescribed shape). For per-edge `δ` the same holds for
+/// `V_δ = ¼ Σ δ_k e_k²`. The derivative term slows the approach along stiff
+/// directions (it damps the fast edge modes) but never reverses the descent.
+/// With measured or filtered `ė` this holds up to the measurement error.
+///
+/// Cost: measured and filtered sources are one pass over the edges; the
+/// exact source is one pass for the right-hand side plus one per CG
+/// iteration (at most `D·n` in exact arithmetic), and one more when there
+/// are leaders.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
+    gradient: GradientLaw<T, N, E>,
+    eta: Vec<T, E>,
+    rate: RateSource<T>,
+}
+
+impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
+    /// The law with per-edge gains `delta[k]` (1/(m²·s)) and `eta[k]`
+    /// (1/m²), in edge-label order, and edge rates from `rate`.
+    ///
+    /// # Errors
+    /// [`LawError::GainCount`], [`LawError::NonFiniteGain`],
+    /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`] naming the
+    /// first bad edge.
+    pub fn try_new(
+        formation: Formation<T, N, E>,
+        delta: &[T],
+        eta: &[T],
+        rate: RateSource<T>,
+    ) -> Result<Self, LawError> {
+        let m = formation.graph().edge_count();
+        check_gains("eta", eta, m, false)?;
+        let gradient = GradientLaw::try_new(formation, delta)?;
+        let mut e = Vec::new();
+        for &v in eta {
+            let _ = e.push(v);
+        }
+        Ok(Self {
+            gradient,
+            eta: e,
+            rate,
+        })
+    }
+
+    /// The law with the same `delta` (1/(m²·s)) and `eta` (1/m²) on every
+    /// edge.
+    ///
+    /// # Errors
+    /// As [`ModifiedLaw::try_new`] (edge 0 is named).
+    pub fn uniform(
+        formation: Formation<T, N, E>,
+        delta: T,
+        eta: T,
+        rate: RateSource<T>,
+    ) -> Result<Self, LawError> {
+        check_gain("eta", eta, 0, false)?;
+        let gradient = GradientLaw::uniform(formation, delta)?;
+        let mut e = Vec::new();
+        for _ in 0..gradient.formation().graph().edge_count() {
+            let _ = e.push(eta);
+        }
+        Ok(Self {
+            gradient,
+            eta: e,
+            rate,
+        })
+    }
+
+    /// The same law with `leaders` as leader agents (see [`FormationLaw`]).
+    ///
+    /// # Errors
+    /// [`LawError::LeaderOutOfRange`], [`LawError::DuplicateLeader`].
+    pub fn with_leaders(mut self, leaders: &[usize]) -> Result<Self, LawError> {
+        self.gradient = self.gradient.with_leaders(leaders)?;
+        Ok(self)
+    }
+
+    /// The formation.
+    pub fn formation(&self) -> &Formation<T, N, E> {
+        self.gradient.formation()
+    }
+
+    /// The proportional part: law (6) with the same `δ` and leaders.
+    pub fn gradient(&self) -> &GradientLaw<T, N, E> {
+        &self.gradient
+    }
+
+    /// The gains `δ_k` (1/(m²·s)).
+    pub fn delta(&self) -> &[T] {
+        self.gradient.delta()
+    }
+
+    /// The gains `η_k` (1/m²).
+    pub fn eta(&self) -> &[T] {
+        &self.eta
+    }
+
+    /// The source of `ė_k`.
+    pub fn rate(&self) -> RateSource<T> {
+        self.rate
+    }
+
+    /// The leader agents, in increasing order.
+    pub fn leaders(&self) -> impl Iterator<Item = usize> + '_ {
+        self.gradient.leaders()
+    }
+
+    /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output
+    /// layout and error behaviour; on error the filter memory is reset.
+    ///
+    /// # Errors
+    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
+    /// [`LawError::NonFinitePosition`], [`LawError::MissingVelocities`],
+    /// [`LawError::VelocityCount`], [`LawError::NonFiniteVelocity`],
+    /// [`LawError::NonFiniteOutput`].
+    pub fn inputs<const D: usize>(
+        &self,
+        state: &mut ModifiedState<T, D, N, E>,
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        match self.rate {
+            RateSource::Measured => self.measured(input, u),
+            RateSource::Filtered(f) => {
+                let r = self.filtered(&f, state, input.positions, u);
+                if r.is_err() {
+                    state.reset();
+                }
+                r
+            }
+            RateSource::Exact(s) => self.exact(&s, state, input, u),
+        }
+    }
+
+    fn measured<const D: usize>(
+        &self,
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        let f = self.gradient.formation();
+        let n = f.graph().agent_count();
+        let x = input.positions;
+        let u = prepare(n, x, u)?;
+        let v = input.velocities.ok_or(LawError::MissingVelocities)?;
+        check_velocity_count(n, v)?;
+        let (edges, d2) = (f.graph().edges(), f.distances_squared());
+        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
+        let two: T = c(2.0);
+        let slack = edge_pass(edges, d2, x, u, |k, ed, z, e| {
+            let edot = two * z.dot(&(v[ed.i] - v[ed.j]));
+            delta[k] * e + eta[k] * edot
+        });
+        finish(x, Some(v), u)?;
+        Ok(report(slack, edges, d2, x))
+    }
+
+    fn filtered<const D: usize>(
+        &self,
+        filter: &DifferenceFilter<T>,
+        state: &mut ModifiedState<T, D, N, E>,
+        x: &[SVector<T, D>],
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        let f = self.gradient.formation();
+        let n = f.graph().agent_count();
+        let u = prepare(n, x, u)?;
+        let (edges, d2) = (f.graph().edges(), f.distances_squared());
+        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
+        let primed = state.primed;
+        let (prev, rate) = (&mut state.prev, &mut state.rate);
+        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| {
+            let r = filter.step(&mut prev[k], &mut rate[k], primed, e);
+            delta[k] * e + eta[k] * r
+        });
+        finish(x, None, u)?;
+        state.primed = true;
+        Ok(report(slack, edges, d2, x))
+    }
+
+    fn exact<const D: usize>(
+        &self,
+        solver: &ExactSolver<T>,
+        state: &mut ModifiedState<T, D, N, E>,
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        let f = self.gradient.formation();
+        let n = f.graph().agent_count();
+        let x = input.positions;
+        let u = prepare(n, x, u)?;
+        let leaders = self.gradient.leader_set();
+        let mask = &leaders.mask()[..];
+        let has_leaders = leaders.count() > 0;
+        let zero = SVector::<T, D>::zeros();
+        let v = if has_leaders {
+            let v = input.velocities.ok_or(LawError::MissingVelocities)?;
+            check_velocity_count(n, v)?;
+            for a in leaders.iter() {
+                if v[a].iter().any(|c| !c.finite()) {
+                    return Err(LawError::NonFiniteVelocity { agent: a });
+                }
+            }
+            v
+        } else {
+            &[][..]
+        };
+        let (edges, d2) = (f.graph().edges(), f.distances_squared());
+        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
+        let two: T = c(2.0);
+        let ModifiedState { r, p, q, .. } = state;
+        let (r, p, q) = (&mut r[..n], &mut p[..n], &mut q[..n]);
+
+        // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r.
+        r.fill(zero);
+        let slack = edge_pass(edges, d2, x, r, |k, ed, z, e| {
+            let mut ck = delta[k] * e;
+            if has_leaders {
+                let vi = if mask[ed.i] { v[ed.i] } else { zero };
+                let vj = if mask[ed.j] { v[ed.j] } else { zero };
+                ck += two * eta[k] * z.dot(&(vi - vj));
+            }
+            ck
+        });
+        if has_leaders {
+            zero_leaders(r, mask);
+        }
+        // Finite positions and finite b (b is in r; u is zero here).
+        finish(x, None, r)?;
+
+        let bb = dot(r, r);
+        let mut rr = bb;
+        let tol2 = solver.rel_tol * solver.rel_tol * bb;
+        let mut iterations = 0;
+        let mut converged = rr <= tol2;
+        p.copy_from_slice(r);
+        while !converged && iterations < solver.max_iterations {
+            // q = (I + 2RᵀHR) p, restricted to the followers.
+            q.copy_from_slice(p);
+            for (ed, &h) in edges.iter().zip(eta) {
+                let z = x[ed.i] - x[ed.j];
+                let w = z * (two * h * z.dot(&(p[ed.i] - p[ed.j])));
+                q[ed.i] += w;
+                q[ed.j] -= w;
+            }
+            if has_leaders {
+                zero_leaders(q, mask);
+            }
+            let pq = dot(p, q);
+            if !pq.finite() || pq <= T::zero() {
+                break;
+            }
+            let alpha = rr / pq;
+            for ((ui, ri), (pi, qi)) in u.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&*q)) {
+                *ui += pi * alpha;
+                *ri -= qi * alpha;
+            }
+            iterations += 1;
+            let rr_new = dot(r, r);
+            converged = rr_new <= tol2;
+            let beta = rr_new / rr;
+            rr = rr_new;
+            for (pi, ri) in p.iter_mut().zip(&*r) {
+                *pi = ri + *pi * beta;
+            }
+        }
+        let relative_residual = if bb > T::zero() {
+            (rr / bb).sqrt()
+        } else {
+            T::zero()
+        };
+        finish(x, None, u)?;
+
+        if has_leaders {
+            // The leaders' law outputs with the true edge rates: followers
+            // move with u_F, leaders with v_L.
+            for (i, pi) in p.iter_mut().enumerate() {
+                *pi = if mask[i] { v[i] } else { u[i] };
+            }
+            q.fill(zero);
+            let w = &*p;
+            edge_pass(edges, d2, x, q, |k, ed, z, e| {
+                delta[k] * e + eta[k] * two * z.dot(&(w[ed.i] - w[ed.j]))
+            });
+            for a in leaders.iter() {
+                u[a] = q[a];
+            }
+            finish(x, None, u)?;
+        }
+        let mut rep = report(slack, edges, d2, x);
+        rep.solver = Some(SolverReport {
+            iterations,
+            relative_residual,
+            converged,
+        });
+        Ok(rep)
+    }
+}
+
+fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool]) {
+    for (vi, &l) in v.iter_mut().zip(mask) {
+        if l {
+            *vi = SVector::zeros();
+        }
+    }
+}
+
+fn dot<T: Real, const D: usize>(a: &[SVector<T, D>], b: &[SVector<T, D>]) -> T {
+    a.iter().zip(b).fold(T::zero(), |s, (x, y)| s + x.dot(y))
+}
+
+impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
+    for ModifiedLaw<T, N, E>
+{
+    type State = ModifiedState<T, D, N, E>;
+
+    fn new_state(&self) -> Self::State {
+        ModifiedState::new()
+    }
+
+    fn agent_count(&self) -> usize {
+        self.gradient.formation().graph().agent_count()
+    }
+
+    fn is_leader(&self, agent: usize) -> bool {
+        self.gradient.leader_set().contains(agent)
+    }
+
+    fn compute(
+        &self,
+        state: &mut Self::State,
+        input: LawInput<'_, T, D>,
+        u: &mut [SVector<T, D>],
+    ) -> Result<LawReport<T>, LawError> {
+        self.inputs(state, input, u)
+    }
+}

@@ -1,0 +1,145 @@
+//! Velocity saturation that keeps direction.
+
+use nalgebra::SVector;
+
+use crate::formation::LawError;
+use crate::formation::law::check_positive;
+use crate::scalar::Real;
+
+/// A speed limit `|u_i| ≤ v_max` (m/s) applied by scaling: an input over
+/// the limit becomes `u_i · v_max / |u_i|`, so its direction is kept.
+///
+/// This is the motion constraint the paper blames for formation breakups:
+/// once several agents saturate, the law is no longer a gradient flow and
+/// the formation can lose its shape, so every call reports which agents
+/// were limited. A square root is taken only for saturated agents.
+///
+/// A non-finite input vector (which the laws in this crate never produce) is
+/// replaced by zero and counted as saturated.
+///
+/// ```
+/// use hitl_formation::formation::VelocityLimit;
+/// use nalgebra::Vector2;
+/// let lim = VelocityLimit::try_new(1.0).unwrap();
+/// let mut u = [Vector2::new(3.0, 4.0), Vector2::new(0.1, 0.0)];
+/// let mut flags = [false; 2];
+/// let rep = lim.apply(&mut u, Some(&mut flags)).unwrap();
+/// assert_eq!((rep.count, rep.first), (1, Some(0)));
+/// assert!((u[0] - Vector2::new(0.6, 0.8)).norm() < 1e-12);
+/// assert_eq!(flags, [true, false]);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityLimit<T> {
+    v_max: T,
+    v_max2: T,
+}
+
+/// Which agents a [`VelocityLimit`] scaled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaturationReport<T> {
+    /// Number of agents scaled down.
+    pub count: usize,
+    /// The lowest-numbered agent scaled down, if any.
+    pub first: Option<usize>,
+    /// The largest `|u_i| / v_max` before scaling among the saturated agents
+    /// (`0` when none saturated; the type's maximum for a non-finite input).
+    pub worst_ratio: T,
+}
+
+impl<T> SaturationReport<T> {
+    /// `true` when some agent was limited.
+    pub fn active(&self) -> bool {
+        self.count > 0
+    }
+}
+
+impl<T: Real> VelocityLimit<T> {
+    /// A limit of `v_max` (m/s).
+    ///
+    /// # Errors
+    /// [`LawError::InvalidParameter`] (`"v_max"`) unless finite and positive.
+    pub fn try_new(v_max: T) -> Result<Self, LawError> {
+        check_positive("v_max", v_max)?;
+        Ok(Self {
+            v_max,
+            v_max2: v_max * v_max,
+        })
+    }
+
+    /// The limit `v_max` (m/s).
+    pub fn v_max(&self) -> T {
+        self.v_max
+    }
+
+    /// Limits one vector in place; returns `|u| / v_max` before scaling when
+    /// it was scaled (the type's maximum for a non-finite vector, now zero), else `None`.
+    #[inline]
+    pub fn clamp<const D: usize>(&self, u: &mut SVector<T, D>) -> Option<T> {
+        let n2 = u.norm_squared();
+        if n2 <= self.v_max2 {
+            return None;
+        }
+        if !n2.finite() {
+            *u = SVector::zeros();
+            return Some(T::max_value().unwrap_or(T::one()));
+        }
+        let norm = n2.sqrt();
+        *u *= self.v_max / norm;
+        Some(norm / self.v_max)
+    }
+
+    /// Limits every entry of `u`. When `flags` is given (at least `u.len()`
+    /// long) it receives `true` for each saturated agent, `false` otherwise.
+    ///
+    /// # Errors
+    /// [`LawError::BufferTooSmall`] when `flags` is shorter than `u` (then
+    /// nothing is changed).
+    pub fn apply<const D: usize>(
+        &self,
+        u: &mut [SVector<T, D>],
+        flags: Option<&mut [bool]>,
+    ) -> Result<SaturationReport<T>, LawError> {
+        self.apply_where(u, flags, |_| true)
+    }
+
+    /// Like [`VelocityLimit::apply`], but only for the agents where
+    /// `select(i)` is `true` (e.g. `|i| !law.is_leader(i)` to leave the
+    /// leaders' law outputs untouched); the others are neither changed nor
+    /// flagged.
+    ///
+    /// # Errors
+    /// As [`VelocityLimit::apply`].
+    pub fn apply_where<const D: usize>(
+        &self,
+        u: &mut [SVector<T, D>],
+        mut flags: Option<&mut [bool]>,
+        mut select: impl FnMut(usize) -> bool,
+    ) -> Result<SaturationReport<T>, LawError> {
+        if let Some(f) = flags.as_deref()
+            && f.len() < u.len()
+        {
+            return Err(LawError::BufferTooSmall {
+                buffer: "saturation flags",
+                needed: u.len(),
+                got: f.len(),
+            });
+        }
+        let mut rep = SaturationReport {
+            count: 0,
+            first: None,
+            worst_ratio: T::zero(),
+        };
+        for (i, ui) in u.iter_mut().enumerate() {
+            let hit = if select(i) { self.clamp(ui) } else { None };
+            if let Some(f) = flags.as_deref_mut().and_then(|f| f.get_mut(i)) {
+                *f = hit.is_some();
+            }
+            if let Some(ratio) = hit {
+                rep.count += 1;
+                rep.first = rep.first.or(Some(i));
+                rep.worst_ratio = rep.worst_ratio.max(ratio);
+            }
+        }
+        Ok(rep)
+    }
+}
