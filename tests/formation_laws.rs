@@ -1,0 +1,426 @@
+//! Property and integration tests of the formation laws (6) and (9)
+//! (issue 3): invariants, per-robot agreement, step bound, bad input.
+
+mod common;
+
+use common::*;
+use hitl_formation::formation::*;
+use hitl_formation::{Formation, Real};
+use nalgebra::SVector;
+use proptest::prelude::*;
+
+type State<T, const D: usize> = ModifiedState<T, D, NC, EC>;
+
+fn gradient<T: Real, const D: usize>(c: &Case) -> GradientLaw<T, NC, EC> {
+    let f = formation::<T, D>(c);
+    let m = f.graph().edge_count();
+    let d: Vec<T> = c.delta[..m].iter().map(|&v| T::of_f64(v)).collect();
+    GradientLaw::try_new(f, &d).unwrap()
+}
+
+fn modified<T: Real, const D: usize>(
+    c: &Case,
+    eta_scale: f64,
+    rate: RateSource<T>,
+) -> ModifiedLaw<T, NC, EC> {
+    let f = formation::<T, D>(c);
+    let m = f.graph().edge_count();
+    let d: Vec<T> = c.delta[..m].iter().map(|&v| T::of_f64(v)).collect();
+    let e: Vec<T> = c.eta[..m]
+        .iter()
+        .map(|&v| T::of_f64(v * eta_scale))
+        .collect();
+    ModifiedLaw::try_new(f, &d, &e, rate).unwrap()
+}
+
+fn zeros<T: Real, const D: usize>(n: usize) -> Vec<SVector<T, D>> {
+    vec![SVector::zeros(); n]
+}
+
+// ---------------------------------------------------------------- checks
+
+/// (6) equals −∇V_δ by central finite differences of V_δ in f64.
+fn check_fd<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let law = gradient::<T, D>(c);
+    let x = points::<T, D>(&c.x, c.n);
+    let mut u = zeros::<T, D>(c.n);
+    law.inputs(&x, &mut u).unwrap();
+    let g = law.formation().graph();
+    let d2: Vec<f64> = law
+        .formation()
+        .distances_squared()
+        .iter()
+        .map(|v| v.as_f64())
+        .collect();
+    let delta: Vec<f64> = law.delta().iter().map(|v| v.as_f64()).collect();
+    let mut xf: Vec<SVector<f64, D>> = x.iter().map(f64v).collect();
+    let h = 1e-5;
+    let sc = scale(law.formation(), &delta, &x);
+    for i in 0..c.n {
+        for r in 0..D {
+            let x0 = xf[i][r];
+            xf[i][r] = x0 + h;
+            let vp = potential_f64(g, &d2, &delta, &xf);
+            xf[i][r] = x0 - h;
+            let vm = potential_f64(g, &d2, &delta, &xf);
+            xf[i][r] = x0;
+            let fd = -(vp - vm) / (2.0 * h);
+            let got = u[i][r].as_f64();
+            prop_assert!(
+                (got - fd).abs() <= 1e-6 * sc + 10.0 * tol::<T>() * sc,
+                "agent {i} axis {r}: u = {got}, -dV/dx = {fd}"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The torque-like sum `Σ x_i × u_i` (z only in 2D).
+fn torque<const D: usize>(x: &[SVector<f64, D>], u: &[SVector<f64, D>]) -> [f64; 3] {
+    let mut t = [0.0; 3];
+    for (p, q) in x.iter().zip(u) {
+        if D == 2 {
+            t[2] += p[0] * q[1] - p[1] * q[0];
+        } else {
+            t[0] += p[1] * q[2] - p[2] * q[1];
+            t[1] += p[2] * q[0] - p[0] * q[2];
+            t[2] += p[0] * q[1] - p[1] * q[0];
+        }
+    }
+    t
+}
+
+/// Σu_i = 0 and Σ x_i × u_i = 0 for (6) and (9) (symmetric gains, no
+/// leader).
+fn check_sums<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x = points::<T, D>(&c.x, c.n);
+    let v = points::<T, D>(&c.v, c.n);
+    let mut u = zeros::<T, D>(c.n);
+    let g = gradient::<T, D>(c);
+    let m = modified::<T, D>(c, 1.0, RateSource::Measured);
+    let mut st = State::<T, D>::new();
+    for pass in 0..2 {
+        if pass == 0 {
+            g.inputs(&x, &mut u).unwrap();
+        } else {
+            m.inputs(&mut st, LawInput::with_velocities(&x, &v), &mut u)
+                .unwrap();
+        }
+        let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
+        let sum: SVector<f64, D> = u.iter().map(f64v).sum();
+        prop_assert!(sum.amax() <= 20.0 * tol::<T>() * sc, "Σu = {sum}");
+        let xf: Vec<_> = x.iter().map(f64v).collect();
+        let uf: Vec<_> = u.iter().map(f64v).collect();
+        let t = torque(&xf, &uf);
+        for a in t {
+            prop_assert!(a.abs() <= 100.0 * tol::<T>() * sc, "Σx×u = {t:?}");
+        }
+    }
+    Ok(())
+}
+
+/// Rotating and translating the configuration rotates u (and (9)'s with
+/// velocities rotated too).
+fn check_equivariance<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let q = rotation::<D>(&c.rot);
+    let t = SVector::<f64, D>::from_fn(|r, _| c.trans[r]);
+    let x = points::<f64, D>(&c.x, c.n);
+    let v = points::<f64, D>(&c.v, c.n);
+    let xt: Vec<SVector<T, D>> = x.iter().map(tv).collect();
+    let vt: Vec<SVector<T, D>> = v.iter().map(tv).collect();
+    let xq: Vec<SVector<T, D>> = x.iter().map(|p| tv(&(q * p + t))).collect();
+    let vq: Vec<SVector<T, D>> = v.iter().map(|p| tv(&(q * p))).collect();
+    let g = gradient::<T, D>(c);
+    let m = modified::<T, D>(c, 1.0, RateSource::Measured);
+    let (mut u, mut uq) = (zeros::<T, D>(c.n), zeros::<T, D>(c.n));
+    let mut st = State::<T, D>::new();
+    let sc = scale(g.formation(), &c.delta, &xt) * (1.0 + 10.0 * c.eta[0]);
+    // Translating by up to 5 m in f32 loses ~5·ε per coordinate.
+    let tl = tol::<T>() * (1.0 + 10.0 * c.trans.iter().fold(0.0f64, |a, b| a.max(b.abs())));
+    for pass in 0..2 {
+        if pass == 0 {
+            g.inputs(&xt, &mut u).unwrap();
+            g.inputs(&xq, &mut uq).unwrap();
+        } else {
+            m.inputs(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
+                .unwrap();
+            m.inputs(&mut st, LawInput::with_velocities(&xq, &vq), &mut uq)
+                .unwrap();
+        }
+        for (a, b) in u.iter().zip(&uq) {
+            let want = q * f64v(a);
+            prop_assert!(
+                (want - f64v(b)).amax() <= 100.0 * tl * sc,
+                "Q u = {want}, u(Qx+t) = {}",
+                f64v(b)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// u = 0 on any realisation of the shape (the reference, moved rigidly),
+/// for (6) and every rate source of (9) at rest.
+fn check_zero_on_shape<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let q = rotation::<D>(&c.rot);
+    let t = SVector::<f64, D>::from_fn(|r, _| c.trans[r]);
+    let xr = points::<f64, D>(&c.xref, c.n);
+    let x: Vec<SVector<T, D>> = xr.iter().map(|p| tv(&(q * p + t))).collect();
+    let vel = zeros::<T, D>(c.n);
+    let g = gradient::<T, D>(c);
+    let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
+    let tl = tol::<T>() * 100.0;
+    let mut u = zeros::<T, D>(c.n);
+    let rep = g.inputs(&x, &mut u).unwrap();
+    prop_assert!(rep.is_clean());
+    prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc));
+    for rate in [
+        RateSource::Measured,
+        RateSource::Filtered(DifferenceFilter::try_new(T::of_f64(1e-3), T::of_f64(50.0)).unwrap()),
+        RateSource::Exact(ExactSolver::default()),
+    ] {
+        let m = modified::<T, D>(c, 1.0, rate);
+        let mut st = State::<T, D>::new();
+        for _ in 0..2 {
+            m.inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
+                .unwrap();
+            prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc), "{u:?}");
+        }
+    }
+    Ok(())
+}
+
+/// (9) with η = 0 equals (6), for every rate source.
+fn check_eta_zero<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x = points::<T, D>(&c.x, c.n);
+    let x2: Vec<SVector<T, D>> = x
+        .iter()
+        .zip(points::<T, D>(&c.v, c.n))
+        .map(|(p, w)| p + w * T::of_f64(0.01))
+        .collect();
+    let v = points::<T, D>(&c.v, c.n);
+    let g = gradient::<T, D>(c);
+    let sc = scale(g.formation(), &c.delta, &x);
+    let (mut u6, mut u9) = (zeros::<T, D>(c.n), zeros::<T, D>(c.n));
+    for rate in [
+        RateSource::Measured,
+        RateSource::Filtered(DifferenceFilter::raw(T::of_f64(1e-2)).unwrap()),
+        RateSource::Exact(ExactSolver::default()),
+    ] {
+        let m = modified::<T, D>(c, 0.0, rate);
+        let mut st = State::<T, D>::new();
+        for xs in [&x, &x2] {
+            g.inputs(xs, &mut u6).unwrap();
+            m.inputs(&mut st, LawInput::with_velocities(xs, &v), &mut u9)
+                .unwrap();
+            prop_assert!(max_diff(&u6, &u9) <= 10.0 * tol::<T>() * sc);
+        }
+    }
+    Ok(())
+}
+
+/// A step size at which an Euler step cannot increase V: 0.1 / (local
+/// Lipschitz bound of ∇V_δ).
+fn safe_step<const D: usize>(f: &Formation<f64, NC, EC>, delta: f64, x: &[SVector<f64, D>]) -> f64 {
+    let mut s = [0.0f64; NC];
+    for (k, e) in f.graph().edges().iter().enumerate() {
+        let z = x[e.i] - x[e.j];
+        let ek = (z.norm_squared() - f.distances_squared()[k]).abs();
+        let w = delta * (2.0 * z.norm_squared() + ek);
+        s[e.i] += w;
+        s[e.j] += w;
+    }
+    0.1 / (2.0 * s.iter().fold(1e-12f64, |a, &b| a.max(b)))
+}
+
+/// V never increases along small Euler steps of (6) and of exact (9).
+fn check_descent<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let mut cu = c.clone();
+    let d0 = c.delta[0];
+    cu.delta.iter_mut().for_each(|d| *d = d0);
+    let g = gradient::<T, D>(&cu);
+    let m = modified::<T, D>(&cu, 1.0, RateSource::Exact(ExactSolver::default()));
+    let f64f = formation::<f64, D>(&cu);
+    for pass in 0..2 {
+        let mut x = points::<T, D>(&c.x, c.n);
+        let mut u = zeros::<T, D>(c.n);
+        let mut st = State::<T, D>::new();
+        let v0 = g.formation().potential(&x).unwrap().as_f64();
+        let mut v_prev = v0;
+        for _ in 0..20 {
+            let xf: Vec<SVector<f64, D>> = x.iter().map(f64v).collect();
+            let h = T::of_f64(safe_step(&f64f, d0, &xf));
+            if pass == 0 {
+                g.inputs(&x, &mut u).unwrap();
+            } else {
+                let rep = m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
+                prop_assert!(rep.solver.unwrap().converged);
+            }
+            for (p, q) in x.iter_mut().zip(&u) {
+                *p += q * h;
+            }
+            let v = g.formation().potential(&x).unwrap().as_f64();
+            prop_assert!(
+                v <= v_prev * (1.0 + 10.0 * tol::<T>()) + 10.0 * tol::<T>() * v0,
+                "V rose from {v_prev} to {v} (pass {pass})"
+            );
+            v_prev = v;
+        }
+    }
+    Ok(())
+}
+
+/// The exact closed loop satisfies (9) with ė = 2R u: feeding u back as the
+/// measured velocities reproduces u up to the CG residual; with a leader
+/// moving at v_L the followers satisfy it with the leader's true rate and
+/// the leader's entry is (9) evaluated with those rates.
+fn check_exact<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x = points::<T, D>(&c.x, c.n);
+    let v = points::<T, D>(&c.v, c.n);
+    let g = gradient::<T, D>(c);
+    let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 20.0 * c.eta[0]);
+    for leaders in [&[][..], &[0usize][..]] {
+        let ex = modified::<T, D>(c, 1.0, RateSource::Exact(ExactSolver::default()))
+            .with_leaders(leaders)
+            .unwrap();
+        let me = modified::<T, D>(c, 1.0, RateSource::Measured);
+        let mut st = State::<T, D>::new();
+        let mut u = zeros::<T, D>(c.n);
+        let rep = ex
+            .inputs(&mut st, LawInput::with_velocities(&x, &v), &mut u)
+            .unwrap();
+        let s = rep.solver.unwrap();
+        prop_assert!(s.converged, "{s:?}");
+        let w: Vec<SVector<T, D>> = (0..c.n)
+            .map(|i| if leaders.contains(&i) { v[i] } else { u[i] })
+            .collect();
+        let mut u2 = zeros::<T, D>(c.n);
+        me.inputs(&mut st, LawInput::with_velocities(&x, &w), &mut u2)
+            .unwrap();
+        let mut ug = zeros::<T, D>(c.n);
+        g.inputs(&x, &mut ug).unwrap();
+        let bnorm: f64 = ug
+            .iter()
+            .map(|p| f64v(p).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        let err = max_diff(&u, &u2);
+        prop_assert!(
+            err <= 10.0 * ExactSolver::<T>::default().rel_tol().as_f64() * bnorm
+                + 1e3 * tol::<T>() * sc,
+            "u vs (9)(u): {err}, |b| = {bnorm}, {s:?}"
+        );
+    }
+    Ok(())
+}
+
+/// The per-robot controller, fed each agent's neighbours in its own rotated
+/// frame, agrees with the whole-formation call: (6), (9) measured, and (9)
+/// filtered over several ticks of a moving formation.
+fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x0 = points::<f64, D>(&c.x, c.n);
+    let vel = points::<f64, D>(&c.v, c.n);
+    let rots: Vec<_> = (0..c.n)
+        .map(|i| {
+            let p: Vec<f64> = c.rot.iter().map(|a| a + 0.7 * i as f64).collect();
+            rotation::<D>(&p)
+        })
+        .collect();
+    let period = 0.01;
+    let filt = DifferenceFilter::try_new(T::of_f64(period), T::of_f64(30.0)).unwrap();
+    let g = gradient::<T, D>(c);
+    let sc = scale(g.formation(), &c.delta, &points::<T, D>(&c.x, c.n)) * (1.0 + 30.0 * c.eta[0]);
+    for mode in 0..3 {
+        let m = modified::<T, D>(
+            c,
+            1.0,
+            if mode == 2 {
+                RateSource::Filtered(filt)
+            } else {
+                RateSource::Measured
+            },
+        );
+        let ctls: Vec<AgentController<T, NC>> = (0..c.n)
+            .map(|i| {
+                if mode == 0 {
+                    AgentController::from_gradient(&g, i, T::of_f64(0.1)).unwrap()
+                } else {
+                    AgentController::from_modified(&m, i, T::of_f64(0.1)).unwrap()
+                }
+            })
+            .collect();
+        let mut agent_states: Vec<AgentState<T, NC>> =
+            (0..c.n).map(|_| AgentState::new()).collect();
+        let mut st = State::<T, D>::new();
+        let mut u = zeros::<T, D>(c.n);
+        for tick in 0..4 {
+            let xs: Vec<SVector<f64, D>> = x0
+                .iter()
+                .zip(&vel)
+                .map(|(p, w)| p + w * (tick as f64 * period))
+                .collect();
+            let xt: Vec<SVector<T, D>> = xs.iter().map(tv).collect();
+            let vt: Vec<SVector<T, D>> = vel.iter().map(tv).collect();
+            match mode {
+                0 => g.inputs(&xt, &mut u).map(|_| ()),
+                _ => m
+                    .inputs(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
+                    .map(|_| ()),
+            }
+            .unwrap();
+            for i in 0..c.n {
+                let q = rots[i];
+                let readings: Vec<Option<NeighbourReading<T, D>>> = ctls[i]
+                    .slots()
+                    .map(|(j, _)| {
+                        Some(NeighbourReading {
+                            offset: tv(&(q.transpose() * (xs[j] - xs[i]))),
+                            velocity: Some(tv(&(q.transpose() * (vel[j] - vel[i])))),
+                            age: T::zero(),
+                        })
+                    })
+                    .collect();
+                let out = ctls[i].compute(&mut agent_states[i], &readings).unwrap();
+                prop_assert_eq!(out.dropped, 0);
+                let mine = q * f64v(&out.u);
+                // The filtered rate divides e differences by T: rounding of e
+                // is amplified by 1/T (f32 only matters here).
+                let amp = if mode == 2 { 1.0 / period } else { 1.0 };
+                prop_assert!(
+                    (mine - f64v(&u[i])).amax() <= 100.0 * amp * tol::<T>() * sc,
+                    "mode {mode} tick {tick} agent {i}: {mine} vs {}",
+                    f64v(&u[i])
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+macro_rules! prop_all {
+    ($name:ident, $check:ident, $cases:expr) => {
+        mod $name {
+            use super::*;
+            proptest! {
+                #![proptest_config(ProptestConfig::with_cases($cases))]
+                #[test]
+                fn f64_2d(c in case(2)) { $check::<f64, 2>(&c)?; }
+                #[test]
+                fn f32_2d(c in case(2)) { $check::<f32, 2>(&c)?; }
+                #[test]
+                fn f64_3d(c in case(3)) { $check::<f64, 3>(&c)?; }
+                #[test]
+                fn f32_3d(c in case(3)) { $check::<f32, 3>(&c)?; }
+            }
+        }
+    };
+}
+
+prop_all!(gradient_is_minus_grad_v, check_fd, 64);
+prop_all!(sums_and_torques_vanish, check_sums, 64);
+prop_all!(rotation_translation_equivariance, check_equivariance, 64);
+prop_all!(zero_on_realisations, check_zero_on_shape, 64);
+prop_all!(eta_zero_equals_gradient, check_eta_zero, 64);
+prop_all!(potential_never_increases, check_descent, 32);
+prop_all!(exact_closed_loop_solves_nine, check_exact, 64);
+prop_all!(per_robot_matches_whole_formation, check_per_robot, 32);
