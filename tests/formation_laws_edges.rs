@@ -1,0 +1,802 @@
+//! The Euler step bound, the derivative filter, saturation, leaders, and
+//! bad input for the formation laws (issue 3). Each test runs for f32 and
+//! f64.
+
+use hitl_formation::formation::*;
+use hitl_formation::{Formation, Graph, Real};
+use nalgebra::{SVector, Vector2, Vector3};
+
+fn t<T: Real>(x: f64) -> T {
+    T::of_f64(x)
+}
+
+fn v2<T: Real>(a: f64, b: f64) -> Vector2<T> {
+    Vector2::new(t(a), t(b))
+}
+
+fn triangle<T: Real>() -> (Formation<T, 3, 3>, [Vector2<T>; 3]) {
+    let h = 3f64.sqrt() / 2.0;
+    let x = [v2(0.0, 0.0), v2(1.0, 0.0), v2(0.5, h)];
+    let f = Formation::from_reference(Graph::triangle().unwrap(), &x).unwrap();
+    (f, x)
+}
+
+/// A rigid strip of 8 agents in 2D (a zig-zag of near-equilateral
+/// triangles, 13 edges).
+fn strip<T: Real>() -> (Formation<T, 8, 13>, Vec<Vector2<T>>) {
+    let x: Vec<Vector2<T>> = (0..8)
+        .map(|i| {
+            v2(
+                0.5 * i as f64 + 0.03 * (i * i % 5) as f64,
+                if i % 2 == 0 { 0.0 } else { 0.9 },
+            )
+        })
+        .collect();
+    let f = Formation::from_reference(Graph::triangulated_strip(8).unwrap(), &x).unwrap();
+    (f, x)
+}
+
+/// A rigid tetrahedral strip of 6 agents in 3D.
+fn tet_strip<T: Real>() -> (Formation<T, 6, 12>, Vec<Vector3<T>>) {
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.1, 0.0],
+        [0.4, 0.9, 0.1],
+        [0.5, 0.4, 0.8],
+        [1.3, 0.9, 0.7],
+        [0.9, 1.2, -0.3],
+    ];
+    let x: Vec<Vector3<T>> = p
+        .iter()
+        .map(|q| Vector3::new(t(q[0]), t(q[1]), t(q[2])))
+        .collect();
+    let f = Formation::from_reference(Graph::tetrahedral_strip(6).unwrap(), &x).unwrap();
+    (f, x)
+}
+
+/// Runs `steps` Euler steps of (6) from `x` + a deterministic perturbation;
+/// returns (V at start, V at end) — V at end is `inf` on divergence.
+fn euler_run<T: Real, const D: usize, const N: usize, const E: usize>(
+    law: &GradientLaw<T, N, E>,
+    x: &[SVector<T, D>],
+    period: T,
+    steps: usize,
+) -> (f64, f64) {
+    let mut y: Vec<SVector<T, D>> = x
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            p + SVector::from_fn(|r, _| t::<T>(1e-3 * (((i * 7 + r * 3) % 5) as f64 - 2.0)))
+        })
+        .collect();
+    let f = law.formation();
+    let v0 = f.potential(&y).unwrap().as_f64();
+    let mut u = vec![SVector::zeros(); y.len()];
+    for _ in 0..steps {
+        if law.inputs(&y, &mut u).is_err() {
+            return (v0, f64::INFINITY);
+        }
+        for (p, q) in y.iter_mut().zip(&u) {
+            *p += q * period;
+        }
+        match f.potential(&y) {
+            Ok(v) if v.as_f64() < 1e6 => {}
+            _ => return (v0, f64::INFINITY),
+        }
+    }
+    (v0, f.potential(&y).unwrap().as_f64())
+}
+
+fn check_bound_on<T: Real, const D: usize, const N: usize, const E: usize>(
+    f: Formation<T, N, E>,
+    x: &[SVector<T, D>],
+    delta: f64,
+) {
+    let law = GradientLaw::uniform(f, t(delta)).unwrap();
+    let n = x.len();
+    let mut ws = vec![T::zero(); (D * n) * (D * n)];
+    let b = StepBound::try_new(&law, x, &mut ws).unwrap();
+    assert!(!b.conservative && b.lambda_max > T::zero());
+    assert!(b.shape_residual.as_f64() < 1e-5);
+    // The Gershgorin estimate is an upper bound.
+    let est = StepBound::estimate(&law, x, &mut ws).unwrap();
+    assert!(est.conservative && est.lambda_max >= b.lambda_max);
+    // Uniform gains: (δT)_max = 1/λ_max(RᵀR) = δ · T_max.
+    let dt = StepBound::max_delta_period(&law, x, &mut ws)
+        .unwrap()
+        .as_f64();
+    let tmax = b.max_period().as_f64();
+    assert!(
+        (dt - delta * tmax).abs() <= 1e-4 * dt,
+        "{dt} vs {}",
+        delta * tmax
+    );
+    // Just below the bound: converges to the shape.
+    let below = t::<T>(0.95 * tmax);
+    assert!(b.check(below).stable && b.check(below).step_ratio < T::one());
+    let (v0, v_end) = euler_run(&law, x, below, 4000);
+    assert!(v_end < 1e-6 * v0, "below the bound: V {v0} -> {v_end}");
+    // Well above it: diverges from the shape.
+    let above = t::<T>(1.3 * tmax);
+    let chk = b.check(above);
+    assert!(!chk.stable && chk.gain_headroom < T::one());
+    let (v0, v_end) = euler_run(&law, x, above, 400);
+    assert!(v_end > 100.0 * v0, "above the bound: V {v0} -> {v_end}");
+}
+
+fn euler_bound<T: Real>() {
+    let (f, x) = triangle::<T>();
+    check_bound_on(f, &x, 2.0);
+    let (f, x) = strip::<T>();
+    check_bound_on(f, &x, 0.7);
+    let (f, x) = tet_strip::<T>();
+    check_bound_on(f, &x, 1.5);
+}
+
+#[test]
+fn euler_bound_f64() {
+    euler_bound::<f64>();
+}
+
+#[test]
+fn euler_bound_f32() {
+    euler_bound::<f32>();
+}
+
+fn gain_check_answers<T: Real>() {
+    let (f, x) = triangle::<T>();
+    let law = GradientLaw::uniform(f, t(5.0)).unwrap();
+    let mut ws = [T::zero(); 36];
+    let b = StepBound::try_new(&law, &x, &mut ws).unwrap();
+    // Equilateral unit triangle: λ_max(RᵀR) = 3, so λ_max = 2·5·3 = 30 /s.
+    assert!(
+        (b.lambda_max.as_f64() - 30.0).abs() < 1e-4,
+        "{}",
+        b.lambda_max
+    );
+    assert!(b.check(t(1e-3)).stable);
+    assert!((b.check(t(1e-3)).gain_headroom.as_f64() - 2.0 / 0.03).abs() < 1e-2);
+    assert!(!b.check(t(0.1)).stable);
+    assert!(!b.check(t(f64::NAN)).stable && !b.check(t(-1.0)).stable);
+    assert!(matches!(
+        StepBound::try_new(&law, &x, &mut ws[..35]),
+        Err(LawError::BufferTooSmall { .. })
+    ));
+    let bad = [x[0], v2(f64::NAN, 0.0), x[2]];
+    assert_eq!(
+        StepBound::try_new(&law, &bad, &mut ws),
+        Err(LawError::NonFinitePosition { agent: 1 })
+    );
+    assert_eq!(
+        StepBound::estimate(&law, &x[..2], &mut ws),
+        Err(LawError::PositionCount {
+            expected: 3,
+            got: 2
+        })
+    );
+}
+
+#[test]
+fn gain_check_f64() {
+    gain_check_answers::<f64>();
+}
+
+#[test]
+fn gain_check_f32() {
+    gain_check_answers::<f32>();
+}
+
+fn filter_behaviour<T: Real>() {
+    // First call: no derivative kick (equals (6)); a ramp in e is then
+    // tracked: with the raw difference exactly, filtered asymptotically.
+    let g = Graph::<2, 1>::from_edges(2, &[(0, 1)]).unwrap();
+    let f = Formation::from_distances(g, &[t::<T>(1.0)]).unwrap();
+    let period = 0.01;
+    for (filt, settle) in [
+        (DifferenceFilter::raw(t(period)).unwrap(), 2),
+        (DifferenceFilter::try_new(t(period), t(200.0)).unwrap(), 60),
+    ] {
+        let m =
+            ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
+        let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
+        let mut st = ModifiedState::<T, 2, 2, 1>::new();
+        let (mut u, mut u6) = ([Vector2::zeros(); 2], [Vector2::zeros(); 2]);
+        for n in 0..settle + 1 {
+            // |z|² = 2 + 0.5 t: ė = 0.5 m²/s.
+            let len = (2.0 + 0.5 * n as f64 * period).sqrt();
+            let x = [v2::<T>(0.0, 0.0), v2(len, 0.0)];
+            m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
+            g6.inputs(&x, &mut u6).unwrap();
+            if n == 0 {
+                assert_eq!(u, u6, "derivative kick on the first call");
+                assert_eq!(st.filtered_rates()[0], T::zero());
+            }
+        }
+        let r = st.filtered_rates()[0].as_f64();
+        assert!(
+            (r - 0.5).abs()
+                < 2e-3
+                    * if T::EPSILON.as_f64() > 1e-10 {
+                        10.0
+                    } else {
+                        1.0
+                    },
+            "rate {r}"
+        );
+        // After reset, the next call primes again.
+        st.reset();
+        let x = [v2::<T>(0.0, 0.0), v2(3.0, 0.0)];
+        m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
+        g6.inputs(&x, &mut u6).unwrap();
+        assert_eq!(u, u6);
+    }
+    assert!(filter_alpha_ok::<T>());
+}
+
+fn filter_alpha_ok<T: Real>() -> bool {
+    let f = DifferenceFilter::try_new(t::<T>(0.001), t(1000.0)).unwrap();
+    (f.alpha().as_f64() - 0.5).abs() < 1e-6 && f.cutoff().is_some()
+}
+
+#[test]
+fn filter_f64() {
+    filter_behaviour::<f64>();
+}
+
+#[test]
+fn filter_f32() {
+    filter_behaviour::<f32>();
+}
+
+fn saturation<T: Real>() {
+    let lim = VelocityLimit::try_new(t::<T>(0.5)).unwrap();
+    let mut u = [
+        v2::<T>(3.0, -4.0),
+        v2(0.1, 0.2),
+        v2(0.0, -0.6),
+        v2(f64::NAN, 0.0),
+    ];
+    let before = u;
+    let mut flags = [true; 4];
+    let rep = lim.apply(&mut u, Some(&mut flags)).unwrap();
+    assert!(rep.active());
+    assert_eq!((rep.count, rep.first), (3, Some(0)));
+    assert_eq!(flags, [true, false, true, true]);
+    for i in [0, 2] {
+        assert!((u[i].norm().as_f64() - 0.5).abs() < 1e-6);
+        // Same direction.
+        let cos = u[i].dot(&before[i]).as_f64() / (u[i].norm() * before[i].norm()).as_f64();
+        assert!((cos - 1.0).abs() < 1e-6);
+    }
+    assert_eq!(u[1], before[1]);
+    assert_eq!(u[3], Vector2::zeros());
+    assert!((rep.worst_ratio.as_f64() > 1e30) || T::EPSILON.as_f64() > 1e-10);
+    // Only followers.
+    let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
+    let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
+    assert_eq!((rep.count, rep.first), (1, Some(1)));
+    assert_eq!(u[0], v2(3.0, -4.0));
+    assert!(matches!(
+        lim.apply(&mut u, Some(&mut [false; 1])),
+        Err(LawError::BufferTooSmall { .. })
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(
+            VelocityLimit::try_new(t::<T>(bad)),
+            Err(LawError::InvalidParameter { parameter: "v_max" })
+        );
+    }
+}
+
+#[test]
+fn saturation_f64() {
+    saturation::<f64>();
+}
+
+#[test]
+fn saturation_f32() {
+    saturation::<f32>();
+}
+
+fn leaders<T: Real>() {
+    // Leader 0 of a triangle: its entry is (6)/(9) evaluated for it; the
+    // followers' entries do not depend on whether 0 is a leader for (6).
+    let (f, x) = triangle::<T>();
+    let y = [x[0] + v2(0.3, 0.1), x[1], x[2]];
+    let g = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
+    let gl = g.clone().with_leaders(&[0]).unwrap();
+    assert!(gl.leaders().eq([0]));
+    assert!(FormationLaw::<T, 2>::is_leader(&gl, 0) && !FormationLaw::<T, 2>::is_leader(&gl, 1));
+    let (mut u, mut ul) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
+    g.inputs(&y, &mut u).unwrap();
+    gl.inputs(&y, &mut ul).unwrap();
+    assert_eq!(u, ul);
+    assert!(u[0].norm() > T::zero());
+    // Exact (9) with a leader moving at v_L: followers react to the
+    // leader's motion through the derivative term.
+    let ex = ModifiedLaw::uniform(f, t(1.0), t(2.0), RateSource::Exact(ExactSolver::default()))
+        .unwrap()
+        .with_leaders(&[0])
+        .unwrap();
+    let mut st = ModifiedState::<T, 2, 3, 3>::new();
+    let v_still = [Vector2::zeros(); 3];
+    let v_move = [v2(1.0, 0.0), v2(9.0, 9.0), v2(-9.0, 9.0)];
+    let (mut a, mut b) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
+    ex.inputs(&mut st, LawInput::with_velocities(&x, &v_still), &mut a)
+        .unwrap();
+    let rep = ex
+        .inputs(&mut st, LawInput::with_velocities(&x, &v_move), &mut b)
+        .unwrap();
+    assert!(rep.solver.unwrap().converged);
+    assert!(a.iter().all(|p| p.norm().as_f64() < 1e-4));
+    // Moving the leader along +x at the shape stretches edge (0,1)... and
+    // the followers follow: agent 1 moves along +x too (follower entries of
+    // v_move are not read).
+    assert!(b[1].x > T::zero());
+    assert_eq!(
+        ex.inputs(&mut st, LawInput::positions(&x), &mut b),
+        Err(LawError::MissingVelocities)
+    );
+    assert!(b.iter().all(|p| *p == Vector2::zeros()));
+    let bad_v = [v2(f64::NAN, 0.0), v2(0.0, 0.0), v2(0.0, 0.0)];
+    assert_eq!(
+        ex.inputs(&mut st, LawInput::with_velocities(&x, &bad_v), &mut b),
+        Err(LawError::NonFiniteVelocity { agent: 0 })
+    );
+    // Leader validation.
+    assert_eq!(
+        g.clone().with_leaders(&[3]).map(|_| ()),
+        Err(LawError::LeaderOutOfRange { agent: 3, n: 3 })
+    );
+    assert_eq!(
+        g.with_leaders(&[1, 1]).map(|_| ()),
+        Err(LawError::DuplicateLeader { agent: 1 })
+    );
+}
+
+#[test]
+fn leaders_f64() {
+    leaders::<f64>();
+}
+
+#[test]
+fn leaders_f32() {
+    leaders::<f32>();
+}
+
+fn bad_gains_and_parameters<T: Real>() {
+    let (f, _) = triangle::<T>();
+    let ok = [t::<T>(1.0); 3];
+    let m = RateSource::Measured;
+    assert_eq!(
+        GradientLaw::try_new(f.clone(), &ok[..2]).map(|_| ()),
+        Err(LawError::GainCount {
+            gain: "delta",
+            expected: 3,
+            got: 2
+        })
+    );
+    for (bad, err) in [
+        (
+            f64::NAN,
+            LawError::NonFiniteGain {
+                gain: "delta",
+                edge: 1,
+            },
+        ),
+        (
+            f64::INFINITY,
+            LawError::NonFiniteGain {
+                gain: "delta",
+                edge: 1,
+            },
+        ),
+        (0.0, LawError::NonPositiveDelta { edge: 1 }),
+        (-1.0, LawError::NonPositiveDelta { edge: 1 }),
+    ] {
+        let d = [t(1.0), t(bad), t(1.0)];
+        assert_eq!(GradientLaw::try_new(f.clone(), &d).map(|_| ()), Err(err));
+        assert_eq!(
+            ModifiedLaw::try_new(f.clone(), &d, &ok, m).map(|_| ()),
+            Err(err)
+        );
+    }
+    for (bad, err) in [
+        (
+            f64::NAN,
+            LawError::NonFiniteGain {
+                gain: "eta",
+                edge: 2,
+            },
+        ),
+        (-0.1, LawError::NegativeEta { edge: 2 }),
+    ] {
+        let e = [t(1.0), t(1.0), t(bad)];
+        assert_eq!(
+            ModifiedLaw::try_new(f.clone(), &ok, &e, m).map(|_| ()),
+            Err(err)
+        );
+    }
+    // η = 0 is allowed; uniform shortcuts validate too.
+    assert!(ModifiedLaw::uniform(f.clone(), t(1.0), t(0.0), m).is_ok());
+    assert_eq!(
+        ModifiedLaw::uniform(f.clone(), t(1.0), t(-1.0), m).map(|_| ()),
+        Err(LawError::NegativeEta { edge: 0 })
+    );
+    assert_eq!(
+        GradientLaw::uniform(f, t(f64::NAN)).map(|_| ()),
+        Err(LawError::NonFiniteGain {
+            gain: "delta",
+            edge: 0
+        })
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(
+            DifferenceFilter::raw(t::<T>(bad)),
+            Err(LawError::InvalidParameter {
+                parameter: "period"
+            })
+        );
+        assert_eq!(
+            DifferenceFilter::try_new(t::<T>(0.01), t(bad)),
+            Err(LawError::InvalidParameter {
+                parameter: "cutoff"
+            })
+        );
+        assert_eq!(
+            ExactSolver::try_new(t::<T>(bad), 10),
+            Err(LawError::InvalidParameter {
+                parameter: "rel_tol"
+            })
+        );
+    }
+    assert_eq!(
+        ExactSolver::try_new(t::<T>(1e-6), 0),
+        Err(LawError::InvalidParameter {
+            parameter: "max_iterations"
+        })
+    );
+}
+
+#[test]
+fn bad_gains_f64() {
+    bad_gains_and_parameters::<f64>();
+}
+
+#[test]
+fn bad_gains_f32() {
+    bad_gains_and_parameters::<f32>();
+}
+
+/// Every law, every bad position: an error naming the agent, output zeroed,
+/// never a panic or NaN.
+fn bad_positions<T: Real>() {
+    // Agent 3 is isolated: its NaN would not reach any output by itself.
+    let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let laws = [
+        RateSource::Measured,
+        RateSource::Filtered(filt),
+        RateSource::Exact(ExactSolver::default()),
+    ]
+    .map(|r| ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap());
+    let g6 = GradientLaw::uniform(f, t(1.0)).unwrap();
+    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(5.0, 5.0)];
+    let vel = [Vector2::zeros(); 4];
+    for agent in 0..4 {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut x = good;
+            x[agent].y = t(bad);
+            let want = Err(LawError::NonFinitePosition { agent });
+            let mut u = [v2::<T>(7.0, 7.0); 4];
+            assert_eq!(g6.inputs(&x, &mut u), want);
+            assert!(u.iter().all(|p| *p == Vector2::zeros()));
+            for law in &laws {
+                let mut st = ModifiedState::<T, 2, 4, 3>::new();
+                let mut u = [v2::<T>(7.0, 7.0); 4];
+                assert_eq!(
+                    law.inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u),
+                    want,
+                    "{:?}",
+                    law.rate()
+                );
+                assert!(u.iter().all(|p| *p == Vector2::zeros()));
+            }
+        }
+        let mut v = vel;
+        v[agent].x = t(f64::NAN);
+        let mut st = ModifiedState::<T, 2, 4, 3>::new();
+        let mut u = [Vector2::zeros(); 4];
+        assert_eq!(
+            laws[0].inputs(&mut st, LawInput::with_velocities(&good, &v), &mut u),
+            Err(LawError::NonFiniteVelocity { agent })
+        );
+    }
+    // Counts and buffers.
+    let mut u = [Vector2::zeros(); 4];
+    assert_eq!(
+        g6.inputs(&good[..3], &mut u),
+        Err(LawError::PositionCount {
+            expected: 4,
+            got: 3
+        })
+    );
+    assert!(matches!(
+        g6.inputs(&good, &mut u[..3]),
+        Err(LawError::BufferTooSmall {
+            needed: 4,
+            got: 3,
+            ..
+        })
+    ));
+    let mut st = ModifiedState::<T, 2, 4, 3>::new();
+    assert_eq!(
+        laws[0].inputs(&mut st, LawInput::positions(&good), &mut u),
+        Err(LawError::MissingVelocities)
+    );
+    assert_eq!(
+        laws[0].inputs(&mut st, LawInput::with_velocities(&good, &vel[..2]), &mut u),
+        Err(LawError::VelocityCount {
+            expected: 4,
+            got: 2
+        })
+    );
+    // Overflowing but finite positions: an error or a finite output.
+    let huge = [
+        v2::<T>(0.0, 0.0),
+        v2(1e200, 0.0),
+        v2(0.0, -1e200),
+        v2(0.0, 0.0),
+    ];
+    match g6.inputs(&huge, &mut u) {
+        Ok(_) => assert!(u.iter().all(|p| p.iter().all(|c| c.finite()))),
+        Err(e) => {
+            assert!(matches!(
+                e,
+                LawError::NonFiniteOutput { .. } | LawError::NonFinitePosition { .. }
+            ));
+            assert!(u.iter().all(|p| *p == Vector2::zeros()));
+        }
+    }
+    // The filter restarts after an error: no kick from the bad sample.
+    let mut st = ModifiedState::<T, 2, 4, 3>::new();
+    let far = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 2.0), v2(5.0, 5.0)];
+    laws[1]
+        .inputs(&mut st, LawInput::positions(&good), &mut u)
+        .unwrap();
+    let mut x = good;
+    x[1].x = t(f64::NAN);
+    assert!(
+        laws[1]
+            .inputs(&mut st, LawInput::positions(&x), &mut u)
+            .is_err()
+    );
+    laws[1]
+        .inputs(&mut st, LawInput::positions(&far), &mut u)
+        .unwrap();
+    let mut u6 = [Vector2::zeros(); 4];
+    g6.inputs(&far, &mut u6).unwrap();
+    assert_eq!(u, u6);
+}
+
+#[test]
+fn bad_positions_f64() {
+    bad_positions::<f64>();
+}
+
+#[test]
+fn bad_positions_f32() {
+    bad_positions::<f32>();
+}
+
+/// Coincident agents: finite output, the collapsed edge flagged.
+fn coincident<T: Real>() {
+    let (f, _) = triangle::<T>();
+    let x = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.0)]; // 1 and 2 coincide: edge 2
+    let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
+    let mut u = [Vector2::zeros(); 3];
+    let rep = g6.inputs(&x, &mut u).unwrap();
+    assert_eq!((rep.collapsed_edges, rep.first_collapsed), (1, Some(2)));
+    assert!(!rep.is_clean());
+    assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
+    let x_all = [v2::<T>(0.5, 0.5); 3];
+    for r in [
+        RateSource::Measured,
+        RateSource::Exact(ExactSolver::default()),
+    ] {
+        let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(1.0), r).unwrap();
+        let mut st = ModifiedState::<T, 2, 3, 3>::new();
+        let vel = [Vector2::zeros(); 3];
+        let rep = m
+            .inputs(&mut st, LawInput::with_velocities(&x_all, &vel), &mut u)
+            .unwrap();
+        assert_eq!((rep.collapsed_edges, rep.first_collapsed), (3, Some(0)));
+        assert!(u.iter().all(|p| *p == Vector2::zeros()));
+    }
+}
+
+#[test]
+fn coincident_f64() {
+    coincident::<f64>();
+}
+
+#[test]
+fn coincident_f32() {
+    coincident::<f32>();
+}
+
+/// The per-robot controller: stale, missing, NaN neighbours are dropped and
+/// flagged; u stays finite; a re-acquired neighbour gets no derivative kick.
+fn per_robot_faults<T: Real>() {
+    let (f, x) = triangle::<T>();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
+    let ctl = AgentController::<T, 4>::from_modified(&m, 0, t(0.02)).unwrap();
+    assert_eq!(ctl.neighbour_count(), 2);
+    assert!(ctl.slots().eq([(1, 0), (2, 1)]));
+    let mut st = AgentState::new();
+    let reading = |j: usize, age: f64| {
+        Some(NeighbourReading {
+            offset: x[j] - x[0] + v2(0.1, 0.0),
+            velocity: None,
+            age: t::<T>(age),
+        })
+    };
+    let both = ctl
+        .compute(&mut st, &[reading(1, 0.0), reading(2, 0.0)])
+        .unwrap();
+    assert!(both.is_clean() && both.used == 2);
+    for (readings, dropped, rejected) in [
+        ([reading(1, 0.0), None], 0b10, 0),
+        ([reading(1, 0.0), reading(2, 0.5)], 0b10, 0),
+        ([reading(1, 0.0), reading(2, f64::NAN)], 0b10, 0),
+        ([reading(1, 0.0), reading(2, -1.0)], 0b10, 0),
+        (
+            [
+                reading(1, 0.0),
+                Some(NeighbourReading {
+                    offset: v2(f64::NAN, 0.0),
+                    velocity: None,
+                    age: t(0.0),
+                }),
+            ],
+            0b10,
+            0b10,
+        ),
+        (
+            [
+                Some(NeighbourReading {
+                    offset: v2(f64::INFINITY, 0.0),
+                    velocity: None,
+                    age: t(0.0),
+                }),
+                None,
+            ],
+            0b11,
+            0b01,
+        ),
+    ] {
+        let out = ctl.compute(&mut st, &readings).unwrap();
+        assert_eq!((out.dropped, out.rejected), (dropped, rejected));
+        assert!(out.u.iter().all(|c| c.finite()));
+        assert!(!out.is_clean());
+    }
+    // Neighbour 1 alone, after neighbour 2 vanished: u only from neighbour 1.
+    let mut st = AgentState::new();
+    let only1 = ctl.compute(&mut st, &[reading(1, 0.0), None]).unwrap();
+    assert_eq!(only1.used, 1);
+    // Neighbour 2 comes back far away: no derivative kick (its filter
+    // restarted), so its contribution is the proportional term only.
+    let back = ctl
+        .compute(
+            &mut st,
+            &[
+                reading(1, 0.0),
+                Some(NeighbourReading {
+                    offset: v2(0.0, 3.0),
+                    velocity: None,
+                    age: t(0.0),
+                }),
+            ],
+        )
+        .unwrap();
+    let p = v2::<T>(0.0, 3.0);
+    let prop2 = p * (p.norm_squared() - t(1.0));
+    let again1 = ctl
+        .compute(&mut AgentState::new(), &[reading(1, 0.0), None])
+        .unwrap();
+    assert!(((back.u - again1.u) - prop2).norm().as_f64() < 1e-4);
+    // Measured rates with a missing velocity: proportional term only, flagged.
+    let mm = ModifiedLaw::uniform(f, t(1.0), t(0.5), RateSource::Measured).unwrap();
+    let cm = AgentController::<T, 4>::from_modified(&mm, 0, t(0.02)).unwrap();
+    let out = cm
+        .compute(&mut AgentState::new(), &[reading(1, 0.0), reading(2, 0.0)])
+        .unwrap();
+    assert_eq!((out.rate_missing, out.dropped), (0b11, 0));
+    // Errors.
+    assert_eq!(
+        ctl.compute(&mut st, &[reading(1, 0.0)]).map(|_| ()),
+        Err(LawError::ReadingCount {
+            expected: 2,
+            got: 1
+        })
+    );
+    let ex = ModifiedLaw::uniform(
+        triangle::<T>().0,
+        t(1.0),
+        t(0.5),
+        RateSource::Exact(ExactSolver::default()),
+    )
+    .unwrap();
+    assert_eq!(
+        AgentController::<T, 4>::from_modified(&ex, 0, t(0.1)).map(|_| ()),
+        Err(LawError::InvalidParameter { parameter: "rate" })
+    );
+    assert_eq!(
+        AgentController::<T, 4>::from_modified(&m, 3, t(0.1)).map(|_| ()),
+        Err(LawError::AgentOutOfRange { agent: 3, n: 3 })
+    );
+    assert_eq!(
+        AgentController::<T, 1>::from_modified(&m, 0, t(0.1)).map(|_| ()),
+        Err(LawError::NeighbourCapacity {
+            requested: 2,
+            capacity: 1
+        })
+    );
+    assert_eq!(
+        AgentController::<T, 4>::from_modified(&m, 0, t(f64::NAN)).map(|_| ()),
+        Err(LawError::InvalidParameter {
+            parameter: "max_age"
+        })
+    );
+    let nb = NeighbourGains {
+        agent: 1,
+        edge: 0,
+        distance: t::<T>(1.0),
+        delta: t(1.0),
+        eta: t(-1.0),
+    };
+    assert_eq!(
+        AgentController::<T, 4>::try_new(&[nb], AgentRate::Measured, t(0.1)).map(|_| ()),
+        Err(LawError::NegativeEta { edge: 0 })
+    );
+    let nb0 = NeighbourGains {
+        distance: t(0.0),
+        eta: t(0.0),
+        ..nb
+    };
+    assert_eq!(
+        AgentController::<T, 4>::try_new(&[nb0], AgentRate::Proportional, t(f64::INFINITY))
+            .map(|_| ()),
+        Err(LawError::Formation(FormationError::NonPositiveDistance {
+            edge: 0
+        }))
+    );
+}
+
+#[test]
+fn per_robot_faults_f64() {
+    per_robot_faults::<f64>();
+}
+
+#[test]
+fn per_robot_faults_f32() {
+    per_robot_faults::<f32>();
+}
+
+#[test]
+fn errors_display_and_are_errors() {
+    fn is_error<E: core::error::Error + Copy>(_: E) {}
+    let e = LawError::NonPositiveDelta { edge: 4 };
+    is_error(e);
+    assert!(e.to_string().contains("edge 4"));
+    assert!(
+        LawError::NonFiniteGain {
+            gain: "eta",
+            edge: 2
+        }
+        .to_string()
+        .contains("eta")
+    );
+}
