@@ -20,7 +20,12 @@ pub mod scalar;
 pub mod sim;
 
 pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
-pub use formation::{Formation, FormationError};
+pub use formation::{
+    AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
+    FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
+    ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
+    SolverReport, StepBound, VelocityLimit,
+};
 pub use framework::{
     Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
 };
