@@ -1,0 +1,7 @@
+/* QEMU mps2-an386 (ARM MPS2 FPGA image AN386, Cortex-M4F): code in ZBT SSRAM1
+   at 0x0000_0000, data in ZBT SSRAM2/3 at 0x2000_0000 (4 MiB each on the board). */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 4M
+  RAM   : ORIGIN = 0x20000000, LENGTH = 4M
+}

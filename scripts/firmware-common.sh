@@ -1,0 +1,68 @@
+# Shared by scripts/firmware.sh and scripts/count-m4.sh (sourced, not run).
+# Installs what the firmware needs from Debian and rustup, builds the image,
+# runs it under QEMU and prints its footprint.
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+FW="$ROOT/firmware"
+TARGET=thumbv7em-none-eabihf
+ELF="$FW/target/$TARGET/release/hitl-firmware"
+QEMU_TIMEOUT="${QEMU_TIMEOUT:-60}"
+
+# apt-get install the Debian packages that provide the given commands, if missing.
+need_debian() { # need_debian CMD PACKAGE [CMD PACKAGE ...]
+    local missing=()
+    while [ $# -ge 2 ]; do
+        command -v "$1" >/dev/null 2>&1 || missing+=("$2")
+        shift 2
+    done
+    [ ${#missing[@]} -eq 0 ] && return 0
+    local sudo=""
+    [ "$(id -u)" -ne 0 ] && sudo="sudo"
+    echo "installing from Debian: ${missing[*]}" >&2
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+ensure_tools() {
+    need_debian qemu-system-arm qemu-system-arm \
+        arm-none-eabi-nm binutils-arm-none-eabi
+    rustup target list --installed | grep -qx "$TARGET" || rustup target add "$TARGET"
+}
+
+# build_fw [cargo args...]: release build of the firmware image.
+build_fw() {
+    (cd "$FW" && cargo build --release --quiet "$@")
+}
+
+# run_fw [qemu args...]: runs $ELF under QEMU; the exit code is the firmware's
+# semihosting exit (0 success, 1 failure), 124 on timeout.
+run_fw() {
+    timeout "$QEMU_TIMEOUT" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 \
+        -nographic -monitor none -serial none \
+        -semihosting-config enable=on,target=native "$@" -kernel "$ELF" </dev/null
+}
+
+# footprint: flash and static RAM of $ELF, and the code by crate.
+footprint() {
+    local text rodata data bss vt
+    read -r vt text rodata data bss < <(arm-none-eabi-size -A "$ELF" | awk '
+        $1==".vector_table"{v=$2} $1==".text"{t=$2} $1==".rodata"{r=$2}
+        $1==".data"{d=$2} $1==".bss"{b=$2} END{print v+0, t+0, r+0, d+0, b+0}')
+    echo "flash: .vector_table $vt + .text $text + .rodata $rodata = $((vt + text + rodata)) bytes"
+    echo "static RAM: .data $data + .bss $bss = $((data + bss)) bytes"
+    echo "code by crate (symbol sizes; LTO inlines library code into its callers, so"
+    echo "  hitl_firmware includes the library code inlined into the workloads):"
+    arm-none-eabi-nm -S -C "$ELF" | python3 -c '
+import sys, collections
+size = collections.Counter()
+for line in sys.stdin:
+    f = line.split(None, 3)
+    if len(f) < 4 or f[2] not in "tTwW":
+        continue
+    name = f[3].strip().lstrip("<")
+    crate = name.split("::")[0] if "::" in name else "(unmangled: cortex-m-rt, compiler-builtins, markers)"
+    size[crate] += int(f[1], 16)
+for crate, n in size.most_common():
+    print("  %6d  %s" % (n, crate))
+'
+}
