@@ -85,7 +85,10 @@ with open(log) as fh:
             state, cur = "begin", in_begin[pc]
 base = runs.get("empty")
 base = sum(base) / len(base) if base else 0.0
+if not names:
+    sys.exit("count-m4: no mark_*_begin/mark_*_end pairs in the ELF")
 print("%-16s %5s %8s %8s %10s %10s" % ("region", "runs", "min", "max", "mean", "net mean"))
+missing = [n for n in names if not runs.get(n)]
 for n in names:
     r = runs.get(n, [])
     if not r:
@@ -94,6 +97,8 @@ for n in names:
     net = mean - base if n != "empty" else mean
     print("%-16s %5d %8d %8d %10.1f %10.1f" % (n, len(r), min(r), max(r), mean, net))
 print("(net = mean - mean of `empty`, the harness cost of one region)")
+if missing:
+    sys.exit("count-m4: regions that never ran: " + " ".join(missing))
 ' "$log"
 
 echo "==> footprint"

@@ -50,6 +50,14 @@ footprint() {
         $1==".data"{d=$2} $1==".bss"{b=$2} END{print v+0, t+0, r+0, d+0, b+0}')
     echo "flash: .vector_table $vt + .text $text + .rodata $rodata = $((vt + text + rodata)) bytes"
     echo "static RAM: .data $data + .bss $bss = $((data + bss)) bytes"
+    echo "workload functions (flash, bytes):"
+    arm-none-eabi-nm -S -C --size-sort "$ELF" | python3 -c '
+import sys
+for line in sys.stdin:
+    f = line.split(None, 3)
+    if len(f) == 4 and "workloads::" in f[3]:
+        print("  %6d  %s" % (int(f[1], 16), f[3].strip()))
+'
     echo "code by crate (symbol sizes; LTO inlines library code into its callers, so"
     echo "  hitl_firmware includes the library code inlined into the workloads):"
     arm-none-eabi-nm -S -C "$ELF" | python3 -c '
