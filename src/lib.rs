@@ -15,6 +15,7 @@ pub mod arm;
 pub mod formation;
 pub mod framework;
 pub mod graph;
+pub mod hitl;
 pub mod impedance;
 pub mod scalar;
 pub mod sim;
@@ -30,5 +31,9 @@ pub use framework::{
     Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
 };
 pub use graph::{Edge, Graph, GraphError, Neighbour};
+pub use hitl::{
+    FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
+    HitlState,
+};
 pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
 pub use scalar::Real;

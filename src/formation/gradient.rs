@@ -164,3 +164,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         self.inputs(input.positions, u)
     }
 }
+
+impl<T: Real, const N: usize, const E: usize> AsRef<Formation<T, N, E>> for GradientLaw<T, N, E> {
+    fn as_ref(&self) -> &Formation<T, N, E> {
+        &self.formation
+    }
+}

@@ -580,3 +580,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         self.inputs(state, input, u)
     }
 }
+
+impl<T: Real, const N: usize, const E: usize> AsRef<Formation<T, N, E>> for ModifiedLaw<T, N, E> {
+    fn as_ref(&self) -> &Formation<T, N, E> {
+        self.gradient.formation()
+    }
+}

@@ -11,6 +11,7 @@ mod integrate;
 mod leader;
 mod metrics;
 mod plant;
+mod scenario;
 
 pub use error::SimError;
 pub use hand::{HumanHand, HumanHandState};
@@ -18,3 +19,4 @@ pub use integrate::{rk4_step, semi_implicit_euler_step};
 pub use leader::Sinusoid;
 pub use metrics::{ErrorStats, WindowedStats, best_fit_rotation};
 pub use plant::{JointRatePlant, JointState};
+pub use scenario::{LawKind, PaperScenario, Sample, Summary};

@@ -1,0 +1,678 @@
+//! The human-in-the-loop controller of the paper's Figs. 2–3 (§III,
+//! DESIGN §7): one tick of the whole system.
+//!
+//! Agent 0 of the formation is the **leader**: the end-effector of a passive
+//! 3-DOF master robot that a person moves, at `x_h = FK(q_master)`. Agents
+//! `1..n` are **followers**: 3-DOF arms on their own bases carrying the
+//! object. Each tick, from the master's joint positions and rates and the
+//! followers' joint positions, [`Hitl::tick`] computes:
+//!
+//! 1. **Follower commands.** The formation law `L` ((6) or (9)) evaluated at
+//!    the end-effector positions `[x_h, x_1, …, x_{n−1}]` (world frame, m)
+//!    gives each follower a task velocity `u_i` (m/s), optionally limited in
+//!    norm ([`VelocityLimit`], direction kept), then turned into joint rates
+//!    by the follower's resolved rate (damped near singularities, scaled to
+//!    the joint-rate limits, [`Arm3::resolved_rate_with_jacobian`]).
+//! 2. **Master reference.** A virtual leader `x_m`, started at `x_h`, moves
+//!    with
+//!    ```text
+//!    ẋ_m = ẋ_h + u_0(x_m) + k_c (x_h − x_m)          (Euler, period T)
+//!    ```
+//!    where `u_0(x_m)` is the law's output for the leader evaluated with the
+//!    leader at `x_m` and the followers where they are. While the formation
+//!    holds, `u_0 = 0` and `x_m = x_h`; when the followers lag, `u_0` pulls
+//!    `x_m` back towards a formation-consistent place. The leak `k_c ≥ 0`
+//!    (1/s) removes the force that would otherwise remain at rest, since in
+//!    3D the leader positions consistent with two followers form a circle on
+//!    which `u_0 = 0` away from `x_h`.
+//! 3. **Haptic torques.** The impedance law (13) of `e = x_m − x_h` gives
+//!    `F = M ë + D ė + K e` (N), which pulls the hand towards `x_m`, mapped
+//!    to master joint torques `τ = J_mᵀ F + g(q_m)` with the optional
+//!    gravity compensation `g` ([`Impedance::step`]).
+//!
+//! The followers see the human's actual position `x_h` as their leader; the
+//! reference `x_m` exists only to tell the human, through `F`, where the
+//! formation wants the leader to be (the paper's "`F_d ≈ 0`" when it
+//! holds).
+//!
+//! **Measurement freshness.** Every reading carries an age in ticks.
+//! A follower whose reading is older than `max_age` (or non-finite) *holds*:
+//! it is commanded zero joint rate, its last good position stands in for it
+//! in the law, and it is flagged. A master reading that is stale,
+//! non-finite, *jumps* (the hand moves more than `max_master_step` metres in
+//! one tick) or *freezes* (bit-identical joint positions for
+//! `freeze_ticks` ticks while the reported joint rates are not zero) is a
+//! fault: zero torque, every follower holds, and the coupling re-starts from
+//! `x_m = x_h` with fresh filters once good readings return.
+//!
+//! [`Hitl::tick`] never allocates and never panics: every problem ends in a
+//! [`HitlOutput`] whose [`HitlFlags`] say what happened; on a fault the
+//! output is the documented safe one (all follower rates and the master
+//! torque zero).
+
+use core::fmt;
+
+use heapless::Vec;
+use nalgebra::Vector3;
+
+use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
+use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
+use crate::impedance::{Fault, Impedance, ImpedanceState, Status};
+use crate::scalar::Real;
+
+/// Something wrong with the configuration of a [`Hitl`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HitlError {
+    /// The number of follower arms differs from the law's followers.
+    FollowerCount {
+        /// Followers in the law (`n − 1`).
+        expected: usize,
+        /// Arms given.
+        got: usize,
+    },
+    /// The formation has more agents than the controller's capacity `N`, or
+    /// more than 64 (the width of the flag masks).
+    TooManyAgents,
+    /// Agent 0 must be the law's only leader; the payload is the offending
+    /// agent.
+    Leaders(usize),
+    /// A parameter is NaN, infinite or out of range; the payload names it.
+    InvalidParameter(&'static str),
+    /// The impedance's sample period differs from the tick period.
+    PeriodMismatch,
+}
+
+impl fmt::Display for HitlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::FollowerCount { expected, got } => {
+                write!(
+                    f,
+                    "{got} follower arms given, the law has {expected} followers"
+                )
+            }
+            Self::TooManyAgents => write!(f, "too many agents for the controller's capacity"),
+            Self::Leaders(a) => write!(
+                f,
+                "agent 0 must be the law's only leader (agent {a} is not as required)"
+            ),
+            Self::InvalidParameter(p) => write!(f, "invalid parameter: {p}"),
+            Self::PeriodMismatch => {
+                write!(
+                    f,
+                    "the impedance's sample period differs from the tick period"
+                )
+            }
+        }
+    }
+}
+
+impl core::error::Error for HitlError {}
+
+/// Why a tick gave the safe output (zero torque, every follower holding).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HitlFault {
+    /// The number of follower readings differs from the number of followers.
+    FollowerCount {
+        /// Followers.
+        expected: usize,
+        /// Readings given.
+        got: usize,
+    },
+    /// The master's joint positions or rates are NaN or infinite.
+    NonFiniteMaster,
+    /// The master's reading is older than `max_age` ticks.
+    MasterStale,
+    /// The master's end-effector moved more than `max_master_step` in one
+    /// tick.
+    MasterJump,
+    /// The master's joint positions have not changed for `freeze_ticks`
+    /// ticks although its joint rates say it moves.
+    MasterFrozen,
+    /// A follower has no usable position yet (its first reading was
+    /// non-finite); the payload is the agent.
+    NoFollowerPosition(usize),
+    /// Forward kinematics or a Jacobian came out non-finite (overflow).
+    Kinematics,
+    /// The formation law refused its input.
+    Law(LawError),
+    /// The impedance law faulted.
+    Impedance(Fault),
+}
+
+impl fmt::Display for HitlFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::FollowerCount { expected, got } => {
+                write!(f, "{got} follower readings for {expected} followers")
+            }
+            Self::NonFiniteMaster => write!(f, "master reading is not finite"),
+            Self::MasterStale => write!(f, "master reading is stale"),
+            Self::MasterJump => write!(f, "master reading jumped"),
+            Self::MasterFrozen => write!(f, "master reading is frozen"),
+            Self::NoFollowerPosition(a) => write!(f, "follower {a} has no valid position yet"),
+            Self::Kinematics => write!(f, "kinematics gave a non-finite result"),
+            Self::Law(e) => write!(f, "formation law: {e}"),
+            Self::Impedance(e) => write!(f, "impedance: {e}"),
+        }
+    }
+}
+
+/// Tunable parameters of the coupling and the measurement checks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HitlParams<T> {
+    /// Tick period `T` (s), `> 0`.
+    pub period: T,
+    /// Leak `k_c ≥ 0` (1/s) of the master reference towards the hand.
+    pub leak: T,
+    /// Optional norm limit on the followers' task velocities (m/s).
+    pub speed_limit: Option<T>,
+    /// Resolved-rate damping options of the followers.
+    pub rate: RateOptions<T>,
+    /// Readings older than this many ticks are stale.
+    pub max_age: u32,
+    /// Largest plausible hand motion in one tick (m), `> 0`.
+    pub max_master_step: T,
+    /// Ticks of bit-identical master joint positions, with non-zero
+    /// reported rates, that make a freeze; 0 disables the check.
+    pub freeze_ticks: u32,
+}
+
+impl<T: Real> HitlParams<T> {
+    /// Defaults for a loop of period `T`: no leak, no speed limit, default
+    /// resolved-rate damping, readings stale after 10 ticks, a jump above
+    /// `5 m/s · T`, a freeze after 50 ticks.
+    pub fn new(period: T) -> Self {
+        Self {
+            period,
+            leak: T::zero(),
+            speed_limit: None,
+            rate: RateOptions::default(),
+            max_age: 10,
+            max_master_step: period * T::of_f64(5.0),
+            freeze_ticks: 50,
+        }
+    }
+}
+
+/// The configuration of the HITL loop: the law, the arms, the impedance and
+/// the parameters. Immutable; the mutable part is [`HitlState`].
+///
+/// `N` is the capacity in agents (at most 64) and `E` in edges; they must
+/// hold the law's formation.
+#[derive(Clone, Debug)]
+pub struct Hitl<T: Real, L, const N: usize, const E: usize> {
+    law: L,
+    master: Arm3<T>,
+    followers: Vec<Arm3<T>, N>,
+    impedance: Impedance<T>,
+    gravity: Option<GravityModel<T>>,
+    speed: Option<VelocityLimit<T>>,
+    params: HitlParams<T>,
+}
+
+/// The mutable state of a [`Hitl`] loop.
+#[derive(Clone, Debug)]
+pub struct HitlState<T: Real, S, const N: usize> {
+    law_followers: S,
+    law_reference: S,
+    impedance: ImpedanceState<T>,
+    synced: bool,
+    x_m: Vector3<T>,
+    xd_m: Vector3<T>,
+    last_x_h: Vector3<T>,
+    last_q_m: Vector3<T>,
+    frozen_for: u32,
+    last_q: [Vector3<T>; N],
+    have_q: [bool; N],
+    last_cmd: [Vector3<T>; N],
+}
+
+impl<T: Real, S, const N: usize> HitlState<T, S, N> {
+    /// The master reference `x_m` (m).
+    pub fn reference(&self) -> Vector3<T> {
+        self.x_m
+    }
+
+    /// The impedance law's state.
+    pub fn impedance(&self) -> &ImpedanceState<T> {
+        &self.impedance
+    }
+}
+
+/// One follower's reading for a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowerReading<T: Real> {
+    /// Joint positions `q_i` (rad or m).
+    pub q: Vector3<T>,
+    /// Measured joint rates, when the follower has them; otherwise the
+    /// tick estimates the follower's velocity from its last command.
+    pub qd: Option<Vector3<T>>,
+    /// Ticks since the reading was taken (0 = this tick).
+    pub age: u32,
+}
+
+impl<T: Real> FollowerReading<T> {
+    /// A fresh reading of joint positions only.
+    pub fn fresh(q: Vector3<T>) -> Self {
+        Self {
+            q,
+            qd: None,
+            age: 0,
+        }
+    }
+}
+
+/// The inputs of one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct HitlInput<'a, T: Real> {
+    /// Master joint positions `q_m`.
+    pub q_master: Vector3<T>,
+    /// Master joint rates `q̇_m`.
+    pub qd_master: Vector3<T>,
+    /// Ticks since the master reading was taken.
+    pub master_age: u32,
+    /// One reading per follower, agent `i` at index `i − 1`.
+    pub followers: &'a [FollowerReading<T>],
+}
+
+/// What a tick flags beside its outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct HitlFlags {
+    /// `Some` when the tick gave the safe output.
+    pub fault: Option<HitlFault>,
+    /// Bit `i`: follower `i`'s reading was stale or non-finite; it holds.
+    pub stale: u64,
+    /// Bit `i`: follower `i`'s task velocity was scaled to the speed limit.
+    pub speed_limited: u64,
+    /// Bit `i`: follower `i`'s joint rates were scaled to the rate limits.
+    pub rate_limited: u64,
+    /// Bit `i`: follower `i` was near a singularity (damped resolved rate).
+    pub damped: u64,
+    /// Edges of nearly coincident agents in the follower law.
+    pub collapsed_edges: usize,
+    /// The impedance law's limits and faults.
+    pub impedance: Status,
+}
+
+impl HitlFlags {
+    /// `true` when nothing was flagged at all.
+    pub fn is_nominal(&self) -> bool {
+        self.fault.is_none()
+            && self.stale == 0
+            && self.speed_limited == 0
+            && self.rate_limited == 0
+            && self.damped == 0
+            && self.collapsed_edges == 0
+            && self.impedance.is_nominal()
+    }
+}
+
+/// The outputs and diagnostics of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HitlOutput<T: Real, const N: usize, const E: usize> {
+    /// Joint-rate commands, by agent (entry 0, the master, is zero).
+    pub follower_rates: [Vector3<T>; N],
+    /// Master joint torques `τ` (N·m).
+    pub torque: Vector3<T>,
+    /// The haptic force `F` (N) rendered on the hand.
+    pub force: Vector3<T>,
+    /// End-effector positions by agent (m); entry 0 is `x_h`.
+    pub positions: [Vector3<T>; N],
+    /// The master reference `x_m` (m) after the tick.
+    pub reference: Vector3<T>,
+    /// The followers' task velocities `u_i` (m/s) after the speed limit.
+    pub task_velocities: [Vector3<T>; N],
+    /// Distance errors `|z_k| − d_k` (m) by edge.
+    pub distance_errors: [T; E],
+    /// The potential `V` (m⁴, eq. 8) of the actual formation.
+    pub potential: T,
+    /// Flags.
+    pub flags: HitlFlags,
+}
+
+impl<T: Real, const N: usize, const E: usize> HitlOutput<T, N, E> {
+    fn zero() -> Self {
+        Self {
+            follower_rates: [Vector3::zeros(); N],
+            torque: Vector3::zeros(),
+            force: Vector3::zeros(),
+            positions: [Vector3::zeros(); N],
+            reference: Vector3::zeros(),
+            task_velocities: [Vector3::zeros(); N],
+            distance_errors: [T::zero(); E],
+            potential: T::zero(),
+            flags: HitlFlags::default(),
+        }
+    }
+}
+
+fn finite3<T: Real>(v: &Vector3<T>) -> bool {
+    v.x.finite() && v.y.finite() && v.z.finite()
+}
+
+impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
+where
+    T: Real,
+    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
+{
+    /// A HITL loop. The law's agent 0 must be its only leader; `followers`
+    /// holds the arm of agent `i` at index `i − 1`.
+    ///
+    /// # Errors
+    /// [`HitlError`] naming what does not fit.
+    pub fn try_new(
+        law: L,
+        master: Arm3<T>,
+        followers: &[Arm3<T>],
+        impedance: Impedance<T>,
+        gravity: Option<GravityModel<T>>,
+        params: HitlParams<T>,
+    ) -> Result<Self, HitlError> {
+        let n = law.agent_count();
+        if n > N || n > 64 || n == 0 {
+            return Err(HitlError::TooManyAgents);
+        }
+        if followers.len() + 1 != n {
+            return Err(HitlError::FollowerCount {
+                expected: n - 1,
+                got: followers.len(),
+            });
+        }
+        if !law.is_leader(0) {
+            return Err(HitlError::Leaders(0));
+        }
+        if let Some(a) = (1..n).find(|&a| law.is_leader(a)) {
+            return Err(HitlError::Leaders(a));
+        }
+        let p = &params;
+        if !(p.period.finite() && p.period > T::zero()) {
+            return Err(HitlError::InvalidParameter("period"));
+        }
+        if !(p.leak.finite() && p.leak >= T::zero()) {
+            return Err(HitlError::InvalidParameter("leak"));
+        }
+        if !(p.max_master_step.finite() && p.max_master_step > T::zero()) {
+            return Err(HitlError::InvalidParameter("max_master_step"));
+        }
+        RateOptions::try_new(p.rate.sigma0, p.rate.lambda_max)
+            .map_err(|_| HitlError::InvalidParameter("rate"))?;
+        let speed = match p.speed_limit {
+            Some(v) => Some(
+                VelocityLimit::try_new(v)
+                    .map_err(|_| HitlError::InvalidParameter("speed_limit"))?,
+            ),
+            None => None,
+        };
+        let dt = impedance.period() - p.period;
+        if dt.abs() > p.period * T::of_f64(1e-6) {
+            return Err(HitlError::PeriodMismatch);
+        }
+        let mut arms = Vec::new();
+        for a in followers {
+            arms.push(*a).map_err(|_| HitlError::TooManyAgents)?;
+        }
+        Ok(Self {
+            law,
+            master,
+            followers: arms,
+            impedance,
+            gravity,
+            speed,
+            params,
+        })
+    }
+
+    /// A fresh state: the next tick syncs `x_m` to the hand.
+    pub fn new_state(&self) -> HitlState<T, L::State, N> {
+        HitlState {
+            law_followers: self.law.new_state(),
+            law_reference: self.law.new_state(),
+            impedance: ImpedanceState::new(),
+            synced: false,
+            x_m: Vector3::zeros(),
+            xd_m: Vector3::zeros(),
+            last_x_h: Vector3::zeros(),
+            last_q_m: Vector3::zeros(),
+            frozen_for: 0,
+            last_q: [Vector3::zeros(); N],
+            have_q: [false; N],
+            last_cmd: [Vector3::zeros(); N],
+        }
+    }
+
+    /// The law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
+    /// The master arm.
+    pub fn master(&self) -> &Arm3<T> {
+        &self.master
+    }
+
+    /// The follower arms (agent `i` at index `i − 1`).
+    pub fn followers(&self) -> &[Arm3<T>] {
+        &self.followers
+    }
+
+    /// The impedance configuration.
+    pub fn impedance(&self) -> &Impedance<T> {
+        &self.impedance
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &HitlParams<T> {
+        &self.params
+    }
+
+    /// Runs one tick (see the module docs for what it computes and how it
+    /// treats bad readings).
+    pub fn tick(
+        &self,
+        s: &mut HitlState<T, L::State, N>,
+        input: &HitlInput<'_, T>,
+    ) -> HitlOutput<T, N, E> {
+        let mut out = HitlOutput::zero();
+        if let Err(fault) = self.tick_inner(s, input, &mut out) {
+            // Safe output: nothing moves, nothing pushes; re-sync later.
+            out.follower_rates = [Vector3::zeros(); N];
+            out.task_velocities = [Vector3::zeros(); N];
+            out.torque = Vector3::zeros();
+            out.force = Vector3::zeros();
+            out.reference = s.x_m;
+            out.flags.fault = Some(fault);
+            s.synced = false;
+            s.last_cmd = [Vector3::zeros(); N];
+        }
+        out
+    }
+
+    fn tick_inner(
+        &self,
+        s: &mut HitlState<T, L::State, N>,
+        input: &HitlInput<'_, T>,
+        out: &mut HitlOutput<T, N, E>,
+    ) -> Result<(), HitlFault> {
+        let n = self.followers.len() + 1;
+        let p = &self.params;
+        if input.followers.len() + 1 != n {
+            return Err(HitlFault::FollowerCount {
+                expected: n - 1,
+                got: input.followers.len(),
+            });
+        }
+
+        // Master: validity, freshness, kinematics, plausibility.
+        let (q_m, qd_m) = (input.q_master, input.qd_master);
+        if !(finite3(&q_m) && finite3(&qd_m)) {
+            return Err(HitlFault::NonFiniteMaster);
+        }
+        if input.master_age > p.max_age {
+            return Err(HitlFault::MasterStale);
+        }
+        let (x_h, j_m) = self.master.fk_jacobian(&q_m);
+        let xd_h = j_m * qd_m;
+        if !(finite3(&x_h) && finite3(&xd_h)) {
+            return Err(HitlFault::Kinematics);
+        }
+        let moving = qd_m != Vector3::zeros();
+        s.frozen_for = if q_m == s.last_q_m && moving {
+            s.frozen_for.saturating_add(1)
+        } else {
+            0
+        };
+        s.last_q_m = q_m;
+        if p.freeze_ticks > 0 && s.frozen_for >= p.freeze_ticks {
+            return Err(HitlFault::MasterFrozen);
+        }
+        let jumped = s.synced && (x_h - s.last_x_h).norm() > p.max_master_step;
+        s.last_x_h = x_h;
+        if jumped {
+            return Err(HitlFault::MasterJump);
+        }
+
+        // Followers: positions, Jacobians, velocity estimates.
+        let mut jac = [nalgebra::Matrix3::zeros(); N];
+        let mut vel = [Vector3::zeros(); N];
+        let mut stale = 0u64;
+        out.positions[0] = x_h;
+        vel[0] = xd_h;
+        for (i, (arm, r)) in self.followers.iter().zip(input.followers).enumerate() {
+            let a = i + 1;
+            let good = finite3(&r.q) && r.age <= p.max_age;
+            if good {
+                s.last_q[a] = r.q;
+                s.have_q[a] = true;
+            } else {
+                stale |= 1 << a;
+                if !s.have_q[a] {
+                    return Err(HitlFault::NoFollowerPosition(a));
+                }
+            }
+            let q = s.last_q[a];
+            let (x, j) = arm.fk_jacobian(&q);
+            if !(finite3(&x) && j.iter().all(|v| v.finite())) {
+                return Err(HitlFault::Kinematics);
+            }
+            out.positions[a] = x;
+            jac[a] = j;
+            let qd = match r.qd {
+                Some(qd) if good && finite3(&qd) => qd,
+                _ if good => s.last_cmd[a],
+                _ => Vector3::zeros(),
+            };
+            vel[a] = j * qd;
+        }
+        out.flags.stale = stale;
+
+        if !s.synced {
+            s.x_m = x_h;
+            s.xd_m = xd_h;
+            s.law_followers = self.law.new_state();
+            s.law_reference = self.law.new_state();
+            s.impedance.reset();
+            s.frozen_for = 0;
+            s.synced = true;
+        }
+
+        // 1. Follower commands from the law with the leader at x_h.
+        let mut u = [Vector3::zeros(); N];
+        let report = self
+            .law
+            .compute(
+                &mut s.law_followers,
+                LawInput::with_velocities(&out.positions[..n], &vel[..n]),
+                &mut u[..n],
+            )
+            .map_err(HitlFault::Law)?;
+        out.flags.collapsed_edges = report.collapsed_edges;
+
+        // 2. The leader's law output with the leader at x_m.
+        let mut pos_m = out.positions;
+        pos_m[0] = s.x_m;
+        let mut vel_m = vel;
+        vel_m[0] = s.xd_m;
+        let mut u_m = [Vector3::zeros(); N];
+        self.law
+            .compute(
+                &mut s.law_reference,
+                LawInput::with_velocities(&pos_m[..n], &vel_m[..n]),
+                &mut u_m[..n],
+            )
+            .map_err(HitlFault::Law)?;
+
+        for (i, arm) in self.followers.iter().enumerate() {
+            let a = i + 1;
+            if stale & (1 << a) != 0 {
+                s.last_cmd[a] = Vector3::zeros();
+                continue;
+            }
+            let mut ua = u[a];
+            if let Some(lim) = &self.speed
+                && lim.clamp(&mut ua).is_some()
+            {
+                out.flags.speed_limited |= 1 << a;
+            }
+            out.task_velocities[a] = ua;
+            let (qd, rep) = arm
+                .resolved_rate_with_jacobian(&jac[a], &ua, &p.rate)
+                .map_err(|_: ArmError| HitlFault::Kinematics)?;
+            if rep.saturated {
+                out.flags.rate_limited |= 1 << a;
+            }
+            if rep.damped {
+                out.flags.damped |= 1 << a;
+            }
+            out.follower_rates[a] = qd;
+            s.last_cmd[a] = qd;
+        }
+
+        // 3. Haptic torques from the error of the reference.
+        let e = s.x_m - x_h;
+        let tau_g = match &self.gravity {
+            Some(g) => Some(
+                g.torques(&self.master, &q_m)
+                    .map_err(|_| HitlFault::Kinematics)?,
+            ),
+            None => None,
+        };
+        let imp = self
+            .impedance
+            .step(&mut s.impedance, &e, &j_m, tau_g.as_ref());
+        if let Some(f) = imp.status.fault {
+            return Err(HitlFault::Impedance(f));
+        }
+        out.force = imp.force;
+        out.torque = imp.torque;
+        out.flags.impedance = imp.status;
+
+        // 4. Advance the reference: ẋ_m = ẋ_h + u_0(x_m) + k_c (x_h − x_m).
+        let xd_m = xd_h + u_m[0] - e * p.leak;
+        if !finite3(&xd_m) {
+            return Err(HitlFault::Kinematics);
+        }
+        s.xd_m = xd_m;
+        s.x_m += xd_m * p.period;
+        out.reference = s.x_m;
+
+        // Diagnostics of the actual formation.
+        let shape = self.law.as_ref();
+        let mut v = T::zero();
+        for ((de, edge), (&d, &d2)) in out
+            .distance_errors
+            .iter_mut()
+            .zip(shape.graph().edges())
+            .zip(shape.distances().iter().zip(shape.distances_squared()))
+        {
+            let z2 = (out.positions[edge.i] - out.positions[edge.j]).norm_squared();
+            *de = z2.sqrt() - d;
+            let ek = z2 - d2;
+            v += ek * ek;
+        }
+        out.potential = v * T::of_f64(0.25);
+        Ok(())
+    }
+}

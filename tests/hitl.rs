@@ -1,0 +1,482 @@
+//! The HITL tick (Figs. 2–3) and the paper's claims in the documented
+//! scenario (§IV).
+
+use hitl_formation::arm::{ElbowDims, RateOptions};
+use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
+use hitl_formation::sim::{LawKind, PaperScenario, Summary};
+use hitl_formation::{
+    Arm3, FollowerReading, Formation, GradientLaw, Graph, Hitl, HitlError, HitlFault, HitlInput,
+    HitlParams, Impedance, JointLimits, Kinematics, Real,
+};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+fn v<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
+    Vector3::new(T::of_f64(x), T::of_f64(y), T::of_f64(z))
+}
+
+fn elbow<T: Real>(base: Vector3<T>) -> Arm3<T> {
+    let f = T::of_f64;
+    let inf = f(f64::INFINITY);
+    Arm3::try_new(
+        Kinematics::Elbow(ElbowDims {
+            d1: f(0.1),
+            a2: f(0.2),
+            a3: f(0.2),
+        }),
+        Isometry3::from_parts(Translation3::from(base), UnitQuaternion::identity()),
+        JointLimits::try_new(
+            Vector3::repeat(-inf),
+            Vector3::repeat(inf),
+            Vector3::repeat(f(2.0)),
+        )
+        .unwrap(),
+    )
+    .unwrap()
+}
+
+type Law<T> = ModifiedLaw<T, 3, 3>;
+
+/// A small HITL set-up: master at the origin, followers on either side,
+/// the shape taken from the arms' positions at `q0`.
+struct Rig<T: Real> {
+    hitl: Hitl<T, Law<T>, 3, 3>,
+    q0: [Vector3<T>; 3],
+}
+
+fn rig<T: Real>() -> Rig<T> {
+    let f = T::of_f64;
+    let master = elbow::<T>(Vector3::zeros());
+    let followers = [
+        elbow::<T>(v(0.45, -0.25, 0.0)),
+        elbow::<T>(v(0.45, 0.25, 0.0)),
+    ];
+    let targets = [v::<T>(0.2, 0.0, 0.2), v(0.3, -0.12, 0.2), v(0.3, 0.12, 0.2)];
+    let up = v::<T>(0.0, 0.6, -1.2);
+    let q0 = [
+        master.ik_nearest(&targets[0], &up).unwrap(),
+        followers[0].ik_nearest(&targets[1], &up).unwrap(),
+        followers[1].ik_nearest(&targets[2], &up).unwrap(),
+    ];
+    let x = [
+        master.fk(&q0[0]),
+        followers[0].fk(&q0[1]),
+        followers[1].fk(&q0[2]),
+    ];
+    let shape = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
+    let period = f(1e-3);
+    let law = ModifiedLaw::uniform(
+        shape,
+        f(200.0),
+        f(60.0),
+        RateSource::Filtered(DifferenceFilter::try_new(period, f(50.0)).unwrap()),
+    )
+    .unwrap()
+    .with_leaders(&[0])
+    .unwrap();
+    let imp = Impedance::builder(period, f(200.0))
+        .stiffness_diagonal(Vector3::repeat(f(300.0)))
+        .damping_diagonal(Vector3::repeat(f(3.0)))
+        .force_limit(f(10.0))
+        .build()
+        .unwrap();
+    let mut params = HitlParams::new(period);
+    params.leak = f(0.5);
+    let hitl = Hitl::try_new(law, master, &followers, imp, None, params).unwrap();
+    Rig { hitl, q0 }
+}
+
+fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -> HitlInput<'_, T> {
+    HitlInput {
+        q_master: q_m,
+        qd_master: qd_m,
+        master_age: 0,
+        followers: f,
+    }
+}
+
+fn at_rest_on_shape<T: Real>() {
+    let r = rig::<T>();
+    let mut s = r.hitl.new_state();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    for _ in 0..100 {
+        let out = r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+        assert!(out.flags.is_nominal(), "{:?}", out.flags);
+        let tol = T::of_f64(1e-4);
+        assert!(out.force.norm() < tol, "{}", out.force);
+        for q in &out.follower_rates {
+            assert!(q.norm() < tol, "{q}");
+        }
+        assert!(out.potential < tol);
+        assert!((out.reference - out.positions[0]).norm() < tol);
+    }
+}
+
+#[test]
+fn at_rest_on_shape_f64() {
+    at_rest_on_shape::<f64>();
+}
+
+#[test]
+fn at_rest_on_shape_f32() {
+    at_rest_on_shape::<f32>();
+}
+
+/// When the leader moves and the followers stand still, the followers are
+/// commanded after it, the reference lags the hand and the force pulls the
+/// hand back towards the formation.
+fn lagging_followers_pull_the_hand_back<T: Real>() {
+    let r = rig::<T>();
+    let mut s = r.hitl.new_state();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let j = r.hitl.master().jacobian(&r.q0[0]);
+    // Hand moving at 0.1 m/s along −x (away from the followers at +x).
+    let xd = v::<T>(-0.1, 0.0, 0.0);
+    let qd = j.try_inverse().unwrap() * xd;
+    let mut q = r.q0[0];
+    let mut last = None;
+    for _ in 0..200 {
+        let out = r.hitl.tick(&mut s, &input(q, qd, &fol));
+        assert!(out.flags.fault.is_none(), "{:?}", out.flags);
+        q += qd * T::of_f64(1e-3);
+        last = Some(out);
+    }
+    let out = last.unwrap();
+    // The edges to the leader are too long: followers move along −x.
+    for a in 1..3 {
+        assert!(
+            out.task_velocities[a].x < T::zero(),
+            "{}",
+            out.task_velocities[a]
+        );
+    }
+    // The reference stays behind the hand (at larger x); the force points +x.
+    assert!(out.reference.x > out.positions[0].x);
+    assert!(out.force.x > T::zero(), "{}", out.force);
+    // τ = Jᵀ F.
+    let jq = r.hitl.master().jacobian(&q);
+    let tau = jq.transpose() * out.force;
+    assert!((tau - out.torque).norm() <= T::of_f64(1e-4) * (T::one() + tau.norm()));
+}
+
+#[test]
+fn lagging_followers_pull_the_hand_back_f64() {
+    lagging_followers_pull_the_hand_back::<f64>();
+}
+
+#[test]
+fn lagging_followers_pull_the_hand_back_f32() {
+    lagging_followers_pull_the_hand_back::<f32>();
+}
+
+fn faults<T: Real>() {
+    let r = rig::<T>();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let nan = T::of_f64(f64::NAN);
+    let safe = |out: &hitl_formation::HitlOutput<T, 3, 3>| {
+        assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
+        assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
+    };
+
+    // Wrong number of readings.
+    let mut s = r.hitl.new_state();
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol[..1]));
+    assert_eq!(
+        out.flags.fault,
+        Some(HitlFault::FollowerCount {
+            expected: 2,
+            got: 1
+        })
+    );
+    safe(&out);
+
+    // Non-finite master reading.
+    let out = r.hitl.tick(
+        &mut s,
+        &input(v(0.0, f64::NAN, 0.0), Vector3::zeros(), &fol),
+    );
+    assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
+    safe(&out);
+    let out = r.hitl.tick(
+        &mut s,
+        &input(r.q0[0], Vector3::new(T::zero(), T::zero(), nan), &fol),
+    );
+    assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
+
+    // Stale master.
+    let mut inp = input(r.q0[0], Vector3::zeros(), &fol);
+    inp.master_age = 11;
+    assert_eq!(
+        r.hitl.tick(&mut s, &inp).flags.fault,
+        Some(HitlFault::MasterStale)
+    );
+
+    // Recovery: good readings give nominal output again.
+    let out = r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    assert!(out.flags.is_nominal(), "{:?}", out.flags);
+
+    // A jump of the master (here 0.3 rad on the base joint in one tick).
+    let jumped = r.q0[0] + v(0.3, 0.0, 0.0);
+    let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, Some(HitlFault::MasterJump));
+    safe(&out);
+    // The next tick re-syncs the reference to the new hand position.
+    let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
+    assert!(out.flags.fault.is_none());
+    assert!((out.reference - out.positions[0]).norm() < T::of_f64(0.01));
+
+    // Frozen readings: identical joints while the rates say it moves.
+    let mut s = r.hitl.new_state();
+    let qd = v::<T>(0.1, 0.0, 0.0);
+    let mut first = None;
+    for k in 0..60 {
+        let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
+        if out.flags.fault == Some(HitlFault::MasterFrozen) {
+            first.get_or_insert(k);
+            safe(&out);
+        }
+    }
+    assert_eq!(first, Some(50));
+}
+
+#[test]
+fn faults_f64() {
+    faults::<f64>();
+}
+
+#[test]
+fn faults_f32() {
+    faults::<f32>();
+}
+
+fn stale_followers_hold<T: Real>() {
+    let r = rig::<T>();
+    let mut s = r.hitl.new_state();
+    // Followers displaced from the shape, so they would move.
+    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let fresh = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fresh));
+    assert!(out.follower_rates[1].norm() > T::zero());
+    // Follower 1's data stops arriving (its age grows): it holds and is
+    // flagged; follower 2 keeps working; no fault.
+    let old = FollowerReading {
+        age: 11,
+        ..FollowerReading::fresh(q1)
+    };
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &[old, fresh[1]]));
+    assert_eq!(out.flags.fault, None);
+    assert_eq!(out.flags.stale, 0b010);
+    assert_eq!(out.follower_rates[1], Vector3::zeros());
+    assert!(out.follower_rates[2].norm() > T::zero());
+    // A NaN reading is treated the same, with the last good position.
+    let bad = FollowerReading::fresh(v(f64::NAN, 0.0, 0.0));
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &[bad, fresh[1]]));
+    assert_eq!(out.flags.stale, 0b010);
+    assert!((out.positions[1] - r.hitl.followers()[0].fk(&q1)).norm() < T::of_f64(1e-6));
+    // With no good reading ever, there is nothing to stand in: a fault.
+    let mut s = r.hitl.new_state();
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &[bad, fresh[1]]));
+    assert_eq!(out.flags.fault, Some(HitlFault::NoFollowerPosition(1)));
+}
+
+#[test]
+fn stale_followers_hold_f64() {
+    stale_followers_hold::<f64>();
+}
+
+#[test]
+fn stale_followers_hold_f32() {
+    stale_followers_hold::<f32>();
+}
+
+#[test]
+fn construction_errors() {
+    let r = rig::<f64>();
+    let law = r.hitl.law().clone();
+    let master = *r.hitl.master();
+    let fol = r.hitl.followers();
+    let imp = *r.hitl.impedance();
+    let p = *r.hitl.params();
+    assert_eq!(
+        Hitl::<f64, _, 3, 3>::try_new(law.clone(), master, &fol[..1], imp, None, p).err(),
+        Some(HitlError::FollowerCount {
+            expected: 2,
+            got: 1
+        })
+    );
+    let no_leader = GradientLaw::uniform(law.formation().clone(), 1.0).unwrap();
+    assert_eq!(
+        Hitl::<f64, _, 3, 3>::try_new(no_leader, master, fol, imp, None, p).err(),
+        Some(HitlError::Leaders(0))
+    );
+    let two = GradientLaw::uniform(law.formation().clone(), 1.0)
+        .unwrap()
+        .with_leaders(&[0, 2])
+        .unwrap();
+    assert_eq!(
+        Hitl::<f64, _, 3, 3>::try_new(two, master, fol, imp, None, p).err(),
+        Some(HitlError::Leaders(2))
+    );
+    for (name, q) in [
+        ("period", HitlParams { period: 0.0, ..p }),
+        ("leak", HitlParams { leak: -1.0, ..p }),
+        (
+            "max_master_step",
+            HitlParams {
+                max_master_step: f64::NAN,
+                ..p
+            },
+        ),
+        (
+            "speed_limit",
+            HitlParams {
+                speed_limit: Some(0.0),
+                ..p
+            },
+        ),
+        (
+            "rate",
+            HitlParams {
+                rate: RateOptions {
+                    sigma0: -1.0,
+                    lambda_max: 1.0,
+                },
+                ..p
+            },
+        ),
+    ] {
+        assert_eq!(
+            Hitl::<f64, _, 3, 3>::try_new(law.clone(), master, fol, imp, None, q).err(),
+            Some(HitlError::InvalidParameter(name))
+        );
+    }
+    assert_eq!(
+        Hitl::<f64, _, 3, 3>::try_new(
+            law.clone(),
+            master,
+            fol,
+            imp,
+            None,
+            HitlParams { period: 2e-3, ..p }
+        )
+        .err(),
+        Some(HitlError::PeriodMismatch)
+    );
+    // Capacity smaller than the formation.
+    let small = GradientLaw::uniform(
+        Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap(),
+        1.0,
+    )
+    .unwrap()
+    .with_leaders(&[0])
+    .unwrap();
+    assert!(Hitl::<f64, _, 3, 3>::try_new(small, master, fol, imp, None, p).is_ok());
+}
+
+// --------------------------------------------------------- paper's claims
+
+fn run(law: LawKind, feedback: bool) -> Summary<f64> {
+    let s = PaperScenario::<f64>::paper(law, feedback);
+    s.run(|_| {}).unwrap()
+}
+
+/// Law (9) lowers the followers' transient error against law (6)
+/// (Figs. 5–10), and haptic feedback lowers it further (Fig. 11): peak and
+/// RMS, by translation and with the best-fitting rotation, and the distance
+/// errors.
+#[test]
+fn paper_claims_hold_in_the_documented_scenario() {
+    let l6 = run(LawKind::Gradient, false);
+    let l9 = run(LawKind::Modified, false);
+    let hitl = run(LawKind::Modified, true);
+    for s in [&l6, &l9, &hitl] {
+        assert_eq!(s.faults, 0);
+    }
+    let rot = |s: &Summary<f64>| {
+        s.error_rotated[0]
+            .transient
+            .rms()
+            .max(s.error_rotated[1].transient.rms())
+    };
+    let dist = |s: &Summary<f64>| s.distance.transient.peak();
+    assert!(l9.transient_rms() < l6.transient_rms());
+    assert!(l9.transient_peak() < l6.transient_peak());
+    assert!(hitl.transient_rms() < l9.transient_rms());
+    assert!(hitl.transient_peak() < l9.transient_peak());
+    assert!(rot(&l9) < rot(&l6) && rot(&hitl) < rot(&l9));
+    assert!(dist(&l9) < dist(&l6) && dist(&hitl) < dist(&l9));
+    // The motion constraints are active in this scenario.
+    assert!(l6.rate_limited_ticks > 0);
+    // Feedback is felt: a force of newtons, within the limit.
+    assert!(hitl.force.transient.peak() > 0.5 && hitl.force.transient.peak() <= 10.0 + 1e-9);
+}
+
+/// With the leader at rest after moving, the haptic force decays to about
+/// zero and the formation converges.
+#[test]
+fn force_decays_and_formation_converges_at_rest() {
+    let mut s = PaperScenario::<f64>::paper(LawKind::Modified, true);
+    s.rest_after = Some(6.0);
+    s.duration = 30.0;
+    s.transient_end = 25.0;
+    let mut last_dist = [f64::NAN; 3];
+    let sum = s
+        .run(|x| {
+            last_dist = x.distance_errors;
+        })
+        .unwrap();
+    assert_eq!(sum.faults, 0);
+    assert!(sum.final_force < 0.05, "final force {} N", sum.final_force);
+    for d in last_dist {
+        assert!(d.abs() < 5e-4, "distance error {d} m");
+    }
+    // The last 5 s: small and steady.
+    assert!(sum.distance.steady.peak() < 2e-3);
+    assert!(sum.force.steady.peak() < 0.5);
+}
+
+/// A 60 s run stays bounded.
+#[test]
+fn long_run_stays_bounded() {
+    let mut s = PaperScenario::<f64>::paper(LawKind::Modified, true);
+    s.duration = 60.0;
+    s.transient_end = 10.0;
+    let sum = s.run(|_| {}).unwrap();
+    eprintln!(
+        "60 s: steady peak {:.4} m (rotated {:.4} / {:.4}), distance {:.4} m, offset {:.4} m",
+        sum.steady_peak(),
+        sum.error_rotated[0].steady.peak(),
+        sum.error_rotated[1].steady.peak(),
+        sum.distance.steady.peak(),
+        sum.peak_reference_offset
+    );
+    assert_eq!(sum.faults, 0);
+    // The translation-only error includes the formation's free rotation
+    // about the leader, which a distance-based law does not control, so it
+    // is bounded by the shape's size; the rotation-fitted error and the
+    // distance errors measure the shape itself.
+    assert!(sum.steady_peak().is_finite() && sum.steady_peak() < 0.4);
+    for r in &sum.error_rotated {
+        assert!(r.steady.peak() < 0.05);
+    }
+    assert!(sum.distance.steady.peak() < 0.05);
+    assert!(sum.peak_reference_offset < 0.1);
+}
