@@ -5,6 +5,7 @@
 //! library's claims can be checked in closed loop, the way the paper's §IV
 //! does, and so that users can reproduce them.
 
+mod decentral;
 mod error;
 mod hand;
 mod integrate;
@@ -13,6 +14,7 @@ mod metrics;
 mod plant;
 mod scenario;
 
+pub use decentral::{DecentralizedScenario, DecentralizedSummary};
 pub use error::SimError;
 pub use hand::{HumanHand, HumanHandState};
 pub use integrate::{rk4_step, semi_implicit_euler_step};

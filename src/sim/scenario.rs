@@ -217,7 +217,15 @@ impl<T: Real> Summary<T> {
     }
 }
 
-fn err<E>(what: &'static str) -> impl Fn(E) -> SimError {
+/// The physical set-up of the scenario.
+pub(crate) struct Rig<T: Real> {
+    pub(crate) master: Arm3<T>,
+    pub(crate) followers: [Arm3<T>; 2],
+    pub(crate) x_ref: [Vector3<T>; 3],
+    pub(crate) shape: Formation<T, 3, 3>,
+}
+
+pub(crate) fn err<E>(what: &'static str) -> impl Fn(E) -> SimError {
     move |_| SimError::NonFinite(what)
 }
 
@@ -243,7 +251,7 @@ fn elbow<T: Real>(base: Vector3<T>, rate: T) -> Result<Arm3<T>, SimError> {
 }
 
 /// The "elbow up" joints nearest which the arms start.
-fn elbow_up<T: Real>() -> Vector3<T> {
+pub(crate) fn elbow_up<T: Real>() -> Vector3<T> {
     Vector3::new(T::zero(), T::of_f64(0.6), T::of_f64(-1.2))
 }
 
@@ -254,6 +262,29 @@ impl<T: Real> PaperScenario<T> {
     /// [`SimError`] for bad parameters (naming them) or when the master
     /// cannot follow the hand (the intention leaves the workspace).
     pub fn run(&self, observer: impl FnMut(&Sample<T>)) -> Result<Summary<T>, SimError> {
+        let Rig {
+            master,
+            followers,
+            x_ref,
+            shape,
+        } = self.rig()?;
+        match self.law {
+            LawKind::Gradient => {
+                let law = GradientLaw::uniform(shape, self.delta)
+                    .and_then(|l| l.with_leaders(&[0]))
+                    .map_err(err("delta"))?;
+                self.run_with(law, master, followers, x_ref, observer)
+            }
+            LawKind::Modified => {
+                let law = self.modified_law(shape)?;
+                self.run_with(law, master, followers, x_ref, observer)
+            }
+        }
+    }
+
+    /// The arms (master, followers) with their bases, the reference tip
+    /// positions and the prescribed shape.
+    pub(crate) fn rig(&self) -> Result<Rig<T>, SimError> {
         let f = T::of_f64;
         let master = elbow(Vector3::zeros(), f(1e3))?;
         let followers = [
@@ -270,23 +301,45 @@ impl<T: Real> PaperScenario<T> {
         let x_ref = [self.offset, self.offset + offs[0], self.offset + offs[1]];
         let graph = Graph::<3, 3>::triangle().map_err(err("graph"))?;
         let shape = Formation::from_reference(graph, &x_ref).map_err(err("shape"))?;
-        match self.law {
-            LawKind::Gradient => {
-                let law = GradientLaw::uniform(shape, self.delta)
-                    .and_then(|l| l.with_leaders(&[0]))
-                    .map_err(err("delta"))?;
-                self.run_with(law, master, followers, x_ref, observer)
-            }
-            LawKind::Modified => {
-                let filter = DifferenceFilter::try_new(self.dt, self.rate_cutoff)
-                    .map_err(err("rate_cutoff"))?;
-                let law =
-                    ModifiedLaw::uniform(shape, self.delta, self.eta, RateSource::Filtered(filter))
-                        .and_then(|l| l.with_leaders(&[0]))
-                        .map_err(err("delta or eta"))?;
-                self.run_with(law, master, followers, x_ref, observer)
-            }
-        }
+        Ok(Rig {
+            master,
+            followers,
+            x_ref,
+            shape,
+        })
+    }
+
+    /// Law (9) with the scenario's gains, filtered `ė`, leader 0.
+    pub(crate) fn modified_law(
+        &self,
+        shape: Formation<T, 3, 3>,
+    ) -> Result<ModifiedLaw<T, 3, 3>, SimError> {
+        let filter =
+            DifferenceFilter::try_new(self.dt, self.rate_cutoff).map_err(err("rate_cutoff"))?;
+        ModifiedLaw::uniform(shape, self.delta, self.eta, RateSource::Filtered(filter))
+            .and_then(|l| l.with_leaders(&[0]))
+            .map_err(err("delta or eta"))
+    }
+
+    /// The impedance law of the scenario.
+    pub(crate) fn impedance_law(&self) -> Result<Impedance<T>, SimError> {
+        let (k, d, m) = self.impedance;
+        Impedance::builder(self.dt, self.impedance_cutoff)
+            .stiffness_diagonal(Vector3::repeat(k))
+            .damping_diagonal(Vector3::repeat(d))
+            .mass_diagonal(Vector3::repeat(m))
+            .force_limit(self.force_limit)
+            .build()
+            .map_err(err("impedance"))
+    }
+
+    /// The HITL parameters of the scenario.
+    pub(crate) fn hitl_params(&self) -> HitlParams<T> {
+        let mut params = HitlParams::new(self.dt);
+        params.leak = self.leak;
+        // The simulated hand can move fast; keep the jump check generous.
+        params.max_master_step = T::of_f64(0.05);
+        params
     }
 
     fn run_with<L>(
@@ -301,18 +354,8 @@ impl<T: Real> PaperScenario<T> {
         L: FormationLaw<T, 3> + AsRef<Formation<T, 3, 3>>,
     {
         let f = T::of_f64;
-        let (k, d, m) = self.impedance;
-        let impedance = Impedance::builder(self.dt, self.impedance_cutoff)
-            .stiffness_diagonal(Vector3::repeat(k))
-            .damping_diagonal(Vector3::repeat(d))
-            .mass_diagonal(Vector3::repeat(m))
-            .force_limit(self.force_limit)
-            .build()
-            .map_err(err("impedance"))?;
-        let mut params = HitlParams::new(self.dt);
-        params.leak = self.leak;
-        // The simulated hand can move fast; keep the jump check generous.
-        params.max_master_step = f(0.05);
+        let impedance = self.impedance_law()?;
+        let params = self.hitl_params();
         let hitl = Hitl::<T, L, 3, 3>::try_new(law, master, &followers, impedance, None, params)
             .map_err(err("hitl"))?;
         let mut state = hitl.new_state();
