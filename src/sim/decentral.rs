@@ -58,6 +58,9 @@ pub struct DecentralizedSummary<T: Real> {
 
 const HISTORY: usize = 64;
 
+/// A held neighbour reading: the offset and the tick it arrived.
+type Held<T> = Option<(Vector3<T>, u64)>;
+
 impl<T: Real> DecentralizedScenario<T> {
     /// Runs both loops side by side.
     ///
@@ -121,7 +124,7 @@ impl<T: Real> DecentralizedScenario<T> {
         let mut rng = 0x2545_F491_4F6C_DD1Du64;
         let mut dropped = 0u64;
         // The last reading each robot received per slot, and when (tick).
-        let mut last: [[Option<(Vector3<T>, u64)>; 2]; 2] = [[None; 2]; 2];
+        let mut last: [[Held<T>; 2]; 2] = [[None; 2]; 2];
         let mut max_div = T::zero();
 
         let steps = (sc.duration / sc.dt).round().as_f64() as u64;
