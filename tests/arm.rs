@@ -453,6 +453,26 @@ both!(ik_respects_and_wraps_limits);
 
 // -------------------------------------------------- damped least squares
 
+/// Components in `[-1, 1]`, a quarter of them snapped to `0` or `π/6`
+/// (joint value `0` or `π/2` after [`joints`]): exactly singular
+/// configurations (stretched elbow, stretched SCARA, an elbow pointing
+/// straight up with the wrist over the base axis) and targets on the
+/// workspace boundary come up often, not with probability zero.
+fn unit3_singular() -> impl Strategy<Value = [f64; 3]> {
+    prop::array::uniform3(prop_oneof![
+        6 => -1.0f64..1.0,
+        1 => Just(0.0),
+        1 => Just(PI / 6.0),
+    ])
+}
+
+/// What [`Arm3::ik_dls`] promises: a returned solution is within `tol`. What
+/// this test adds: for the elbow and SCARA arms without limits (whose
+/// residual has no local minimum besides the solutions) every reachable
+/// target is solved from every seed, singular seeds and boundary targets
+/// included, within 200 steps. The mixed chain carries no such guarantee in
+/// general; it is held to the same standard here because no spurious
+/// minimum of its residual is known.
 fn check_dls_converges<T: Real>(u: [f64; 3], s: [f64; 3]) -> Result<(), String> {
     let opts = DlsOptions {
         max_iter: 200,
@@ -478,7 +498,77 @@ fn check_dls_converges<T: Real>(u: [f64; 3], s: [f64; 3]) -> Result<(), String> 
     }
     Ok(())
 }
-prop_both!(dls_ik_converges_on_reachable_targets, 128, (u in unit3(), s in unit3()), check_dls_converges);
+prop_both!(dls_ik_converges_on_reachable_targets, 128,
+    (u in unit3_singular(), s in unit3_singular()), check_dls_converges);
+
+/// Inputs on which an earlier damped least squares (no step acceptance, no
+/// escape) stalled: the iteration ping-ponged across the folded SCARA elbow
+/// (`q2 = ±π`), or sat on a saddle (stretched arm pointing at a closer
+/// target), or, in `f32`, on the wrist-over-the-base-axis line with `q1`
+/// turned 90° away from a target just off that line.
+fn dls_hard_cases<T: Real>() {
+    let opts = DlsOptions::default();
+    let [elbow, scara, ..] = presets::<T>().map(|a| a.as_dh());
+    let cases = [
+        (
+            scara,
+            [-0.5965591586300742, 0.7336450554578602, -0.6171282480129974],
+            [0.536500138365622, 0.6891269216958278, -0.7992165331038716],
+        ),
+        (
+            scara,
+            [
+                -0.7433496483624402,
+                -0.14302463455472414,
+                -0.9274784901222797,
+            ],
+            [0.0476064964135432, 0.857277269734432, -0.586498860286987],
+        ),
+        (
+            elbow,
+            [
+                -0.12273059664732511,
+                0.22020798103787853,
+                0.9751496921631835,
+            ],
+            [
+                -0.5912336521315482,
+                -0.11908300027419716,
+                -0.5827690146107634,
+            ],
+        ),
+        (
+            elbow,
+            [
+                -0.21270668334269605,
+                0.7367456761581703,
+                -0.4630621624571041,
+            ],
+            [-0.7383185402241648, 0.8465438498182571, -0.8004022988110031],
+        ),
+    ];
+    for (arm, u, s) in cases {
+        let target = arm.fk(&joints(&arm, u));
+        let sol = arm.ik_dls(&target, &joints(&arm, s), &opts).unwrap();
+        assert!(sol.residual <= opts.tol, "{sol:?}");
+    }
+    // An exact saddle: the stretched elbow pointing at a target 0.5 m from
+    // the shoulder on its own line (0.75 m when stretched). There `Jᵀe = 0`
+    // exactly and no damped step moves; the null-direction escape does.
+    let q0 = v::<T>([0.4, 0.3, 0.0]);
+    let shoulder =
+        elbow.fk(&v([0.0, FRAC_PI_2, 0.0])) - elbow.base_rotation() * v([0.0, 0.0, 0.75]);
+    let target = shoulder + (elbow.fk(&q0) - shoulder) * r::<T>(0.5 / 0.75);
+    let sol = elbow.ik_dls(&target, &q0, &opts).unwrap();
+    assert!(sol.residual <= opts.tol, "{sol:?}");
+    close(
+        &to64(&elbow.fk(&sol.q)),
+        &to64(&target),
+        1.01 * opts.tol.as_f64(),
+    )
+    .unwrap();
+}
+both!(dls_hard_cases);
 
 fn dls_reports_unreachable<T: Real>() {
     let arm = presets::<T>()[0].as_dh();

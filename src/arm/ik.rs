@@ -2,7 +2,7 @@
 //! squares for any chain.
 
 use heapless::Vec;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
 use super::rate::dls_solve;
@@ -89,7 +89,7 @@ impl<T: Real> IkSolutions<T> {
 pub struct DlsOptions<T> {
     /// Position tolerance `|p(q) − target| ≤ tol` (m), `> 0`.
     pub tol: T,
-    /// Iteration budget, `≥ 1`.
+    /// Budget of steps tried (accepted, rejected or escapes), `≥ 1`.
     pub max_iter: u32,
     /// Step cap: `max_i |Δq_i| ≤ max_step` per iteration (rad or m), `> 0`.
     pub max_step: T,
@@ -134,14 +134,23 @@ impl<T: Real> DlsOptions<T> {
 pub struct DlsSolution<T> {
     /// Joint values, within the joint limits.
     pub q: Vector3<T>,
-    /// Iterations used.
+    /// Steps tried (accepted, rejected or escapes).
     pub iterations: u32,
     /// Final `|p(q) − target|` (m), `≤ tol`.
     pub residual: T,
 }
 
-/// Iterations without progress after which damped least squares stalls.
+/// Accepted steps in a row lowering the residual by less than a relative
+/// `1e-6` after which damped least squares is at a stationary point.
 const STALL_ITERS: u32 = 10;
+
+/// Rejected steps in a row after which damped least squares is at a
+/// stationary point.
+const REJECTS: u32 = 6;
+
+/// Escapes from stationary points before [`ArmError::LocalMinimum`] (see
+/// `escape`).
+const ESCAPES: u32 = 3;
 
 /// Wraps an angle into `(−π, π]`.
 fn wrap<T: Real>(a: T) -> T {
@@ -396,28 +405,65 @@ impl<T: Real> Arm3<T> {
         }
     }
 
-    /// Damped-least-squares IK for any chain, from `seed`.
+    /// Damped-least-squares IK for any chain, from `seed`: a
+    /// Levenberg–Marquardt iteration on `½|e|²`, `e = target − p(q)` (world
+    /// frame), whose residual `|e|` decreases strictly at every accepted step.
     ///
-    /// Iterates `Δq = J⁻¹ e` when `σ3 ≥ σ0`, else
-    /// `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` (`e = target − p(q)`, world frame) with
-    /// `λ = min(λ_law(σ3), |e|)`: the singular-value law of [`RateOptions`],
-    /// capped by the error norm as in Sugihara's error-dependent
-    /// Levenberg–Marquardt damping (IEEE T-RO 27(5), 2011), so the iteration
-    /// keeps Newton's fast convergence on reachable targets near a
-    /// singularity and stays damped far from them. It scales `Δq` uniformly so that
-    /// `max_i |Δq_i| ≤ max_step`, and clamps `q + Δq` into the joint limits.
-    /// The seed is clamped into the limits first.
+    /// Each iteration tries one step from the current `q`:
+    ///
+    /// - `Δq = J⁻¹ e` when the damping below is 0, else
+    ///   `Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e` with
+    ///   `λ = max(min(λ_law(σ3), |e|), λ_boost)`: the singular-value law of
+    ///   [`RateOptions`], capped by the error norm as in Sugihara's
+    ///   error-dependent Levenberg–Marquardt damping (IEEE T-RO 27(5), 2011)
+    ///   so reachable targets near a singularity keep Newton's fast
+    ///   convergence, and raised by the boost of rejected steps;
+    /// - `Δq` is scaled uniformly so that `max_i |Δq_i| ≤ max_step`, and
+    ///   `q + Δq` is clamped into the joint limits;
+    /// - the step is accepted if it lowers `|e|`. The gain ratio `ρ` (the
+    ///   actual decrease of `|e|²` over the decrease the linear model
+    ///   `e − J Δq` predicts) tunes the boost: `ρ < 1/4` (or a rejected step)
+    ///   raises it to `max(4λ, λ_max, σ1/16)`, so the next step turns towards
+    ///   the gradient `Jᵀe` and shrinks; `ρ > 3/4` divides it by 4 (down to
+    ///   0). Without this the iteration can ping-pong across a singular
+    ///   surface (e.g. a folded SCARA elbow), capped Newton steps barely
+    ///   lowering `|e|` for hundreds of iterations.
+    ///
+    /// The iteration has reached a *stationary point* when 6 steps in a row
+    /// are rejected (the last with `λ ≥ 16 σ1`, a gradient step too short to
+    /// overshoot), or when 10 accepted steps in a row each lower `|e|` by
+    /// less than a relative `1e-6`. A stationary point with `|e| > tol` is a
+    /// local minimum (target outside the workspace or the limits) or a saddle
+    /// (e.g. the seed is a stretched arm pointing at a closer target, where
+    /// `Jᵀe = 0` exactly, or the wrist is over the base axis with `q1`
+    /// turned away from the target). The solver then makes at most three
+    /// deterministic escape moves, one per stationary point, and carries on
+    /// from there: along the null direction of `J` by `max_step / 4`, along it
+    /// by `4 max_step` (a free joint such as `q1` above must turn far to act
+    /// again), then along `(1, −1, 1)/√3` by `max_step` (also used when `J`
+    /// has rank ≤ 1). A fourth stationary point is reported as
+    /// [`ArmError::LocalMinimum`].
+    ///
+    /// `max_iter` bounds the steps tried (accepted, rejected or escapes), so
+    /// one call evaluates [`Arm3::fk_jacobian`] at most `max_iter + 1` times
+    /// and computes [`singular_values`] at most `max_iter` times. The seed
+    /// is clamped into the limits first.
+    ///
+    /// What is guaranteed: the returned `q` is within the limits with
+    /// `|p(q) − target| ≤ tol`. For the elbow and SCARA arms without joint
+    /// limits (and any chain whose residual has no spurious local minimum)
+    /// every reachable target is solved from every seed, given the budget:
+    /// strict descent cannot cycle and every other stationary point is a
+    /// saddle that the escapes leave. No such promise holds for a general
+    /// chain or under joint limits, where genuine local minima exist.
     ///
     /// Errors: [`ArmError::NonFinite`] (`"target"`, `"seed"`, or
-    /// `"iteration"` if the iteration left the finite range);
+    /// `"iteration"` if `p(seed)` is not finite);
     /// [`ArmError::InvalidParameter`] for bad options;
     /// [`ArmError::Unreachable`] when the target is farther from the base than
-    /// [`Arm3::reach`]; [`ArmError::LocalMinimum`] when the residual stops
-    /// decreasing (no new best residual by a relative `1e-6` for 10 iterations
-    /// in a row)
-    /// above `tol` — the target lies outside the workspace or the limits, or
-    /// the seed led to a local minimum; [`ArmError::NoConvergence`] when the
-    /// budget runs out.
+    /// [`Arm3::reach`]; [`ArmError::LocalMinimum`] at a stationary point
+    /// above `tol` (see above); [`ArmError::NoConvergence`] when the budget
+    /// runs out.
     pub fn ik_dls(
         &self,
         target: &Vector3<T>,
@@ -436,16 +482,19 @@ impl<T: Real> Arm3<T> {
             return Err(ArmError::Unreachable);
         }
         let lim = self.limits();
+        let lambda_max = opts.damping.lambda_max;
         let mut q = lim.clamp(seed);
-        let mut last = T::one() / T::zero();
-        let mut stalled = 0u32;
+        let (p, mut j) = self.fk_jacobian(&q);
+        let mut e = target - p;
+        let mut n = e.norm();
+        if !n.finite() {
+            return Err(ArmError::NonFinite("iteration"));
+        }
+        let mut boost = T::zero();
+        let mut rejected = 0u32;
+        let mut slow = 0u32;
+        let mut escapes = 0u32;
         for k in 0..opts.max_iter {
-            let (p, j) = self.fk_jacobian(&q);
-            let e = target - p;
-            let n = e.norm();
-            if !n.finite() {
-                return Err(ArmError::NonFinite("iteration"));
-            }
             if n <= opts.tol {
                 return Ok(DlsSolution {
                     q,
@@ -453,19 +502,29 @@ impl<T: Real> Arm3<T> {
                     residual: n,
                 });
             }
-            if n > last * (T::one() - c(1e-6)) {
-                stalled += 1;
-                if stalled >= STALL_ITERS {
+            if rejected >= REJECTS || slow >= STALL_ITERS {
+                // A stationary point above tol: escape, or report it.
+                if escapes >= ESCAPES {
                     return Err(ArmError::LocalMinimum { iterations: k });
                 }
-            } else {
-                stalled = 0;
+                let (dir, size) = escape(&j, escapes);
+                escapes += 1;
+                (rejected, slow, boost) = (0, 0, T::zero());
+                q = lim.clamp(&(q + dir * (opts.max_step * size)));
+                let (p, jn) = self.fk_jacobian(&q);
+                (j, e) = (jn, target - p);
+                n = e.norm();
+                if !n.finite() {
+                    return Err(ArmError::NonFinite("iteration"));
+                }
+                continue;
             }
-            if n < last {
-                last = n;
+            let sv = singular_values(&j);
+            let law = opts.damping.damping(sv.z);
+            let mut lambda = if n < law { n } else { law };
+            if lambda < boost {
+                lambda = boost;
             }
-            let law = opts.damping.damping(singular_values(&j).z);
-            let lambda = if n < law { n } else { law };
             let mut dq = if lambda == T::zero() {
                 j.try_inverse().map(|ji| ji * e)
             } else {
@@ -475,7 +534,7 @@ impl<T: Real> Arm3<T> {
                 let l = if lambda > T::zero() {
                     lambda
                 } else {
-                    opts.damping.lambda_max
+                    lambda_max
                 };
                 dls_solve(&j, &e, l)
             });
@@ -483,10 +542,46 @@ impl<T: Real> Arm3<T> {
             if m > opts.max_step {
                 dq *= opts.max_step / m;
             }
-            q = lim.clamp(&(q + dq));
+            let q_try = lim.clamp(&(q + dq));
+            let (p_try, j_try) = self.fk_jacobian(&q_try);
+            let e_try = target - p_try;
+            let n_try = e_try.norm();
+            // Gain ratio: actual decrease of |e|² over the decrease the
+            // linear model predicts for the step taken (after the clamp).
+            let jdq = j * (q_try - q);
+            let predicted = jdq.dot(&(e * c::<T>(2.0) - jdq));
+            let actual = (n - n_try) * (n + n_try);
+            let good = actual > predicted * c(0.25);
+            if !good {
+                // Poor or no decrease: more damping next time.
+                let mut b = lambda * c(4.0);
+                if b < lambda_max {
+                    b = lambda_max;
+                }
+                let floor = sv.x * c(1.0 / 16.0);
+                if b < floor {
+                    b = floor;
+                }
+                boost = b;
+            } else if actual > predicted * c(0.75) {
+                boost /= c(4.0);
+                if boost < lambda_max * c(1.0 / 64.0) {
+                    boost = T::zero();
+                }
+            }
+            // Accept any decrease (false for NaN).
+            if n_try < n {
+                if n_try > n * (T::one() - c(1e-6)) {
+                    slow += 1;
+                } else {
+                    slow = 0;
+                }
+                rejected = 0;
+                (q, j, e, n) = (q_try, j_try, e_try, n_try);
+            } else {
+                rejected += 1;
+            }
         }
-        // One last check after the final step.
-        let n = (target - self.fk(&q)).norm();
         if n <= opts.tol {
             return Ok(DlsSolution {
                 q,
@@ -497,6 +592,46 @@ impl<T: Real> Arm3<T> {
         Err(ArmError::NoConvergence {
             iterations: opts.max_iter,
         })
+    }
+}
+
+/// Escape number `k` from a stationary point: a unit direction and a size in
+/// units of `max_step`.
+///
+/// 0. The null direction of the rank-deficient `J` (the largest cross
+///    product of two rows, orthogonal to the row space), size 1/4: leaves a
+///    saddle such as a stretched arm pointing at a closer target.
+/// 1. The same direction, size 4: when the null direction is a joint the
+///    singularity made ineffective (`q1` with the wrist over the base axis),
+///    a small move changes nothing and the iteration falls back; a large one
+///    turns that joint to where it acts again.
+/// 2. A fixed direction moving every joint, size 1.
+///
+/// The fixed direction also stands in when `J` has rank ≤ 1.
+fn escape<T: Real>(j: &Matrix3<T>, k: u32) -> (Vector3<T>, T) {
+    let third = T::one() / c::<T>(3.0).sqrt();
+    let fixed = Vector3::new(third, -third, third);
+    let (r0, r1, r2) = (
+        j.row(0).transpose(),
+        j.row(1).transpose(),
+        j.row(2).transpose(),
+    );
+    let mut best = r0.cross(&r1);
+    for v in [r1.cross(&r2), r2.cross(&r0)] {
+        if v.norm_squared() > best.norm_squared() {
+            best = v;
+        }
+    }
+    let b = best.norm();
+    let null = if b.finite() && b > T::EPSILON.sqrt() * j.norm_squared() {
+        best / b
+    } else {
+        fixed
+    };
+    match k {
+        0 => (null, c(0.25)),
+        1 => (null, c(4.0)),
+        _ => (fixed, T::one()),
     }
 }
 
