@@ -125,6 +125,19 @@ fn unit3() -> impl Strategy<Value = [f64; 3]> {
     prop::array::uniform3(-1.0f64..1.0)
 }
 
+/// Components in `[-1, 1]`, a quarter of them snapped to `0` or `π/6`
+/// (revolute joint value `0` or `π/2` after [`joints`]): exactly singular
+/// configurations (stretched elbow, stretched SCARA, an elbow pointing
+/// straight up with the wrist over the base axis) and targets on the
+/// workspace boundary come up often, not with probability zero.
+fn unit3_singular() -> impl Strategy<Value = [f64; 3]> {
+    prop::array::uniform3(prop_oneof![
+        6 => -1.0f64..1.0,
+        1 => Just(0.0),
+        1 => Just(PI / 6.0),
+    ])
+}
+
 /// Runs a generic check for f32 and f64 as two proptest cases.
 macro_rules! prop_both {
     ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+), $check:ident) => {
@@ -183,7 +196,7 @@ fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(closed_form_equals_dh_product, 256, (u in unit3(), w in unit3()), check_closed_vs_dh);
+prop_both!(closed_form_equals_dh_product, 256, (u in unit3_singular(), w in unit3()), check_closed_vs_dh);
 
 // ------------------------------------------------ J vs finite differences
 
@@ -210,7 +223,7 @@ fn check_jacobian_fd<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(jacobian_matches_central_differences, 128, (u in unit3()), check_jacobian_fd);
+prop_both!(jacobian_matches_central_differences, 128, (u in unit3_singular()), check_jacobian_fd);
 
 fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     let h = tol::<T>(3e-3, 1e-6);
@@ -224,7 +237,7 @@ fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(jdot_qdot_matches_differences_of_j, 128, (u in unit3(), w in unit3()), check_jdot_fd);
+prop_both!(jdot_qdot_matches_differences_of_j, 128, (u in unit3_singular(), w in unit3()), check_jdot_fd);
 
 // -------------------------------------------- documented DH table values
 
@@ -405,7 +418,7 @@ fn check_ik_roundtrip<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(analytic_ik_round_trip_every_branch, 256, (u in unit3()), check_ik_roundtrip);
+prop_both!(analytic_ik_round_trip_every_branch, 256, (u in unit3_singular()), check_ik_roundtrip);
 
 fn ik_respects_and_wraps_limits<T: Real>() {
     let lim = JointLimits::try_new(
@@ -452,19 +465,6 @@ fn ik_respects_and_wraps_limits<T: Real>() {
 both!(ik_respects_and_wraps_limits);
 
 // -------------------------------------------------- damped least squares
-
-/// Components in `[-1, 1]`, a quarter of them snapped to `0` or `π/6`
-/// (joint value `0` or `π/2` after [`joints`]): exactly singular
-/// configurations (stretched elbow, stretched SCARA, an elbow pointing
-/// straight up with the wrist over the base axis) and targets on the
-/// workspace boundary come up often, not with probability zero.
-fn unit3_singular() -> impl Strategy<Value = [f64; 3]> {
-    prop::array::uniform3(prop_oneof![
-        6 => -1.0f64..1.0,
-        1 => Just(0.0),
-        1 => Just(PI / 6.0),
-    ])
-}
 
 /// What [`Arm3::ik_dls`] promises: a returned solution is within `tol`. What
 /// this test adds: for the elbow and SCARA arms without limits (whose
@@ -655,7 +655,7 @@ fn check_resolved_rate<T: Real>(u: [f64; 3], x: [f64; 3], lim: f64) -> Result<()
     Ok(())
 }
 prop_both!(resolved_rate_respects_limits_and_keeps_direction, 128,
-    (u in unit3(), x in unit3(), lim in 0.05f64..3.0), check_resolved_rate);
+    (u in unit3_singular(), x in unit3(), lim in 0.05f64..3.0), check_resolved_rate);
 
 fn resolved_rate_at_singularities<T: Real>() {
     let arm = presets::<T>()[0];
@@ -681,6 +681,17 @@ both!(resolved_rate_at_singularities);
 
 // ------------------------------------------------- singularity measures
 
+/// The error bound [`singular_values`] documents, `32 ε σ1` (the scalar
+/// type's ε).
+fn sv_tol<T: Real>(sigma1: f64) -> f64 {
+    32.0 * T::EPSILON.as_f64() * sigma1
+}
+
+/// Against nalgebra's SVD in `f64` of the same matrix. For `f32` that
+/// reference is exact to far below the bound; for `f64` it is not: on a
+/// near-double singular value it was measured `3e3 ε` off, so `f64` is held
+/// to `1e-11 σ1` here and to the documented bound by
+/// `singular_values_of_known_spectra`.
 fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
     for arm in all_arms::<T>() {
         let q = joints(&arm, u);
@@ -693,15 +704,17 @@ fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
             .copied()
             .collect();
         reference.sort_by(|a, b| b.total_cmp(a));
-        // σ1, σ2 to ~√ε when they nearly coincide (the cubic's acos is
-        // ill-conditioned there); σ3 and the products to ~ε.
-        let t = tol::<T>(2e-3, 1e-7) * reference[0].max(1.0);
-        close(&s, &Vector3::from_vec(reference.clone()), t)?;
-        let t = tol::<T>(2e-3, 1e-9) * reference[0].max(1.0);
-        if (s.z - reference[2]).abs() > t {
-            return Err(format!("sigma_min {} vs {}", s.z, reference[2]));
-        }
+        let s1 = reference[0];
+        let t = if is_f32::<T>() {
+            sv_tol::<T>(s1)
+        } else {
+            1e-11 * s1
+        };
+        close(&s, &Vector3::from_vec(reference.clone()), t)
+            .map_err(|e| format!("{e} at q = {q:?}"))?;
         let m = Singularity::of(&j);
+        // |det J| = σ1 σ2 σ3, both sides to a few ε σ1³.
+        let t = 64.0 * T::EPSILON.as_f64() * s1.powi(3) + 1e-11 * s1.powi(3);
         if (m.manipulability.as_f64() - reference.iter().product::<f64>()).abs() > t {
             return Err("manipulability".into());
         }
@@ -712,7 +725,41 @@ fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(singular_values_match_svd, 128, (u in unit3()), check_singular_values);
+prop_both!(singular_values_match_svd, 128, (u in unit3_singular()), check_singular_values);
+
+/// `U diag(d) Vᵀ` with random rotations and spectra that are hard for
+/// eigenvalue routes: a zero value, a near-double value, two tiny equal
+/// values, graded values. Built in `f64`, the matrix has exact singular
+/// values within a few `ε64 σ1` of `d` (rounded to `f32`, within about
+/// `ε32 σ1`), well inside the bound.
+fn check_known_spectra<T: Real>(
+    a: [f64; 3],
+    b: [f64; 3],
+    d: [f64; 3],
+    kind: u8,
+) -> Result<(), String> {
+    let rot = |w: [f64; 3]| *nalgebra::Rotation3::new(Vector3::from(w) * PI).matrix();
+    let mut d = d.map(f64::abs);
+    match kind {
+        0 => {}
+        1 => d[2] = 0.0,
+        2 => d[1] = d[0] * (1.0 + 1e-7 * d[2]),
+        3 => {
+            d[1] *= 1e-3;
+            d[2] = d[1];
+        }
+        _ => {
+            d[1] *= 1e-2;
+            d[2] *= 1e-6;
+        }
+    }
+    let m = rot(a) * Matrix3::from_diagonal(&Vector3::from(d)) * rot(b).transpose();
+    let s = to64(&singular_values(&m.map(r::<T>)));
+    d.sort_by(|x, y| y.total_cmp(x));
+    close(&s, &Vector3::from(d), sv_tol::<T>(d[0]))
+}
+prop_both!(singular_values_of_known_spectra, 256,
+    (a in unit3(), b in unit3(), d in unit3(), kind in 0u8..5), check_known_spectra);
 
 fn elbow_manipulability_formula<T: Real>() {
     let arm = presets::<T>()[0];
@@ -767,7 +814,7 @@ fn check_gravity_fd<T: Real>(u: [f64; 3], m: [f64; 3], c: [f64; 3]) -> Result<()
     Ok(())
 }
 prop_both!(gravity_torques_match_potential_differences, 128,
-    (u in unit3(), m in unit3(), c in unit3()), check_gravity_fd);
+    (u in unit3_singular(), m in unit3(), c in unit3()), check_gravity_fd);
 
 fn gravity_known_values<T: Real>() {
     // Elbow arm, identity base, point masses at the elbow (1 kg) and tool

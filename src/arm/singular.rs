@@ -1,81 +1,94 @@
-//! Singularity measures of a 3×3 Jacobian, closed form, no iteration.
+//! Singularity measures of a 3×3 Jacobian: one-sided Jacobi, bounded cost.
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::Real;
 use crate::scalar::c;
 
-/// Singular values `σ1 ≥ σ2 ≥ σ3 ≥ 0` of a 3×3 matrix, closed form.
+/// One-sided Jacobi sweeps done at most by [`singular_values`]: 3 rotations
+/// each.
+const SWEEPS: usize = 5;
+
+/// Singular values `σ1 ≥ σ2 ≥ σ3 ≥ 0` of a 3×3 matrix by one-sided
+/// (Hestenes) Jacobi on its columns, no allocation, bounded cost.
 ///
-/// The eigenvalues of the symmetric `JᵀJ` come from the trigonometric
-/// solution of its characteristic cubic (Smith, *Comm. ACM* 4(4), 1961):
-/// `q = tr/3`, `p = √(‖JᵀJ − qI‖²_F / 6)`, `φ = acos(det((JᵀJ − qI)/p)/2)/3`,
-/// `λ1 = q + 2p cos φ`, `λ3 = q + 2p cos(φ + 2π/3)`, `λ2 = 3q − λ1 − λ3`;
-/// `σ_i = √max(λ_i, 0)`. The smallest value is then refined as
-/// `σ3 = |det J| / (σ1 σ2)`, which keeps its accuracy near a singularity
-/// (the eigenvalue route alone loses half the digits there). Accuracy:
-/// `σ3` and the products `σ1 σ2`, `σ1 σ2 σ3` to a few ε·σ1; `σ1` and `σ2`
-/// individually to ~√ε·σ1 when they nearly coincide (the `acos` of the
-/// cubic is ill-conditioned there), to a few ε·σ1 otherwise. Non-finite
-/// input gives non-finite output; never panics.
+/// Each rotation of a column pair `(a, b)` with `α = |a|²`, `β = |b|²`,
+/// `γ = a·b` makes the pair orthogonal: `ζ = (β − α) / 2γ`,
+/// `t = sign(ζ) / (|ζ| + √(1 + ζ²))`, `c = 1/√(1 + t²)`, `s = c t`,
+/// `(a, b) ← (c a − s b, s a + c b)`. A sweep rotates the pairs (1,2), (1,3),
+/// (2,3), skipping a pair already orthogonal to working precision
+/// (`|γ| ≤ 4ε √(αβ)`, the rounding level of a dot product). The iteration
+/// stops after a sweep with no rotation, or after 5 sweeps (at most 15
+/// rotations; a pair visit costs 3 dot products and a square root, a
+/// rotation 2 more square roots and 3 divisions).
+/// Convergence is quadratic: a dense 3×3 needs 3 or 4 sweeps that rotate;
+/// the presets' Jacobians, which have one column orthogonal to the other
+/// two, need a single rotation. The singular values are then the column
+/// norms, sorted.
+///
+/// Accuracy: working on `J` itself, not on `JᵀJ`, keeps small singular
+/// values accurate. Each `σ_i` is within `32 ε σ1` of the exact singular
+/// value of the given matrix (`ε` of the scalar type), near and at
+/// singularities too, where the eigenvalues of `JᵀJ` give only `~√ε σ1`;
+/// the tests check this bound (measured: up to `8 ε σ1` in `f64`, `4.3 ε σ1`
+/// in `f32`, on 2·10⁵ random matrices with zero, double, tiny and graded
+/// spectra). Non-finite input gives non-finite output; entries large
+/// enough for `|column|²` to overflow (beyond `~1e19` in `f32`) give `+∞`.
+/// Never panics.
 pub fn singular_values<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
-    let a = j.transpose() * j;
-    let zero = T::zero();
-    let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
-    let (a01, a02, a12) = (a[(0, 1)], a[(0, 2)], a[(1, 2)]);
-    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
-    let q = (a00 + a11 + a22) / c(3.0);
-    let (d0, d1, d2) = (a00 - q, a11 - q, a22 - q);
-    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + c::<T>(2.0) * p1;
-    let p = (p2 / c(6.0)).sqrt();
-    let (l1, l2, l3) = if p > zero {
-        let inv = T::one() / p;
-        let b = Matrix3::new(
-            d0 * inv,
-            a01 * inv,
-            a02 * inv,
-            a01 * inv,
-            d1 * inv,
-            a12 * inv,
-            a02 * inv,
-            a12 * inv,
-            d2 * inv,
-        );
-        let mut r = b.determinant() / c(2.0);
-        if r < -T::one() {
-            r = -T::one();
-        } else if r > T::one() {
-            r = T::one();
-        }
-        let phi = r.acos() / c(3.0);
-        let (s, co) = phi.sin_cos_fast();
-        let l1 = q + c::<T>(2.0) * p * co;
-        // cos(φ + 2π/3) = −cos φ / 2 − (√3/2) sin φ
-        let l3 = q + c::<T>(2.0) * p * (-co * c(0.5) - s * c(0.866_025_403_784_438_6));
-        (l1, c::<T>(3.0) * q - l1 - l3, l3)
-    } else {
-        // Multiple of the identity (or NaN, which flows through).
-        (q, q, q)
-    };
-    let sq = |l: T| {
-        if l > zero {
-            l.sqrt()
-        } else if l.finite() {
-            zero
-        } else {
-            l
-        }
-    };
-    let (s1, s2) = (sq(l1), sq(l2));
-    let mut s3 = sq(l3);
-    let s12 = s1 * s2;
-    if s12 > zero {
-        let refined = j.determinant().abs() / s12;
-        if refined <= s2 {
-            s3 = refined;
+    let col = |k: usize| [j[(0, k)], j[(1, k)], j[(2, k)]];
+    let (mut c0, mut c1, mut c2) = (col(0), col(1), col(2));
+    for _ in 0..SWEEPS {
+        // Non-short-circuit `|`: every pair is visited in every sweep.
+        let rotated =
+            rotate(&mut c0, &mut c1) | rotate(&mut c0, &mut c2) | rotate(&mut c1, &mut c2);
+        if !rotated {
+            break;
         }
     }
-    Vector3::new(s1, s2, s3)
+    let mut s = [
+        dot(&c0, &c0).sqrt(),
+        dot(&c1, &c1).sqrt(),
+        dot(&c2, &c2).sqrt(),
+    ];
+    // Sorting network (NaN stays in place, still reaching the output).
+    for (a, b) in [(0, 1), (1, 2), (0, 1)] {
+        if s[a] < s[b] {
+            s.swap(a, b);
+        }
+    }
+    Vector3::new(s[0], s[1], s[2])
+}
+
+#[inline(always)]
+fn dot<T: Real>(x: &[T; 3], y: &[T; 3]) -> T {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+}
+
+/// One Jacobi rotation making columns `x`, `y` orthogonal; `false` (and no
+/// change) when they already are to working precision.
+#[inline(always)]
+fn rotate<T: Real>(x: &mut [T; 3], y: &mut [T; 3]) -> bool {
+    let g = dot(x, y);
+    let (al, be) = (dot(x, x), dot(y, y));
+    // A 3-term dot product of orthogonal columns rounds to up to ~1.5 ε|x||y|.
+    // Also true for g = 0 (zero columns); false for NaN, which then flows to
+    // the output.
+    if g.abs() <= T::EPSILON * c(4.0) * (al * be).sqrt() {
+        return false;
+    }
+    let zeta = (be - al) / (c::<T>(2.0) * g);
+    // ζ² may overflow to +∞, then t = 0 (no rotation needed).
+    let t = T::one() / (zeta.abs() + (T::one() + zeta * zeta).sqrt());
+    let t = if zeta < T::zero() { -t } else { t };
+    let cs = T::one() / (T::one() + t * t).sqrt();
+    let sn = cs * t;
+    for k in 0..3 {
+        let (a, b) = (x[k], y[k]);
+        x[k] = a * cs - b * sn;
+        y[k] = a * sn + b * cs;
+    }
+    true
 }
 
 /// Singularity measures of a 3×3 position Jacobian.
@@ -96,7 +109,7 @@ pub struct Singularity<T> {
 }
 
 impl<T: Real> Singularity<T> {
-    /// Measures of `j` (closed form, see [`singular_values`]).
+    /// Measures of `j` (see [`singular_values`]).
     pub fn of(j: &Matrix3<T>) -> Self {
         let s = singular_values(j);
         let inverse_condition = if s.x > T::zero() {
