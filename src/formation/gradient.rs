@@ -134,9 +134,9 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let edges = self.formation.graph().edges();
         let d2 = self.formation.distances_squared();
         let delta = &self.delta[..];
-        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| delta[k] * e);
+        let collapsed = edge_pass(edges, d2, delta, x, u, |&dk, _, _, e| dk * e);
         finish(x, None, u)?;
-        Ok(report(slack, edges, d2, x))
+        Ok(report(collapsed, edges, d2, x))
     }
 }
 

@@ -328,44 +328,54 @@ fn finish_cold<T: Real, const D: usize>(
 
 /// One pass over the edges: for edge `k = (i, j)` with `z = x_i − x_j` and
 /// `e = |z|² − d_k²`, adds `−c_k z` to `u_i` and `+c_k z` to `u_j`, where
-/// `c_k = coef(k, edge, z, e)`. Returns the smallest `|z_k|² − ρ² d_k²` (negative
-/// when some edge is collapsed, `ρ` = [`COLLAPSED_LENGTH_RATIO`]).
+/// `c_k = coef(g_k, edge, z, e)` and `g_k` is the `k`-th item of `per_edge`
+/// (the edge's gains and filter memory, zipped in so the hot loop indexes
+/// nothing by `k`). Returns `true` when some edge is collapsed,
+/// `|z_k|² < ρ² d_k²` with `ρ` = [`COLLAPSED_LENGTH_RATIO`].
 ///
-/// The caller guarantees `x.len() == u.len() == n` and that the edges come
-/// from a graph of `n` agents (so every index is in range); `d2` has one
-/// entry per edge.
+/// The caller guarantees `x.len() == u.len() == n`, that the edges come
+/// from a graph of `n` agents (so every index is in range), and that `d2`
+/// and `per_edge` have one entry per edge.
 #[inline(always)]
-pub(crate) fn edge_pass<T: Real, const D: usize>(
+pub(crate) fn edge_pass<T: Real, const D: usize, G>(
     edges: &[Edge],
     d2: &[T],
+    per_edge: impl IntoIterator<Item = G>,
     x: &[SVector<T, D>],
     u: &mut [SVector<T, D>],
-    mut coef: impl FnMut(usize, &Edge, &SVector<T, D>, T) -> T,
-) -> T {
+    mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
+) -> bool {
     let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
-    let mut slack = T::max_value().unwrap_or(T::one());
-    for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
+    let mut collapsed = false;
+    // One length for both: the compiler then checks `e.i`, `e.j` once each
+    // for `x` and `u` together.
+    let n = x.len().min(u.len());
+    let (x, u) = (&x[..n], &mut u[..n]);
+    for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
         let z = x[e.i] - x[e.j];
         let n2 = z.norm_squared();
-        slack = slack.min(n2 - rho2 * d2k);
-        let ck = coef(k, e, &z, n2 - d2k);
+        // A flag, not a running minimum: no loop-carried select, no NaN
+        // handling (a NaN comes from a non-finite position, which `finish`
+        // reports).
+        collapsed |= n2 < rho2 * d2k;
+        let ck = coef(g, e, &z, n2 - d2k);
         let g = z * ck;
         u[e.i] -= g;
         u[e.j] += g;
     }
-    slack
+    collapsed
 }
 
 /// Builds the report after an edge pass; counts collapsed edges (cold) only
 /// when the pass flagged one.
 #[inline]
 pub(crate) fn report<T: Real, const D: usize>(
-    slack: T,
+    collapsed: bool,
     edges: &[Edge],
     d2: &[T],
     x: &[SVector<T, D>],
 ) -> LawReport<T> {
-    if slack >= T::zero() {
+    if !collapsed {
         return LawReport {
             collapsed_edges: 0,
             first_collapsed: None,

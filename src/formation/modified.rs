@@ -392,12 +392,13 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let two: T = c(2.0);
-        let slack = edge_pass(edges, d2, x, u, |k, ed, z, e| {
+        let gains = delta.iter().zip(eta);
+        let collapsed = edge_pass(edges, d2, gains, x, u, |(&dk, &hk), ed, z, e| {
             let edot = two * z.dot(&(v[ed.i] - v[ed.j]));
-            delta[k] * e + eta[k] * edot
+            dk * e + hk * edot
         });
         finish(x, Some(v), u)?;
-        Ok(report(slack, edges, d2, x))
+        Ok(report(collapsed, edges, d2, x))
     }
 
     fn filtered<const D: usize>(
@@ -414,13 +415,24 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let primed = state.primed;
         let (prev, rate) = (&mut state.prev, &mut state.rate);
-        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| {
-            let r = filter.step(&mut prev[k], &mut rate[k], primed, e);
-            delta[k] * e + eta[k] * r
-        });
+        let per_edge = delta
+            .iter()
+            .zip(eta)
+            .zip(prev.iter_mut().zip(rate.iter_mut()));
+        let collapsed = edge_pass(
+            edges,
+            d2,
+            per_edge,
+            x,
+            u,
+            |((&dk, &hk), (pk, rk)), _, _, e| {
+                let r = filter.step(pk, rk, primed, e);
+                dk * e + hk * r
+            },
+        );
         finish(x, None, u)?;
         state.primed = true;
-        Ok(report(slack, edges, d2, x))
+        Ok(report(collapsed, edges, d2, x))
     }
 
     fn exact<const D: usize>(
@@ -458,12 +470,13 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
 
         // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r.
         r.fill(zero);
-        let slack = edge_pass(edges, d2, x, r, |k, ed, z, e| {
-            let mut ck = delta[k] * e;
+        let gains = delta.iter().zip(eta);
+        let collapsed = edge_pass(edges, d2, gains, x, r, |(&dk, &hk), ed, z, e| {
+            let mut ck = dk * e;
             if has_leaders {
                 let vi = if mask[ed.i] { v[ed.i] } else { zero };
                 let vj = if mask[ed.j] { v[ed.j] } else { zero };
-                ck += two * eta[k] * z.dot(&(vi - vj));
+                ck += two * hk * z.dot(&(vi - vj));
             }
             ck
         });
@@ -524,15 +537,16 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             }
             q.fill(zero);
             let w = &*p;
-            edge_pass(edges, d2, x, q, |k, ed, z, e| {
-                delta[k] * e + eta[k] * two * z.dot(&(w[ed.i] - w[ed.j]))
+            let gains = delta.iter().zip(eta);
+            edge_pass(edges, d2, gains, x, q, |(&dk, &hk), ed, z, e| {
+                dk * e + hk * two * z.dot(&(w[ed.i] - w[ed.j]))
             });
             for a in leaders.iter() {
                 u[a] = q[a];
             }
             finish(x, None, u)?;
         }
-        let mut rep = report(slack, edges, d2, x);
+        let mut rep = report(collapsed, edges, d2, x);
         rep.solver = Some(SolverReport {
             iterations,
             relative_residual,
