@@ -72,9 +72,10 @@ fn fk_jacobian<T: Real>(which: usize, iters: usize) -> Ran {
     Ran::calls(iters)
 }
 
-/// Law (6) or (9) on the 3D tetrahedral strip of `N` agents (`E = 3N`).
-fn law<T: Real, const N: usize, const E: usize>(kind: &str, iters: usize) -> Ran {
-    let case = FormationCase::<T, 3, N, E>::new(N, 0xF0 + N as u64);
+/// Law (6) or (9) on the tetrahedral strip (3D) or triangulated strip (2D)
+/// of `N` agents (`E = 3N`).
+fn law<T: Real, const D: usize, const N: usize, const E: usize>(kind: &str, iters: usize) -> Ran {
+    let case = FormationCase::<T, D, N, E>::new(N, 0xF0 + N as u64);
     let mut u = case.output();
     match kind {
         "gradient" => {
@@ -124,9 +125,19 @@ fn impedance_step<T: Real>(iters: usize) -> Ran {
 /// A named workload and its default iteration count.
 type Workload = (&'static str, usize, fn(usize) -> Ran);
 
+/// A formation-law workload: `law!(name, iters, T, D, n, kind)` with
+/// capacities `N = n`, `E = 3n`.
+macro_rules! law {
+    ($name:literal, $iters:expr, $t:ty, $d:literal, $n:literal, $kind:literal) => {
+        ($name, $iters, |k| law::<$t, $d, $n, { 3 * $n }>($kind, k))
+    };
+}
+
 /// Every workload, in the order the script prints them. Preset indices
 /// follow `common::arms`: elbow, scara, spherical, cylindrical, cartesian,
-/// dh (the elbow by the general DH product).
+/// dh (the elbow by the general DH product). Law kinds: `law6` gradient,
+/// `law9f` modified with filtered rates, `law9m` with measured velocities.
+#[rustfmt::skip]
 const WORKLOADS: &[Workload] = &[
     ("harness", 10_000, harness),
     ("fkj/elbow/f64", 10_000, |n| fk_jacobian::<f64>(0, n)),
@@ -136,35 +147,19 @@ const WORKLOADS: &[Workload] = &[
     ("fkj/cylindrical/f64", 10_000, |n| fk_jacobian::<f64>(3, n)),
     ("fkj/cartesian/f64", 10_000, |n| fk_jacobian::<f64>(4, n)),
     ("fkj/dh/f64", 10_000, |n| fk_jacobian::<f64>(5, n)),
-    ("law6/3/f64", 10_000, |n| law::<f64, 3, 9>("gradient", n)),
-    ("law6/100/f64", 1_000, |n| {
-        law::<f64, 100, 300>("gradient", n)
-    }),
-    ("law6/1000/f64", 100, |n| {
-        law::<f64, 1000, 3000>("gradient", n)
-    }),
-    ("law6/10000/f64", 10, |n| {
-        law::<f64, 10000, 30000>("gradient", n)
-    }),
-    ("law9f/3/f64", 10_000, |n| law::<f64, 3, 9>("filtered", n)),
-    ("law9f/100/f64", 1_000, |n| {
-        law::<f64, 100, 300>("filtered", n)
-    }),
-    ("law9f/1000/f64", 100, |n| {
-        law::<f64, 1000, 3000>("filtered", n)
-    }),
-    ("law9f/10000/f64", 10, |n| {
-        law::<f64, 10000, 30000>("filtered", n)
-    }),
-    ("law9m/10000/f64", 10, |n| {
-        law::<f64, 10000, 30000>("measured", n)
-    }),
-    ("law6/10000/f32", 10, |n| {
-        law::<f32, 10000, 30000>("gradient", n)
-    }),
-    ("law9f/10000/f32", 10, |n| {
-        law::<f32, 10000, 30000>("filtered", n)
-    }),
+    law!("law6/3d/3/f64", 10_000, f64, 3, 3, "gradient"),
+    law!("law6/3d/100/f64", 1_000, f64, 3, 100, "gradient"),
+    law!("law6/3d/1000/f64", 100, f64, 3, 1000, "gradient"),
+    law!("law6/3d/10000/f64", 10, f64, 3, 10000, "gradient"),
+    law!("law9f/3d/3/f64", 10_000, f64, 3, 3, "filtered"),
+    law!("law9f/3d/100/f64", 1_000, f64, 3, 100, "filtered"),
+    law!("law9f/3d/1000/f64", 100, f64, 3, 1000, "filtered"),
+    law!("law9f/3d/10000/f64", 10, f64, 3, 10000, "filtered"),
+    law!("law9m/3d/10000/f64", 10, f64, 3, 10000, "measured"),
+    law!("law6/3d/10000/f32", 10, f32, 3, 10000, "gradient"),
+    law!("law9f/3d/10000/f32", 10, f32, 3, 10000, "filtered"),
+    law!("law6/2d/10000/f64", 10, f64, 2, 10000, "gradient"),
+    law!("law9f/2d/10000/f64", 10, f64, 2, 10000, "filtered"),
     ("impedance/update/f64", 10_000, impedance_update::<f64>),
     ("impedance/step/f64", 10_000, impedance_step::<f64>),
     ("impedance/update/f32", 10_000, impedance_update::<f32>),
