@@ -33,8 +33,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     fn finite(self) -> bool;
     /// Returns `(sin x, cos x)` for `x` in radians.
     ///
-    /// This is the trigonometry the arm kinematics use. For `f64` it is
-    /// `libm::sin`/`libm::cos` (correctly rounded to within 1 ulp). For `f32`
+    /// This is the trigonometry the arm kinematics use. For `f64` it is a
+    /// polynomial evaluation within `2^-52` absolute of the exact values for
+    /// `|x| ≤ 2^20`, and `libm::sincos` beyond (see the `f64`
+    /// implementation). For `f32`
     /// it is a single-precision evaluation whose accuracy is documented on
     /// the `f32` implementation; it never calls `f64` code, so it is cheap on
     /// an FPU that only does single precision.
@@ -57,9 +59,96 @@ impl Real for f64 {
     fn finite(self) -> bool {
         self.is_finite()
     }
-    #[inline]
+    /// Cody–Waite reduction by `π/2` (85 bits of `π/2`) and fdlibm's
+    /// minimax kernels on `[−π/4, π/4]` for `|x| ≤ 2^20` (≈ 1.05e6 rad);
+    /// `libm::sincos` beyond and for ±∞ and NaN (which give NaN). Branch
+    /// bounded, no table, no allocation.
+    ///
+    /// Maximum error for `|x| ≤ 2^20`, against `libm::sin`/`libm::cos`:
+    /// `2^-53` (1.1e-16) absolute; and 1 ulp of the result where
+    /// `|result| ≥ 2^-10`, or where `|x| ≤ 128` and `|result| ≥ 2^-26`.
+    /// Closer to a zero of `sin`/`cos` at large `|x|` only the absolute bound
+    /// holds (the reduction's `2^-85` relative error of `π/2`, times `k`,
+    /// shows in the last bits of a tiny result). libm's (musl's) `sin` and
+    /// `cos` are within 1 ulp of exact, so against the exact value: `2^-52`
+    /// absolute, 2 ulp in those regions. `tests/sin_cos_f64.rs` checks these
+    /// bounds against libm on a dense sweep.
+    #[inline(always)]
     fn sin_cos_fast(self) -> (Self, Self) {
-        libm::sincos(self)
+        sin_cos_f64(self)
+    }
+}
+
+/// Largest `|x|` handled by [`sin_cos_f64`]'s own reduction: `k·PIO2_1` is
+/// exact for `|k| < 2^20`.
+const SIN_COS_F64_MAX: f64 = 1_048_576.0;
+
+/// Below `2^-27`, `x − x³/6` rounds to `x` and `1 − x²/2` to 1.
+const TINY: f64 = 7.450_580_596_923_828e-9;
+
+/// `round(y)` for `|y| < 2^51` by adding and subtracting `1.5·2^52`.
+const TO_INT: f64 = 1.5 / f64::EPSILON;
+/// `π/2` split for Cody–Waite: `PIO2_1` is its first 33 bits (so `k·PIO2_1`
+/// is exact for `|k| < 2^20`), `PIO2_1T = π/2 − PIO2_1` rounded: 85 bits in
+/// all (fdlibm's `__rem_pio2` constants).
+const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.5707963267341256
+const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331); // 6.077100506506192e-11
+/// fdlibm's `__kernel_sin` / `__kernel_cos` minimax coefficients on
+/// `[−π/4, π/4]`: `sin y ≈ y + y³ S(y²)`, `cos y ≈ 1 − y²/2 + y⁴ C(y²)`
+/// (bit patterns as published; the comments give the values).
+const S: [f64; 6] = [
+    f64::from_bits(0xBFC5_5555_5555_5549), // -0.16666666666666632
+    f64::from_bits(0x3F81_1111_1110_F8A6), // 0.00833333333332249
+    f64::from_bits(0xBF2A_01A0_19C1_61D5), // -0.0001984126982985795
+    f64::from_bits(0x3EC7_1DE3_57B1_FE7D), // 2.7557313707070068e-6
+    f64::from_bits(0xBE5A_E5E6_8A2B_9CEB), // -2.5050760253406863e-8
+    f64::from_bits(0x3DE5_D93A_5ACF_D57C), // 1.58969099521155e-10
+];
+const C: [f64; 6] = [
+    f64::from_bits(0x3FA5_5555_5555_554C), // 0.0416666666666666
+    f64::from_bits(0xBF56_C16C_16C1_5177), // -0.001388888888887411
+    f64::from_bits(0x3EFA_01A0_19CB_1590), // 2.480158728947673e-5
+    f64::from_bits(0xBE92_7E4F_809C_52AD), // -2.7557314351390663e-7
+    f64::from_bits(0x3E21_EE9E_BDB4_B1C4), // 2.087572321298175e-9
+    f64::from_bits(0xBDA8_FAE9_BE88_38D4), // -1.1359647557788195e-11
+];
+
+/// `(sin x, cos x)` in `f64`, see [`Real::sin_cos_fast`] for `f64`.
+/// Always inlined: the three calls of an arm's FK+J then share registers
+/// and constants instead of paying call overhead each.
+#[inline(always)]
+fn sin_cos_f64(x: f64) -> (f64, f64) {
+    // One unsigned compare tests TINY ≤ |x| ≤ MAX (the bits of
+    // non-negative doubles are ordered like their values; NaN's are above
+    // +∞'s).
+    let bits = x.to_bits() & !(1 << 63);
+    if bits.wrapping_sub(TINY.to_bits()) > SIN_COS_F64_MAX.to_bits() - TINY.to_bits() {
+        return if bits < TINY.to_bits() {
+            // sin x = x and cos x = 1 correctly rounded; keeps the sign of ±0.
+            (x, 1.0)
+        } else {
+            libm::sincos(x)
+        };
+    }
+    // x = k·π/2 + y, |y| ≤ π/4 (a hair more when x·2/π rounds across a
+    // half-integer; the kernels hold there). `t`'s low mantissa bits hold k
+    // in two's complement, so k mod 4 needs no float-to-int conversion.
+    let t = x * core::f64::consts::FRAC_2_PI + TO_INT;
+    let kf = t - TO_INT;
+    let y = (x - kf * PIO2_1) - kf * PIO2_1T;
+    let z = y * y;
+    let ps = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
+    let pc = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
+    let s = y + (y * z) * ps;
+    // 1 − z/2 with its rounding error recovered (fdlibm's __kernel_cos).
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + (z * z) * pc);
+    match t.to_bits() & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
     }
 }
 
