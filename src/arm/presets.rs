@@ -2,7 +2,9 @@
 //!
 //! Each preset is built from named dimensions, has hand-written straight-line
 //! `p(q)`, `J(q)` and `J̇q̇` (one [`Real::sin_cos_fast`] per revolute joint,
-//! sum angles by the angle-addition identities), and an equivalent standard
+//! sum angles by the angle-addition identities — except the elbow's, which
+//! takes `sin_cos_fast(q2 + q3)` directly since `q3` alone never appears),
+//! and an equivalent standard
 //! DH table ([`ElbowDims::dh`] and siblings) which the tests compare against
 //! the general DH product. All positions are in the arm's base frame, before
 //! the base isometry.
@@ -161,9 +163,7 @@ impl<T: Real> ElbowDims<T> {
     pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
         let (s1, c1) = q.x.sin_cos_fast();
         let (s2, c2) = q.y.sin_cos_fast();
-        let (s3, c3) = q.z.sin_cos_fast();
-        let s23 = s2 * c3 + c2 * s3;
-        let c23 = c2 * c3 - s2 * s3;
+        let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let r = self.a2 * c2 + self.a3 * c23;
         Vector3::new(c1 * r, s1 * r, self.d1 + self.a2 * s2 + self.a3 * s23)
     }
@@ -179,9 +179,7 @@ impl<T: Real> ElbowDims<T> {
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let (s1, c1) = q.x.sin_cos_fast();
         let (s2, c2) = q.y.sin_cos_fast();
-        let (s3, c3) = q.z.sin_cos_fast();
-        let s23 = s2 * c3 + c2 * s3;
-        let c23 = c2 * c3 - s2 * s3;
+        let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let e = self.a3 * c23;
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
@@ -209,9 +207,7 @@ impl<T: Real> ElbowDims<T> {
     ) -> (Vector3<T>, Matrix3<T>) {
         let (s1, c1) = q.x.sin_cos_fast();
         let (s2, c2) = q.y.sin_cos_fast();
-        let (s3, c3) = q.z.sin_cos_fast();
-        let s23 = s2 * c3 + c2 * s3;
-        let c23 = c2 * c3 - s2 * s3;
+        let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let e = self.a3 * c23;
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
@@ -233,9 +229,7 @@ impl<T: Real> ElbowDims<T> {
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
         let (s1, c1) = q.x.sin_cos_fast();
         let (s2, c2) = q.y.sin_cos_fast();
-        let (s3, c3) = q.z.sin_cos_fast();
-        let s23 = s2 * c3 + c2 * s3;
-        let c23 = c2 * c3 - s2 * s3;
+        let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let r = self.a2 * c2 + self.a3 * c23;
         let w = qd.y + qd.z;
         let rd = -(self.a2 * s2 * qd.y + self.a3 * s23 * w);
