@@ -99,13 +99,13 @@ pub struct DlsOptions<T> {
 
 impl<T: Real> Default for DlsOptions<T> {
     /// `tol = 1e-5` m (f64) or `1e-4` m (f32, its resolution at 1 m is
-    /// ~1e-7 m but the iteration stalls earlier), `max_iter = 100`,
+    /// ~1e-7 m but the iteration stalls earlier), `max_iter = 200`,
     /// `max_step = 0.3`, default damping.
     fn default() -> Self {
         let tol = if T::EPSILON > c(1e-10) { 1e-4 } else { 1e-5 };
         Self {
             tol: c(tol),
-            max_iter: 100,
+            max_iter: 200,
             max_step: c(0.3),
             damping: RateOptions::default(),
         }
