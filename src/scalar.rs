@@ -24,6 +24,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     /// values below `RANK_TOL · σ_max` count as zero): `1e-4` for `f32`,
     /// `1e-9` for `f64`.
     const RANK_TOL: Self;
+    /// The smallest positive normal value (`≈ 1.2·10⁻³⁸` for `f32`,
+    /// `≈ 2.2·10⁻³⁰⁸` for `f64`): below it, values are subnormal and lose
+    /// relative precision.
+    const MIN_POSITIVE: Self;
 
     /// Converts an `f64` to this type (rounding to nearest for `f32`).
     fn of_f64(x: f64) -> Self;
@@ -44,6 +48,7 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
 impl Real for f64 {
     const EPSILON: Self = f64::EPSILON;
     const RANK_TOL: Self = 1e-9;
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
 
     #[inline]
     fn of_f64(x: f64) -> Self {
@@ -66,6 +71,7 @@ impl Real for f64 {
 impl Real for f32 {
     const EPSILON: Self = f32::EPSILON;
     const RANK_TOL: Self = 1e-4;
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
 
     #[inline]
     fn of_f64(x: f64) -> Self {

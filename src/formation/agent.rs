@@ -4,6 +4,7 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{COLLAPSED_LENGTH_RATIO, check_gain};
+use crate::formation::shape::check_square;
 use crate::formation::{
     DifferenceFilter, FormationError, GradientLaw, LawError, ModifiedLaw, RateSource,
 };
@@ -177,7 +178,8 @@ impl<T: Real, const K: usize> AgentController<T, K> {
     /// [`LawError::NeighbourCapacity`]; [`LawError::InvalidParameter`]
     /// (`"max_age"`); per slot `s` (as the `edge` of the error):
     /// [`FormationError::NonFiniteDistance`],
-    /// [`FormationError::NonPositiveDistance`], [`LawError::NonFiniteGain`],
+    /// [`FormationError::NonPositiveDistance`],
+    /// [`FormationError::DistanceOutOfRange`], [`LawError::NonFiniteGain`],
     /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`].
     pub fn try_new(
         neighbours: &[NeighbourGains<T>],
@@ -207,6 +209,7 @@ impl<T: Real, const K: usize> AgentController<T, K> {
             if nb.distance <= T::zero() {
                 return Err(FormationError::NonPositiveDistance { edge: s }.into());
             }
+            check_square(nb.distance, s)?;
             check_gain("delta", nb.delta, s, true)?;
             check_gain("eta", nb.eta, s, false)?;
             let _ = slots.push(Slot {

@@ -473,6 +473,22 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         // Finite positions and finite b (b is in r; u is zero here).
         finish(x, None, r)?;
 
+        // The system is linear in b: solve for b / s with s = max |b_i| and
+        // scale the solution back, so |b|² neither overflows (which would
+        // stop CG at once with u = 0) nor underflows.
+        let s = r.iter().fold(T::zero(), |m, ri| m.max(ri.amax()));
+        if s > T::zero() {
+            let inv = T::one() / s;
+            if inv.finite() {
+                for ri in r.iter_mut() {
+                    *ri *= inv;
+                }
+            } else {
+                for ri in r.iter_mut() {
+                    *ri /= s;
+                }
+            }
+        }
         let bb = dot(r, r);
         let mut rr = bb;
         let tol2 = solver.rel_tol * solver.rel_tol * bb;
@@ -500,8 +516,17 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
                 *ui += pi * alpha;
                 *ri -= qi * alpha;
             }
-            iterations += 1;
             let rr_new = dot(r, r);
+            if !rr_new.finite() {
+                // The residual overflowed (a system too ill-conditioned for
+                // the type): undo the step and stop at the last iterate.
+                for ((ui, ri), (pi, qi)) in u.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&*q)) {
+                    *ui -= pi * alpha;
+                    *ri += qi * alpha;
+                }
+                break;
+            }
+            iterations += 1;
             converged = rr_new <= tol2;
             let beta = rr_new / rr;
             rr = rr_new;
@@ -514,6 +539,11 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         } else {
             T::zero()
         };
+        if s > T::zero() {
+            for ui in u.iter_mut() {
+                *ui *= s;
+            }
+        }
         finish(x, None, u)?;
 
         if has_leaders {

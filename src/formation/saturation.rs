@@ -15,7 +15,9 @@ use crate::scalar::Real;
 /// were limited. A square root is taken only for saturated agents.
 ///
 /// A non-finite input vector (which the laws in this crate never produce) is
-/// replaced by zero and counted as saturated.
+/// replaced by zero and counted as saturated. A finite vector so large that
+/// `|u_i|²` overflows is scaled like any other (its norm is computed from
+/// the vector divided by its largest entry).
 ///
 /// ```
 /// use hitl_formation::formation::VelocityLimit;
@@ -32,6 +34,29 @@ use crate::scalar::Real;
 pub struct VelocityLimit<T> {
     v_max: T,
     v_max2: T,
+}
+
+/// The rare branch of [`VelocityLimit::clamp`]: `|u|²` is not finite, either
+/// because `u` is (zeroed) or because the square overflowed (scaled through
+/// `u / max|u_i|`).
+#[cold]
+#[inline(never)]
+fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Option<T> {
+    let m = u.amax();
+    if !m.finite() || u.iter().any(|x| !x.finite()) {
+        *u = SVector::zeros();
+        return Some(T::max_value().unwrap_or(T::one()));
+    }
+    let unit = *u / m;
+    let un = unit.norm();
+    *u = unit * (v_max / un);
+    // |u| / v_max = m·|unit| / v_max, saturating at the type's maximum.
+    let ratio = m / v_max * un;
+    Some(if ratio.finite() {
+        ratio
+    } else {
+        T::max_value().unwrap_or(T::one())
+    })
 }
 
 /// Which agents a [`VelocityLimit`] scaled.
@@ -57,13 +82,18 @@ impl<T: Real> VelocityLimit<T> {
     /// A limit of `v_max` (m/s).
     ///
     /// # Errors
-    /// [`LawError::InvalidParameter`] (`"v_max"`) unless finite and positive.
+    /// [`LawError::InvalidParameter`] (`"v_max"`) unless finite and positive
+    /// with a square `v_max²` that is finite and a normal number (roughly
+    /// `10⁻¹⁹ ≤ v_max ≤ 10¹⁹` for `f32`, `10⁻¹⁵⁴ ≤ v_max ≤ 10¹⁵⁴` for
+    /// `f64`), so that the comparison `|u|² ≤ v_max²` is exact in range.
     pub fn try_new(v_max: T) -> Result<Self, LawError> {
         check_positive("v_max", v_max)?;
-        Ok(Self {
-            v_max,
-            v_max2: v_max * v_max,
-        })
+        let v_max2 = v_max * v_max;
+        let min = T::MIN_POSITIVE;
+        if !(v_max2.finite() && v_max2 >= min) {
+            return Err(LawError::InvalidParameter { parameter: "v_max" });
+        }
+        Ok(Self { v_max, v_max2 })
     }
 
     /// The limit `v_max` (m/s).
@@ -79,13 +109,12 @@ impl<T: Real> VelocityLimit<T> {
         if n2 <= self.v_max2 {
             return None;
         }
-        if !n2.finite() {
-            *u = SVector::zeros();
-            return Some(T::max_value().unwrap_or(T::one()));
+        if n2.finite() {
+            let norm = n2.sqrt();
+            *u *= self.v_max / norm;
+            return Some(norm / self.v_max);
         }
-        let norm = n2.sqrt();
-        *u *= self.v_max / norm;
-        Some(norm / self.v_max)
+        clamp_cold(u, self.v_max)
     }
 
     /// Limits every entry of `u`. When `flags` is given (at least `u.len()`

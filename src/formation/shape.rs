@@ -30,6 +30,14 @@ pub enum FormationError {
         /// The edge label `k`.
         edge: usize,
     },
+    /// A prescribed distance is finite and positive but its square `d_k²`,
+    /// which the laws use, is not representable: it overflows to `∞` (above
+    /// about `1.8·10¹⁹` m for `f32`, `1.3·10¹⁵⁴` m for `f64`) or underflows
+    /// to zero (below about `10⁻²²` m for `f32`, `10⁻¹⁶¹` m for `f64`).
+    DistanceOutOfRange {
+        /// The edge label `k`.
+        edge: usize,
+    },
     /// The reference configuration puts both ends of an edge at the same
     /// point, so it prescribes a zero distance.
     ZeroLengthEdge {
@@ -54,6 +62,10 @@ impl fmt::Display for FormationError {
             Self::NonFiniteDistance { edge } => {
                 write!(f, "prescribed distance of edge {edge} is not finite")
             }
+            Self::DistanceOutOfRange { edge } => write!(
+                f,
+                "prescribed distance of edge {edge} is out of range (its square overflows or underflows)"
+            ),
             Self::ZeroLengthEdge { edge } => write!(
                 f,
                 "reference configuration gives edge {edge} zero length (coincident agents)"
@@ -75,6 +87,16 @@ impl From<GraphError> for FormationError {
 impl From<FrameworkError> for FormationError {
     fn from(e: FrameworkError) -> Self {
         Self::Framework(e)
+    }
+}
+
+/// Checks that `d_k²` of a finite, positive distance is finite and positive.
+pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationError> {
+    let d2 = dk * dk;
+    if d2.finite() && d2 > T::zero() {
+        Ok(())
+    } else {
+        Err(FormationError::DistanceOutOfRange { edge })
     }
 }
 
@@ -107,8 +129,9 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
     /// label order.
     ///
     /// # Errors
-    /// [`FormationError::DistanceCount`], [`FormationError::NonFiniteDistance`]
-    /// or [`FormationError::NonPositiveDistance`] naming the first bad edge.
+    /// [`FormationError::DistanceCount`], [`FormationError::NonFiniteDistance`],
+    /// [`FormationError::NonPositiveDistance`] or
+    /// [`FormationError::DistanceOutOfRange`] naming the first bad edge.
     pub fn from_distances(graph: Graph<N, E>, d: &[T]) -> Result<Self, FormationError> {
         if d.len() != graph.edge_count() {
             return Err(FormationError::DistanceCount {
@@ -125,6 +148,7 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             if dk <= T::zero() {
                 return Err(FormationError::NonPositiveDistance { edge });
             }
+            check_square(dk, edge)?;
             // Lengths match the edge count, which is at most E.
             let _ = dv.push(dk);
             let _ = d2.push(dk * dk);
@@ -137,7 +161,9 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
     ///
     /// # Errors
     /// [`FormationError::Framework`] for a wrong count or a non-finite
-    /// position, [`FormationError::ZeroLengthEdge`] for coincident endpoints.
+    /// position, [`FormationError::ZeroLengthEdge`] for coincident endpoints,
+    /// [`FormationError::DistanceOutOfRange`] for endpoints so far apart or
+    /// so close (but distinct) that `d_k` or `d_k²` is not representable.
     pub fn from_reference<const D: usize>(
         graph: Graph<N, E>,
         x_ref: &[SVector<T, D>],
@@ -145,9 +171,13 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
         check_positions(graph.agent_count(), x_ref)?;
         let mut d: Vec<T, E> = Vec::new();
         for (edge, e) in graph.edges().iter().enumerate() {
-            let dk = (x_ref[e.i] - x_ref[e.j]).norm();
-            if dk <= T::zero() {
+            let z = x_ref[e.i] - x_ref[e.j];
+            if z.iter().all(|v| *v == T::zero()) {
                 return Err(FormationError::ZeroLengthEdge { edge });
+            }
+            let dk = z.norm();
+            if !dk.finite() || dk <= T::zero() {
+                return Err(FormationError::DistanceOutOfRange { edge });
             }
             let _ = d.push(dk);
         }
