@@ -67,7 +67,8 @@ impl<T: Real> GravityModel<T> {
     }
 
     /// Potential energy `U(q) = −Σ_i m_i gᵀ c_i(q)` (J), `c_i` the world COM
-    /// of link `i`; zero at the world origin.
+    /// of link `i`; zero at the world origin. Errors: [`ArmError::NonFinite`]
+    /// `("q")`, or `("potential")` on overflow.
     pub fn potential(&self, arm: &Arm3<T>, q: &Vector3<T>) -> Result<T, ArmError> {
         check_q(q)?;
         let f =
@@ -78,6 +79,9 @@ impl<T: Real> GravityModel<T> {
         for (i, l) in self.links.iter().enumerate() {
             let com = f.link_origin[i] + f.link_rot[i] * l.com;
             u -= l.mass * self.g.dot(&com);
+        }
+        if !u.finite() {
+            return Err(ArmError::NonFinite("potential"));
         }
         Ok(u)
     }
@@ -90,7 +94,9 @@ impl<T: Real> GravityModel<T> {
     /// `M(q) q̈ + C(q, q̇) q̇ + τ_g(q) = τ`. Per joint `j`, with `M_j = Σ_{i≥j} m_i`
     /// and `S_j = Σ_{i≥j} m_i c_i`: revolute `τ_j = −z_j · ((S_j − M_j o_j) × g)`,
     /// prismatic `τ_j = −M_j z_j · g`. Uses the general DH frames.
-    /// Error: [`ArmError::NonFinite`]`("q")`.
+    /// Errors: [`ArmError::NonFinite`]`("q")`, or `("torques")` when a
+    /// finite `q` gave a non-finite torque (an overflow: absurd joint
+    /// values, masses or gravity).
     pub fn torques(&self, arm: &Arm3<T>, q: &Vector3<T>) -> Result<Vector3<T>, ArmError> {
         check_q(q)?;
         let chain = arm.kinematics().to_dh();
@@ -108,6 +114,9 @@ impl<T: Real> GravityModel<T> {
                 JointKind::Revolute => -z.dot(&(moment - f.axis_origin[i] * mass).cross(&self.g)),
                 JointKind::Prismatic => -mass * z.dot(&self.g),
             };
+        }
+        if !tau.iter().all(|x: &T| x.finite()) {
+            return Err(ArmError::NonFinite("torques"));
         }
         Ok(tau)
     }

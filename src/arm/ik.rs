@@ -5,7 +5,7 @@ use heapless::Vec;
 use nalgebra::Vector3;
 
 use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
-use super::rate::dls_solve;
+use super::rate::{dls_solve, solve_scaled};
 use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
 use crate::Real;
 use crate::scalar::c;
@@ -195,6 +195,20 @@ fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
     Some(out)
 }
 
+/// `|v|` through `v / max|v_i|`: no overflow or underflow for finite `v`
+/// (`∞` only when `|v|` itself exceeds the type's range).
+fn norm_robust<T: Real>(v: &Vector3<T>) -> T {
+    let m = v.amax();
+    if m <= T::zero() || !m.finite() {
+        return if v.iter().all(|x| x.finite()) {
+            m
+        } else {
+            m + v.sum()
+        };
+    }
+    (v / m).norm() * m
+}
+
 fn tiny<T: Real>(x: T, scale: T) -> bool {
     x.abs() <= T::EPSILON * c(8.0) * scale
 }
@@ -328,12 +342,23 @@ impl<T: Real> Arm3<T> {
     /// on the boundary, which are then solved on the boundary);
     /// [`ArmError::OutOfLimits`] when every branch violates a limit;
     /// [`ArmError::NoClosedForm`] for a general DH chain (use
-    /// [`Arm3::ik_dls`]).
+    /// [`Arm3::ik_dls`]). A target farther from the base origin than
+    /// [`Arm3::reach`] (plus the boundary slack), or farther than
+    /// `√max / 4` (≈ `4.6·10¹⁸` m in `f32`, `3.4·10¹⁵³` m in `f64`, where
+    /// the closed forms' squares would overflow), is
+    /// [`ArmError::Unreachable`]: every returned joint value is finite.
     pub fn ik(&self, target: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         if !target.iter().all(|x| x.finite()) {
             return Err(ArmError::NonFinite("target"));
         }
         let p = self.world_to_base(target);
+        // Beyond the reach bound (with the slack of the boundary test), or
+        // so far out that the closed forms' squares would overflow.
+        let dist = norm_robust(&p);
+        let far = T::max_value().unwrap_or(T::one()).sqrt() * c(0.25);
+        if !(dist <= self.reach() * (T::one() + slack::<T>()) + T::MIN_POSITIVE && dist <= far) {
+            return Err(ArmError::Unreachable);
+        }
         let raw = match self.kinematics() {
             Kinematics::Elbow(k) => k.ik(&p)?,
             Kinematics::Scara(k) => k.ik(&p)?,
@@ -346,7 +371,14 @@ impl<T: Real> Arm3<T> {
         let lim = self.limits();
         let mut out = IkSolutions::new();
         out.free = raw.free;
+        let mut representable = false;
         for q in raw.iter() {
+            if !q.iter().all(|x| x.finite()) {
+                // The closed form overflowed (a target so far out that, e.g.,
+                // x² + y² exceeds the type's range): not a solution.
+                continue;
+            }
+            representable = true;
             let mut fitted = *q;
             let mut ok = true;
             for i in 0..3 {
@@ -368,6 +400,9 @@ impl<T: Real> Arm3<T> {
             if ok {
                 out.push(fitted);
             }
+        }
+        if !representable {
+            return Err(ArmError::Unreachable);
         }
         if out.is_empty() {
             return Err(ArmError::OutOfLimits);
@@ -467,7 +502,7 @@ impl<T: Real> Arm3<T> {
             let law = opts.damping.damping(singular_values(&j).z);
             let lambda = if n < law { n } else { law };
             let mut dq = if lambda == T::zero() {
-                j.try_inverse().map(|ji| ji * e)
+                solve_scaled(&j, &e)
             } else {
                 None
             }

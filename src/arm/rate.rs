@@ -77,7 +77,10 @@ impl<T: Real> Default for RateOptions<T> {
 /// What the resolved-rate call did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RateReport<T> {
-    /// Uniform scale `s ∈ (0, 1]` applied to meet the rate limits.
+    /// Uniform scale `s ∈ [0, 1]` applied to meet the rate limits (`0` only
+    /// when it underflows, for a `q̇*` beyond the type's range times the
+    /// limit; the returned rate is then `q̇*` scaled through its unit
+    /// direction, still within the limits).
     pub scale: T,
     /// `true` when `s < 1` (a rate limit was hit).
     pub saturated: bool,
@@ -98,8 +101,11 @@ impl<T: Real> Arm3<T> {
     /// `q̇ = s q̇*`, `s = min(1, min_i rate_i / |q̇*_i|)`: one uniform scale,
     /// so the direction of `q̇` (and of the realised tool velocity `J q̇`) is
     /// kept. Position limits are not enforced here (the integrator of `q`
-    /// clamps). Errors: [`ArmError::NonFinite`] naming `"q"`, `"xd"` or
-    /// `"jacobian"`.
+    /// clamps). Errors: invalid `opts` as [`RateOptions::try_new`] says
+    /// ([`ArmError::NonFinite`] `"sigma0"`/`"lambda_max"` or
+    /// [`ArmError::InvalidParameter`]); [`ArmError::NonFinite`] naming
+    /// `"q"`, `"xd"` or `"jacobian"`, or `"qd"` when finite inputs gave a
+    /// non-finite rate (an overflow: `|ẋ|/σ3` beyond the type's range).
     pub fn resolved_rate(
         &self,
         q: &Vector3<T>,
@@ -113,13 +119,14 @@ impl<T: Real> Arm3<T> {
     }
 
     /// [`Arm3::resolved_rate`] with the world Jacobian already computed (from
-    /// [`Arm3::fk_jacobian`] in the same tick).
+    /// [`Arm3::fk_jacobian`] in the same tick). Same errors.
     pub fn resolved_rate_with_jacobian(
         &self,
         j: &Matrix3<T>,
         xd: &Vector3<T>,
         opts: &RateOptions<T>,
     ) -> Result<(Vector3<T>, RateReport<T>), ArmError> {
+        opts.validate()?;
         if !xd.iter().all(|x| x.finite()) {
             return Err(ArmError::NonFinite("xd"));
         }
@@ -130,7 +137,7 @@ impl<T: Real> Arm3<T> {
         let mut lambda = opts.damping(sigma_min);
         let mut qd = None;
         if lambda == T::zero() {
-            qd = j.try_inverse().map(|ji| ji * xd);
+            qd = solve_scaled(j, xd);
         }
         let qd = match qd {
             Some(v) => v,
@@ -141,19 +148,36 @@ impl<T: Real> Arm3<T> {
                 dls_solve(j, xd, lambda)
             }
         };
+        if !qd.iter().all(|x| x.finite()) {
+            return Err(ArmError::NonFinite("qd"));
+        }
         let mut scale = T::one();
+        let mut binding = None;
         for i in 0..3 {
             let a = qd[i].abs();
             let lim = self.limits().rate[i];
             if a > lim {
                 let s = lim / a;
-                if s < scale {
+                if s < scale || binding.is_none() {
                     scale = s;
+                    binding = Some(i);
                 }
             }
         }
+        let qd = match binding {
+            None => qd,
+            // `lim / a` underflowed (a rate beyond the type's range times
+            // the limit): scale through the unit direction instead, so the
+            // direction is still kept.
+            Some(i) if scale == T::zero() => (qd / qd[i].abs()) * self.limits().rate[i],
+            Some(_) => qd * scale,
+        };
+        // Rounding guard: `qd * scale` is within the limits up to an ulp
+        // (several for subnormal limits).
+        let r = self.limits().rate;
+        let qd = Vector3::from_fn(|i, _| qd[i].max(-r[i]).min(r[i]));
         Ok((
-            qd * scale,
+            qd,
             RateReport {
                 scale,
                 saturated: scale < T::one(),
@@ -163,6 +187,18 @@ impl<T: Real> Arm3<T> {
             },
         ))
     }
+}
+
+/// `J⁻¹ e`, computed as `(J/m)⁻¹ (e/m)` with `m = max |J_ij|` so the
+/// determinant of a well-conditioned but tiny (or huge) `J` does not
+/// underflow (or overflow) and fail the inverse. `None` when `J/m` is
+/// singular.
+pub(crate) fn solve_scaled<T: Real>(j: &Matrix3<T>, e: &Vector3<T>) -> Option<Vector3<T>> {
+    let m = j.amax();
+    if !(m > T::zero() && m.finite()) {
+        return None;
+    }
+    (j / m).try_inverse().map(|ji| (ji * e) / m)
 }
 
 /// `Jᵀ (J Jᵀ + λ² I)⁻¹ e`; zero if the solve fails (only for `λ = 0` and a

@@ -16,9 +16,36 @@ use crate::scalar::c;
 /// (the eigenvalue route alone loses half the digits there). Accuracy:
 /// `σ3` and the products `σ1 σ2`, `σ1 σ2 σ3` to a few ε·σ1; `σ1` and `σ2`
 /// individually to ~√ε·σ1 when they nearly coincide (the `acos` of the
-/// cubic is ill-conditioned there), to a few ε·σ1 otherwise. Non-finite
-/// input gives non-finite output; never panics.
+/// cubic is ill-conditioned there), to a few ε·σ1 otherwise.
+///
+/// `J` is first divided by its largest absolute entry `m` (and the values
+/// multiplied back), so `JᵀJ` neither overflows for huge entries nor
+/// underflows for tiny ones: any finite `J` gives finite values (unless
+/// `σ1 ≤ 3m` itself exceeds the type's range), and the values come out
+/// sorted. Non-finite input gives non-finite output; never panics.
 pub fn singular_values<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
+    let m = j.amax();
+    if !(m > T::zero() && m.finite()) || j.iter().any(|x| !x.finite()) {
+        // Zero, or non-finite (NaN flows through).
+        return singular_values_unscaled(j);
+    }
+    let s = singular_values_unscaled(&(j / m));
+    let (mut a, mut b, mut c3) = (s.x, s.y, s.z);
+    // Three-element sort, descending (the closed form can swap nearly
+    // equal values by an ulp).
+    if b > a {
+        core::mem::swap(&mut a, &mut b);
+    }
+    if c3 > b {
+        core::mem::swap(&mut b, &mut c3);
+    }
+    if b > a {
+        core::mem::swap(&mut a, &mut b);
+    }
+    Vector3::new(a, b, c3) * m
+}
+
+fn singular_values_unscaled<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
     let a = j.transpose() * j;
     let zero = T::zero();
     let (a00, a11, a22) = (a[(0, 0)], a[(1, 1)], a[(2, 2)]);
