@@ -159,7 +159,9 @@ impl<T: Real> ImpedanceBuilder<T> {
     /// Validates everything and builds the configuration.
     ///
     /// Checks in this order, each error naming the parameter: `period`
-    /// (finite, `> 0`), `cutoff` (finite, `> 0`, `cutoff · period ≤ 2`),
+    /// (finite, `> 0`), `cutoff` (finite, `> 0`, `cutoff · period ≤ 2`, and
+    /// large enough that the filter pole `β` is below 1 in `T`, i.e.
+    /// `cutoff · period` above a few machine epsilons; `γ` finite),
     /// `mass`, `damping`, `stiffness` (finite, symmetric, non-negative
     /// diagonal, PSD — see [`ImpedanceError`]), `force_limit`,
     /// `torque_limits`, `torque_rate_limit` (finite, `> 0`),
@@ -176,6 +178,12 @@ impl<T: Real> ImpedanceBuilder<T> {
         let den = c::<T>(2.0) + wt;
         let beta = (c::<T>(2.0) - wt) / den;
         let gamma = c::<T>(2.0) * cutoff / den;
+        // A filter pole that rounds to 1 (ω_c T below a few ε) would turn
+        // the dirty derivatives into accumulators; a gain γ that overflows
+        // (a subnormal period with a huge cutoff) would fault every update.
+        if !(beta < T::one() && gamma.finite()) {
+            return Err(ImpedanceError::OutOfRange("cutoff"));
+        }
 
         let mass = validate_psd(&self.mass, "mass")?;
         let damping = validate_psd(&self.damping, "damping")?;

@@ -33,7 +33,7 @@ pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
     if scale == T::zero() || !scale.finite() {
         return Vector3::repeat(scale * T::zero());
     }
-    let mut m = (a + a.transpose()) * (c::<T>(0.5) / scale);
+    let mut m = (a / scale + a.transpose() / scale) * c::<T>(0.5);
     for _ in 0..JACOBI_SWEEPS {
         for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
             let apq = m[(p, q)];
@@ -101,7 +101,9 @@ pub(crate) fn validate_psd<T: Real>(
     if a.diagonal().iter().any(|&x| x < T::zero()) {
         return Err(ImpedanceError::Negative(name));
     }
-    let sym = (a + a.transpose()) * c::<T>(0.5);
+    // Halve before adding: (a + aᵀ)/2 would overflow for entries near the
+    // type's maximum.
+    let sym = a * c::<T>(0.5) + a.transpose() * c::<T>(0.5);
     let eig = sym_eigenvalues(&sym);
     if eig.x < -tol {
         return Err(ImpedanceError::NotPositiveSemidefinite(name));

@@ -140,11 +140,11 @@ fn finite33<T: Real>(m: &Matrix3<T>) -> bool {
     m.iter().all(|x| x.finite())
 }
 
-/// Euclidean norm without overflow for finite input.
+/// Euclidean norm without overflow or underflow for finite input.
 #[inline]
 fn norm3<T: Real>(v: &Vector3<T>) -> T {
     let n = v.norm();
-    if n.finite() {
+    if n.finite() && n * n >= T::MIN_POSITIVE {
         return n;
     }
     let m = v.amax();
@@ -325,7 +325,13 @@ impl<T: Real> Impedance<T> {
         if let Some(f_max) = self.force_limit {
             let n = norm3(&f);
             if n > f_max {
-                f *= f_max / n;
+                // Unit direction first (through f / max|f_i|, which cannot
+                // overflow): f_max / n would underflow for a huge force and a
+                // small limit, and n itself overflows for |f| > the type's
+                // maximum.
+                let m = f.amax();
+                let unit = f / m;
+                f = unit * (f_max / unit.norm());
                 saturated = true;
             }
         }
