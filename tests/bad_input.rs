@@ -612,3 +612,30 @@ fn impedance_nonfinite_faults<T: Real>() {
     assert_eq!((out.torque, out.status.fault), (Vector3::zeros(), None));
 }
 both!(impedance_nonfinite_faults);
+
+/// A general DH chain has no closed-form IK; a coincident neighbour is used
+/// but flagged as collapsed.
+fn no_closed_form_and_collapsed_neighbour<T: Real>() {
+    let dh = elbow::<T>().as_dh();
+    assert_eq!(
+        dh.ik(&Vector3::new(t(0.3), t(0.0), t(0.5))),
+        Err(ArmError::NoClosedForm)
+    );
+    let nb = NeighbourGains {
+        agent: 1,
+        edge: 0,
+        distance: t(1.0),
+        delta: t(1.0),
+        eta: t(0.0),
+    };
+    let ctl = AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)).unwrap();
+    let r = NeighbourReading {
+        offset: Vector2::new(T::zero(), T::zero()),
+        velocity: None,
+        age: T::zero(),
+    };
+    let out = ctl.compute(&mut AgentState::new(), &[Some(r)]).unwrap();
+    assert_eq!((out.used, out.collapsed, out.dropped), (1, 0b1, 0));
+    assert_eq!(out.u, Vector2::zeros());
+}
+both!(no_closed_form_and_collapsed_neighbour);
