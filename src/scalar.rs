@@ -24,6 +24,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     /// values below `RANK_TOL · σ_max` count as zero): `1e-4` for `f32`,
     /// `1e-9` for `f64`.
     const RANK_TOL: Self;
+    /// The smallest positive normal value (`≈ 1.2·10⁻³⁸` for `f32`,
+    /// `≈ 2.2·10⁻³⁰⁸` for `f64`): below it, values are subnormal and lose
+    /// relative precision.
+    const MIN_POSITIVE: Self;
 
     /// Converts an `f64` to this type (rounding to nearest for `f32`).
     fn of_f64(x: f64) -> Self;
@@ -47,6 +51,7 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
 impl Real for f64 {
     const EPSILON: Self = f64::EPSILON;
     const RANK_TOL: Self = 1e-9;
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
 
     #[inline]
     fn of_f64(x: f64) -> Self {
@@ -80,7 +85,7 @@ impl Real for f64 {
     }
 }
 
-/// Largest `|x|` handled by [`sin_cos_f64`]'s own reduction: `k·PIO2_1` is
+/// Largest `|x|` handled by [`sin_cos_f64`]'s own reduction: `k·PIO2_1_F64` is
 /// exact for `|k| < 2^20`.
 const SIN_COS_F64_MAX: f64 = 1_048_576.0;
 
@@ -89,11 +94,11 @@ const TINY: f64 = 7.450_580_596_923_828e-9;
 
 /// `round(y)` for `|y| < 2^51` by adding and subtracting `1.5·2^52`.
 const TO_INT: f64 = 1.5 / f64::EPSILON;
-/// `π/2` split for Cody–Waite: `PIO2_1` is its first 33 bits (so `k·PIO2_1`
-/// is exact for `|k| < 2^20`), `PIO2_1T = π/2 − PIO2_1` rounded: 85 bits in
+/// `π/2` split for Cody–Waite: `PIO2_1_F64` is its first 33 bits (so `k·PIO2_1_F64`
+/// is exact for `|k| < 2^20`), `PIO2_1T_F64 = π/2 − PIO2_1_F64` rounded: 85 bits in
 /// all (fdlibm's `__rem_pio2` constants).
-const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.5707963267341256
-const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331); // 6.077100506506192e-11
+const PIO2_1_F64: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.5707963267341256
+const PIO2_1T_F64: f64 = f64::from_bits(0x3DD0_B461_1A62_6331); // 6.077100506506192e-11
 /// fdlibm's `__kernel_sin` / `__kernel_cos` minimax coefficients on
 /// `[−π/4, π/4]`: `sin y ≈ y + y³ S(y²)`, `cos y ≈ 1 − y²/2 + y⁴ C(y²)`
 /// (bit patterns as published; the comments give the values).
@@ -136,7 +141,7 @@ fn sin_cos_f64(x: f64) -> (f64, f64) {
     // in two's complement, so k mod 4 needs no float-to-int conversion.
     let t = x * core::f64::consts::FRAC_2_PI + TO_INT;
     let kf = t - TO_INT;
-    let y = (x - kf * PIO2_1) - kf * PIO2_1T;
+    let y = (x - kf * PIO2_1_F64) - kf * PIO2_1T_F64;
     let z = y * y;
     let ps = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
     let pc = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
@@ -156,6 +161,7 @@ fn sin_cos_f64(x: f64) -> (f64, f64) {
 impl Real for f32 {
     const EPSILON: Self = f32::EPSILON;
     const RANK_TOL: Self = 1e-4;
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
 
     #[inline]
     fn of_f64(x: f64) -> Self {

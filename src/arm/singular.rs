@@ -32,10 +32,23 @@ const SWEEPS: usize = 5;
 /// singularities too, where the eigenvalues of `JᵀJ` give only `~√ε σ1`;
 /// the tests check this bound (measured: up to `8 ε σ1` in `f64`, `4.3 ε σ1`
 /// in `f32`, on 2·10⁵ random matrices with zero, double, tiny and graded
-/// spectra). Non-finite input gives non-finite output; entries large
-/// enough for `|column|²` to overflow (beyond `~1e19` in `f32`) give `+∞`.
-/// Never panics.
+/// spectra). When the largest entry `m` lies outside `[1e-9, 1e9]` the
+/// matrix is first divided by `m` (and the values multiplied back), so
+/// `|column|²` neither overflows nor underflows: any finite `J` gives finite
+/// values unless `σ1` itself exceeds the type's range. Non-finite input
+/// gives non-finite output. Never panics.
 pub fn singular_values<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
+    let m = j.amax();
+    let in_range = m >= c(1e-9) && m <= c(1e9);
+    if in_range || !(m > T::zero() && m.finite()) {
+        // The usual case; or zero, or non-finite (NaN flows through).
+        return jacobi(j);
+    }
+    jacobi(&(j / m)) * m
+}
+
+/// [`singular_values`] without the range scaling.
+fn jacobi<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
     let col = |k: usize| [j[(0, k)], j[(1, k)], j[(2, k)]];
     let (mut c0, mut c1, mut c2) = (col(0), col(1), col(2));
     for _ in 0..SWEEPS {
