@@ -476,7 +476,32 @@ where
         input: &HitlInput<'_, T>,
     ) -> HitlOutput<T, N, E> {
         let mut out = HitlOutput::zero();
-        if let Err(fault) = self.tick_inner(s, input, &mut out) {
+        self.tick_into(s, input, &mut out);
+        out
+    }
+
+    /// [`Hitl::tick`] writing its output into `out` (every field is
+    /// overwritten). The same tick without returning the output by value:
+    /// on a Cortex-M4 the copy of the output (a few hundred bytes) costs
+    /// about as much as an evaluation of the formation law.
+    pub fn tick_into(
+        &self,
+        s: &mut HitlState<T, L::State, N>,
+        input: &HitlInput<'_, T>,
+        out: &mut HitlOutput<T, N, E>,
+    ) {
+        // Field by field: a whole-struct assignment of `zero()` makes LLVM
+        // build it on the stack and copy it (byte-wise for the flags).
+        out.follower_rates = [Vector3::zeros(); N];
+        out.torque = Vector3::zeros();
+        out.force = Vector3::zeros();
+        out.positions = [Vector3::zeros(); N];
+        out.reference = Vector3::zeros();
+        out.task_velocities = [Vector3::zeros(); N];
+        out.distance_errors = [T::zero(); E];
+        out.potential = T::zero();
+        out.flags = HitlFlags::default();
+        if let Err(fault) = self.tick_inner(s, input, out) {
             // Safe output: nothing moves, nothing pushes; re-sync later.
             out.follower_rates = [Vector3::zeros(); N];
             out.task_velocities = [Vector3::zeros(); N];
@@ -487,7 +512,6 @@ where
             s.synced = false;
             s.last_cmd = [Vector3::zeros(); N];
         }
-        out
     }
 
     fn tick_inner(
@@ -528,7 +552,15 @@ where
         if p.freeze_ticks > 0 && s.frozen_for >= p.freeze_ticks {
             return Err(HitlFault::MasterFrozen);
         }
-        let jumped = s.synced && (x_h - s.last_x_h).norm() > p.max_master_step;
+        // Squared lengths: no square root on the nominal path (the norm
+        // itself only if the square overflowed).
+        let step2 = (x_h - s.last_x_h).norm_squared();
+        let jumped = s.synced
+            && if step2.finite() {
+                step2 > p.max_master_step * p.max_master_step
+            } else {
+                (x_h - s.last_x_h).norm() > p.max_master_step
+            };
         s.last_x_h = x_h;
         if jumped {
             return Err(HitlFault::MasterJump);
@@ -540,31 +572,42 @@ where
         let mut stale = 0u64;
         out.positions[0] = x_h;
         vel[0] = xd_h;
-        for (i, (arm, r)) in self.followers.iter().zip(input.followers).enumerate() {
-            let a = i + 1;
+        // Agent a = 1, 2, … zipped with its slots (iterators, not indexing:
+        // no bounds-check panic path).
+        let slots = (out
+            .positions
+            .iter_mut()
+            .zip(jac.iter_mut())
+            .zip(vel.iter_mut()))
+        .zip(s.last_q.iter_mut().zip(s.have_q.iter_mut()))
+        .zip(s.last_cmd.iter())
+        .skip(1);
+        let agents = self.followers.iter().zip(input.followers).zip(slots);
+        for (a, ((arm, r), ((((pos, jac_a), vel_a), (last_q, have_q)), last_cmd))) in
+            (1..).zip(agents)
+        {
             let good = finite3(&r.q) && r.age <= p.max_age;
             if good {
-                s.last_q[a] = r.q;
-                s.have_q[a] = true;
+                *last_q = r.q;
+                *have_q = true;
             } else {
                 stale |= 1 << a;
-                if !s.have_q[a] {
+                if !*have_q {
                     return Err(HitlFault::NoFollowerPosition(a));
                 }
             }
-            let q = s.last_q[a];
-            let (x, j) = arm.fk_jacobian(&q);
+            let (x, j) = arm.fk_jacobian(last_q);
             if !(finite3(&x) && j.iter().all(|v| v.finite())) {
                 return Err(HitlFault::Kinematics);
             }
-            out.positions[a] = x;
-            jac[a] = j;
+            *pos = x;
+            *jac_a = j;
             let qd = match r.qd {
                 Some(qd) if good && finite3(&qd) => qd,
-                _ if good => s.last_cmd[a],
+                _ if good => *last_cmd,
                 _ => Vector3::zeros(),
             };
-            vel[a] = j * qd;
+            *vel_a = j * qd;
         }
         out.flags.stale = stale;
 
@@ -579,13 +622,24 @@ where
         }
 
         // 1. Follower commands from the law with the leader at x_h.
+        // `get(..n)`, not `[..n]`: no slicing panic path (`n ≤ N` holds by
+        // construction, so the error is never taken).
+        let too_many = HitlFault::FollowerCount {
+            expected: N.saturating_sub(1),
+            got: n - 1,
+        };
         let mut u = [Vector3::zeros(); N];
+        let (Some(x_n), Some(v_n), Some(u_n)) =
+            (out.positions.get(..n), vel.get(..n), u.get_mut(..n))
+        else {
+            return Err(too_many);
+        };
         let report = self
             .law
             .compute(
                 &mut s.law_followers,
-                LawInput::with_velocities(&out.positions[..n], &vel[..n]),
-                &mut u[..n],
+                LawInput::with_velocities(x_n, v_n),
+                u_n,
             )
             .map_err(HitlFault::Law)?;
         out.flags.collapsed_edges = report.collapsed_edges;
@@ -596,29 +650,42 @@ where
         let mut vel_m = vel;
         vel_m[0] = s.xd_m;
         let mut u_m = [Vector3::zeros(); N];
+        let (Some(x_n), Some(v_n), Some(u_n)) = (pos_m.get(..n), vel_m.get(..n), u_m.get_mut(..n))
+        else {
+            return Err(too_many);
+        };
         self.law
             .compute(
                 &mut s.law_reference,
-                LawInput::with_velocities(&pos_m[..n], &vel_m[..n]),
-                &mut u_m[..n],
+                LawInput::with_velocities(x_n, v_n),
+                u_n,
             )
             .map_err(HitlFault::Law)?;
 
-        for (i, arm) in self.followers.iter().enumerate() {
-            let a = i + 1;
+        let slots = (u.iter().zip(jac.iter()))
+            .zip(
+                out.task_velocities
+                    .iter_mut()
+                    .zip(out.follower_rates.iter_mut()),
+            )
+            .zip(s.last_cmd.iter_mut())
+            .skip(1);
+        for (a, (arm, (((&u_a, jac_a), (task_a, rate_a)), last_cmd))) in
+            (1..).zip(self.followers.iter().zip(slots))
+        {
             if stale & (1 << a) != 0 {
-                s.last_cmd[a] = Vector3::zeros();
+                *last_cmd = Vector3::zeros();
                 continue;
             }
-            let mut ua = u[a];
+            let mut ua = u_a;
             if let Some(lim) = &self.speed
                 && lim.clamp(&mut ua).is_some()
             {
                 out.flags.speed_limited |= 1 << a;
             }
-            out.task_velocities[a] = ua;
+            *task_a = ua;
             let (qd, rep) = arm
-                .resolved_rate_with_jacobian(&jac[a], &ua, &p.rate)
+                .resolved_rate_with_jacobian(jac_a, &ua, &p.rate)
                 .map_err(|_: ArmError| HitlFault::Kinematics)?;
             if rep.saturated {
                 out.flags.rate_limited |= 1 << a;
@@ -626,8 +693,8 @@ where
             if rep.damped {
                 out.flags.damped |= 1 << a;
             }
-            out.follower_rates[a] = qd;
-            s.last_cmd[a] = qd;
+            *rate_a = qd;
+            *last_cmd = qd;
         }
 
         // 3. Haptic torques from the error of the reference.
@@ -667,8 +734,14 @@ where
             .zip(shape.graph().edges())
             .zip(shape.distances().iter().zip(shape.distances_squared()))
         {
-            let z2 = (out.positions[edge.i] - out.positions[edge.j]).norm_squared();
-            *de = z2.sqrt() - d;
+            // `get`, not indexing: no bounds-check panic path (the edges
+            // come from the validated graph, so both are always there).
+            let (Some(xi), Some(xj)) = (out.positions.get(edge.i), out.positions.get(edge.j))
+            else {
+                continue;
+            };
+            let z2 = (xi - xj).norm_squared();
+            *de = z2.sqrt_fast() - d;
             let ek = z2 - d2;
             v += ek * ek;
         }

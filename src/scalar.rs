@@ -40,6 +40,16 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     /// `|x| ≤ 8192`); on that range it never calls `f64` code, so it is cheap
     /// on an FPU that only does single precision.
     fn sin_cos_fast(self) -> (Self, Self);
+    /// `√x`, for the control path.
+    ///
+    /// For `f64` it is `libm::sqrt` (correctly rounded). For `f32` it is a
+    /// single-precision evaluation within 1 ulp of the correctly rounded
+    /// result for every normal positive `x` (tested), and `libm::sqrtf`
+    /// (correctly rounded) for zero, subnormals, negatives, ∞ and NaN:
+    /// `libm`'s `sqrtf` is a bit-by-bit software loop (62 instructions per
+    /// call on a Cortex-M4F under `scripts/count-m4.sh`: `no_std` stable
+    /// Rust cannot reach the FPU's `vsqrt` without `unsafe`), this is 35.
+    fn sqrt_fast(self) -> Self;
 }
 
 impl Real for f64 {
@@ -61,6 +71,10 @@ impl Real for f64 {
     #[inline]
     fn sin_cos_fast(self) -> (Self, Self) {
         libm::sincos(self)
+    }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        libm::sqrt(self)
     }
 }
 
@@ -116,6 +130,10 @@ impl Real for f32 {
     fn sin_cos_fast(self) -> (Self, Self) {
         sin_cos_f32(self)
     }
+    #[inline]
+    fn sqrt_fast(self) -> Self {
+        sqrt_f32(self)
+    }
 }
 
 /// Largest `|x|` (radians) for which [`Real::sin_cos_fast`] on `f32` uses its
@@ -153,6 +171,26 @@ fn sin_cos_f32(x: f32) -> (f32, f32) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// `√x` in single precision: a bit-level estimate of `1/√x` (relative
+/// error ≤ 3.5·10⁻²), two Newton steps for `1/√x` (≤ 1.8·10⁻³, then
+/// ≤ 5·10⁻⁶), then one
+/// Heron step `(s + x/s)/2` for `√x` (error `≈ ε²/2` plus the rounding of
+/// its three operations: within 1 ulp). Normal positive `x` only; the rest
+/// goes to `libm::sqrtf`.
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    // NaN is in no range: it takes the fallback.
+    if !(f32::MIN_POSITIVE..=f32::MAX).contains(&x) {
+        return libm::sqrtf(x);
+    }
+    let y = f32::from_bits(0x5f37_5a86 - (x.to_bits() >> 1));
+    // `(x y) y`, not `(x/2) y²`: `x/2` is subnormal at the bottom binade.
+    let y = y * (1.5 - 0.5 * (x * y) * y);
+    let y = y * (1.5 - 0.5 * (x * y) * y);
+    let s = x * y;
+    0.5 * (s + x / s)
 }
 
 #[inline(always)]
@@ -249,6 +287,40 @@ mod tests {
         let full = max_err_f32(-m, m, 100_000_000);
         std::println!("max abs error: |x| <= 4pi: {joint:e}; |x| <= {m}: {full:e}");
         assert!(joint <= F32_TRIG_BOUND && full <= F32_TRIG_BOUND);
+    }
+
+    /// `sqrt_fast` for `f32` is within 1 ulp of the correctly rounded
+    /// square root over every binade, and exact on the fallbacks.
+    #[test]
+    fn sqrt_fast_f32_within_one_ulp() {
+        let check = |x: f32| {
+            let got = x.sqrt_fast();
+            let want = f64::from(x).sqrt() as f32; // correctly rounded
+            let ulps = (got.to_bits() as i64 - want.to_bits() as i64).abs();
+            assert!(ulps <= 1, "sqrt_fast({x:e}) = {got:e}, want {want:e}");
+        };
+        // Every 4099th bit pattern over the positive normals (~500k values,
+        // all binades and mantissa regions), plus each binade's ends.
+        let (lo, hi) = (f32::MIN_POSITIVE.to_bits(), f32::MAX.to_bits());
+        let mut b = lo;
+        while b <= hi {
+            check(f32::from_bits(b));
+            b += 4099;
+        }
+        for e in 1u32..255 {
+            for m in [0u32, 1, 0x3f_ffff, 0x40_0000, 0x7f_fffe, 0x7f_ffff] {
+                check(f32::from_bits((e << 23) | m));
+            }
+        }
+        for x in [1.0f32, 4.0, 9.0, 0.25, 2.0, 1e-3, 0.0243, 3.0e38] {
+            check(x);
+        }
+        // Fallbacks: libm's answers exactly.
+        for x in [0.0f32, -0.0, 1e-40, -1.0, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(x.sqrt_fast().to_bits(), libm::sqrtf(x).to_bits());
+        }
+        assert!(f32::NAN.sqrt_fast().is_nan());
+        assert_eq!(2.0f64.sqrt_fast(), 2.0f64.sqrt());
     }
 
     #[test]

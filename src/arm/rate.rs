@@ -59,7 +59,7 @@ impl<T: Real> RateOptions<T> {
             T::zero()
         } else {
             let r = sigma_min / self.sigma0;
-            self.lambda_max * (T::one() - r * r).sqrt()
+            self.lambda_max * (T::one() - r * r).sqrt_fast()
         }
     }
 }

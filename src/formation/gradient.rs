@@ -3,7 +3,9 @@
 use heapless::Vec;
 use nalgebra::SVector;
 
-use crate::formation::law::{Leaders, check_gain, check_gains, edge_pass, finish, prepare, report};
+use crate::formation::law::{
+    Leaders, at, check_gain, check_gains, edge_pass, finish, prepare, report,
+};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::scalar::Real;
 
@@ -134,7 +136,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let edges = self.formation.graph().edges();
         let d2 = self.formation.distances_squared();
         let delta = &self.delta[..];
-        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| delta[k] * e);
+        let slack = edge_pass(edges, d2, x, u, |k, _, _, e| at(delta, k, T::zero()) * e);
         finish(x, None, u)?;
         Ok(report(slack, edges, d2, x))
     }

@@ -345,15 +345,38 @@ pub(crate) fn edge_pass<T: Real, const D: usize>(
     let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
     let mut slack = T::max_value().unwrap_or(T::one());
     for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
-        let z = x[e.i] - x[e.j];
+        let zero = SVector::<T, D>::zeros();
+        let z = at(x, e.i, zero) - at(x, e.j, zero);
         let n2 = z.norm_squared();
-        slack = slack.min(n2 - rho2 * d2k);
+        // A comparison, not `min`: for `f32` without std, `RealField::min`
+        // is a call to libm's software `fminf`. A NaN `n2` leaves `slack`
+        // as it is, as `fminf` would (the post-pass check reports it).
+        let s = n2 - rho2 * d2k;
+        if s < slack {
+            slack = s;
+        }
         let ck = coef(k, e, &z, n2 - d2k);
         let g = z * ck;
-        u[e.i] -= g;
-        u[e.j] += g;
+        if let Some(ui) = u.get_mut(e.i) {
+            *ui -= g;
+        }
+        if let Some(uj) = u.get_mut(e.j) {
+            *uj += g;
+        }
     }
     slack
+}
+
+/// `s[i]`, or `zero` when `i` is out of range. Every index on the control
+/// path comes from a validated graph, so the fallback never happens; using
+/// it instead of `s[i]` leaves no bounds-check panic in the code (the
+/// firmware's `panic-never` link check proves there is none).
+#[inline(always)]
+pub(crate) fn at<V: Copy>(s: &[V], i: usize, zero: V) -> V {
+    match s.get(i) {
+        Some(&v) => v,
+        None => zero,
+    }
 }
 
 /// Builds the report after an edge pass; counts collapsed edges (cold) only
@@ -386,7 +409,8 @@ fn collapsed_cold<T: Real, const D: usize>(
     let mut count = 0;
     let mut first = None;
     for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
-        if (x[e.i] - x[e.j]).norm_squared() < rho2 * d2k {
+        let zero = SVector::<T, D>::zeros();
+        if (at(x, e.i, zero) - at(x, e.j, zero)).norm_squared() < rho2 * d2k {
             count += 1;
             first = first.or(Some(k));
         }

@@ -5,7 +5,7 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
+    at, check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
     report,
 };
 use crate::formation::{
@@ -393,8 +393,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let two: T = c(2.0);
         let slack = edge_pass(edges, d2, x, u, |k, ed, z, e| {
-            let edot = two * z.dot(&(v[ed.i] - v[ed.j]));
-            delta[k] * e + eta[k] * edot
+            let zero = SVector::<T, D>::zeros();
+            let edot = two * z.dot(&(at(v, ed.i, zero) - at(v, ed.j, zero)));
+            at(delta, k, T::zero()) * e + at(eta, k, T::zero()) * edot
         });
         finish(x, Some(v), u)?;
         Ok(report(slack, edges, d2, x))
@@ -415,8 +416,11 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let primed = state.primed;
         let (prev, rate) = (&mut state.prev, &mut state.rate);
         let slack = edge_pass(edges, d2, x, u, |k, _, _, e| {
-            let r = filter.step(&mut prev[k], &mut rate[k], primed, e);
-            delta[k] * e + eta[k] * r
+            let r = match (prev.get_mut(k), rate.get_mut(k)) {
+                (Some(p), Some(r)) => filter.step(p, r, primed, e),
+                _ => T::zero(),
+            };
+            at(delta, k, T::zero()) * e + at(eta, k, T::zero()) * r
         });
         finish(x, None, u)?;
         state.primed = true;
@@ -442,7 +446,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             let v = input.velocities.ok_or(LawError::MissingVelocities)?;
             check_velocity_count(n, v)?;
             for a in leaders.iter() {
-                if v[a].iter().any(|c| !c.finite()) {
+                if v.get(a).is_some_and(|va| va.iter().any(|c| !c.finite())) {
                     return Err(LawError::NonFiniteVelocity { agent: a });
                 }
             }
@@ -459,11 +463,19 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r.
         r.fill(zero);
         let slack = edge_pass(edges, d2, x, r, |k, ed, z, e| {
-            let mut ck = delta[k] * e;
+            let mut ck = at(delta, k, T::zero()) * e;
             if has_leaders {
-                let vi = if mask[ed.i] { v[ed.i] } else { zero };
-                let vj = if mask[ed.j] { v[ed.j] } else { zero };
-                ck += two * eta[k] * z.dot(&(vi - vj));
+                let vi = if at(mask, ed.i, false) {
+                    at(v, ed.i, zero)
+                } else {
+                    zero
+                };
+                let vj = if at(mask, ed.j, false) {
+                    at(v, ed.j, zero)
+                } else {
+                    zero
+                };
+                ck += two * at(eta, k, T::zero()) * z.dot(&(vi - vj));
             }
             ck
         });
@@ -483,10 +495,14 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             // q = (I + 2RᵀHR) p, restricted to the followers.
             q.copy_from_slice(p);
             for (ed, &h) in edges.iter().zip(eta) {
-                let z = x[ed.i] - x[ed.j];
-                let w = z * (two * h * z.dot(&(p[ed.i] - p[ed.j])));
-                q[ed.i] += w;
-                q[ed.j] -= w;
+                let z = at(x, ed.i, zero) - at(x, ed.j, zero);
+                let w = z * (two * h * z.dot(&(at(p, ed.i, zero) - at(p, ed.j, zero))));
+                if let Some(qi) = q.get_mut(ed.i) {
+                    *qi += w;
+                }
+                if let Some(qj) = q.get_mut(ed.j) {
+                    *qj -= w;
+                }
             }
             if has_leaders {
                 zero_leaders(q, mask);
@@ -519,16 +535,19 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         if has_leaders {
             // The leaders' law outputs with the true edge rates: followers
             // move with u_F, leaders with v_L.
-            for (i, pi) in p.iter_mut().enumerate() {
-                *pi = if mask[i] { v[i] } else { u[i] };
+            for (((pi, &m), vi), ui) in p.iter_mut().zip(mask).zip(v).zip(u.iter()) {
+                *pi = if m { *vi } else { *ui };
             }
             q.fill(zero);
             let w = &*p;
             edge_pass(edges, d2, x, q, |k, ed, z, e| {
-                delta[k] * e + eta[k] * two * z.dot(&(w[ed.i] - w[ed.j]))
+                at(delta, k, T::zero()) * e
+                    + at(eta, k, T::zero()) * two * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero)))
             });
             for a in leaders.iter() {
-                u[a] = q[a];
+                if let (Some(ua), Some(&qa)) = (u.get_mut(a), q.get(a)) {
+                    *ua = qa;
+                }
             }
             finish(x, None, u)?;
         }

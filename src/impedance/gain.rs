@@ -35,34 +35,10 @@ pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
     }
     let mut m = (a + a.transpose()) * (c::<T>(0.5) / scale);
     for _ in 0..JACOBI_SWEEPS {
-        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
-            let apq = m[(p, q)];
-            let app = m[(p, p)];
-            let aqq = m[(q, q)];
-            if apq.abs() <= T::EPSILON * c::<T>(0.25) * (app.abs() + aqq.abs() + T::EPSILON) {
-                m[(p, q)] = T::zero();
-                m[(q, p)] = T::zero();
-                continue;
-            }
-            // Classic stable rotation (Golub & Van Loan §8.5.2).
-            let theta = (aqq - app) / (c::<T>(2.0) * apq);
-            let sign = if theta >= T::zero() {
-                T::one()
-            } else {
-                -T::one()
-            };
-            let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt());
-            let cs = T::one() / (t * t + T::one()).sqrt();
-            let sn = t * cs;
-            let mut g = Matrix3::identity();
-            g[(p, p)] = cs;
-            g[(q, q)] = cs;
-            g[(p, q)] = sn;
-            g[(q, p)] = -sn;
-            m = g.transpose() * m * g;
-            m[(p, q)] = T::zero();
-            m[(q, p)] = T::zero();
-        }
+        // Constant indices after inlining: no bounds-check panic path.
+        jacobi_rotate(&mut m, 0, 1);
+        jacobi_rotate(&mut m, 0, 2);
+        jacobi_rotate(&mut m, 1, 2);
     }
     let mut d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
     // Three-element sort network.
@@ -72,6 +48,37 @@ pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
         }
     }
     Vector3::new(d[0], d[1], d[2]) * scale
+}
+
+/// One Jacobi rotation annihilating `m[(p, q)]` (classic stable rotation,
+/// Golub & Van Loan §8.5.2); skipped when it is already negligible.
+#[inline(always)]
+fn jacobi_rotate<T: Real>(m: &mut Matrix3<T>, p: usize, q: usize) {
+    let apq = m[(p, q)];
+    let app = m[(p, p)];
+    let aqq = m[(q, q)];
+    if apq.abs() <= T::EPSILON * c::<T>(0.25) * (app.abs() + aqq.abs() + T::EPSILON) {
+        m[(p, q)] = T::zero();
+        m[(q, p)] = T::zero();
+        return;
+    }
+    let theta = (aqq - app) / (c::<T>(2.0) * apq);
+    let sign = if theta >= T::zero() {
+        T::one()
+    } else {
+        -T::one()
+    };
+    let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt());
+    let cs = T::one() / (t * t + T::one()).sqrt();
+    let sn = t * cs;
+    let mut g = Matrix3::identity();
+    g[(p, p)] = cs;
+    g[(q, q)] = cs;
+    g[(p, q)] = sn;
+    g[(q, p)] = -sn;
+    *m = g.transpose() * *m * g;
+    m[(p, q)] = T::zero();
+    m[(q, p)] = T::zero();
 }
 
 /// Validates a gain matrix and returns its symmetrised copy.

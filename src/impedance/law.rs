@@ -323,8 +323,14 @@ impl<T: Real> Impedance<T> {
         state.primed = true;
         let mut saturated = false;
         if let Some(f_max) = self.force_limit {
-            let n = norm3(&f);
-            if n > f_max {
+            // The squared norm decides (no square root below the limit);
+            // `norm3` (overflow-safe) only when it may be above or the
+            // square overflowed.
+            let n2 = f.norm_squared();
+            if (n2 > f_max * f_max || !n2.finite())
+                && let n = norm3(&f)
+                && n > f_max
+            {
                 f *= f_max / n;
                 saturated = true;
             }
