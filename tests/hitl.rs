@@ -480,3 +480,34 @@ fn long_run_stays_bounded() {
     assert!(sum.distance.steady.peak() < 0.05);
     assert!(sum.peak_reference_offset < 0.1);
 }
+
+/// `tick_into` is `tick` writing in place: the same outputs and states tick
+/// after tick, whatever `out` held before (here: a faulted output).
+#[test]
+fn tick_into_matches_tick() {
+    let r = rig::<f64>();
+    let (mut s1, mut s2) = (r.hitl.new_state(), r.hitl.new_state());
+    let mut q_f = [r.q0[1], r.q0[2] + v(0.05, -0.04, 0.03)];
+    let bad = [FollowerReading::fresh(q_f[0])];
+    let mut out = r.hitl.tick(
+        &mut r.hitl.new_state(),
+        &input(r.q0[0], Vector3::zeros(), &bad),
+    );
+    assert!(out.flags.fault.is_some());
+    for k in 0..50 {
+        let t = f64::from(k) * 1e-3;
+        let qd = v(0.3, -0.2, 0.1);
+        let q_m = r.q0[0] + qd * t;
+        let fol = [
+            FollowerReading::fresh(q_f[0]),
+            FollowerReading::fresh(q_f[1]),
+        ];
+        let want = r.hitl.tick(&mut s1, &input(q_m, qd, &fol));
+        r.hitl.tick_into(&mut s2, &input(q_m, qd, &fol), &mut out);
+        assert_eq!(out, want, "tick {k}");
+        assert_eq!(s1.reference(), s2.reference());
+        for (q, qd) in q_f.iter_mut().zip(&want.follower_rates[1..]) {
+            *q += qd * 1e-3;
+        }
+    }
+}
