@@ -35,3 +35,10 @@ pub fn num(key: &str, mut n: u32) {
         write(digits);
     }
 }
+
+/// Prints `name`, `key`, then `n` in decimal then a newline.
+#[cfg_attr(feature = "f32-only", allow(dead_code))]
+pub fn prefixed_num(name: &str, key: &str, n: u32) {
+    write(name.as_bytes());
+    num(key, n);
+}

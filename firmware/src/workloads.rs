@@ -5,14 +5,33 @@
 //!
 //! Only `core`, `nalgebra` and `hitl_formation` may be used here.
 //!
-//! **[`tick`] is a stand-in** for the HITL tick (master + 2 followers), which
-//! does not exist yet: it has the tick's shape — trigonometry of 9 joint
-//! angles, three 3×3 kinematic Jacobians, `Jᵀ F` for three arms — built from
-//! what the library has today. When the real tick lands, replace the body of
-//! [`tick`] (and [`TickInput`]/[`TickOutput`]) with a call to it.
+//! The configuration is the paper's (`PaperScenario::paper`, law (9)): three
+//! elbow arms (`d1 = 0.1`, `a2 = a3 = 0.2` m) on bases `(0, 0, 0)`,
+//! `(0.45, ∓0.25, 0)`, the triangle of their tips at `(0.2, 0, 0.2)`,
+//! `(0.3, ∓0.12, 0.2)`, `δ = 200`, `η = 60`, `ė` filtered at 50 rad/s,
+//! leader 0; impedance `K = 300`, `D = 3`, `M = 0`, force limit 10 N, filter
+//! 200 rad/s; leak 0.5 /s; 1 kHz. [`setup`] builds the [`Hitl`] once and
+//! primes it with [`PRIME_TICKS`] ticks of a moving master (joint-space
+//! sinusoid) and followers that start a few centimetres off the shape and
+//! integrate their commanded rates, so every filter is primed and every
+//! output of the measured tick is non-trivial. The per-piece workloads
+//! ([`fk_jacobian_elbow`], [`law_inputs`], [`impedance_step`],
+//! [`resolved_rate`]) get the data of that same next tick.
+//!
+//! Every workload is generic: the firmware runs it in `f32` (measured) and
+//! in `f64` (the reference its result is checked against).
 
-use hitl_formation::Real;
-use nalgebra::{Matrix3, Vector3};
+use hitl_formation::arm::{ElbowDims, RateOptions};
+use hitl_formation::formation::{
+    DifferenceFilter, FormationLaw, LawInput, ModifiedLaw, ModifiedState, RateSource,
+};
+use hitl_formation::hitl::{HitlOutput, HitlState};
+use hitl_formation::impedance::ImpedanceOutput;
+use hitl_formation::{
+    Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlParams, Impedance,
+    ImpedanceState, JointLimits, Kinematics, Real,
+};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 /// Joint angles (rad) used by the per-call trig workloads: a spread over the
 /// joint range `[-4π, 4π]`, all four quadrants.
@@ -20,99 +39,385 @@ pub const ANGLES: [f64; 16] = [
     0.0, 0.3, -0.7, 1.2, -1.9, 2.6, -3.1, 3.9, -4.4, 5.3, -6.0, 7.1, -8.2, 9.4, -10.8, 12.2,
 ];
 
-/// Inputs of the stand-in tick: three 3-joint arms (master, two followers).
-#[derive(Clone, Copy, Debug)]
-pub struct TickInput<T> {
-    /// Joint angles `q[arm][joint]` (rad).
-    pub q: [[T; 3]; 3],
-    /// Cartesian force on each end effector (N).
-    pub f: [Vector3<T>; 3],
-    /// Link lengths `a2`, `a3` of the anthropomorphic arm (m).
-    pub links: [T; 2],
+/// Ticks run by [`setup`] before the measured one (the first only syncs the
+/// master reference; the filters are primed from the second on).
+pub const PRIME_TICKS: u32 = 20;
+
+/// Tick period (s).
+const DT: f64 = 1e-3;
+
+/// Elbow-up joint angles of the paper's start pose (tips on the prescribed
+/// triangle): master, follower 1, follower 2.
+const Q_START: [[f64; 3]; 3] = [
+    [0.0, 1.441_244, -1.955_193],
+    [2.427_502, 1.448_326, -1.963_297],
+    [-2.427_502, 1.448_326, -1.963_297],
+];
+
+/// Off-shape start of the followers (rad), a few cm at the tips.
+const Q_OFFSET: [[f64; 3]; 2] = [[0.08, -0.10, 0.12], [-0.06, 0.09, -0.10]];
+
+/// Master motion in joint space: `q = q0 + A ∘ sin(ω t)`.
+const MASTER_AMP: [f64; 3] = [0.30, 0.20, 0.25];
+const MASTER_OMEGA: [f64; 3] = [6.0, 9.0, 7.5];
+
+/// The formation law of the tick.
+pub type Law<T> = ModifiedLaw<T, 3, 3>;
+/// The law's state.
+pub type LawState<T> = ModifiedState<T, 3, 3, 3>;
+/// The HITL loop: 3 agents, 3 edges.
+pub type Loop<T> = Hitl<T, Law<T>, 3, 3>;
+/// Its state.
+pub type LoopState<T> = HitlState<T, LawState<T>, 3>;
+/// Its output.
+pub type TickOutput<T> = HitlOutput<T, 3, 3>;
+
+/// Everything the workloads need, built and primed once by [`setup`].
+#[derive(Clone, Debug)]
+pub struct Bench<T: Real> {
+    /// The loop.
+    pub hitl: Loop<T>,
+    /// Its state after the priming ticks.
+    pub state: LoopState<T>,
+    /// Master joint positions of the measured tick.
+    pub q_master: Vector3<T>,
+    /// Master joint rates of the measured tick.
+    pub qd_master: Vector3<T>,
+    /// Follower readings of the measured tick.
+    pub readings: [FollowerReading<T>; 2],
+    /// The elbow dimensions (for the bare FK+J workload).
+    pub elbow: ElbowDims<T>,
+    /// A stand-alone copy of the law, primed on the same positions.
+    pub law: Law<T>,
+    /// Its state.
+    pub law_state: LawState<T>,
+    /// Positions of the measured tick: `[x_h, x_1, x_2]` (m).
+    pub positions: [Vector3<T>; 3],
+    /// Velocities of the measured tick (m/s).
+    pub velocities: [Vector3<T>; 3],
+    /// A stand-alone impedance state, primed on the same errors.
+    pub imp_state: ImpedanceState<T>,
+    /// The impedance input of the measured tick, `e = x_m − x_h` (m).
+    pub e: Vector3<T>,
+    /// Master Jacobian of the measured tick.
+    pub j_master: Matrix3<T>,
+    /// Follower 1's arm (a copy of the loop's).
+    pub follower: Arm3<T>,
+    /// Follower 1's Jacobian of the measured tick.
+    pub j_follower: Matrix3<T>,
+    /// Follower 1's task velocity in the measured tick (m/s).
+    pub u_follower: Vector3<T>,
+    /// Resolved-rate options.
+    pub rate: RateOptions<T>,
 }
 
-/// Outputs of the stand-in tick.
-#[derive(Clone, Copy, Debug)]
-pub struct TickOutput<T> {
-    /// End-effector positions (m).
-    pub p: [Vector3<T>; 3],
-    /// Joint torques `τ = Jᵀ F` (N·m).
-    pub tau: [Vector3<T>; 3],
+fn v3<T: Real>(a: [f64; 3]) -> Vector3<T> {
+    Vector3::new(T::of_f64(a[0]), T::of_f64(a[1]), T::of_f64(a[2]))
 }
 
-/// Realistic tick data: joint angles in a working pose, forces of a few N.
-pub fn tick_input<T: Real>() -> TickInput<T> {
-    let c = T::of_f64;
-    TickInput {
-        q: [
-            [c(0.35), c(0.80), c(-1.20)],
-            [c(-0.52), c(0.65), c(-0.95)],
-            [c(1.10), c(1.05), c(-1.60)],
-        ],
-        f: [
-            Vector3::new(c(1.5), c(-0.4), c(2.0)),
-            Vector3::new(c(-0.8), c(0.9), c(-1.1)),
-            Vector3::new(c(0.2), c(1.7), c(0.6)),
-        ],
-        links: [c(0.30), c(0.25)],
+fn elbow_arm<T: Real>(base: [f64; 3], rate: f64) -> Option<Arm3<T>> {
+    let f = T::of_f64;
+    let inf = f(f64::INFINITY);
+    let limits = JointLimits::try_new(
+        Vector3::repeat(-inf),
+        Vector3::repeat(inf),
+        Vector3::repeat(f(rate)),
+    )
+    .ok()?;
+    Arm3::try_new(
+        Kinematics::Elbow(ElbowDims {
+            d1: f(0.1),
+            a2: f(0.2),
+            a3: f(0.2),
+        }),
+        Isometry3::from_parts(
+            Translation3::from(v3::<T>(base)),
+            UnitQuaternion::identity(),
+        ),
+        limits,
+    )
+    .ok()
+}
+
+fn law<T: Real>() -> Option<Law<T>> {
+    let f = T::of_f64;
+    let tips = [
+        v3::<T>([0.2, 0.0, 0.2]),
+        v3([0.3, -0.12, 0.2]),
+        v3([0.3, 0.12, 0.2]),
+    ];
+    let shape = Formation::from_reference(Graph::<3, 3>::triangle().ok()?, &tips).ok()?;
+    let filter = DifferenceFilter::try_new(f(DT), f(50.0)).ok()?;
+    ModifiedLaw::uniform(shape, f(200.0), f(60.0), RateSource::Filtered(filter))
+        .ok()?
+        .with_leaders(&[0])
+        .ok()
+}
+
+/// Master joint positions and rates at tick `k`.
+fn master_at<T: Real>(k: u32) -> (Vector3<T>, Vector3<T>) {
+    let t = T::of_f64(f64::from(k) * DT);
+    let mut q = v3::<T>(Q_START[0]);
+    let mut qd = Vector3::zeros();
+    for i in 0..3 {
+        let (a, w) = (T::of_f64(MASTER_AMP[i]), T::of_f64(MASTER_OMEGA[i]));
+        let (s, c) = (w * t).sin_cos_fast();
+        q[i] += a * s;
+        qd[i] = a * w * c;
     }
+    (q, qd)
 }
 
-/// STAND-IN for the HITL tick: for each of the 3 arms, `sin_cos_fast` of its
-/// 3 joint angles, the position and the 3×3 Jacobian of an anthropomorphic
-/// arm (base yaw, shoulder and elbow pitch), and `τ = Jᵀ F`.
-#[inline(never)]
-pub fn tick<T: Real>(inp: &TickInput<T>) -> TickOutput<T> {
-    let [a2, a3] = inp.links;
-    let mut out = TickOutput {
-        p: [Vector3::zeros(); 3],
-        tau: [Vector3::zeros(); 3],
-    };
-    for ((q, f), (p, tau)) in inp
-        .q
-        .iter()
-        .zip(inp.f.iter())
-        .zip(out.p.iter_mut().zip(out.tau.iter_mut()))
-    {
-        let (s1, c1) = q[0].sin_cos_fast();
-        let (s2, c2) = q[1].sin_cos_fast();
-        let (s3, c3) = q[2].sin_cos_fast();
-        let s23 = s2 * c3 + c2 * s3;
-        let c23 = c2 * c3 - s2 * s3;
-        let r = a2 * c2 + a3 * c23; // horizontal reach
-        let h = a2 * s2 + a3 * s23; // height
-        *p = Vector3::new(c1 * r, s1 * r, h);
-        #[rustfmt::skip]
-        let j = Matrix3::new(
-            -s1 * r, -c1 * h, -c1 * a3 * s23,
-             c1 * r, -s1 * h, -s1 * a3 * s23,
-             T::zero(),     r,       a3 * c23,
+/// Builds the paper's loop and primes it (see the module docs). `None` if a
+/// constructor refuses or a priming tick faults.
+pub fn setup<T: Real>() -> Option<Bench<T>> {
+    let f = T::of_f64;
+    let master = elbow_arm::<T>([0.0, 0.0, 0.0], 1e3)?;
+    let followers = [
+        elbow_arm::<T>([0.45, -0.25, 0.0], 0.5)?,
+        elbow_arm::<T>([0.45, 0.25, 0.0], 0.5)?,
+    ];
+    let impedance = Impedance::builder(f(DT), f(200.0))
+        .stiffness_diagonal(Vector3::repeat(f(300.0)))
+        .damping_diagonal(Vector3::repeat(f(3.0)))
+        .mass_diagonal(Vector3::zeros())
+        .force_limit(f(10.0))
+        .build()
+        .ok()?;
+    let mut params = HitlParams::new(f(DT));
+    params.leak = f(0.5);
+    params.max_master_step = f(0.05);
+    let rate = params.rate;
+    let hitl = Loop::<T>::try_new(law()?, master, &followers, impedance, None, params).ok()?;
+    let law = law::<T>()?;
+    let mut state = hitl.new_state();
+    let mut law_state = law.new_state();
+    let mut imp_state = ImpedanceState::new();
+
+    let mut q_f = [
+        v3::<T>(Q_START[1]) + v3(Q_OFFSET[0]),
+        v3::<T>(Q_START[2]) + v3(Q_OFFSET[1]),
+    ];
+    let mut last: Option<TickOutput<T>> = None;
+    for k in 0..PRIME_TICKS {
+        let (q_m, qd_m) = master_at::<T>(k);
+        let readings = [
+            FollowerReading::fresh(q_f[0]),
+            FollowerReading::fresh(q_f[1]),
+        ];
+        let out = hitl.tick(
+            &mut state,
+            &HitlInput {
+                q_master: q_m,
+                qd_master: qd_m,
+                master_age: 0,
+                followers: &readings,
+            },
         );
-        *tau = j.tr_mul(f);
+        if out.flags.fault.is_some() {
+            return None;
+        }
+        // The stand-alone pieces see what the tick saw.
+        let mut u = [Vector3::zeros(); 3];
+        law.inputs(&mut law_state, LawInput::positions(&out.positions), &mut u)
+            .ok()?;
+        let e = match &last {
+            Some(prev) => prev.reference - out.positions[0],
+            None => Vector3::zeros(),
+        };
+        let j_m = hitl.master().fk_jacobian(&q_m).1;
+        impedance.step(&mut imp_state, &e, &j_m, None);
+        for (q, qd) in q_f.iter_mut().zip(&out.follower_rates[1..]) {
+            *q += qd * f(DT);
+        }
+        last = Some(out);
     }
-    out
+    let last = last?;
+
+    // The measured tick's inputs and the pieces' data.
+    let (q_master, qd_master) = master_at::<T>(PRIME_TICKS);
+    let readings = [
+        FollowerReading::fresh(q_f[0]),
+        FollowerReading::fresh(q_f[1]),
+    ];
+    let (x_h, j_master) = hitl.master().fk_jacobian(&q_master);
+    let (x1, j1) = followers[0].fk_jacobian(&q_f[0]);
+    let (x2, j2) = followers[1].fk_jacobian(&q_f[1]);
+    let positions = [x_h, x1, x2];
+    let velocities = [
+        j_master * qd_master,
+        j1 * last.follower_rates[1],
+        j2 * last.follower_rates[2],
+    ];
+    let mut u = [Vector3::zeros(); 3];
+    law.inputs(
+        &mut law_state.clone(),
+        LawInput::positions(&positions),
+        &mut u,
+    )
+    .ok()?;
+    Some(Bench {
+        q_master,
+        qd_master,
+        readings,
+        elbow: ElbowDims {
+            d1: f(0.1),
+            a2: f(0.2),
+            a3: f(0.2),
+        },
+        e: last.reference - x_h,
+        j_master,
+        follower: followers[0],
+        j_follower: j1,
+        u_follower: u[1],
+        positions,
+        velocities,
+        law,
+        law_state,
+        imp_state,
+        rate,
+        hitl,
+        state,
+    })
 }
 
-/// Largest absolute difference between two tick outputs, in `f64`.
-pub fn tick_max_diff<A: Real, B: Real>(a: &TickOutput<A>, b: &TickOutput<B>) -> f64 {
-    let mut worst = 0.0f64;
-    for (va, vb) in
-        a.p.iter()
-            .chain(a.tau.iter())
-            .zip(b.p.iter().chain(b.tau.iter()))
+/// The whole HITL tick (master + 2 followers): 3 × FK+J, law (9) twice
+/// (followers and master reference) on 3 edges, impedance and `Jᵀ F`,
+/// 2 resolved-rate solves.
+#[inline(never)]
+pub fn tick<T: Real>(b: &Bench<T>, state: &mut LoopState<T>) -> TickOutput<T> {
+    b.hitl.tick(
+        state,
+        &HitlInput {
+            q_master: b.q_master,
+            qd_master: b.qd_master,
+            master_age: 0,
+            followers: &b.readings,
+        },
+    )
+}
+
+/// The same tick through [`Hitl::tick_into`], which writes its output in
+/// place (what firmware calls: no copy of the 240-byte output).
+#[inline(never)]
+pub fn tick_into<T: Real>(b: &Bench<T>, state: &mut LoopState<T>, out: &mut TickOutput<T>) {
+    b.hitl.tick_into(
+        state,
+        &HitlInput {
+            q_master: b.q_master,
+            qd_master: b.qd_master,
+            master_age: 0,
+            followers: &b.readings,
+        },
+        out,
+    );
+}
+
+/// Elbow FK+J in the base frame ([`ElbowDims::fk_jacobian`]), follower 1's
+/// joints.
+#[inline(never)]
+pub fn fk_jacobian_elbow<T: Real>(b: &Bench<T>) -> (Vector3<T>, Matrix3<T>) {
+    b.elbow.fk_jacobian(&b.readings[0].q)
+}
+
+/// Elbow FK+J in the world, as the tick calls it ([`Arm3::fk_jacobian`]),
+/// follower 1.
+#[inline(never)]
+pub fn fk_jacobian_arm<T: Real>(b: &Bench<T>) -> (Vector3<T>, Matrix3<T>) {
+    b.follower.fk_jacobian(&b.readings[0].q)
+}
+
+/// One evaluation of law (9), filtered `ė`, on the 3 edges.
+#[inline(never)]
+pub fn law_inputs<T: Real>(b: &Bench<T>, state: &mut LawState<T>) -> [Vector3<T>; 3] {
+    let mut u = [Vector3::zeros(); 3];
+    let r = b.law.inputs(
+        state,
+        LawInput::with_velocities(&b.positions, &b.velocities),
+        &mut u,
+    );
+    if r.is_err() {
+        u = [Vector3::repeat(T::of_f64(f64::NAN)); 3];
+    }
+    u
+}
+
+/// One impedance step: filters, `F = K e + D ė + M ë`, force limit,
+/// `τ = J_mᵀ F`.
+#[inline(never)]
+pub fn impedance_step<T: Real>(b: &Bench<T>, state: &mut ImpedanceState<T>) -> ImpedanceOutput<T> {
+    b.hitl.impedance().step(state, &b.e, &b.j_master, None)
+}
+
+/// One resolved-rate solve ([`Arm3::resolved_rate_with_jacobian`]) of
+/// follower 1: singular values, inverse (or damped least squares), rate
+/// scaling. NaN on error.
+#[inline(never)]
+pub fn resolved_rate<T: Real>(b: &Bench<T>) -> Vector3<T> {
+    match b
+        .follower
+        .resolved_rate_with_jacobian(&b.j_follower, &b.u_follower, &b.rate)
     {
-        for (x, y) in va.iter().zip(vb.iter()) {
-            let d = x.as_f64() - y.as_f64();
-            let d = if d < 0.0 { -d } else { d };
-            // NaN compares false: make it the worst.
-            worst = if d <= worst {
-                worst
-            } else if d > worst {
-                d
-            } else {
-                f64::INFINITY
-            };
-        }
+        Ok((qd, _)) => qd,
+        Err(_) => Vector3::repeat(T::of_f64(f64::NAN)),
+    }
+}
+
+/// Largest `|a_i − b_i|` in `f64` over two equally long sequences; infinite
+/// when either has a NaN.
+pub fn max_diff<'a, A: Real, B: Real>(
+    a: impl IntoIterator<Item = &'a A>,
+    b: impl IntoIterator<Item = &'a B>,
+) -> f64 {
+    let mut worst = 0.0f64;
+    for (x, y) in a.into_iter().zip(b) {
+        let d = x.as_f64() - y.as_f64();
+        let d = if d < 0.0 { -d } else { d };
+        // NaN compares false: make it the worst.
+        worst = if d <= worst {
+            worst
+        } else if d > worst {
+            d
+        } else {
+            f64::INFINITY
+        };
     }
     worst
+}
+
+/// Largest difference between two tick outputs over the follower rates
+/// (rad/s), the torque (N·m), the force (N), the positions, the reference
+/// (m) and the task velocities (m/s); infinite when the flags differ.
+pub fn tick_max_diff<A: Real, B: Real>(a: &TickOutput<A>, b: &TickOutput<B>) -> f64 {
+    if a.flags != b.flags {
+        return f64::INFINITY;
+    }
+    let va = a
+        .follower_rates
+        .iter()
+        .chain(a.positions.iter())
+        .chain(a.task_velocities.iter())
+        .chain([&a.torque, &a.force, &a.reference]);
+    let vb = b
+        .follower_rates
+        .iter()
+        .chain(b.positions.iter())
+        .chain(b.task_velocities.iter())
+        .chain([&b.torque, &b.force, &b.reference]);
+    let mut worst = 0.0f64;
+    for (x, y) in va.zip(vb) {
+        let d = max_diff(x.iter(), y.iter());
+        worst = if d > worst || d.is_nan() { d } else { worst };
+    }
+    worst
+}
+
+/// `true` when a tick output is the nominal, non-trivial one the workloads
+/// are meant to measure: no fault, every follower commanded, a force felt.
+pub fn tick_is_live<T: Real>(o: &TickOutput<T>) -> bool {
+    let tiny = T::of_f64(1e-4);
+    o.flags.fault.is_none()
+        && o.follower_rates[1].norm() > tiny
+        && o.follower_rates[2].norm() > tiny
+        && o.force.norm() > tiny
 }
