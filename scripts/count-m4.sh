@@ -5,6 +5,9 @@
 #
 #   scripts/count-m4.sh          release image (opt-level 3, fat LTO, 1 CGU)
 #   OPT=s scripts/count-m4.sh    same at opt-level "s"
+#   PROFILE=tick scripts/count-m4.sh
+#                                also: instructions of the first run of that
+#                                region by function (which code costs what)
 #
 # Method: QEMU translates one guest instruction per block (`-singlestep`, or
 # `-accel tcg,one-insn-per-tb=on` on QEMU >= 8.1) and logs every block it runs
@@ -101,6 +104,55 @@ if missing:
     sys.exit("count-m4: regions that never ran: " + " ".join(missing))
 ' "$log"
 
+if [ -n "${PROFILE:-}" ]; then
+    echo "==> region ${PROFILE}: instructions by function (first run)"
+    arm-none-eabi-nm -S -C "$ELF" | python3 -c '
+import re, sys, bisect, collections
+log, region = sys.argv[1], sys.argv[2]
+syms = []
+for line in sys.stdin:
+    f = line.split(None, 3)
+    if len(f) == 4 and f[2] in "tTwW":
+        syms.append((int(f[0], 16) & ~1, int(f[1], 16), f[3].strip()))
+syms.sort()
+starts = [a for a, _, _ in syms]
+def name(pc):
+    i = bisect.bisect_right(starts, pc) - 1
+    return syms[i][2] if i >= 0 and pc < syms[i][0] + syms[i][1] else "?"
+marks = {n: (a, a + z) for a, z, n in syms if n.startswith("mark_")}
+if "mark_%s_begin" % region not in marks:
+    sys.exit("count-m4: no region " + region)
+b, e = marks["mark_%s_begin" % region], marks["mark_%s_end" % region][0]
+pc_re = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
+state, cnt = None, collections.Counter()
+with open(log) as fh:
+    for line in fh:
+        m = pc_re.search(line)
+        if not m:
+            continue
+        pc = int(m.group(1), 16)
+        if state == "count":
+            if pc == e:
+                break
+            cnt[name(pc)] += 1
+        elif state == "begin":
+            if not b[0] <= pc < b[1]:
+                state = "count"
+                cnt[name(pc)] += 1
+        elif b[0] <= pc < b[1]:
+            state = "begin"
+print("%7d  total" % sum(cnt.values()))
+for n, k in cnt.most_common():
+    print("%7d  %s" % (k, n))
+' "$log" "$PROFILE"
+fi
+
 echo "==> footprint"
 footprint
 grep -E '^stack_' "$out" | sed 's/^/stack high-water (painting): /'
+
+echo "==> footprint of the f32 control path alone (features f32-only: no f64 reference checks)"
+build_fw --features f32-only
+footprint_brief
+library_share
+build_fw

@@ -74,3 +74,45 @@ for crate, n in size.most_common():
     print("  %6d  %s" % (n, crate))
 '
 }
+
+# footprint_brief: flash and static RAM of $ELF.
+footprint_brief() {
+    arm-none-eabi-size -A "$ELF" | awk '
+        $1==".vector_table"{v=$2} $1==".text"{t=$2} $1==".rodata"{r=$2}
+        $1==".data"{d=$2} $1==".bss"{b=$2}
+        END{printf "flash: .vector_table %d + .text %d + .rodata %d = %d bytes\n", v, t, r, v+t+r;
+            printf "static RAM: .data %d + .bss %d = %d bytes\n", d, b, d+b}'
+}
+
+# library_share: the code of $ELF that the library brings, by symbol sizes:
+# hitl_formation and its dependencies (nalgebra, heapless, libm, ...), the
+# workloads (thin wrappers into which LTO inlines library code), and the
+# compiler-builtins helpers (memcpy/memset, soft f64); the rest is the
+# harness (cortex-m-rt, semihosting output, the checks in main.rs).
+library_share() {
+    arm-none-eabi-nm -S -C "$ELF" | python3 -c '
+import re, sys, collections
+lib = ("hitl_formation", "nalgebra", "heapless", "libm", "simba", "num_traits")
+size = collections.Counter()
+for line in sys.stdin:
+    f = line.split(None, 3)
+    if len(f) < 4 or f[2] not in "tTwWrR":
+        continue
+    name = f[3].strip()
+    crate = re.sub(r"^[<&\s]+", "", name).split("::")[0].split(" ")[0]
+    n = int(f[1], 16)
+    if crate in lib:
+        size["library (" + crate + ")"] += n
+    elif name.startswith("hitl_firmware::workloads::"):
+        size["library (inlined into workloads::)"] += n
+    elif crate == "compiler_builtins" or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", name):
+        size["compiler-builtins (mem*, soft-float helpers)"] += n
+    else:
+        size["harness (rt, semihosting, main.rs checks)"] += n
+libtotal = sum(v for k, v in size.items() if k.startswith("library"))
+for k, v in sorted(size.items(), key=lambda kv: -kv[1]):
+    print("  %6d  %s" % (v, k))
+print("library code in the image: %d bytes (%.1f KiB; + compiler-builtins %d)" % (
+    libtotal, libtotal / 1024, size["compiler-builtins (mem*, soft-float helpers)"]))
+'
+}

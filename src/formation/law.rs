@@ -345,8 +345,12 @@ pub(crate) fn edge_pass<T: Real, const D: usize>(
     let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
     let mut slack = T::max_value().unwrap_or(T::one());
     for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
-        let zero = SVector::<T, D>::zeros();
-        let z = at(x, e.i, zero) - at(x, e.j, zero);
+        // `get`, not indexing (no panic path); never `None` on a validated
+        // graph.
+        let (Some(xi), Some(xj)) = (x.get(e.i), x.get(e.j)) else {
+            continue;
+        };
+        let z = xi - xj;
         let n2 = z.norm_squared();
         // A comparison, not `min`: for `f32` without std, `RealField::min`
         // is a call to libm's software `fminf`. A NaN `n2` leaves `slack`

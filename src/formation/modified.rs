@@ -393,9 +393,10 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let two: T = c(2.0);
         let slack = edge_pass(edges, d2, x, u, |k, ed, z, e| {
-            let zero = SVector::<T, D>::zeros();
-            let edot = two * z.dot(&(at(v, ed.i, zero) - at(v, ed.j, zero)));
-            at(delta, k, T::zero()) * e + at(eta, k, T::zero()) * edot
+            match (v.get(ed.i), v.get(ed.j), delta.get(k), eta.get(k)) {
+                (Some(vi), Some(vj), Some(&dk), Some(&hk)) => dk * e + hk * two * z.dot(&(vi - vj)),
+                _ => T::zero(),
+            }
         });
         finish(x, Some(v), u)?;
         Ok(report(slack, edges, d2, x))
@@ -416,11 +417,12 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let primed = state.primed;
         let (prev, rate) = (&mut state.prev, &mut state.rate);
         let slack = edge_pass(edges, d2, x, u, |k, _, _, e| {
-            let r = match (prev.get_mut(k), rate.get_mut(k)) {
-                (Some(p), Some(r)) => filter.step(p, r, primed, e),
+            match (prev.get_mut(k), rate.get_mut(k), delta.get(k), eta.get(k)) {
+                (Some(p), Some(r), Some(&dk), Some(&hk)) => {
+                    dk * e + hk * filter.step(p, r, primed, e)
+                }
                 _ => T::zero(),
-            };
-            at(delta, k, T::zero()) * e + at(eta, k, T::zero()) * r
+            }
         });
         finish(x, None, u)?;
         state.primed = true;
