@@ -347,23 +347,41 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
 ) -> bool {
     let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
     let mut collapsed = false;
-    // One length for both: the compiler then checks `e.i`, `e.j` once each
-    // for `x` and `u` together.
-    let n = x.len().min(u.len());
-    let (x, u) = (&x[..n], &mut u[..n]);
     for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
-        let z = x[e.i] - x[e.j];
+        // `get`, not indexing (no panic path); never `None` on a validated
+        // graph.
+        let (Some(xi), Some(xj)) = (x.get(e.i), x.get(e.j)) else {
+            continue;
+        };
+        let z = xi - xj;
         let n2 = z.norm_squared();
         // A flag, not a running minimum: no loop-carried select, no NaN
         // handling (a NaN comes from a non-finite position, which `finish`
-        // reports).
+        // reports), and no `RealField::min` (for `f32` without std a call to
+        // libm's software `fminf`).
         collapsed |= n2 < rho2 * d2k;
         let ck = coef(g, e, &z, n2 - d2k);
         let g = z * ck;
-        u[e.i] -= g;
-        u[e.j] += g;
+        if let Some(ui) = u.get_mut(e.i) {
+            *ui -= g;
+        }
+        if let Some(uj) = u.get_mut(e.j) {
+            *uj += g;
+        }
     }
     collapsed
+}
+
+/// `s[i]`, or `zero` when `i` is out of range. Every index on the control
+/// path comes from a validated graph, so the fallback never happens; using
+/// it instead of `s[i]` leaves no bounds-check panic in the code (the
+/// firmware's `panic-never` link check proves there is none).
+#[inline(always)]
+pub(crate) fn at<V: Copy>(s: &[V], i: usize, zero: V) -> V {
+    match s.get(i) {
+        Some(&v) => v,
+        None => zero,
+    }
 }
 
 /// Builds the report after an edge pass; counts collapsed edges (cold) only
@@ -396,7 +414,8 @@ fn collapsed_cold<T: Real, const D: usize>(
     let mut count = 0;
     let mut first = None;
     for (k, (e, &d2k)) in edges.iter().zip(d2).enumerate() {
-        if (x[e.i] - x[e.j]).norm_squared() < rho2 * d2k {
+        let zero = SVector::<T, D>::zeros();
+        if (at(x, e.i, zero) - at(x, e.j, zero)).norm_squared() < rho2 * d2k {
             count += 1;
             first = first.or(Some(k));
         }

@@ -5,7 +5,7 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
+    at, check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
     report,
 };
 use crate::formation::{
@@ -394,8 +394,10 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let two: T = c(2.0);
         let gains = delta.iter().zip(eta);
         let collapsed = edge_pass(edges, d2, gains, x, u, |(&dk, &hk), ed, z, e| {
-            let edot = two * z.dot(&(v[ed.i] - v[ed.j]));
-            dk * e + hk * edot
+            match (v.get(ed.i), v.get(ed.j)) {
+                (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
+                _ => dk * e,
+            }
         });
         finish(x, Some(v), u)?;
         Ok(report(collapsed, edges, d2, x))
@@ -454,7 +456,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             let v = input.velocities.ok_or(LawError::MissingVelocities)?;
             check_velocity_count(n, v)?;
             for a in leaders.iter() {
-                if v[a].iter().any(|c| !c.finite()) {
+                if v.get(a).is_some_and(|va| va.iter().any(|c| !c.finite())) {
                     return Err(LawError::NonFiniteVelocity { agent: a });
                 }
             }
@@ -474,8 +476,16 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let collapsed = edge_pass(edges, d2, gains, x, r, |(&dk, &hk), ed, z, e| {
             let mut ck = dk * e;
             if has_leaders {
-                let vi = if mask[ed.i] { v[ed.i] } else { zero };
-                let vj = if mask[ed.j] { v[ed.j] } else { zero };
+                let vi = if at(mask, ed.i, false) {
+                    at(v, ed.i, zero)
+                } else {
+                    zero
+                };
+                let vj = if at(mask, ed.j, false) {
+                    at(v, ed.j, zero)
+                } else {
+                    zero
+                };
                 ck += two * hk * z.dot(&(vi - vj));
             }
             ck
@@ -512,10 +522,14 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             // q = (I + 2RᵀHR) p, restricted to the followers.
             q.copy_from_slice(p);
             for (ed, &h) in edges.iter().zip(eta) {
-                let z = x[ed.i] - x[ed.j];
-                let w = z * (two * h * z.dot(&(p[ed.i] - p[ed.j])));
-                q[ed.i] += w;
-                q[ed.j] -= w;
+                let z = at(x, ed.i, zero) - at(x, ed.j, zero);
+                let w = z * (two * h * z.dot(&(at(p, ed.i, zero) - at(p, ed.j, zero))));
+                if let Some(qi) = q.get_mut(ed.i) {
+                    *qi += w;
+                }
+                if let Some(qj) = q.get_mut(ed.j) {
+                    *qj -= w;
+                }
             }
             if has_leaders {
                 zero_leaders(q, mask);
@@ -562,17 +576,19 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         if has_leaders {
             // The leaders' law outputs with the true edge rates: followers
             // move with u_F, leaders with v_L.
-            for (i, pi) in p.iter_mut().enumerate() {
-                *pi = if mask[i] { v[i] } else { u[i] };
+            for (((pi, &m), vi), ui) in p.iter_mut().zip(mask).zip(v).zip(u.iter()) {
+                *pi = if m { *vi } else { *ui };
             }
             q.fill(zero);
             let w = &*p;
             let gains = delta.iter().zip(eta);
             edge_pass(edges, d2, gains, x, q, |(&dk, &hk), ed, z, e| {
-                dk * e + hk * two * z.dot(&(w[ed.i] - w[ed.j]))
+                dk * e + hk * two * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero)))
             });
             for a in leaders.iter() {
-                u[a] = q[a];
+                if let (Some(ua), Some(&qa)) = (u.get_mut(a), q.get(a)) {
+                    *ua = qa;
+                }
             }
             finish(x, None, u)?;
         }

@@ -323,8 +323,17 @@ impl<T: Real> Impedance<T> {
         state.primed = true;
         let mut saturated = false;
         if let Some(f_max) = self.force_limit {
-            let n = norm3(&f);
-            if n > f_max {
+            // The squared norm rules out the limit cheaply (no square root)
+            // when it is clearly below it with both squares normal and
+            // finite; otherwise the overflow-safe norm decides.
+            let n2 = f.norm_squared();
+            let lim2 = f_max * f_max;
+            let clearly_below =
+                n2.finite() && lim2 >= T::MIN_POSITIVE && n2 <= lim2 * T::of_f64(0.99);
+            if !clearly_below
+                && let n = norm3(&f)
+                && n > f_max
+            {
                 // Unit direction first (through f / max|f_i|, which cannot
                 // overflow): f_max / n would underflow for a huge force and a
                 // small limit, and n itself overflows for |f| > the type's
