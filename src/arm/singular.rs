@@ -60,9 +60,9 @@ fn jacobi<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
         }
     }
     let mut s = [
-        dot(&c0, &c0).sqrt(),
-        dot(&c1, &c1).sqrt(),
-        dot(&c2, &c2).sqrt(),
+        dot(&c0, &c0).sqrt_fast(),
+        dot(&c1, &c1).sqrt_fast(),
+        dot(&c2, &c2).sqrt_fast(),
     ];
     // Sorting network (NaN stays in place, still reaching the output).
     for (a, b) in [(0, 1), (1, 2), (0, 1)] {
@@ -87,14 +87,14 @@ fn rotate<T: Real>(x: &mut [T; 3], y: &mut [T; 3]) -> bool {
     // A 3-term dot product of orthogonal columns rounds to up to ~1.5 ε|x||y|.
     // Also true for g = 0 (zero columns); false for NaN, which then flows to
     // the output.
-    if g.abs() <= T::EPSILON * c(4.0) * (al * be).sqrt() {
+    if g.abs() <= T::EPSILON * c(4.0) * (al * be).sqrt_fast() {
         return false;
     }
     let zeta = (be - al) / (c::<T>(2.0) * g);
     // ζ² may overflow to +∞, then t = 0 (no rotation needed).
-    let t = T::one() / (zeta.abs() + (T::one() + zeta * zeta).sqrt());
+    let t = T::one() / (zeta.abs() + (T::one() + zeta * zeta).sqrt_fast());
     let t = if zeta < T::zero() { -t } else { t };
-    let cs = T::one() / (T::one() + t * t).sqrt();
+    let cs = T::one() / (T::one() + t * t).sqrt_fast();
     let sn = cs * t;
     for k in 0..3 {
         let (a, b) = (x[k], y[k]);

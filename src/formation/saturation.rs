@@ -110,7 +110,7 @@ impl<T: Real> VelocityLimit<T> {
             return None;
         }
         if n2.finite() {
-            let norm = n2.sqrt();
+            let norm = n2.sqrt_fast();
             *u *= self.v_max / norm;
             return Some(norm / self.v_max);
         }
