@@ -134,7 +134,8 @@ pub enum HitlFault {
     /// A follower has no usable position yet (its first reading was
     /// non-finite); the payload is the agent.
     NoFollowerPosition(usize),
-    /// Forward kinematics or a Jacobian came out non-finite (overflow).
+    /// Forward kinematics, a Jacobian or the update of the master reference
+    /// `x_m` came out non-finite (overflow of finite inputs).
     Kinematics,
     /// The formation law refused its input.
     Law(LawError),
@@ -325,9 +326,13 @@ pub struct HitlOutput<T: Real, const N: usize, const E: usize> {
     pub reference: Vector3<T>,
     /// The followers' task velocities `u_i` (m/s) after the speed limit.
     pub task_velocities: [Vector3<T>; N],
-    /// Distance errors `|z_k| − d_k` (m) by edge.
+    /// Distance errors `|z_k| − d_k` (m) by edge; saturated at the type's
+    /// largest finite value should `|z_k|` overflow.
     pub distance_errors: [T; E],
-    /// The potential `V` (m⁴, eq. 8) of the actual formation.
+    /// The potential `V` (m⁴, eq. 8) of the actual formation; saturated at
+    /// the type's largest finite value when `V` is beyond the type's range
+    /// (e.g. agents `10¹⁰` m apart in `f32`, where the law's output is
+    /// still finite).
     pub potential: T,
     /// Flags.
     pub flags: HitlFlags,
@@ -650,15 +655,22 @@ where
         out.flags.impedance = imp.status;
 
         // 4. Advance the reference: ẋ_m = ẋ_h + u_0(x_m) + k_c (x_h − x_m).
+        // A reference beyond the type's range is a fault like an overflowing
+        // rate; the state keeps its last finite value.
         let xd_m = xd_h + u_m[0] - e * p.leak;
-        if !finite3(&xd_m) {
+        let x_m = s.x_m + xd_m * p.period;
+        if !(finite3(&xd_m) && finite3(&x_m)) {
             return Err(HitlFault::Kinematics);
         }
         s.xd_m = xd_m;
-        s.x_m += xd_m * p.period;
-        out.reference = s.x_m;
+        s.x_m = x_m;
+        out.reference = x_m;
 
-        // Diagnostics of the actual formation.
+        // Diagnostics of the actual formation. `V` grows as length⁴ and
+        // overflows for formations whose law output (length³) is still
+        // finite: it saturates, as the distance errors would.
+        let max = T::max_value().unwrap_or(T::one());
+        let sat = |x: T| if x.finite() { x } else { max };
         let shape = self.law.as_ref();
         let mut v = T::zero();
         for ((de, edge), (&d, &d2)) in out
@@ -668,11 +680,11 @@ where
             .zip(shape.distances().iter().zip(shape.distances_squared()))
         {
             let z2 = (out.positions[edge.i] - out.positions[edge.j]).norm_squared();
-            *de = z2.sqrt() - d;
+            *de = sat(z2.sqrt() - d);
             let ek = z2 - d2;
             v += ek * ek;
         }
-        out.potential = v * T::of_f64(0.25);
+        out.potential = sat(v * T::of_f64(0.25));
         Ok(())
     }
 }

@@ -1,7 +1,7 @@
 //! The HITL tick (Figs. 2–3) and the paper's claims in the documented
 //! scenario (§IV).
 
-use hitl_formation::arm::{ElbowDims, RateOptions};
+use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
@@ -389,6 +389,372 @@ fn construction_errors() {
     .with_leaders(&[0])
     .unwrap();
     assert!(Hitl::<f64, _, 3, 3>::try_new(small, master, fol, imp, None, p).is_ok());
+}
+
+fn is_f32<T: Real>() -> bool {
+    T::EPSILON.as_f64() > 1e-10
+}
+
+/// Every output of a tick is finite; a fault gives the safe output.
+fn finite_or_safe<T: Real>(out: &hitl_formation::HitlOutput<T, 3, 3>) {
+    let fin = |v: &Vector3<T>| v.iter().all(|x| x.finite());
+    assert!(out.follower_rates.iter().all(fin), "{out:?}");
+    assert!(out.positions.iter().all(fin), "{out:?}");
+    assert!(out.task_velocities.iter().all(fin), "{out:?}");
+    assert!(
+        fin(&out.torque) && fin(&out.force) && fin(&out.reference),
+        "{out:?}"
+    );
+    assert!(out.distance_errors.iter().all(|d| d.finite()), "{out:?}");
+    assert!(out.potential.finite(), "{out:?}");
+    if out.flags.fault.is_some() {
+        assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
+        assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
+    }
+}
+
+/// The rig's law, followers, impedance and parameters with another master.
+fn with_master<T: Real>(r: &Rig<T>, master: Arm3<T>) -> Hitl<T, Law<T>, 3, 3> {
+    let h = &r.hitl;
+    Hitl::try_new(
+        h.law().clone(),
+        master,
+        h.followers(),
+        *h.impedance(),
+        None,
+        *h.params(),
+    )
+    .unwrap()
+}
+
+/// Fuzz regression (`fuzz/src/hitl.rs`): a master far from the followers
+/// (10¹⁰ m in `f32`, 10⁷⁸ m in `f64`) keeps the law's output finite but
+/// puts the potential `V ~ length⁴` beyond the type's range; it saturates
+/// at the type's largest value instead of coming out `+∞`.
+fn far_formation_potential_saturates<T: Real>() {
+    let r = rig::<T>();
+    let far = if is_f32::<T>() { 1e10 } else { 1e78 };
+    let hitl = with_master(&r, elbow::<T>(v(far, 0.0, 0.0)));
+    let mut s = hitl.new_state();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    finite_or_safe(&out);
+    assert_eq!(Some(out.potential), T::max_value());
+    // The followers are commanded at their rate limits (2 rad/s).
+    for a in 1..3 {
+        let m = out.follower_rates[a].amax();
+        assert!(m <= T::of_f64(2.0) && m > T::one(), "{m}");
+    }
+}
+
+#[test]
+fn far_formation_potential_saturates_f64() {
+    far_formation_potential_saturates::<f64>();
+}
+
+#[test]
+fn far_formation_potential_saturates_f32() {
+    far_formation_potential_saturates::<f32>();
+}
+
+/// Fuzz regression (`fuzz/src/hitl.rs`): a finite reference rate whose
+/// Euler step `x_m + ẋ_m T` overflows (here a huge leak and a long period)
+/// is a `Kinematics` fault with the safe output, the reference keeps its
+/// last finite value, and the next tick re-syncs; before the fix the tick
+/// returned `reference = ±∞` without a fault.
+fn reference_overflow_faults<T: Real>() {
+    let f = T::of_f64;
+    let r = rig::<T>();
+    let period = f(1e3);
+    let law = GradientLaw::uniform(r.hitl.law().formation().clone(), f(200.0))
+        .unwrap()
+        .with_leaders(&[0])
+        .unwrap();
+    let imp = Impedance::builder(period, f(1e-3))
+        .stiffness_diagonal(Vector3::repeat(f(300.0)))
+        .damping_diagonal(Vector3::repeat(f(3.0)))
+        .force_limit(f(10.0))
+        .build()
+        .unwrap();
+    let mut p = HitlParams::new(period);
+    p.leak = f(if is_f32::<T>() { 1e36 } else { 1e306 });
+    let hitl = Hitl::<T, _, 3, 3>::try_new(law, *r.hitl.master(), r.hitl.followers(), imp, None, p)
+        .unwrap();
+    let mut s = hitl.new_state();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    // Tick 1: the hand reports a rate, so x_m runs ahead by ẋ_h T.
+    let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    finite_or_safe(&out);
+    let x_m = out.reference;
+    assert!((x_m - out.positions[0]).norm() > f(1.0));
+    // Tick 2: −k_c e T overflows.
+    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, Some(HitlFault::Kinematics));
+    finite_or_safe(&out);
+    assert_eq!(out.reference, x_m);
+    assert_eq!(s.reference(), x_m);
+    // Tick 3: re-synced to the hand.
+    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    finite_or_safe(&out);
+    assert!((out.reference - out.positions[0]).norm() < f(1e-3));
+}
+
+#[test]
+fn reference_overflow_faults_f64() {
+    reference_overflow_faults::<f64>();
+}
+
+#[test]
+fn reference_overflow_faults_f32() {
+    reference_overflow_faults::<f32>();
+}
+
+/// Infinite readings, the largest ages, subnormal joints: the documented
+/// fault or hold, never a non-finite output. (Ages are `u32`: zero is
+/// fresh, negative ones cannot be expressed.)
+fn extreme_readings<T: Real>() {
+    let r = rig::<T>();
+    let inf = f64::INFINITY;
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let mut s = r.hitl.new_state();
+    for (q, qd) in [
+        (v(inf, 0.0, 0.0), Vector3::zeros()),
+        (r.q0[0], v(0.0, -inf, 0.0)),
+    ] {
+        let out = r.hitl.tick(&mut s, &input(q, qd, &fol));
+        assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
+        finite_or_safe(&out);
+    }
+    let mut inp = input(r.q0[0], Vector3::zeros(), &fol);
+    inp.master_age = u32::MAX;
+    let out = r.hitl.tick(&mut s, &inp);
+    assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
+    finite_or_safe(&out);
+
+    // Followers displaced, so a working one moves.
+    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let mut s = r.hitl.new_state();
+    let good = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &good));
+    assert!(out.follower_rates[1].norm() > T::zero());
+    let held = [
+        FollowerReading::fresh(v(-inf, 0.0, 0.0)),
+        FollowerReading {
+            age: u32::MAX,
+            ..FollowerReading::fresh(r.q0[2])
+        },
+    ];
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &held));
+    assert_eq!(out.flags.fault, None);
+    assert_eq!(out.flags.stale, 0b110);
+    assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
+    finite_or_safe(&out);
+    // A good position with non-finite measured rates: not stale, the
+    // velocity estimate falls back to the last command.
+    let nan_rate = [
+        FollowerReading {
+            qd: Some(v(f64::NAN, inf, 0.0)),
+            ..FollowerReading::fresh(q1)
+        },
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let out = r
+        .hitl
+        .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &nan_rate));
+    assert_eq!(out.flags.fault, None);
+    assert_eq!(out.flags.stale, 0);
+    finite_or_safe(&out);
+
+    // Subnormal joint values are ordinary small numbers.
+    let tiny = T::MIN_POSITIVE * T::EPSILON;
+    let mut s = r.hitl.new_state();
+    let out = r.hitl.tick(
+        &mut s,
+        &input(Vector3::repeat(tiny), Vector3::repeat(tiny), &fol),
+    );
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    finite_or_safe(&out);
+}
+
+#[test]
+fn extreme_readings_f64() {
+    extreme_readings::<f64>();
+}
+
+#[test]
+fn extreme_readings_f32() {
+    extreme_readings::<f32>();
+}
+
+/// Huge but finite joints: revolute joints give finite positions (a
+/// finite output, or a jump of the hand); prismatic joints near the type's
+/// maximum overflow forward kinematics: a `Kinematics` fault.
+fn huge_joints<T: Real>() {
+    let f = T::of_f64;
+    let r = rig::<T>();
+    let huge = T::max_value().unwrap() * f(0.8);
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    // Revolute master, huge angles (1e30 rad): finite positions, and from
+    // a fresh state no jump is possible.
+    let big = Vector3::repeat(f(1e30));
+    let mut s = r.hitl.new_state();
+    let out = r.hitl.tick(&mut s, &input(big, Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    finite_or_safe(&out);
+    // …after a good tick, the same reading is a jump or a finite output.
+    let mut s = r.hitl.new_state();
+    r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    let out = r.hitl.tick(&mut s, &input(big, Vector3::zeros(), &fol));
+    assert!(matches!(
+        out.flags.fault,
+        None | Some(HitlFault::MasterJump)
+    ));
+    finite_or_safe(&out);
+    // Angles near the maximum: the elbow's q2 + q3 overflows, FK is NaN.
+    let mut s = r.hitl.new_state();
+    let out = r.hitl.tick(
+        &mut s,
+        &input(Vector3::repeat(huge), Vector3::zeros(), &fol),
+    );
+    assert_eq!(out.flags.fault, Some(HitlFault::Kinematics));
+    finite_or_safe(&out);
+    // Huge rates: the hand's velocity J q̇ overflows (a `Kinematics`
+    // fault), or is finite and the law's output overflows (a `Law` fault),
+    // or everything stays finite.
+    let mut s = r.hitl.new_state();
+    for qd in [Vector3::repeat(huge), v(1.0, -1.0, 1.0) * huge] {
+        let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
+        assert!(
+            matches!(
+                out.flags.fault,
+                None | Some(HitlFault::Kinematics | HitlFault::Law(_))
+            ),
+            "{:?}",
+            out.flags
+        );
+        finite_or_safe(&out);
+    }
+
+    // Prismatic (Cartesian) master on a base turned 45° about z: x = R q
+    // overflows for q near the maximum.
+    let turned = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f(core::f64::consts::FRAC_PI_4)),
+    );
+    let gantry = Arm3::try_new(
+        Kinematics::Cartesian(CartesianDims {
+            offset: Vector3::zeros(),
+        }),
+        turned,
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    let hitl = with_master(&r, gantry);
+    let mut s = hitl.new_state();
+    let out = hitl.tick(
+        &mut s,
+        &input(Vector3::repeat(huge), Vector3::zeros(), &fol),
+    );
+    assert_eq!(out.flags.fault, Some(HitlFault::Kinematics));
+    finite_or_safe(&out);
+    // The same overflow in a follower's forward kinematics.
+    let followers = [gantry, r.hitl.followers()[1]];
+    let h = &r.hitl;
+    let hitl = Hitl::<T, _, 3, 3>::try_new(
+        h.law().clone(),
+        *h.master(),
+        &followers,
+        *h.impedance(),
+        None,
+        *h.params(),
+    )
+    .unwrap();
+    let mut s = hitl.new_state();
+    let bad = [FollowerReading::fresh(Vector3::repeat(huge)), fol[1]];
+    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &bad));
+    assert_eq!(out.flags.fault, Some(HitlFault::Kinematics));
+    finite_or_safe(&out);
+}
+
+#[test]
+fn huge_joints_f64() {
+    huge_joints::<f64>();
+}
+
+#[test]
+fn huge_joints_f32() {
+    huge_joints::<f32>();
+}
+
+/// Singular inputs: a follower at its elbow singularity (stretched arm)
+/// gets damped, rate-limited joint rates; `freeze_ticks = 0` disables the
+/// freeze check.
+fn singular_and_zero<T: Real>() {
+    let r = rig::<T>();
+    let mut s = r.hitl.new_state();
+    let stretched = v::<T>(0.0, 0.3, 0.0);
+    let fol = [
+        FollowerReading::fresh(stretched),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    let out = r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    assert_eq!(out.flags.damped & 0b010, 0b010, "{:?}", out.flags);
+    assert!(out.follower_rates[1].amax() <= T::of_f64(2.0));
+    finite_or_safe(&out);
+
+    let h = &r.hitl;
+    let p = HitlParams {
+        freeze_ticks: 0,
+        ..*h.params()
+    };
+    let hitl = Hitl::<T, _, 3, 3>::try_new(
+        h.law().clone(),
+        *h.master(),
+        h.followers(),
+        *h.impedance(),
+        None,
+        p,
+    )
+    .unwrap();
+    let mut s = hitl.new_state();
+    let fol = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    for _ in 0..100 {
+        let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+        assert_eq!(out.flags.fault, None, "{:?}", out.flags);
+    }
+}
+
+#[test]
+fn singular_and_zero_f64() {
+    singular_and_zero::<f64>();
+}
+
+#[test]
+fn singular_and_zero_f32() {
+    singular_and_zero::<f32>();
 }
 
 // --------------------------------------------------------- paper's claims
