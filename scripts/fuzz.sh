@@ -4,7 +4,7 @@
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
 #
-# Targets: graph_formation laws arm impedance (all by default), one after
+# Targets: graph_formation laws arm impedance hitl (all by default), one after
 # the other on one core each. FUZZ_SANITIZER=address (or memory, thread…)
 # builds with that sanitizer, which needs nightly features: the script then
 # sets RUSTC_BOOTSTRAP=1. The default, `none`, works on stable; the library
@@ -20,7 +20,7 @@ shift || true
 if [ "$#" -gt 0 ]; then
     targets=("$@")
 else
-    targets=(graph_formation laws arm impedance)
+    targets=(graph_formation laws arm impedance hitl)
 fi
 san=${FUZZ_SANITIZER:-none}
 if [ "$san" != none ]; then

@@ -27,7 +27,7 @@ pub fn run(data: &[u8]) {
     }
 }
 
-fn dim<T: Real>(b: &mut Bytes) -> T {
+pub(crate) fn dim<T: Real>(b: &mut Bytes) -> T {
     if b.below(8) == 0 {
         b.real()
     } else {
@@ -35,7 +35,7 @@ fn dim<T: Real>(b: &mut Bytes) -> T {
     }
 }
 
-fn kinematics<T: Real>(b: &mut Bytes) -> Kinematics<T> {
+pub(crate) fn kinematics<T: Real>(b: &mut Bytes) -> Kinematics<T> {
     match b.below(6) {
         0 => Kinematics::Elbow(ElbowDims {
             d1: dim(b),
@@ -73,7 +73,7 @@ fn kinematics<T: Real>(b: &mut Bytes) -> Kinematics<T> {
     }
 }
 
-fn limits<T: Real>(b: &mut Bytes) -> JointLimits<T> {
+pub(crate) fn limits<T: Real>(b: &mut Bytes) -> JointLimits<T> {
     match b.below(4) {
         0 => JointLimits::unbounded(),
         1 => JointLimits::try_new(b.vec3(), b.vec3(), b.vec3()).unwrap_or(JointLimits::unbounded()),
@@ -86,7 +86,7 @@ fn limits<T: Real>(b: &mut Bytes) -> JointLimits<T> {
     }
 }
 
-fn base<T: Real>(b: &mut Bytes) -> Isometry3<T> {
+pub(crate) fn base<T: Real>(b: &mut Bytes) -> Isometry3<T> {
     if b.below(4) == 0 {
         return Isometry3::identity();
     }

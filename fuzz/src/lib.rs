@@ -12,7 +12,9 @@
 //! - [`arm`]: every arm preset and a DH chain: FK/Jacobian, analytic and
 //!   DLS inverse kinematics, resolved rate, singularity measures, gravity;
 //! - [`impedance`]: the impedance builder and law (13) with limits, faults
-//!   and resets.
+//!   and resets;
+//! - [`hitl`]: the HITL loop's constructor and tick on arbitrary arms,
+//!   laws, gains and readings (stale, non-finite, frozen, jumping).
 //!
 //! The same functions back the libFuzzer targets (`fuzz_targets/`) and the
 //! libFuzzer-free smoke runner (`src/bin/smoke.rs`).
@@ -20,13 +22,15 @@
 pub mod arm;
 pub mod bytes;
 pub mod graph_formation;
+pub mod hitl;
 pub mod impedance;
 pub mod laws;
 
 /// The harnesses by name, in the order the scripts run them.
-pub const TARGETS: [(&str, fn(&[u8])); 4] = [
+pub const TARGETS: [(&str, fn(&[u8])); 5] = [
     ("graph_formation", graph_formation::run),
     ("laws", laws::run),
     ("arm", arm::run),
     ("impedance", impedance::run),
+    ("hitl", hitl::run),
 ];
