@@ -25,7 +25,10 @@ use hitl_formation::formation::{
     ModifiedState, NeighbourReading, RateSource, StepBound, VelocityLimit,
 };
 use hitl_formation::impedance::{Impedance, ImpedanceState};
-use hitl_formation::{Arm3, Formation, Graph, JointLimits, Kinematics, Real};
+use hitl_formation::{
+    Arm3, FollowerReading, Formation, Graph, Hitl, HitlFault, HitlInput, HitlOutput, HitlParams,
+    HitlState, JointLimits, Kinematics, Real,
+};
 use nalgebra::{Isometry3, Vector2, Vector3};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
@@ -68,7 +71,40 @@ struct Fixture<T: Real> {
     // Impedance law with every limit.
     imp: Impedance<T>,
     st_imp: ImpedanceState<T>,
-    // HITL tick (src/hitl.rs): its configuration and state go here.
+    // HITL tick (src/hitl.rs): master + 2 elbow followers in 3D, law (9)
+    // with the difference filter, gravity compensation, a speed limit.
+    hitl: Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3>,
+    hitl_state: HitlState<T, ModifiedState<T, 3, 3, 3>, 3>,
+    /// Joint positions on the shape: master, follower 1, follower 2.
+    hitl_q0: [Vector3<T>; 3],
+    /// Ticks by outcome, see [`HITL_OUTCOMES`].
+    hitl_seen: [usize; 8],
+}
+
+/// The outcomes of the HITL tick that [`tick`] must reach.
+const HITL_OUTCOMES: [&str; 8] = [
+    "nominal or limited",
+    "follower holding",
+    "NonFiniteMaster",
+    "MasterStale",
+    "MasterJump",
+    "MasterFrozen",
+    "FollowerCount",
+    "NoFollowerPosition",
+];
+
+fn outcome<const N: usize, const E: usize, T: Real>(out: &HitlOutput<T, N, E>) -> usize {
+    match out.flags.fault {
+        None if out.flags.stale == 0 => 0,
+        None => 1,
+        Some(HitlFault::NonFiniteMaster) => 2,
+        Some(HitlFault::MasterStale) => 3,
+        Some(HitlFault::MasterJump) => 4,
+        Some(HitlFault::MasterFrozen) => 5,
+        Some(HitlFault::FollowerCount { .. }) => 6,
+        Some(HitlFault::NoFollowerPosition(_)) => 7,
+        Some(f) => panic!("unexpected HITL fault {f:?}"),
+    }
 }
 
 impl<T: Real> Fixture<T> {
@@ -139,7 +175,12 @@ impl<T: Real> Fixture<T> {
             .torque_rate_limit(Vector3::repeat(t(500.0)))
             .build()
             .unwrap();
+        let (hitl, hitl_q0) = hitl_fixture(&imp, &link);
         Self {
+            hitl_state: hitl.new_state(),
+            hitl,
+            hitl_q0,
+            hitl_seen: [0; 8],
             exact: modi(exact),
             exact_led: modi(exact).with_leaders(&[0]).unwrap(),
             gradient,
@@ -165,6 +206,58 @@ impl<T: Real> Fixture<T> {
             st_imp: ImpedanceState::new(),
         }
     }
+}
+
+/// The HITL loop of the fixture and its arms' joint positions on the shape
+/// (as `tests/hitl.rs`, with gravity compensation and a speed limit).
+fn hitl_fixture<T: Real>(
+    imp: &Impedance<T>,
+    link: &dyn Fn(f64) -> LinkMass<T>,
+) -> (Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3>, [Vector3<T>; 3]) {
+    let elbow = |x: f64, y: f64| {
+        Arm3::try_new(
+            Kinematics::Elbow(ElbowDims {
+                d1: t(0.1),
+                a2: t(0.2),
+                a3: t(0.2),
+            }),
+            Isometry3::translation(t(x), t(y), t(0.0)),
+            JointLimits::try_new(
+                Vector3::repeat(t(-4.0)),
+                Vector3::repeat(t(4.0)),
+                Vector3::repeat(t(2.0)),
+            )
+            .unwrap(),
+        )
+        .unwrap()
+    };
+    let master = elbow(0.0, 0.0);
+    let followers = [elbow(0.45, -0.25), elbow(0.45, 0.25)];
+    let up = Vector3::new(t(0.0), t(0.6), t(-1.2));
+    let targets =
+        [(0.2, 0.0), (0.3, -0.12), (0.3, 0.12)].map(|(x, y)| Vector3::new(t(x), t(y), t(0.2)));
+    let arms = [master, followers[0], followers[1]];
+    let q0: [Vector3<T>; 3] =
+        core::array::from_fn(|k| arms[k].ik_nearest(&targets[k], &up).unwrap());
+    let x: [Vector3<T>; 3] = core::array::from_fn(|k| arms[k].fk(&q0[k]));
+    let shape = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
+    let law = ModifiedLaw::uniform(
+        shape,
+        t(200.0),
+        t(60.0),
+        RateSource::Filtered(DifferenceFilter::try_new(t(1e-3), t(50.0)).unwrap()),
+    )
+    .unwrap()
+    .with_leaders(&[0])
+    .unwrap();
+    let gravity =
+        GravityModel::try_with_standard_gravity([link(0.3), link(0.2), link(0.1)]).unwrap();
+    let mut params = HitlParams::new(t(1e-3));
+    params.leak = t(0.5);
+    params.speed_limit = Some(t(0.05));
+    params.freeze_ticks = 3;
+    let hitl = Hitl::try_new(law, master, &followers, *imp, Some(gravity), params).unwrap();
+    (hitl, q0)
 }
 
 /// One tick of every control-path call; `i` varies the inputs, and every
@@ -279,8 +372,61 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
         fx.st_imp.reset();
     }
 
-    // ---- HITL tick (src/hitl.rs): add its call here, e.g.
-    // black_box(fx.hitl.tick(&mut fx.hitl_state, &inputs));
+    // ---- HITL tick (src/hitl.rs): good readings, then in turn a stale and
+    // a NaN follower (hold), a NaN, a stale, a jumping and a frozen master
+    // and a wrong follower count (faults, re-sync), and a follower with no
+    // position yet on a fresh state.
+    let q0 = fx.hitl_q0;
+    let phase = i % 20;
+    let wiggle_at = |k: usize| {
+        let s: T = t((k as f64 * 0.37).sin());
+        Vector3::new(s * t(0.02), s * t(0.01), t(0.0))
+    };
+    let wiggle = wiggle_at(i);
+    let mut q_m = q0[0] + wiggle;
+    let qd_m = Vector3::new(t(0.1), s, t(0.0));
+    let mut master_age = 0;
+    let mut fol = [
+        FollowerReading::fresh(q0[1] + wiggle * t::<T>(0.5)),
+        FollowerReading {
+            qd: Some(Vector3::new(t(0.01), s * t(0.01), t(0.0))),
+            ..FollowerReading::fresh(q0[2])
+        },
+    ];
+    let mut count = 2;
+    match phase {
+        6 => fol[0].age = 11,
+        7 => {
+            fol[1].q.y = t(f64::NAN);
+            fol[0].qd = Some(Vector3::repeat(t(f64::NAN)));
+        }
+        8 => q_m.x = t(f64::NAN),
+        9 => master_age = 11,
+        11 => q_m.x += t(0.5),
+        // The joints of phase 12, repeated while the rates say it moves.
+        13..=17 => q_m = q0[0] + wiggle_at(i - phase + 12),
+        18 => count = 1,
+        _ => {}
+    }
+    let inp = HitlInput {
+        q_master: q_m,
+        qd_master: qd_m,
+        master_age,
+        followers: &fol[..count],
+    };
+    let out = black_box(fx.hitl.tick(&mut fx.hitl_state, black_box(&inp)));
+    fx.hitl_seen[outcome(&out)] += 1;
+    let mut fresh = fx.hitl.new_state();
+    let mut none_yet = fol;
+    none_yet[0].q.x = t(f64::NAN);
+    let inp = HitlInput {
+        q_master: q0[0],
+        qd_master: Vector3::zeros(),
+        master_age: 0,
+        followers: &none_yet,
+    };
+    let out = black_box(fx.hitl.tick(&mut fresh, &inp));
+    fx.hitl_seen[outcome(&out)] += 1;
 }
 
 fn count<T: Real>(ticks: usize) -> stats_alloc::Stats {
@@ -292,7 +438,16 @@ fn count<T: Real>(ticks: usize) -> stats_alloc::Stats {
     for i in 0..ticks {
         tick(&mut fx, i);
     }
-    region.change()
+    let stats = region.change();
+    for (seen, what) in fx.hitl_seen.iter().zip(HITL_OUTCOMES) {
+        assert!(*seen > 0, "HITL outcome {what} never reached");
+    }
+    println!(
+        "no_alloc {}: HITL tick outcomes {:?}",
+        core::any::type_name::<T>(),
+        HITL_OUTCOMES.iter().zip(fx.hitl_seen).collect::<Vec<_>>()
+    );
+    stats
 }
 
 /// No libtest harness (`harness = false` in Cargo.toml): libtest's main
