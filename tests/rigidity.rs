@@ -350,7 +350,13 @@ fn invariance<T: Real>(
     );
     prop_assert!((vx - vy).abs() <= tol * (1.0 + vx));
     let (rx, ry) = (report(&g, &x), report(&g, &y));
-    prop_assert_eq!(rx.rank, ry.rank);
+    // The rank is invariant whenever the decision is clear-cut: random
+    // positions can put an eigenvalue near the threshold `tol · λ_max`,
+    // where rounding (in f32 above all) decides either way.
+    let threshold = T::RANK_TOL.as_f64() * rx.lambda_max.as_f64();
+    if rx.margin.as_f64() > 100.0 * threshold {
+        prop_assert_eq!(rx.rank, ry.rank);
+    }
     prop_assert!(
         (rx.margin.as_f64() - ry.margin.as_f64()).abs()
             <= 1e3 * tol * (1.0 + rx.lambda_max.as_f64())
