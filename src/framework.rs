@@ -555,8 +555,12 @@ fn random_coordinate(seed: u64, index: u64) -> f64 {
 /// whatever scalar the rest of the program uses: `f32` cannot separate a
 /// small genuine eigenvalue from rounding on larger graphs. A graph that is
 /// generically rigid is infinitesimally rigid at almost all positions, so the
-/// answer is right with probability one; an unlucky seed can only
-/// under-report the rank, never over-report it. `tol` is as in
+/// answer is right with probability one; an unlucky draw (positions close to
+/// a degenerate configuration, where an eigenvalue falls below the
+/// tolerance) can only under-report the rank, never over-report it. So when
+/// the rank falls short of `min(|E|, r_full)`, the test is repeated at up to
+/// [`GENERIC_RIGIDITY_DRAWS`]` − 1` further positions derived from `seed`,
+/// and the report of the highest rank is returned. `tol` is as in
 /// [`Framework::rigidity`] ([`Real::RANK_TOL`] of `f64`, `1e-9`, is a good
 /// choice); `workspace` needs `(D n)²` entries.
 ///
@@ -568,17 +572,31 @@ pub fn generic_rigidity<const D: usize, const N: usize, const E: usize>(
     tol: f64,
     workspace: &mut [f64],
 ) -> Result<RigidityReport<f64>, FrameworkError> {
-    let pos =
-        |a: usize| SVector::<f64, D>::from_fn(|r, _| random_coordinate(seed, (a * D + r) as u64));
-    gram_into(graph, pos, workspace)?;
-    Ok(report_from_gram(
-        graph.agent_count(),
-        D,
-        graph.edge_count(),
-        tol,
-        workspace,
-    ))
+    let (n, m) = (graph.agent_count(), graph.edge_count());
+    let ceiling = m.min(full_rank(n, D));
+    let mut draw = |k: u64| -> Result<RigidityReport<f64>, FrameworkError> {
+        let s = seed ^ k.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let pos =
+            |a: usize| SVector::<f64, D>::from_fn(|r, _| random_coordinate(s, (a * D + r) as u64));
+        gram_into(graph, pos, workspace)?;
+        Ok(report_from_gram(n, D, m, tol, workspace))
+    };
+    let mut best = draw(0)?;
+    for k in 1..GENERIC_RIGIDITY_DRAWS {
+        if best.rank >= ceiling {
+            break;
+        }
+        let r = draw(k)?;
+        if r.rank > best.rank {
+            best = r;
+        }
+    }
+    Ok(best)
 }
+
+/// How many random positions [`generic_rigidity`] tries at most before it
+/// accepts a rank below `min(|E|, r_full)`.
+pub const GENERIC_RIGIDITY_DRAWS: u64 = 3;
 
 /// [`generic_rigidity`] with seed 1, tolerance `1e-9` and a workspace
 /// allocated on the heap.
