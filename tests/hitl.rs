@@ -877,3 +877,29 @@ fn tick_into_matches_tick() {
         }
     }
 }
+
+/// A formation of more than 64 agents (the width of the flag masks) is
+/// refused at construction.
+#[test]
+fn too_many_agents() {
+    let r = rig::<f64>();
+    let graph = Graph::<65, 127>::triangulated_strip(65).unwrap();
+    let shape = Formation::from_distances(graph, &[0.2; 127]).unwrap();
+    let law = GradientLaw::uniform(shape, 1.0)
+        .unwrap()
+        .with_leaders(&[0])
+        .unwrap();
+    let followers = vec![r.hitl.followers()[0]; 64];
+    assert_eq!(
+        Hitl::<f64, _, 65, 127>::try_new(
+            law,
+            *r.hitl.master(),
+            &followers,
+            *r.hitl.impedance(),
+            None,
+            *r.hitl.params()
+        )
+        .err(),
+        Some(HitlError::TooManyAgents)
+    );
+}
