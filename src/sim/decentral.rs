@@ -83,13 +83,14 @@ impl<T: Real> DecentralizedScenario<T> {
                 .map_err(err("agent 2"))?,
         ];
         let mut agent_state = [AgentState::new(), AgentState::new()];
+        let params = sc.hitl_params();
         let hitl = Hitl::<T, _, 3, 3>::try_new(
             law,
             rig.master,
             &rig.followers,
             sc.impedance_law()?,
             None,
-            sc.hitl_params(),
+            params,
         )
         .map_err(err("hitl"))?;
         let mut hitl_state = hitl.new_state();
@@ -203,7 +204,7 @@ impl<T: Real> DecentralizedScenario<T> {
                 let u_world = frames[i] * o.u;
                 let j = rig.followers[i].jacobian(&decentral[i].q);
                 let (qd, _) = rig.followers[i]
-                    .resolved_rate_with_jacobian(&j, &u_world, &sc.hitl_params().rate)
+                    .resolved_rate_with_jacobian(&j, &u_world, &params.rate)
                     .map_err(err("resolved rate"))?;
                 qd_dec[i] = qd;
             }
