@@ -648,7 +648,7 @@ fn check_resolved_rate<T: Real>(u: [f64; 3], x: [f64; 3], lim: f64) -> Result<()
         if !rep.damped {
             let j = free.jacobian(&q);
             close(&to64(&(j * qd)), &(to64(&xd) * rep.scale.as_f64()), t)?;
-        } else if rep.sigma_min >= opts.sigma0 {
+        } else if rep.sigma_min_bound >= opts.sigma0 {
             return Err("damped away from singularity".into());
         }
     }
@@ -656,6 +656,62 @@ fn check_resolved_rate<T: Real>(u: [f64; 3], x: [f64; 3], lim: f64) -> Result<()
 }
 prop_both!(resolved_rate_respects_limits_and_keeps_direction, 128,
     (u in unit3_singular(), x in unit3(), lim in 0.05f64..3.0), check_resolved_rate);
+
+/// The cheap bound that lets the resolved rate skip the singular values,
+/// against the singular values themselves (one-sided Jacobi, an
+/// independent method): `sigma_min_bound ≤ σ3` always, equal to `σ3`
+/// whenever it is below `σ0`, and the damping decision is the one `σ3`
+/// gives (up to rounding at the threshold). On random matrices with graded
+/// spectra, so both paths (bound clears / SVD decides) are taken.
+fn check_sigma_bound<T: Real>(
+    a: [f64; 3],
+    b: [f64; 3],
+    spectrum: [f64; 3],
+    x: [f64; 3],
+) -> Result<(), String> {
+    // J = U diag(σ) Vᵀ with rotations U, V from the two axis-angle vectors;
+    // σ3 from nalgebra's SVD in f64 of the rounded matrix.
+    let rot =
+        |w: [f64; 3]| *nalgebra::Rotation3::new(nalgebra::Vector3::new(w[0], w[1], w[2])).matrix();
+    let j64 = rot(a)
+        * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(spectrum))
+        * rot(b).transpose();
+    let j = j64.map(T::of_f64);
+    let arm = presets::<T>()[0];
+    let opts = RateOptions::<T>::default();
+    let xd = v::<T>(x);
+    let (qd, rep) = arm
+        .resolved_rate_with_jacobian(&j, &xd, &opts)
+        .map_err(|e| e.to_string())?;
+    let s3 = m64(&j).singular_values().min();
+    let bound = rep.sigma_min_bound.as_f64();
+    let tol = 64.0 * T::EPSILON.as_f64() * spectrum[0].max(spectrum[1]).max(spectrum[2]);
+    if bound > s3 + tol {
+        return Err(format!("bound {bound} above sigma3 {s3}"));
+    }
+    let s0 = opts.sigma0.as_f64();
+    if bound < s0 && (bound - s3).abs() > tol {
+        return Err(format!("bound {bound} below sigma0 but not sigma3 {s3}"));
+    }
+    if (s3 - s0).abs() > tol && rep.damped != (s3 < s0) {
+        return Err(format!("damped = {} with sigma3 {s3}", rep.damped));
+    }
+    // Undamped and unscaled: J q̇ = ẋ.
+    if !rep.damped && !rep.saturated {
+        let r = to64(&(j * qd)) - to64(&xd);
+        let cond = spectrum[0].max(spectrum[1]).max(spectrum[2]) / s3.max(1e-300);
+        if r.amax() > 64.0 * T::EPSILON.as_f64() * cond {
+            return Err(format!("residual {r:?}"));
+        }
+    }
+    Ok(())
+}
+prop_both!(resolved_rate_sigma_bound, 512,
+    (a in unit3(), b in unit3(), spectrum in prop::array::uniform3(prop_oneof![
+        3 => 0.05f64..0.5,
+        1 => 0.0f64..0.04,
+        1 => Just(0.0),
+    ]), x in unit3()), check_sigma_bound);
 
 fn resolved_rate_at_singularities<T: Real>() {
     let arm = presets::<T>()[0];

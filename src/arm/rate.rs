@@ -88,8 +88,13 @@ pub struct RateReport<T> {
     pub damped: bool,
     /// The damping `λ` used (0 when undamped).
     pub damping: T,
-    /// Smallest singular value `σ3` of `J`.
-    pub sigma_min: T,
+    /// The value of `σ3` the damping law was evaluated at: a lower bound
+    /// `b ≤ σ3` of the smallest singular value of `J`, exact (`b = σ3`)
+    /// whenever it is below `σ0`. When the cheap bound
+    /// `2|det J| / ‖J‖²_F ≤ σ3` already clears `σ0`, it is that bound and
+    /// no singular value decomposition is done (see
+    /// [`Arm3::resolved_rate_with_jacobian`]); otherwise `σ3` itself.
+    pub sigma_min_bound: T,
 }
 
 impl<T: Real> Arm3<T> {
@@ -120,6 +125,22 @@ impl<T: Real> Arm3<T> {
 
     /// [`Arm3::resolved_rate`] with the world Jacobian already computed (from
     /// [`Arm3::fk_jacobian`] in the same tick). Same errors.
+    ///
+    /// **Cost.** The damping needs only to know whether `σ3 ≥ σ0`. Since
+    /// `|det J| = σ1 σ2 σ3` and `σ1 σ2 ≤ (σ1² + σ2²)/2 ≤ ‖J‖²_F / 2`,
+    ///
+    /// ```text
+    /// b = 2 |det J| / ‖J‖²_F ≤ σ3
+    /// ```
+    ///
+    /// so when `b ≥ σ0` (tested as `2|det J| ≥ σ0 ‖J‖²_F`, all finite) the
+    /// solve is undamped and is done at once by the adjugate,
+    /// `q̇* = adj(J) ẋ / det J`, from the cofactors that gave `det J`: no
+    /// singular values, no second factorisation. Otherwise (near a
+    /// singularity, or a `J` whose products leave the type's range) the
+    /// singular values decide, as the damping law says. Both paths give the
+    /// same `q̇*` up to rounding; [`RateReport::sigma_min_bound`] says which
+    /// value of `σ3` was used.
     pub fn resolved_rate_with_jacobian(
         &self,
         j: &Matrix3<T>,
@@ -127,55 +148,55 @@ impl<T: Real> Arm3<T> {
         opts: &RateOptions<T>,
     ) -> Result<(Vector3<T>, RateReport<T>), ArmError> {
         opts.validate()?;
-        if !xd.iter().all(|x| x.finite()) {
-            return Err(ArmError::NonFinite("xd"));
-        }
-        if !j.iter().all(|x| x.finite()) {
-            return Err(ArmError::NonFinite("jacobian"));
-        }
-        let sigma_min = singular_values(j).z;
-        let mut lambda = opts.damping(sigma_min);
-        let mut qd = None;
-        if lambda == T::zero() {
-            qd = solve_scaled(j, xd);
-        }
-        let qd = match qd {
-            Some(v) => v,
+        // The fast path reads every entry of `J` into `‖J‖²_F` and of `ẋ`
+        // into `q̇*`, and takes only finite `‖J‖²_F`; so a finite `q̇*`
+        // proves finite inputs, and the inputs are checked only on the slow
+        // path or when `q̇*` is not finite (NaN and ±∞ survive the sums).
+        let (qd, sigma_min_bound, lambda) = match fast_solve(j, xd, opts.sigma0) {
+            Some((qd, b)) => (qd, b, T::zero()),
             None => {
-                if lambda == T::zero() {
-                    lambda = opts.lambda_max;
-                }
-                dls_solve(j, xd, lambda)
+                check_inputs(j, xd)?;
+                slow_solve(j, xd, opts)
             }
         };
-        if !qd.iter().all(|x| x.finite()) {
+        if !(qd.x + qd.y + qd.z).finite() && !qd.iter().all(|x| x.finite()) {
+            check_inputs(j, xd)?;
             return Err(ArmError::NonFinite("qd"));
         }
+        let mut qd = qd;
+        let r = self.limits().rate;
         let mut scale = T::one();
         let mut binding = None;
         for i in 0..3 {
             let a = qd[i].abs();
-            let lim = self.limits().rate[i];
-            if a > lim {
-                let s = lim / a;
+            if a > r[i] {
+                let s = r[i] / a;
                 if s < scale || binding.is_none() {
                     scale = s;
                     binding = Some(i);
                 }
             }
         }
-        let qd = match binding {
-            None => qd,
-            // `lim / a` underflowed (a rate beyond the type's range times
-            // the limit): scale through the unit direction instead, so the
-            // direction is still kept.
-            Some(i) if scale == T::zero() => (qd / qd[i].abs()) * self.limits().rate[i],
-            Some(_) => qd * scale,
-        };
-        // Rounding guard: `qd * scale` is within the limits up to an ulp
-        // (several for subnormal limits).
-        let r = self.limits().rate;
-        let qd = Vector3::from_fn(|i, _| qd[i].max(-r[i]).min(r[i]));
+        if let Some(i) = binding {
+            qd = if scale == T::zero() {
+                // `lim / a` underflowed (a rate beyond the type's range
+                // times the limit): scale through the unit direction
+                // instead, so the direction is still kept.
+                (qd / qd[i].abs()) * r[i]
+            } else {
+                qd * scale
+            };
+            // Rounding guard: `qd * scale` is within the limits up to an
+            // ulp (several for subnormal limits). Comparisons, not
+            // `min`/`max` (for `f32` without std, calls to libm).
+            for (q, &l) in qd.iter_mut().zip(r.iter()) {
+                if *q > l {
+                    *q = l;
+                } else if *q < -l {
+                    *q = -l;
+                }
+            }
+        }
         Ok((
             qd,
             RateReport {
@@ -183,10 +204,78 @@ impl<T: Real> Arm3<T> {
                 saturated: scale < T::one(),
                 damped: lambda > T::zero(),
                 damping: lambda,
-                sigma_min,
+                sigma_min_bound,
             },
         ))
     }
+}
+
+/// The undamped solve when the cheap bound `b = 2|det J|/‖J‖²_F ≤ σ3`
+/// clears `σ0`: `(J⁻¹ ẋ, b)` by the adjugate. `None` when it does not (or
+/// when a product leaves the type's range), for [`slow_solve`] to decide.
+#[inline]
+fn fast_solve<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>, sigma0: T) -> Option<(Vector3<T>, T)> {
+    let m = |r: usize, c: usize| j[(r, c)];
+    // Cofactors of the first column's entries and the rest of adj(J)
+    // (adj(J)[c][r] = cofactor (r, c)).
+    let c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
+    let c01 = m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2);
+    let c02 = m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0);
+    let det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
+    let f2 = j.norm_squared();
+    let two_det = (det + det).abs();
+    // Both normal and finite (else the slow path, which rescales `J`); the
+    // `!(a >= b)` form also sends NaN there.
+    if !(two_det >= sigma0 * f2 && two_det >= T::MIN_POSITIVE && two_det.finite() && f2.finite()) {
+        return None;
+    }
+    let c10 = m(0, 2) * m(2, 1) - m(0, 1) * m(2, 2);
+    let c11 = m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0);
+    let c12 = m(0, 1) * m(2, 0) - m(0, 0) * m(2, 1);
+    let c20 = m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1);
+    let c21 = m(0, 2) * m(1, 0) - m(0, 0) * m(1, 2);
+    let c22 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+    let inv = T::one() / det;
+    let qd = Vector3::new(
+        (c00 * xd.x + c10 * xd.y + c20 * xd.z) * inv,
+        (c01 * xd.x + c11 * xd.y + c21 * xd.z) * inv,
+        (c02 * xd.x + c12 * xd.y + c22 * xd.z) * inv,
+    );
+    Some((qd, two_det / f2))
+}
+
+/// `Err` naming `ẋ` or `J` when one is not finite.
+#[cold]
+#[inline(never)]
+fn check_inputs<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>) -> Result<(), ArmError> {
+    if !xd.iter().all(|x| x.finite()) {
+        return Err(ArmError::NonFinite("xd"));
+    }
+    if !j.iter().all(|x| x.finite()) {
+        return Err(ArmError::NonFinite("jacobian"));
+    }
+    Ok(())
+}
+
+/// The solve decided by the singular values: `(q̇*, σ3, λ)`, undamped (by
+/// [`solve_scaled`]) when `σ3 ≥ σ0`, damped least squares otherwise (and
+/// with `λ_max` should the undamped inverse fail).
+#[cold]
+#[inline(never)]
+fn slow_solve<T: Real>(
+    j: &Matrix3<T>,
+    xd: &Vector3<T>,
+    opts: &RateOptions<T>,
+) -> (Vector3<T>, T, T) {
+    let sigma_min = singular_values(j).z;
+    let mut lambda = opts.damping(sigma_min);
+    if lambda == T::zero() {
+        if let Some(qd) = solve_scaled(j, xd) {
+            return (qd, sigma_min, lambda);
+        }
+        lambda = opts.lambda_max;
+    }
+    (dls_solve(j, xd, lambda), sigma_min, lambda)
 }
 
 /// `J⁻¹ e`, computed as `(J/m)⁻¹ (e/m)` with `m = max |J_ij|` so the
