@@ -234,23 +234,13 @@ impl<T: Real> Impedance<T> {
         if let Some(f) = state.fault {
             return Err(f);
         }
-        if !finite33(jacobian) {
-            return Err(state.latch(Fault::NonFiniteInput("jacobian")));
-        }
-        let g = match gravity {
-            Some(g) if !finite3(g) => return Err(state.latch(Fault::NonFiniteInput("gravity"))),
-            Some(g) => *g,
-            None => Vector3::zeros(),
-        };
+        let g = gravity.copied().unwrap_or_else(Vector3::zeros);
         let (force, force_saturated) = self.force(state, e)?;
         let mut status = Status {
             force_saturated,
             ..Status::default()
         };
         let haptic = jacobian.tr_mul(&force);
-        if !finite3(&haptic) {
-            return Err(state.latch(Fault::NonFiniteOutput("torque")));
-        }
         let mut tau = match self.torque_limits {
             None => haptic + g,
             Some(lim) => match self.torque_limit_mode {
@@ -280,8 +270,14 @@ impl<T: Real> Impedance<T> {
                 }
             }
         }
-        if !finite3(&tau) {
-            return Err(state.latch(Fault::NonFiniteOutput("torque")));
+        // One test for the Jacobian, the gravity torque and the result: a
+        // non-finite `J` entry makes `Jᵀ F` non-finite (`F` is finite
+        // here), and `g` and `Jᵀ F` are summed in themselves because a
+        // limit would clamp an infinite value to a finite one.
+        if !(haptic.sum() + g.sum() + tau.sum()).finite()
+            && let Some(fault) = torque_fault(jacobian, &g, &haptic, &tau)
+        {
+            return Err(state.latch(fault));
         }
         state.tau_prev = tau;
         Ok(ImpedanceOutput {
@@ -300,12 +296,6 @@ impl<T: Real> Impedance<T> {
         if let Some(f) = state.fault {
             return Err(f);
         }
-        if !finite3(e) {
-            return Err(state.latch(Fault::NonFiniteInput("error")));
-        }
-        if !state.is_finite() {
-            return Err(state.latch(Fault::NonFiniteState));
-        }
         let (e_prev, v_prev, a_prev) = if state.primed {
             (state.e_prev, state.vel, state.acc)
         } else {
@@ -314,8 +304,14 @@ impl<T: Real> Impedance<T> {
         let v = v_prev * self.beta + (e - e_prev) * self.gamma;
         let a = a_prev * self.beta + (v - v_prev) * self.gamma;
         let mut f = self.stiffness * e + self.damping * v + self.mass * a;
-        if !finite3(&v) || !finite3(&a) || !finite3(&f) {
-            return Err(state.latch(Fault::NonFiniteOutput("force")));
+        // One test of everything read and computed (NaN and ±∞ survive a
+        // sum; the state is summed in itself, used or not); the cold path
+        // names the culprit, or clears an overflowing sum of finite values.
+        let st = state.e_prev + state.vel + state.acc + state.tau_prev;
+        if !(e.sum() + st.sum() + v.sum() + a.sum() + f.sum()).finite()
+            && let Some(fault) = force_fault(state, e, &v, &a, &f)
+        {
+            return Err(state.latch(fault));
         }
         state.e_prev = *e;
         state.vel = v;
@@ -349,6 +345,49 @@ impl<T: Real> Impedance<T> {
 }
 
 /// `|x_i| ≤ lim_i`, recording clamped joints.
+/// Which input or result of the force stage is not finite (in the order
+/// error, state, force), `None` when all are (a sum that overflowed).
+#[cold]
+#[inline(never)]
+fn force_fault<T: Real>(
+    state: &ImpedanceState<T>,
+    e: &Vector3<T>,
+    v: &Vector3<T>,
+    a: &Vector3<T>,
+    f: &Vector3<T>,
+) -> Option<Fault> {
+    if !finite3(e) {
+        Some(Fault::NonFiniteInput("error"))
+    } else if !state.is_finite() {
+        Some(Fault::NonFiniteState)
+    } else if !(finite3(v) && finite3(a) && finite3(f)) {
+        Some(Fault::NonFiniteOutput("force"))
+    } else {
+        None
+    }
+}
+
+/// Which input or result of the torque stage is not finite (in the order
+/// Jacobian, gravity, torque), `None` when all are (a sum that overflowed).
+#[cold]
+#[inline(never)]
+fn torque_fault<T: Real>(
+    jacobian: &Matrix3<T>,
+    g: &Vector3<T>,
+    haptic: &Vector3<T>,
+    tau: &Vector3<T>,
+) -> Option<Fault> {
+    if !finite33(jacobian) {
+        Some(Fault::NonFiniteInput("jacobian"))
+    } else if !finite3(g) {
+        Some(Fault::NonFiniteInput("gravity"))
+    } else if !(finite3(haptic) && finite3(tau)) {
+        Some(Fault::NonFiniteOutput("torque"))
+    } else {
+        None
+    }
+}
+
 fn clamp<T: Real>(x: &Vector3<T>, lim: &Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
     let mut out = *x;
     for ((o, l), h) in out.iter_mut().zip(lim.iter()).zip(hit.iter_mut()) {
