@@ -397,6 +397,60 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
     Ok(())
 }
 
+/// `compute_agent` is entry `a` of `compute`, bit for bit, for every agent
+/// and every law: (6), (9) measured, (9) filtered over several ticks of a
+/// moving formation (the per-agent calls keeping a state of their own), and
+/// (9) exact (the provided implementation, through the scratch buffer).
+fn check_agent_output<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x0 = points::<T, D>(&c.x, c.n);
+    let v = points::<T, D>(&c.v, c.n);
+    let filt = DifferenceFilter::try_new(T::of_f64(0.01), T::of_f64(30.0)).unwrap();
+    let g = gradient::<T, D>(c);
+    let laws = [
+        modified::<T, D>(c, 1.0, RateSource::Measured),
+        modified::<T, D>(c, 1.0, RateSource::Filtered(filt)),
+        modified::<T, D>(c, 1.0, RateSource::Exact(ExactSolver::default())),
+    ];
+    let mut u = zeros::<T, D>(c.n);
+    let mut scratch = zeros::<T, D>(c.n);
+    for a in 0..c.n {
+        let mut st_all: Vec<State<T, D>> = laws.iter().map(|_| State::new()).collect();
+        let mut st_one: Vec<State<T, D>> = laws.iter().map(|_| State::new()).collect();
+        for tick in 0..4 {
+            let x: Vec<SVector<T, D>> = x0
+                .iter()
+                .zip(&v)
+                .map(|(p, w)| p + w * T::of_f64(0.01 * tick as f64))
+                .collect();
+            let input = LawInput::with_velocities(&x, &v);
+            g.compute(&mut (), input, &mut u).unwrap();
+            let one = g.compute_agent(&mut (), input, a, &mut scratch).unwrap();
+            prop_assert_eq!(one, u[a], "(6), agent {}", a);
+            for (k, law) in laws.iter().enumerate() {
+                law.compute(&mut st_all[k], input, &mut u).unwrap();
+                let one = law
+                    .compute_agent(&mut st_one[k], input, a, &mut scratch)
+                    .unwrap();
+                prop_assert_eq!(one, u[a], "(9) source {}, agent {}, tick {}", k, a, tick);
+            }
+        }
+    }
+    // Out of range, and a non-finite neighbour named.
+    let input = LawInput::with_velocities(&x0, &v);
+    prop_assert_eq!(
+        g.compute_agent(&mut (), input, c.n, &mut scratch),
+        Err(LawError::AgentOutOfRange { agent: c.n, n: c.n })
+    );
+    let e = g.formation().graph().edges()[0];
+    let mut bad = x0.clone();
+    bad[e.j][0] = T::of_f64(f64::NAN);
+    prop_assert_eq!(
+        g.compute_agent(&mut (), LawInput::positions(&bad), e.i, &mut scratch),
+        Err(LawError::NonFinitePosition { agent: e.j })
+    );
+    Ok(())
+}
+
 macro_rules! prop_all {
     ($name:ident, $check:ident, $cases:expr) => {
         mod $name {
@@ -424,3 +478,4 @@ prop_all!(eta_zero_equals_gradient, check_eta_zero, 64);
 prop_all!(potential_never_increases, check_descent, 32);
 prop_all!(exact_closed_loop_solves_nine, check_exact, 64);
 prop_all!(per_robot_matches_whole_formation, check_per_robot, 32);
+prop_all!(agent_output_is_entry_of_whole_call, check_agent_output, 32);

@@ -3,7 +3,9 @@
 use heapless::Vec;
 use nalgebra::SVector;
 
-use crate::formation::law::{Leaders, check_gain, check_gains, edge_pass, finish, prepare, report};
+use crate::formation::law::{
+    Leaders, agent_pass, check_gain, check_gains, edge_pass, finish, prepare, report,
+};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::scalar::Real;
 
@@ -162,6 +164,20 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError> {
         self.inputs(input.positions, u)
+    }
+
+    fn compute_agent(
+        &self,
+        _state: &mut (),
+        input: LawInput<'_, T, D>,
+        agent: usize,
+        _scratch: &mut [SVector<T, D>],
+    ) -> Result<SVector<T, D>, LawError> {
+        let delta = &self.delta[..];
+        let x = input.positions;
+        agent_pass(agent, &self.formation, delta, x, None, |&dk, _, _, e| {
+            dk * e
+        })
     }
 }
 

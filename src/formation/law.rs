@@ -3,7 +3,7 @@
 
 use nalgebra::SVector;
 
-use crate::formation::LawError;
+use crate::formation::{Formation, LawError};
 use crate::graph::Edge;
 use crate::scalar::{Real, c};
 
@@ -130,6 +130,50 @@ pub trait FormationLaw<T: Real, const D: usize> {
         input: LawInput<'_, T, D>,
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError>;
+
+    /// The law's output `u_agent` (m/s) for one agent alone: entry `agent`
+    /// of what [`compute`](Self::compute) would give on the same input and
+    /// state.
+    ///
+    /// The HITL loop needs only the leader's output at the master reference
+    /// `x_m` (DESIGN §7); this is that evaluation without the rest of the
+    /// formation. The provided implementation runs [`compute`](Self::compute)
+    /// into `scratch` (at least `n` long) and returns its entry `agent`.
+    /// [`GradientLaw`](crate::formation::GradientLaw) and
+    /// [`ModifiedLaw`](crate::formation::ModifiedLaw) with measured or
+    /// filtered rates override it: they visit only the edges incident to
+    /// `agent` (the same terms, added in the same order, so the result is
+    /// bit-identical), read only the positions (and velocities) of `agent`
+    /// and its neighbours, and leave `scratch` untouched.
+    ///
+    /// **State.** Where a law keeps memory per edge (the derivative filter
+    /// of [`RateSource::Filtered`](crate::formation::RateSource::Filtered)),
+    /// an overriding implementation advances only the edges incident to
+    /// `agent`. Use a state either for whole calls or for the calls of one
+    /// agent, not both (the HITL loop keeps a separate state for its
+    /// reference evaluation).
+    ///
+    /// # Errors
+    /// [`LawError::AgentOutOfRange`] for `agent ≥ n`; otherwise as
+    /// [`compute`](Self::compute) (a non-finite position or velocity of
+    /// `agent` or a neighbour, or an overflowing output, is named by agent).
+    fn compute_agent(
+        &self,
+        state: &mut Self::State,
+        input: LawInput<'_, T, D>,
+        agent: usize,
+        scratch: &mut [SVector<T, D>],
+    ) -> Result<SVector<T, D>, LawError> {
+        let n = self.agent_count();
+        if agent >= n {
+            return Err(LawError::AgentOutOfRange { agent, n });
+        }
+        self.compute(state, input, scratch)?;
+        scratch
+            .get(agent)
+            .copied()
+            .ok_or(LawError::AgentOutOfRange { agent, n })
+    }
 }
 
 /// Validates a gain vector: one finite value per edge, `> 0` (`positive`)
@@ -424,5 +468,86 @@ fn collapsed_cold<T: Real, const D: usize>(
         collapsed_edges: count,
         first_collapsed: first,
         solver: None,
+    }
+}
+
+/// The edge pass of one agent `a`: the sum that [`edge_pass`] accumulates
+/// into `u_a` (`−c_k z_k` for the edges `k = (a, j)`, `+c_k z_k` for
+/// `k = (i, a)`), over the edges incident to `a` only, in label order, with
+/// the same operations, so the result is bit-identical to entry `a` of
+/// [`edge_pass`]. `coef` is called for the incident edges only (so per-edge
+/// memory of the other edges does not advance).
+///
+/// Checks the position count and `a < n`, and that the result is finite;
+/// otherwise names the first non-finite position among `a` and its
+/// neighbours (or velocity, with `v`), or the output, in a cold path.
+#[inline(always)]
+pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize, G>(
+    a: usize,
+    formation: &Formation<T, N, E>,
+    per_edge: impl IntoIterator<Item = G>,
+    x: &[SVector<T, D>],
+    v: Option<&[SVector<T, D>]>,
+    mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
+) -> Result<SVector<T, D>, LawError> {
+    let n = formation.graph().agent_count();
+    let (edges, d2) = (formation.graph().edges(), formation.distances_squared());
+    if x.len() != n {
+        return Err(LawError::PositionCount {
+            expected: n,
+            got: x.len(),
+        });
+    }
+    if a >= n {
+        return Err(LawError::AgentOutOfRange { agent: a, n });
+    }
+    let mut u = SVector::<T, D>::zeros();
+    for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
+        if e.i != a && e.j != a {
+            continue;
+        }
+        let (Some(xi), Some(xj)) = (x.get(e.i), x.get(e.j)) else {
+            continue;
+        };
+        let z = xi - xj;
+        let ck = coef(g, e, &z, z.norm_squared() - d2k);
+        let g = z * ck;
+        if e.i == a {
+            u -= g;
+        } else {
+            u += g;
+        }
+    }
+    // Non-finite positions or velocities of `a` or a neighbour reach `u`
+    // (through `z`, `e` and `c_k`), as does an overflow.
+    if u.iter().all(|c| c.finite()) {
+        return Ok(u);
+    }
+    Err(agent_pass_cold(a, edges, x, v))
+}
+
+#[cold]
+#[inline(never)]
+fn agent_pass_cold<T: Real, const D: usize>(
+    a: usize,
+    edges: &[Edge],
+    x: &[SVector<T, D>],
+    v: Option<&[SVector<T, D>]>,
+) -> LawError {
+    let bad = |p: &SVector<T, D>| p.iter().any(|c| !c.finite());
+    let involved = |k: usize| {
+        k == a
+            || edges
+                .iter()
+                .any(|e| (e.i == a && e.j == k) || (e.j == a && e.i == k))
+    };
+    let first_bad =
+        |s: &[SVector<T, D>]| (0..s.len()).find(|&k| involved(k) && s.get(k).is_some_and(bad));
+    if let Some(agent) = first_bad(x) {
+        LawError::NonFinitePosition { agent }
+    } else if let Some(agent) = v.and_then(first_bad) {
+        LawError::NonFiniteVelocity { agent }
+    } else {
+        LawError::NonFiniteOutput { agent: a }
     }
 }

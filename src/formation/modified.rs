@@ -5,8 +5,8 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    at, check_gain, check_gains, check_positive, check_velocity_count, edge_pass, finish, prepare,
-    report,
+    agent_pass, at, check_gain, check_gains, check_positive, check_velocity_count, edge_pass,
+    finish, prepare, report,
 };
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
@@ -638,6 +638,64 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError> {
         self.inputs(state, input, u)
+    }
+
+    fn compute_agent(
+        &self,
+        state: &mut Self::State,
+        input: LawInput<'_, T, D>,
+        agent: usize,
+        scratch: &mut [SVector<T, D>],
+    ) -> Result<SVector<T, D>, LawError> {
+        let f = self.gradient.formation();
+        let n = f.graph().agent_count();
+        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
+        let x = input.positions;
+        match self.rate {
+            RateSource::Measured => {
+                let v = input.velocities.ok_or(LawError::MissingVelocities)?;
+                check_velocity_count(n, v)?;
+                let two: T = c(2.0);
+                let gains = delta.iter().zip(eta);
+                agent_pass(agent, f, gains, x, Some(v), |(&dk, &hk), ed, z, e| {
+                    match (v.get(ed.i), v.get(ed.j)) {
+                        (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
+                        _ => dk * e,
+                    }
+                })
+            }
+            RateSource::Filtered(filter) => {
+                let primed = state.primed;
+                let (prev, rate) = (&mut state.prev, &mut state.rate);
+                let per_edge = delta
+                    .iter()
+                    .zip(eta)
+                    .zip(prev.iter_mut().zip(rate.iter_mut()));
+                let r = agent_pass(
+                    agent,
+                    f,
+                    per_edge,
+                    x,
+                    None,
+                    |((&dk, &hk), (pk, rk)), _, _, e| dk * e + hk * filter.step(pk, rk, primed, e),
+                );
+                match r {
+                    Ok(_) => state.primed = true,
+                    Err(_) => state.reset(),
+                }
+                r
+            }
+            RateSource::Exact(_) => {
+                if agent >= n {
+                    return Err(LawError::AgentOutOfRange { agent, n });
+                }
+                self.inputs(state, input, scratch)?;
+                scratch
+                    .get(agent)
+                    .copied()
+                    .ok_or(LawError::AgentOutOfRange { agent, n })
+            }
+        }
     }
 }
 
