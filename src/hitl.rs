@@ -358,6 +358,36 @@ fn finite3<T: Real>(v: &Vector3<T>) -> bool {
     v.x.finite() && v.y.finite() && v.z.finite()
 }
 
+/// `finite3` by one test of the sum (NaN and ±∞ survive it), re-checked
+/// entry by entry only when the sum is not finite (it may overflow).
+#[inline]
+fn sum_finite3<T: Real>(v: &Vector3<T>) -> bool {
+    v.sum().finite() || finite3(v)
+}
+
+/// Which master check fails, in the documented order (non-finite reading,
+/// stale, non-finite kinematics); `None` when all pass (a finite sum that
+/// overflowed).
+#[cold]
+#[inline(never)]
+fn master_fault<T: Real>(
+    q: &Vector3<T>,
+    qd: &Vector3<T>,
+    stale: bool,
+    x: &Vector3<T>,
+    xd: &Vector3<T>,
+) -> Option<HitlFault> {
+    if !(finite3(q) && finite3(qd)) {
+        Some(HitlFault::NonFiniteMaster)
+    } else if stale {
+        Some(HitlFault::MasterStale)
+    } else if !(finite3(x) && finite3(xd)) {
+        Some(HitlFault::Kinematics)
+    } else {
+        None
+    }
+}
+
 impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
 where
     T: Real,
@@ -495,28 +525,37 @@ where
         input: &HitlInput<'_, T>,
         out: &mut HitlOutput<T, N, E>,
     ) {
-        // Field by field: a whole-struct assignment of `zero()` makes LLVM
-        // build it on the stack and copy it (byte-wise for the flags).
+        // Only what the nominal path may leave unwritten is cleared here:
+        // the flags, and the positions (written agent by agent as they are
+        // validated, so a fault part-way leaves zeros, not last tick's).
+        // The rest is written once by `tick_inner`, or by the safe output.
+        out.flags = HitlFlags::default();
+        out.positions = [Vector3::zeros(); N];
+        if let Err(fault) = self.tick_inner(s, input, out) {
+            self.safe_output(s, out, fault);
+        }
+    }
+
+    /// The safe output of a faulted tick: nothing moves, nothing pushes;
+    /// the coupling re-syncs once good readings return.
+    #[cold]
+    #[inline(never)]
+    fn safe_output(
+        &self,
+        s: &mut HitlState<T, L::State, N>,
+        out: &mut HitlOutput<T, N, E>,
+        fault: HitlFault,
+    ) {
         out.follower_rates = [Vector3::zeros(); N];
+        out.task_velocities = [Vector3::zeros(); N];
         out.torque = Vector3::zeros();
         out.force = Vector3::zeros();
-        out.positions = [Vector3::zeros(); N];
-        out.reference = Vector3::zeros();
-        out.task_velocities = [Vector3::zeros(); N];
+        out.reference = s.x_m;
         out.distance_errors = [T::zero(); E];
         out.potential = T::zero();
-        out.flags = HitlFlags::default();
-        if let Err(fault) = self.tick_inner(s, input, out) {
-            // Safe output: nothing moves, nothing pushes; re-sync later.
-            out.follower_rates = [Vector3::zeros(); N];
-            out.task_velocities = [Vector3::zeros(); N];
-            out.torque = Vector3::zeros();
-            out.force = Vector3::zeros();
-            out.reference = s.x_m;
-            out.flags.fault = Some(fault);
-            s.synced = false;
-            s.last_cmd = [Vector3::zeros(); N];
-        }
+        out.flags.fault = Some(fault);
+        s.synced = false;
+        s.last_cmd = [Vector3::zeros(); N];
     }
 
     fn tick_inner(
@@ -534,18 +573,21 @@ where
             });
         }
 
-        // Master: validity, freshness, kinematics, plausibility.
+        // Master: validity, freshness, kinematics, plausibility. One
+        // finiteness test of the reading and what it gave (NaN and ±∞
+        // survive a sum: a non-finite `J` entry reaches `J q̇`); the cold
+        // path names the culprit, or clears an overflowing sum.
         let (q_m, qd_m) = (input.q_master, input.qd_master);
-        if !(finite3(&q_m) && finite3(&qd_m)) {
-            return Err(HitlFault::NonFiniteMaster);
+        let (x_h, j_m) = self.master.fk_jacobian(&q_m);
+        let xd_h = j_m * qd_m;
+        if !(q_m.sum() + qd_m.sum() + x_h.sum() + xd_h.sum()).finite()
+            && let Some(fault) =
+                master_fault(&q_m, &qd_m, input.master_age > p.max_age, &x_h, &xd_h)
+        {
+            return Err(fault);
         }
         if input.master_age > p.max_age {
             return Err(HitlFault::MasterStale);
-        }
-        let (x_h, j_m) = self.master.fk_jacobian(&q_m);
-        let xd_h = j_m * qd_m;
-        if !(finite3(&x_h) && finite3(&xd_h)) {
-            return Err(HitlFault::Kinematics);
         }
         let moving = qd_m != Vector3::zeros();
         s.frozen_for = if q_m == s.last_q_m && moving {
@@ -591,7 +633,7 @@ where
         for (a, ((arm, r), ((((pos, jac_a), vel_a), (last_q, have_q)), last_cmd))) in
             (1..).zip(agents)
         {
-            let good = finite3(&r.q) && r.age <= p.max_age;
+            let good = r.age <= p.max_age && sum_finite3(&r.q);
             if good {
                 *last_q = r.q;
                 *have_q = true;
@@ -602,13 +644,13 @@ where
                 }
             }
             let (x, j) = arm.fk_jacobian(last_q);
-            if !(finite3(&x) && j.iter().all(|v| v.finite())) {
+            if !((x.sum() + j.sum()).finite() || (finite3(&x) && j.iter().all(|v| v.finite()))) {
                 return Err(HitlFault::Kinematics);
             }
             *pos = x;
             *jac_a = j;
             let qd = match r.qd {
-                Some(qd) if good && finite3(&qd) => qd,
+                Some(qd) if good && sum_finite3(&qd) => qd,
                 _ if good => *last_cmd,
                 _ => Vector3::zeros(),
             };
@@ -649,39 +691,27 @@ where
             .map_err(HitlFault::Law)?;
         out.flags.collapsed_edges = report.collapsed_edges;
 
-        // 2. The leader's law output with the leader at x_m.
-        let mut pos_m = out.positions;
-        pos_m[0] = s.x_m;
-        let mut vel_m = vel;
-        vel_m[0] = s.xd_m;
-        let mut u_m = [Vector3::zeros(); N];
-        let (Some(x_n), Some(v_n), Some(u_n)) = (pos_m.get(..n), vel_m.get(..n), u_m.get_mut(..n))
-        else {
-            return Err(too_many);
-        };
-        self.law
-            .compute(
-                &mut s.law_reference,
-                LawInput::with_velocities(x_n, v_n),
-                u_n,
-            )
-            .map_err(HitlFault::Law)?;
-
+        // Their joint rates (before step 2, whose law call may use `u` as
+        // scratch). Entry 0 (the master), stale followers and entries
+        // beyond the agents get zero.
         let slots = (u.iter().zip(jac.iter()))
             .zip(
                 out.task_velocities
                     .iter_mut()
                     .zip(out.follower_rates.iter_mut()),
             )
-            .zip(s.last_cmd.iter_mut())
-            .skip(1);
-        for (a, (arm, (((&u_a, jac_a), (task_a, rate_a)), last_cmd))) in
-            (1..).zip(self.followers.iter().zip(slots))
-        {
-            if stale & (1 << a) != 0 {
-                *last_cmd = Vector3::zeros();
-                continue;
-            }
+            .zip(s.last_cmd.iter_mut());
+        for (a, (((&u_a, jac_a), (task_a, rate_a)), last_cmd)) in (0usize..).zip(slots) {
+            let arm = match a.checked_sub(1).and_then(|k| self.followers.get(k)) {
+                // `a < n ≤ 64` here: the shift is in range.
+                Some(arm) if stale & (1 << a) == 0 => arm,
+                _ => {
+                    *task_a = Vector3::zeros();
+                    *rate_a = Vector3::zeros();
+                    *last_cmd = Vector3::zeros();
+                    continue;
+                }
+            };
             let mut ua = u_a;
             if let Some(lim) = &self.speed
                 && lim.clamp(&mut ua).is_some()
@@ -701,6 +731,24 @@ where
             *rate_a = qd;
             *last_cmd = qd;
         }
+
+        // 2. The leader's law output with the leader at x_m: the leader's
+        // edges only (`compute_agent`).
+        let mut pos_m = out.positions;
+        pos_m[0] = s.x_m;
+        vel[0] = s.xd_m;
+        let (Some(x_n), Some(v_n)) = (pos_m.get(..n), vel.get(..n)) else {
+            return Err(too_many);
+        };
+        let u_0 = self
+            .law
+            .compute_agent(
+                &mut s.law_reference,
+                LawInput::with_velocities(x_n, v_n),
+                0,
+                &mut u,
+            )
+            .map_err(HitlFault::Law)?;
 
         // 3. Haptic torques from the error of the reference.
         let e = s.x_m - x_h;
@@ -724,9 +772,9 @@ where
         // 4. Advance the reference: ẋ_m = ẋ_h + u_0(x_m) + k_c (x_h − x_m).
         // A reference beyond the type's range is a fault like an overflowing
         // rate; the state keeps its last finite value.
-        let xd_m = xd_h + u_m[0] - e * p.leak;
+        let xd_m = xd_h + u_0 - e * p.leak;
         let x_m = s.x_m + xd_m * p.period;
-        if !(finite3(&xd_m) && finite3(&x_m)) {
+        if !((xd_m.sum() + x_m.sum()).finite() || (finite3(&xd_m) && finite3(&x_m))) {
             return Err(HitlFault::Kinematics);
         }
         s.xd_m = xd_m;
@@ -740,14 +788,19 @@ where
         let sat = |x: T| if x.finite() { x } else { max };
         let shape = self.law.as_ref();
         let mut v = T::zero();
-        for ((de, edge), (&d, &d2)) in out
-            .distance_errors
-            .iter_mut()
-            .zip(shape.graph().edges())
-            .zip(shape.distances().iter().zip(shape.distances_squared()))
-        {
-            // `get`, not indexing: no bounds-check panic path (the edges
-            // come from the validated graph, so both are always there).
+        let mut edges = shape
+            .graph()
+            .edges()
+            .iter()
+            .zip(shape.distances().iter().zip(shape.distances_squared()));
+        for de in out.distance_errors.iter_mut() {
+            // Entries beyond the edge count are zero. `get`, not indexing:
+            // no bounds-check panic path (the edges come from the validated
+            // graph, so both ends are always there).
+            *de = T::zero();
+            let Some((edge, (&d, &d2))) = edges.next() else {
+                continue;
+            };
             let (Some(xi), Some(xj)) = (out.positions.get(edge.i), out.positions.get(edge.j))
             else {
                 continue;
