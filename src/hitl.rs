@@ -47,13 +47,22 @@
 //!
 //! [`Hitl::tick`] never allocates and never panics: every problem ends in a
 //! [`HitlOutput`] whose [`HitlFlags`] say what happened; on a fault the
-//! output is the documented safe one (all follower rates and the master
-//! torque zero).
+//! output is the documented safe one: every follower rate, the master
+//! torque and force, and the diagnostics (positions, task velocities,
+//! distance errors, potential) zero; the reference at its last finite value.
+//!
+//! **Cost.** The leader's law output at `x_m` comes from
+//! [`FormationLaw::compute_agent`], which visits only the leader's edges;
+//! the follower solves skip the singular values away from singularities
+//! ([`Arm3::resolved_rate_with_jacobian`]); the finiteness checks are one
+//! test of a sum per stage, with the culprit named in a cold path. On a
+//! Cortex-M4F the whole tick of the paper's three-arm loop is measured by
+//! `scripts/count-m4.sh` (figures in the README).
 
 use core::fmt;
 
 use heapless::Vec;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
@@ -134,9 +143,12 @@ pub enum HitlFault {
     /// A follower has no usable position yet (its first reading was
     /// non-finite); the payload is the agent.
     NoFollowerPosition(usize),
-    /// Forward kinematics, a Jacobian or the update of the master reference
-    /// `x_m` came out non-finite (overflow of finite inputs).
+    /// Forward kinematics, a Jacobian or a follower's resolved rate came out
+    /// non-finite (overflow of finite inputs).
     Kinematics,
+    /// The master reference `x_m` or its rate `ẋ_m` left the type's range
+    /// (overflow of finite inputs); the state keeps the last finite `x_m`.
+    ReferenceOverflow,
     /// The formation law refused its input.
     Law(LawError),
     /// The impedance law faulted.
@@ -155,6 +167,7 @@ impl fmt::Display for HitlFault {
             Self::MasterFrozen => write!(f, "master reading is frozen"),
             Self::NoFollowerPosition(a) => write!(f, "follower {a} has no valid position yet"),
             Self::Kinematics => write!(f, "kinematics gave a non-finite result"),
+            Self::ReferenceOverflow => write!(f, "the master reference left the type's range"),
             Self::Law(e) => write!(f, "formation law: {e}"),
             Self::Impedance(e) => write!(f, "impedance: {e}"),
         }
@@ -229,6 +242,22 @@ pub struct HitlState<T: Real, S, const N: usize> {
     last_q: [Vector3<T>; N],
     have_q: [bool; N],
     last_cmd: [Vector3<T>; N],
+    work: Work<T, N>,
+}
+
+/// The tick's work space, kept in the state so that no tick clears or
+/// copies arrays of it on the stack: every entry a tick reads, the same
+/// tick has written first.
+#[derive(Clone, Debug)]
+struct Work<T: Real, const N: usize> {
+    /// World Jacobians by agent (entry 0, the master's, unused).
+    jac: [Matrix3<T>; N],
+    /// Velocity estimates by agent (m/s).
+    vel: [Vector3<T>; N],
+    /// Law outputs by agent (m/s); scratch of the reference evaluation.
+    u: [Vector3<T>; N],
+    /// Positions with the leader at the reference `x_m` (m).
+    pos_m: [Vector3<T>; N],
 }
 
 impl<T: Real, S, const N: usize> HitlState<T, S, N> {
@@ -475,6 +504,12 @@ where
             last_q: [Vector3::zeros(); N],
             have_q: [false; N],
             last_cmd: [Vector3::zeros(); N],
+            work: Work {
+                jac: [Matrix3::zeros(); N],
+                vel: [Vector3::zeros(); N],
+                u: [Vector3::zeros(); N],
+                pos_m: [Vector3::zeros(); N],
+            },
         }
     }
 
@@ -525,12 +560,9 @@ where
         input: &HitlInput<'_, T>,
         out: &mut HitlOutput<T, N, E>,
     ) {
-        // Only what the nominal path may leave unwritten is cleared here:
-        // the flags, and the positions (written agent by agent as they are
-        // validated, so a fault part-way leaves zeros, not last tick's).
-        // The rest is written once by `tick_inner`, or by the safe output.
+        // Only the flags are cleared here: the nominal path writes every
+        // other field once, a fault gives the safe output.
         out.flags = HitlFlags::default();
-        out.positions = [Vector3::zeros(); N];
         if let Err(fault) = self.tick_inner(s, input, out) {
             self.safe_output(s, out, fault);
         }
@@ -548,6 +580,7 @@ where
     ) {
         out.follower_rates = [Vector3::zeros(); N];
         out.task_velocities = [Vector3::zeros(); N];
+        out.positions = [Vector3::zeros(); N];
         out.torque = Vector3::zeros();
         out.force = Vector3::zeros();
         out.reference = s.x_m;
@@ -614,8 +647,7 @@ where
         }
 
         // Followers: positions, Jacobians, velocity estimates.
-        let mut jac = [nalgebra::Matrix3::zeros(); N];
-        let mut vel = [Vector3::zeros(); N];
+        let Work { jac, vel, u, pos_m } = &mut s.work;
         let mut stale = 0u64;
         out.positions[0] = x_h;
         vel[0] = xd_h;
@@ -656,6 +688,10 @@ where
             };
             *vel_a = j * qd;
         }
+        for (pos, vel_a) in out.positions.iter_mut().zip(vel.iter_mut()).skip(n) {
+            *pos = Vector3::zeros();
+            *vel_a = Vector3::zeros();
+        }
         out.flags.stale = stale;
 
         if !s.synced {
@@ -675,7 +711,6 @@ where
             expected: N.saturating_sub(1),
             got: n - 1,
         };
-        let mut u = [Vector3::zeros(); N];
         let (Some(x_n), Some(v_n), Some(u_n)) =
             (out.positions.get(..n), vel.get(..n), u.get_mut(..n))
         else {
@@ -734,7 +769,7 @@ where
 
         // 2. The leader's law output with the leader at x_m: the leader's
         // edges only (`compute_agent`).
-        let mut pos_m = out.positions;
+        *pos_m = out.positions;
         pos_m[0] = s.x_m;
         vel[0] = s.xd_m;
         let (Some(x_n), Some(v_n)) = (pos_m.get(..n), vel.get(..n)) else {
@@ -746,7 +781,7 @@ where
                 &mut s.law_reference,
                 LawInput::with_velocities(x_n, v_n),
                 0,
-                &mut u,
+                u,
             )
             .map_err(HitlFault::Law)?;
 
@@ -775,7 +810,7 @@ where
         let xd_m = xd_h + u_0 - e * p.leak;
         let x_m = s.x_m + xd_m * p.period;
         if !((xd_m.sum() + x_m.sum()).finite() || (finite3(&xd_m) && finite3(&x_m))) {
-            return Err(HitlFault::Kinematics);
+            return Err(HitlFault::ReferenceOverflow);
         }
         s.xd_m = xd_m;
         s.x_m = x_m;

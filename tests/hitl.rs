@@ -497,7 +497,7 @@ fn reference_overflow_faults<T: Real>() {
     assert!((x_m - out.positions[0]).norm() > f(1.0));
     // Tick 2: −k_c e T overflows.
     let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
-    assert_eq!(out.flags.fault, Some(HitlFault::Kinematics));
+    assert_eq!(out.flags.fault, Some(HitlFault::ReferenceOverflow));
     finite_or_safe(&out);
     assert_eq!(out.reference, x_m);
     assert_eq!(s.reference(), x_m);

@@ -4,7 +4,6 @@
 use core::fmt;
 
 use crate::formation::FormationError;
-use crate::framework::FrameworkError;
 
 /// What is wrong with a law's configuration or with the data passed to it.
 ///
@@ -125,8 +124,6 @@ pub enum LawError {
     },
     /// A formation error (positions, distances, buffers).
     Formation(FormationError),
-    /// A framework error (position count, non-finite position, buffer size).
-    Framework(FrameworkError),
 }
 
 impl fmt::Display for LawError {
@@ -193,7 +190,6 @@ impl fmt::Display for LawError {
                 "{requested} neighbours asked for, the controller holds at most {capacity}"
             ),
             Self::Formation(e) => write!(f, "formation: {e}"),
-            Self::Framework(e) => write!(f, "framework: {e}"),
         }
     }
 }
@@ -203,11 +199,5 @@ impl core::error::Error for LawError {}
 impl From<FormationError> for LawError {
     fn from(e: FormationError) -> Self {
         Self::Formation(e)
-    }
-}
-
-impl From<FrameworkError> for LawError {
-    fn from(e: FrameworkError) -> Self {
-        Self::Framework(e)
     }
 }
