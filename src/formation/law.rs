@@ -330,8 +330,17 @@ fn finish_cold<T: Real, const D: usize>(
 /// `e = |z|² − d_k²`, adds `−c_k z` to `u_i` and `+c_k z` to `u_j`, where
 /// `c_k = coef(g_k, edge, z, e)` and `g_k` is the `k`-th item of `per_edge`
 /// (the edge's gains and filter memory, zipped in so the hot loop indexes
-/// nothing by `k`). Returns `true` when some edge is collapsed,
-/// `|z_k|² < ρ² d_k²` with `ρ` = [`COLLAPSED_LENGTH_RATIO`].
+/// nothing by `k`). Returns `true` when some edge may be collapsed,
+/// `|z_k|² < 2ρ² d_k²` with `ρ` = [`COLLAPSED_LENGTH_RATIO`] (a superset of
+/// the collapsed edges: [`report`] counts them exactly).
+///
+/// **Collapse test.** The running minimum of
+/// `t_k = e_k + (1 − 2ρ²) d_k² = |z_k|² − 2ρ² d_k²` (up to rounding), one
+/// `min` per edge on values the law computes anyway; `t_k < 0` flags the
+/// pass. The factor 2 is a margin far above the rounding of `t_k`
+/// (`≈ 3ε d_k²` against `ρ² d_k² = 10⁻⁶ d_k²`; `ε = 6·10⁻⁸` for `f32`), so
+/// no edge with `|z_k|² < ρ² d_k²` is missed. A NaN (from a non-finite
+/// position, which [`finish`] reports) never lowers the minimum.
 ///
 /// The caller guarantees `x.len() == u.len() == n`, that the edges come
 /// from a graph of `n` agents (so every index is in range), and that `d2`
@@ -345,8 +354,9 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
     u: &mut [SVector<T, D>],
     mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
 ) -> bool {
-    let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
-    let mut collapsed = false;
+    let rho2 = COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO;
+    let margin: T = c(1.0 - 2.0 * rho2);
+    let mut lowest = T::one();
     for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
         // `get`, not indexing (no panic path); never `None` on a validated
         // graph.
@@ -354,13 +364,12 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
             continue;
         };
         let z = xi - xj;
-        let n2 = z.norm_squared();
-        // A flag, not a running minimum: no loop-carried select, no NaN
-        // handling (a NaN comes from a non-finite position, which `finish`
-        // reports), and no `RealField::min` (for `f32` without std a call to
-        // libm's software `fminf`).
-        collapsed |= n2 < rho2 * d2k;
-        let ck = coef(g, e, &z, n2 - d2k);
+        let ek = z.norm_squared() - d2k;
+        // `if`, not `RealField::min` (for `f32` without std a call to
+        // libm's software `fminf`); on x86-64 one `minsd`.
+        let t = ek + margin * d2k;
+        lowest = if lowest < t { lowest } else { t };
+        let ck = coef(g, e, &z, ek);
         let g = z * ck;
         if let Some(ui) = u.get_mut(e.i) {
             *ui -= g;
@@ -369,7 +378,7 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
             *uj += g;
         }
     }
-    collapsed
+    lowest < T::zero()
 }
 
 /// `s[i]`, or `zero` when `i` is out of range. Every index on the control
