@@ -800,3 +800,44 @@ fn errors_display_and_are_errors() {
         .contains("eta")
     );
 }
+
+/// The collapse threshold `|z_k| < ρ d_k` (`ρ` = `COLLAPSED_LENGTH_RATIO`)
+/// is exact: the edge pass flags with a margin (`|z_k|² < 2ρ² d_k²`) and
+/// the report counts exactly, so an edge just inside `ρ d_k` is counted,
+/// one in the margin band (`ρ < |z_k|/d_k < √2 ρ`) is not and leaves the
+/// report clean, and the flagged edge is named by its label.
+fn collapse_threshold<T: Real>() {
+    let rho = COLLAPSED_LENGTH_RATIO;
+    let f =
+        Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[t::<T>(2.0); 3]).unwrap();
+    // Agent 2 at distance s·d from agent 1 (edge 2 = (1, 2)), d = 2 m.
+    for (s, counted) in [(0.9 * rho, true), (1.2 * rho, false), (1.5 * rho, false)] {
+        let x = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(2.0 + 2.0 * s, 0.0)];
+        let vel = [v2::<T>(0.1, 0.0), v2(0.0, 0.2), v2(-0.1, 0.0)];
+        let want = if counted { (1, Some(2)) } else { (0, None) };
+        let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
+        let mut u = [Vector2::zeros(); 3];
+        let rep = g6.inputs(&x, &mut u).unwrap();
+        assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
+        assert_eq!(rep.is_clean(), !counted);
+        let filter = DifferenceFilter::try_new(t(1e-3), t(50.0)).unwrap();
+        for r in [RateSource::Measured, RateSource::Filtered(filter)] {
+            let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap();
+            let mut st = ModifiedState::<T, 2, 3, 3>::new();
+            let rep = m
+                .inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
+                .unwrap();
+            assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
+        }
+    }
+}
+
+#[test]
+fn collapse_threshold_f64() {
+    collapse_threshold::<f64>();
+}
+
+#[test]
+fn collapse_threshold_f32() {
+    collapse_threshold::<f32>();
+}
