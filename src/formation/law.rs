@@ -381,7 +381,9 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
         // libm's software `fminf`); on x86-64 one `minsd`.
         let t = ek + margin * d2k;
         lowest = if lowest < t { lowest } else { t };
-        let ck = coef(g, e, &z, ek);
+        // The clamped edge (equal to `e` on a validated graph), so the
+        // coefficient's own reads by index are provably in range too.
+        let ck = coef(g, &Edge { i, j }, &z, ek);
         let g = z * ck;
         if let Some(ui) = u.get_mut(i) {
             *ui -= g;
