@@ -408,8 +408,17 @@ fn finite_or_safe<T: Real>(out: &hitl_formation::HitlOutput<T, 3, 3>) {
     assert!(out.distance_errors.iter().all(|d| d.finite()), "{out:?}");
     assert!(out.potential.finite(), "{out:?}");
     if out.flags.fault.is_some() {
-        assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
-        assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
+        // The documented safe output: everything but the reference zero.
+        let zero = |v: &Vector3<T>| *v == Vector3::zeros();
+        assert!(zero(&out.torque) && zero(&out.force), "{out:?}");
+        assert!(out.follower_rates.iter().all(zero), "{out:?}");
+        assert!(out.task_velocities.iter().all(zero), "{out:?}");
+        assert!(out.positions.iter().all(zero), "{out:?}");
+        assert!(
+            out.distance_errors.iter().all(|d| *d == T::zero()),
+            "{out:?}"
+        );
+        assert_eq!(out.potential, T::zero());
     }
 }
 
@@ -902,4 +911,65 @@ fn too_many_agents() {
         .err(),
         Some(HitlError::TooManyAgents)
     );
+}
+
+/// `tick_into` overwrites every field of a dirty output buffer: over a run
+/// with a moving master, a stale follower and faults (a NaN master, then a
+/// jump), the result equals `tick`'s by value from the same state, whatever
+/// the buffer held before.
+fn tick_into_overwrites_everything<T: Real>() {
+    let r = rig::<T>();
+    let f = T::of_f64;
+    let mut a = r.hitl.new_state();
+    let mut b = r.hitl.new_state();
+    let mut out = r
+        .hitl
+        .tick(&mut b.clone(), &input(r.q0[0], Vector3::zeros(), &[]));
+    for k in 0..40u32 {
+        // Garbage in every field before each call.
+        out.follower_rates = [Vector3::repeat(f(7.0)); 3];
+        out.positions = [Vector3::repeat(f(-3.0)); 3];
+        out.task_velocities = [Vector3::repeat(f(5.0)); 3];
+        out.torque = Vector3::repeat(f(9.0));
+        out.force = Vector3::repeat(f(9.0));
+        out.reference = Vector3::repeat(f(2.0));
+        out.distance_errors = [f(4.0); 3];
+        out.potential = f(8.0);
+        out.flags.stale = u64::MAX;
+        out.flags.collapsed_edges = 99;
+        let t = f(f64::from(k) * 1e-3);
+        let mut q_m = r.q0[0] + Vector3::new(t * f(0.3), t * f(-0.2), t * f(0.1));
+        if k == 20 {
+            q_m.y = f(f64::NAN);
+        }
+        if k == 30 {
+            q_m.x += f(1.0);
+        }
+        let qd = Vector3::new(f(0.3), f(-0.2), f(0.1));
+        let mut fol = [
+            FollowerReading::fresh(r.q0[1]),
+            FollowerReading::fresh(r.q0[2]),
+        ];
+        if k % 7 == 3 {
+            fol[1].age = 1000;
+        }
+        let inp = input(q_m, qd, &fol);
+        let want = r.hitl.tick(&mut a, &inp);
+        r.hitl.tick_into(&mut b, &inp, &mut out);
+        assert_eq!(out, want, "tick {k}");
+        // The run does reach the faults and the stale follower.
+        assert_eq!(want.flags.fault.is_some(), k == 20 || k == 30, "tick {k}");
+        if k % 7 == 3 && k != 20 && k != 30 {
+            assert_eq!(want.flags.stale, 0b100, "tick {k}");
+        }
+    }
+}
+#[test]
+fn tick_into_overwrites_everything_f32() {
+    tick_into_overwrites_everything::<f32>();
+}
+
+#[test]
+fn tick_into_overwrites_everything_f64() {
+    tick_into_overwrites_everything::<f64>();
 }
