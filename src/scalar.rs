@@ -40,11 +40,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     /// This is the trigonometry the arm kinematics use. For `f64` it is a
     /// polynomial evaluation within `2^-52` absolute of the exact values for
     /// `|x| ≤ 2^20`, and `libm::sincos` beyond (see the `f64`
-    /// implementation). For `f32`
-    /// it is a single-precision evaluation whose accuracy is documented on
-    /// the `f32` implementation (max absolute error `1e-7` for
-    /// `|x| ≤ 8192`); on that range it never calls `f64` code, so it is cheap
-    /// on an FPU that only does single precision.
+    /// implementation). For `f32` it is a single-precision evaluation within
+    /// `1e-7` absolute of the exact values for every finite `x` (see the
+    /// `f32` implementation); it never calls `f64` code, so it is cheap on an
+    /// FPU that only does single precision. NaN and ±∞ give `(NaN, NaN)`.
     fn sin_cos_fast(self) -> (Self, Self);
     /// `√x`, for the control path.
     ///
@@ -189,8 +188,8 @@ impl Real for f32 {
     fn finite(self) -> bool {
         self.is_finite()
     }
-    /// Pure single-precision `(sin x, cos x)`: no `f64` arithmetic on the
-    /// fast path, so it runs on the Cortex-M4F's single-precision FPU.
+    /// Pure single-precision `(sin x, cos x)`: no `f64` arithmetic on any
+    /// path, so it runs on the Cortex-M4F's single-precision FPU.
     ///
     /// # Method
     ///
@@ -203,24 +202,30 @@ impl Real for f32 {
     /// 2. Cephes' single-precision minimax polynomials on `[−π/4, π/4]`:
     ///    odd degree 7 for `sin r`, even degree 8 for `cos r`.
     /// 3. Quadrant `k mod 4` selects and negates.
+    /// 4. For `|x| >` [`SIN_COS_FAST_F32_MAX_ARG`] a Payne–Hanek reduction
+    ///    in integer arithmetic (a 192-bit table of `2/π`, 32×32→64-bit
+    ///    multiplies) gives the quadrant and `r` to within half an ulp for
+    ///    every finite `f32`, then the same polynomials. Out of the way of
+    ///    the fast path (a separate, cold function).
     ///
     /// # Accuracy (measured against `f64` `sin`/`cos` of the same input)
     ///
     /// Maximum absolute error of either component, over 10^8 evenly spaced
     /// points plus the 8 floats around every multiple of π/4:
     /// - `|x| ≤ 4π` (the joint range): `7.8e-8` (1.3 ulp of 1.0);
-    /// - `|x| ≤ 8192` (the whole reduction range): `7.9e-8`.
+    /// - `|x| ≤ 8192` (the Cody–Waite range): `7.9e-8`;
+    /// - `|x| > 8192`: `7.9e-8` (every 97th `f32`, both signs).
     ///
-    /// The documented bound is `1e-7`; the `sin_cos_fast_f32_error_bound`
-    /// test asserts it on a 2·10^5-point sweep of each range, and the
-    /// `#[ignore]`d `sin_cos_fast_f32_dense` test on the 10^8-point one
+    /// The documented bound is `1e-7` for every finite `x`; the
+    /// `sin_cos_fast_f32_error_bound` test asserts it on a 2·10^5-point
+    /// sweep of each range, `sin_cos_fast_f32_large` on random and
+    /// hard-case arguments of every binade up to `f32::MAX`, and the
+    /// `#[ignore]`d `sin_cos_fast_f32_dense` test on the 10^8-point sweep
+    /// and every 97th `f32` above 8192
     /// (`cargo test --release --lib -- --ignored sin_cos_fast_f32_dense`).
     ///
-    /// # Outside the range
-    ///
-    /// For `|x| > 8192` and for non-finite `x` it falls back to
-    /// `libm::sincosf` (correct, but computed in `f64`, so slow on an M4F):
-    /// NaN gives `(NaN, NaN)`, ±∞ gives `(NaN, NaN)`. It never panics.
+    /// NaN gives `(NaN, NaN)`, ±∞ gives `(NaN, NaN)`. It never panics and
+    /// links no `libm` code.
     #[inline]
     fn sin_cos_fast(self) -> (Self, Self) {
         sin_cos_f32(self)
@@ -232,8 +237,8 @@ impl Real for f32 {
 }
 
 /// Largest `|x|` (radians) for which [`Real::sin_cos_fast`] on `f32` uses its
-/// single-precision path; beyond it (and for non-finite input) it falls back
-/// to `libm::sincosf`.
+/// Cody–Waite reduction; beyond it (and for non-finite input) it takes the
+/// Payne–Hanek reduction (slower, as accurate).
 pub const SIN_COS_FAST_F32_MAX_ARG: f32 = 8192.0;
 
 /// π/2 to 11 significant bits (`k · PIO2_1` is exact for `|k| < 2^13`).
@@ -246,26 +251,115 @@ const PIO2_3: f32 = 7.549_79e-8; // bits 0x33a2_2169
 
 #[inline(always)]
 fn sin_cos_f32(x: f32) -> (f32, f32) {
-    // `!(a <= b)` is also true for NaN, which takes the fallback.
+    // `!(a <= b)` is also true for NaN, which takes the other path.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(abs_f32(x) <= SIN_COS_FAST_F32_MAX_ARG) {
-        return libm::sincosf(x);
+        return sin_cos_f32_large(x);
     }
     // Round to nearest by the 1.5·2^23 trick (exact for |x·2/π| < 2^22).
     const MAGIC: f32 = 12_582_912.0;
     let kf = (x * core::f32::consts::FRAC_2_PI + MAGIC) - MAGIC;
-    let q = (kf as i32) & 3;
+    let q = kf as i32 as u32;
     let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    kernel_f32(r, q)
+}
+
+/// Cephes' single-precision `sinf`/`cosf` minimax polynomials on
+/// `[−π/4, π/4]` at `r`, then the quadrant `q mod 4` selects and negates:
+/// `(sin, cos)` of `r + q·π/2`.
+#[inline(always)]
+fn kernel_f32(r: f32, q: u32) -> (f32, f32) {
     let z = r * r;
-    // Cephes sinf/cosf minimax coefficients for [-π/4, π/4].
     let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
     let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
-    match q {
+    match q & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// The bits of `2/π` after the binary point, 32 per word, most significant
+/// first, behind one zero word (the bits at and before the binary point):
+/// bit `i ≥ 1` of `2/π` is bit `i + 31` of the table, counting from the top
+/// of word 0. 192 bits of `2/π`, enough for every finite `f32` (see
+/// [`sin_cos_f32_large`]).
+const TWO_OVER_PI_BITS: [u32; 7] = [
+    0,
+    0xA2F9_836E,
+    0x4E44_1529,
+    0xFC27_57D1,
+    0xF534_DDC0,
+    0xDB62_9599,
+    0x3C43_9041,
+];
+
+/// `π/2 · 2^31`, rounded to nearest (`0xC90F_DAA2`, relative error
+/// `4·10⁻¹¹`).
+const PIO2_Q31: u64 = 0xC90F_DAA2;
+
+/// `(sin x, cos x)` for `|x| > 8192` and non-finite `x` (NaN for those),
+/// by a Payne–Hanek reduction in integer arithmetic.
+///
+/// With `|x| = m·2^e` (`m` the 24-bit significand), the bits of `2/π`
+/// whose products with `m` are multiples of 4 cannot change `x·2/π mod 4`,
+/// so only the 64-bit window `B` of `2/π` from the bit of weight `2^(1−e)`
+/// on matters: `P = m·B mod 2^64` is `x·2/π mod 4` in fixed point with 62
+/// fraction bits, too low by less than `m·2^-62 < 2^-38` (the bits of
+/// `2/π` after the window). The nearest integer `k` of `P·2^-62` gives the
+/// quadrant, the rest `f ∈ [−1/2, 1/2]` (quadrants) is normalised and
+/// multiplied by `π/2` in 32-bit fixed point, then rounded once to `f32`:
+/// the reduced argument `r = x − k·π/2` is within half an ulp of `r` plus
+/// `2·10⁻⁹ |r| + 6·10⁻¹²` of the exact value, for every finite `f32`.
+/// Then the same kernel as the fast path. No `f64`, no allocation, no
+/// panic, no branch on the magnitude beyond the table offset.
+#[inline(never)]
+#[cold]
+fn sin_cos_f32_large(x: f32) -> (f32, f32) {
+    let bits = x.to_bits();
+    let be = (bits >> 23) & 0xff;
+    if be == 0xff {
+        // ±∞ or NaN.
+        let nan = x - x;
+        return (nan, nan);
+    }
+    // |x| = m · 2^(be − 150), m < 2^24 (callers pass |x| > 8192, so be ≥
+    // 140; the window below needs be ≥ 120).
+    let m = u64::from((bits & 0x7f_ffff) | 0x80_0000);
+    // The window starts at bit i = be − 151 of 2/π, table bit be − 120.
+    let g0 = be.saturating_sub(120);
+    let sh = g0 & 31;
+    let w = ((g0 >> 5) as usize).min(TWO_OVER_PI_BITS.len() - 3);
+    let t0 = u64::from(TWO_OVER_PI_BITS[w]);
+    let t1 = u64::from(TWO_OVER_PI_BITS[w + 1]);
+    let t2 = u64::from(TWO_OVER_PI_BITS[w + 2]);
+    let hi = ((t0 << 32 | t1) << sh) >> 32;
+    let lo = ((t1 << 32 | t2) << sh) >> 32;
+    let p = m.wrapping_mul(hi << 32 | lo);
+    // Nearest quadrant k (mod 4) and the rest f = P − k·2^62, |f| ≤ 2^61.
+    let k = p.wrapping_add(1 << 61) >> 62;
+    let f = p.wrapping_sub(k << 62) as i64;
+    // r = f · 2^-62 · π/2: normalise |f|, multiply by π/2·2^31 (the product
+    // of two 32-bit numbers whose top bits are set), round once to f32.
+    let a = f.unsigned_abs();
+    let lz = a.leading_zeros();
+    let top = (a << (lz & 63)) >> 32;
+    let prod = ((top * PIO2_Q31) >> 32) as u32;
+    // |r| = prod·2^32 · 2^(32 − lz) · 2^-62 · 2^-31 = prod · 2^(−29 − lz):
+    // lz ≥ 2, and a = 0 (lz = 64) gives r = 0.
+    let scale = f32::from_bits((98u32.saturating_sub(lz)) << 23);
+    let mut r = prod as f32 * scale;
+    let mut q = k as u32;
+    if f < 0 {
+        r = -r;
+    }
+    if bits >> 31 != 0 {
+        // sin(−x) = −sin x, cos(−x) = cos x: reduce −x = (−k)·π/2 + (−r).
+        r = -r;
+        q = q.wrapping_neg();
+    }
+    kernel_f32(r, q)
 }
 
 /// `√x` in single precision: a bit-level estimate of `1/√x` (relative
@@ -328,13 +422,7 @@ mod tests {
     /// `n + 1` evenly spaced points of `[lo, hi]`, plus the points next to
     /// each multiple of π/4 in that range (quadrant edges).
     fn max_err_f32(lo: f64, hi: f64, n: u32) -> f64 {
-        let check = |x: f32| {
-            let (s, c) = x.sin_cos_fast();
-            let xd = f64::from(x);
-            let es = (f64::from(s) - xd.sin()).abs();
-            let ec = (f64::from(c) - xd.cos()).abs();
-            es.max(ec)
-        };
+        let check = err_f32;
         let mut worst = 0.0f64;
         for i in 0..=n {
             let x = lo + (hi - lo) * f64::from(i) / f64::from(n);
@@ -418,27 +506,230 @@ mod tests {
         assert_eq!(2.0f64.sqrt_fast(), 2.0f64.sqrt());
     }
 
+    /// Absolute error of `f32::sin_cos_fast(x)` against `f64` `sin`/`cos`
+    /// of the same (exactly converted) argument; std's `f64` trigonometry
+    /// reduces huge arguments exactly and is within an ulp of `f64`.
+    fn err_f32(x: f32) -> f64 {
+        let (s, c) = x.sin_cos_fast();
+        let xd = f64::from(x);
+        let es = (f64::from(s) - xd.sin()).abs();
+        let ec = (f64::from(c) - xd.cos()).abs();
+        es.max(ec)
+    }
+
+    /// For each binade of `|x| > 8192` (biased exponents 140 to 254), the
+    /// `f32` closest to a multiple of `π/2` (found by an exhaustive search
+    /// over the 2^23 significands of each binade with 94 fraction bits of
+    /// `2/π`). The closest of all, `0x6f79be45` = 16367173·2^72, lies
+    /// `1.6·10⁻⁹` from one.
+    const HARD_F32: [u32; 115] = [
+        0x460b_e628,
+        0x468b_e628,
+        0x474d_246f,
+        0x47cd_246f,
+        0x484d_246f,
+        0x4882_665e,
+        0x4902_665e,
+        0x4982_665e,
+        0x4a25_62ae,
+        0x4aa5_62ae,
+        0x4b25_62ae,
+        0x4bf3_b47b,
+        0x4c23_32e9,
+        0x4ca3_32e9,
+        0x4d23_32e9,
+        0x4d84_7661,
+        0x4e13_d4a5,
+        0x4e93_d4a5,
+        0x4f0f_fd14,
+        0x4fdb_d32f,
+        0x507f_d274,
+        0x50a3_e87f,
+        0x5123_e87f,
+        0x51a3_e87f,
+        0x5223_e87f,
+        0x52a3_e87f,
+        0x5323_e87f,
+        0x53b1_46a6,
+        0x5431_46a6,
+        0x54b1_46a6,
+        0x5531_46a6,
+        0x55b1_46a6,
+        0x5678_7577,
+        0x56f8_7577,
+        0x5778_7577,
+        0x57b8_2989,
+        0x5838_2989,
+        0x58dc_36c9,
+        0x596e_3d69,
+        0x59f7_40b9,
+        0x5a7b_c261,
+        0x5afe_0335,
+        0x5b7f_239f,
+        0x5bff_b3d4,
+        0x5c07_bcd0,
+        0x5c87_bcd0,
+        0x5d07_bcd0,
+        0x5d87_bcd0,
+        0x5e07_bcd0,
+        0x5e87_bcd0,
+        0x5f07_bcd0,
+        0x5fe4_112c,
+        0x6064_112c,
+        0x60ab_0ce1,
+        0x617c_556b,
+        0x61d3_b126,
+        0x6253_b126,
+        0x62ec_1b4a,
+        0x636c_1b4a,
+        0x63e6_00c1,
+        0x642e_0733,
+        0x64ae_0733,
+        0x652e_0733,
+        0x6589_8498,
+        0x6609_8498,
+        0x6689_8498,
+        0x6709_8498,
+        0x6789_8498,
+        0x6809_8498,
+        0x6889_8498,
+        0x6946_e3bb,
+        0x69c6_e3bb,
+        0x6a19_76f1,
+        0x6a99_76f1,
+        0x6b19_76f1,
+        0x6b99_76f1,
+        0x6c55_da58,
+        0x6cd5_da58,
+        0x6d20_63c2,
+        0x6d85_a877,
+        0x6e05_a877,
+        0x6e85_a877,
+        0x6f79_be45,
+        0x6ff9_be45,
+        0x7079_be45,
+        0x70f9_be45,
+        0x7179_be45,
+        0x71f9_be45,
+        0x723f_a09a,
+        0x72bf_a09a,
+        0x733f_a09a,
+        0x73e6_1c18,
+        0x7452_de59,
+        0x74d2_de59,
+        0x756f_a1dc,
+        0x7594_9471,
+        0x7650_7ce8,
+        0x76a4_26eb,
+        0x7758_4625,
+        0x77d8_4625,
+        0x7858_4625,
+        0x78a8_b883,
+        0x7940_7f54,
+        0x79c0_7f54,
+        0x7a10_5f7f,
+        0x7afc_cbab,
+        0x7b16_75c0,
+        0x7b96_75c0,
+        0x7c6c_3305,
+        0x7cff_01bd,
+        0x7d7f_01bd,
+        0x7dff_01bd,
+        0x7e7f_01bd,
+        0x7ebd_cda0,
+        0x7f3d_cda0,
+    ];
+
     #[test]
-    fn sin_cos_fast_f32_fallbacks() {
+    fn sin_cos_fast_f32_large() {
+        let mut worst = 0.0f64;
+        let mut check = |x: f32| {
+            let e = err_f32(x);
+            assert!(e <= F32_TRIG_BOUND, "sin_cos_fast({x:e}): error {e:e}");
+            worst = worst.max(e);
+        };
+        // The hardest reductions of every binade, their neighbours, both signs.
+        for &b in &HARD_F32 {
+            for d in 0..=6u32 {
+                let bits = b - 3 + d;
+                check(f32::from_bits(bits));
+                check(-f32::from_bits(bits));
+            }
+        }
+        // The hard cases really are hard: sin or cos is tiny there.
+        let x = f32::from_bits(0x6f79_be45);
+        let (s, c) = x.sin_cos_fast();
+        assert!(s.abs().min(c.abs()) < 2e-9, "({s:e}, {c:e})");
+        // Random bit patterns over every binade above 8192, both signs.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let be = 140 + (state >> 40) as u32 % 115;
+            let bits = (be << 23) | (state as u32 & 0x807f_ffff);
+            check(f32::from_bits(bits));
+        }
+        // Contiguous runs of floats: just above the Cody–Waite range, near
+        // 2^24 (where the integer part of x ends), 1e20 and f32::MAX.
+        let m = SIN_COS_FAST_F32_MAX_ARG.to_bits();
+        for start in [
+            m + 1,
+            0x4b7f_c000,
+            0x60ad_78ec - 2000,
+            f32::MAX.to_bits() - 20_000,
+        ] {
+            for bits in start..start + 20_000 {
+                check(f32::from_bits(bits));
+            }
+        }
+        // Powers of two up to 2^127 (exact multiples of the table's words).
+        for e in 14..128 {
+            check(2f32.powi(e));
+            check(-(2f32.powi(e)));
+        }
+        assert!(worst > 0.0);
+    }
+
+    /// Every 97th `f32` above 8192 (2.2·10^7 of them): run with
+    /// `cargo test --release --lib -- --ignored --nocapture sin_cos_fast_f32_dense`.
+    #[test]
+    #[ignore = "slow in debug; run in release"]
+    fn sin_cos_fast_f32_dense_large() {
+        let mut worst = 0.0f64;
+        let mut bits = SIN_COS_FAST_F32_MAX_ARG.to_bits() + 1;
+        while bits < f32::INFINITY.to_bits() {
+            worst = worst.max(err_f32(f32::from_bits(bits)));
+            worst = worst.max(err_f32(-f32::from_bits(bits)));
+            bits += 97;
+        }
+        std::println!("max abs error, every 97th f32 above 8192: {worst:e}");
+        assert!(worst <= F32_TRIG_BOUND);
+    }
+
+    #[test]
+    fn sin_cos_fast_f32_non_finite() {
         let (s, c) = f32::NAN.sin_cos_fast();
         assert!(s.is_nan() && c.is_nan());
         for x in [f32::INFINITY, f32::NEG_INFINITY] {
             let (s, c) = x.sin_cos_fast();
             assert!(s.is_nan() && c.is_nan());
         }
-        // Beyond the reduction range: libm's answer exactly.
-        for x in [8192.5f32, -1.0e5, 3.0e38, f32::MAX] {
-            assert_eq!(x.sin_cos_fast(), libm::sincosf(x));
-        }
         // Zero is exact (the sign of sin(-0) is not kept).
         assert_eq!(0.0f32.sin_cos_fast(), (0.0, 1.0));
         assert_eq!((-0.0f32).sin_cos_fast(), (0.0, 1.0));
-        // Right at the edge of the range, the fast path still holds.
+        // On both sides of the edge of the Cody–Waite range.
         let m = SIN_COS_FAST_F32_MAX_ARG;
-        for x in [m, -m, f32::from_bits(m.to_bits() - 1)] {
-            let (s, c) = x.sin_cos_fast();
-            assert!((f64::from(s) - f64::from(x).sin()).abs() <= F32_TRIG_BOUND);
-            assert!((f64::from(c) - f64::from(x).cos()).abs() <= F32_TRIG_BOUND);
+        let above = f32::from_bits(m.to_bits() + 1);
+        for x in [
+            m,
+            -m,
+            f32::from_bits(m.to_bits() - 1),
+            above,
+            -above,
+            f32::MAX,
+        ] {
+            assert!(err_f32(x) <= F32_TRIG_BOUND, "{x:e}");
         }
     }
 }
