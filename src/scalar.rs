@@ -321,8 +321,7 @@ fn sin_cos_f32_large(x: f32) -> (f32, f32) {
     let be = (bits >> 23) & 0xff;
     if be == 0xff {
         // ±∞ or NaN.
-        let nan = x - x;
-        return (nan, nan);
+        return (f32::NAN, f32::NAN);
     }
     // |x| = m · 2^(be − 150), m < 2^24 (callers pass |x| > 8192, so be ≥
     // 140; the window below needs be ≥ 120).
