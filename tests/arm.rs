@@ -198,6 +198,66 @@ fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
 }
 prop_both!(closed_form_equals_dh_product, 256, (u in unit3_singular(), w in unit3()), check_closed_vs_dh);
 
+// ------------------------------------------ base rotation classes
+
+/// Bases of every class `Arm3` distinguishes: translation only (identity
+/// rotation, exact or from a zero axis-angle), turns about `+z` and `−z`
+/// (a negative quaternion part), a half turn, a turn of `−θ`, and general
+/// rotations (about `x`, and tilted).
+fn class_bases<T: Real>(angle: f64) -> [Isometry3<T>; 8] {
+    use nalgebra::{Translation3, UnitQuaternion};
+    let t = v([0.4, -0.7, 0.25]);
+    let about = |axis: [f64; 3], a: f64| Isometry3::new(t, v::<T>(axis) * r::<T>(a));
+    [
+        Isometry3::from_parts(Translation3::from(t), UnitQuaternion::identity()),
+        about([0.0, 0.0, 1.0], 0.0),
+        about([0.0, 0.0, 1.0], angle),
+        about([0.0, 0.0, -1.0], angle),
+        about([0.0, 0.0, 1.0], PI),
+        about([0.0, 0.0, 1.0], -angle),
+        about([1.0, 0.0, 0.0], angle),
+        about([0.3, -0.5, 0.8], angle),
+    ]
+}
+
+/// Every arm on every class of base gives what the full product
+/// `(R_b p + t_b, R_b J, R_b J̇q̇)` of its base-frame outputs gives, up to
+/// rounding.
+fn check_base_classes<T: Real>(u: [f64; 3], w: [f64; 3], angle: f64) -> Result<(), String> {
+    let t = tol::<T>(4e-6, 1e-14);
+    for arm in all_arms::<T>() {
+        let local = arm.with_base(Isometry3::identity()).unwrap();
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let (p0, j0) = local.fk_jacobian(&q);
+        let a0 = local.jdot_qdot(&q, &qd);
+        for base in class_bases::<T>(angle) {
+            let world = arm.with_base(base).unwrap();
+            let rb = m64(world.base_rotation());
+            let tb = to64(&base.translation.vector);
+            let (p, j) = world.fk_jacobian(&q);
+            let p_want = rb * to64(&p0) + tb;
+            let j_want = rb * m64(&j0);
+            close(&to64(&p), &p_want, t)?;
+            close(&to64(&world.fk(&q)), &p_want, t)?;
+            close_m(&m64(&j), &j_want, t)?;
+            close_m(&m64(&world.jacobian(&q)), &j_want, t)?;
+            close(
+                &to64(&world.jdot_qdot(&q, &qd)),
+                &(rb * to64(&a0)),
+                t * 10.0,
+            )?;
+        }
+    }
+    Ok(())
+}
+prop_both!(
+    base_classes_equal_full_rotation,
+    64,
+    (u in unit3_singular(), w in unit3(), angle in -6.5f64..6.5),
+    check_base_classes
+);
+
 // ------------------------------------------------ J vs finite differences
 
 fn all_arms<T: Real>() -> [Arm3<T>; 7] {

@@ -248,13 +248,111 @@ impl<T: Real> JointLimits<T> {
 /// A 3-DOF arm: kinematics, base pose in the world, joint limits.
 ///
 /// Immutable once built; one `Arm3` serves every tick of a control loop.
+///
+/// The base rotation `R_b` is classified once, at construction, so that the
+/// world-frame outputs cost little more than the base-frame ones:
+///
+/// - `R_b = I` (every entry within `4ε` of the identity's, `ε` the machine
+///   epsilon): only `t_b` is added;
+/// - `R_b = R_z(θ)`, a rotation about `z_0` (the off-diagonal blocks exactly
+///   zero, `R_zz` within `4ε` of 1): the `x`, `y` rows turn by `θ` (four
+///   products; the elbow folds it into its `(cos q1, sin q1)` instead);
+/// - any other rotation: the full product by `R_b`.
+///
+/// The three give the same results up to rounding (a few ulps: the
+/// classes drop multiplications by entries that are 0, or 1 to within
+/// `4ε`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,
     base: Isometry3<T>,
     rot: Matrix3<T>,
+    class: BaseClass<T>,
     limits: JointLimits<T>,
     reach: T,
+}
+
+/// The class of an arm's base rotation (see [`Arm3`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum BaseClass<T> {
+    /// `R_b = I`.
+    Identity,
+    /// `R_b = R_z(θ)`, `(c, s) = (cos θ, sin θ)`.
+    AboutZ {
+        /// `cos θ`.
+        c: T,
+        /// `sin θ`.
+        s: T,
+    },
+    /// Any other rotation.
+    General,
+}
+
+impl<T: Real> BaseClass<T> {
+    fn of(r: &Matrix3<T>) -> Self {
+        let z = T::zero();
+        let tol = T::EPSILON * crate::scalar::c(4.0);
+        let near_one = |x: T| (x - T::one()).abs() <= tol;
+        let about_z = r[(0, 2)] == z
+            && r[(1, 2)] == z
+            && r[(2, 0)] == z
+            && r[(2, 1)] == z
+            && near_one(r[(2, 2)])
+            && r[(1, 1)] == r[(0, 0)]
+            && r[(0, 1)] == -r[(1, 0)];
+        if !about_z {
+            Self::General
+        } else if r[(1, 0)] == z && near_one(r[(0, 0)]) {
+            Self::Identity
+        } else {
+            Self::AboutZ {
+                c: r[(0, 0)],
+                s: r[(1, 0)],
+            }
+        }
+    }
+
+    /// `R_b v`.
+    #[inline(always)]
+    fn rotate(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+        match *self {
+            Self::Identity => *v,
+            Self::AboutZ { c, s } => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
+            Self::General => rot * v,
+        }
+    }
+
+    /// `R_b M`.
+    #[inline(always)]
+    fn rotate_mat(&self, rot: &Matrix3<T>, m: &Matrix3<T>) -> Matrix3<T> {
+        match *self {
+            Self::Identity => *m,
+            Self::AboutZ { c, s } => {
+                let r = |x: T, y: T| (c * x - s * y, s * x + c * y);
+                let (a11, a21) = r(m.m11, m.m21);
+                let (a12, a22) = r(m.m12, m.m22);
+                let (a13, a23) = r(m.m13, m.m23);
+                #[rustfmt::skip]
+                let out = Matrix3::new(
+                    a11, a12, a13,
+                    a21, a22, a23,
+                    m.m31, m.m32, m.m33,
+                );
+                out
+            }
+            Self::General => rot * m,
+        }
+    }
+
+    /// `R_bᵀ v`.
+    #[inline(always)]
+    fn rotate_back(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+        match *self {
+            Self::Identity => *v,
+            Self::AboutZ { c, s } => Vector3::new(c * v.x + s * v.y, c * v.y - s * v.x, v.z),
+            Self::General => rot.transpose() * v,
+        }
+    }
 }
 
 fn vec_finite<T: Real>(v: &Vector3<T>) -> bool {
@@ -283,10 +381,12 @@ impl<T: Real> Arm3<T> {
             ));
         }
         let reach = reach_bound(&kin.to_dh(), &limits);
+        let rot = base.rotation.to_rotation_matrix().into_inner();
         Ok(Self {
             kin,
             base,
-            rot: base.rotation.to_rotation_matrix().into_inner(),
+            rot,
+            class: BaseClass::of(&rot),
             limits,
             reach,
         })
@@ -341,24 +441,32 @@ impl<T: Real> Arm3<T> {
     /// Tool-point position `p(q)` in the world (m). Total: NaN in, NaN out.
     #[inline]
     pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.rot * self.kin.fk(q) + self.base.translation.vector
+        self.class.rotate(&self.rot, &self.kin.fk(q)) + self.base.translation.vector
     }
 
     /// Position Jacobian `J(q) = ∂p/∂q` in the world (m/rad or m/m).
     #[inline]
     pub fn jacobian(&self, q: &Vector3<T>) -> Matrix3<T> {
-        self.rot * self.kin.fk_jacobian(q).1
+        self.class.rotate_mat(&self.rot, &self.kin.fk_jacobian(q).1)
     }
 
     /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
     /// per-tick call.
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        let t = &self.base.translation.vector;
         if let Kinematics::Elbow(k) = &self.kin {
-            return k.fk_jacobian_world(q, &self.rot, &self.base.translation.vector);
+            return match self.class {
+                BaseClass::Identity => k.fk_jacobian_translated(q, t),
+                BaseClass::AboutZ { c, s } => k.fk_jacobian_about_z(q, c, s, t),
+                BaseClass::General => k.fk_jacobian_world(q, &self.rot, t),
+            };
         }
         let (p, j) = self.kin.fk_jacobian(q);
-        (self.rot * p + self.base.translation.vector, self.rot * j)
+        (
+            self.class.rotate(&self.rot, &p) + t,
+            self.class.rotate_mat(&self.rot, &j),
+        )
     }
 
     /// [`Arm3::fk_jacobian`] with its input and output checked:
@@ -379,7 +487,7 @@ impl<T: Real> Arm3<T> {
     /// tool acceleration `p̈ = J q̈ + J̇ q̇`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        self.rot * self.kin.jdot_qdot(q, qd)
+        self.class.rotate(&self.rot, &self.kin.jdot_qdot(q, qd))
     }
 
     /// Singularity measures of a Jacobian (see [`Singularity`]).
@@ -390,7 +498,8 @@ impl<T: Real> Arm3<T> {
     /// A world point expressed in the base frame: `R_bᵀ (x − t_b)`.
     #[inline]
     pub(crate) fn world_to_base(&self, x: &Vector3<T>) -> Vector3<T> {
-        self.rot.transpose() * (x - self.base.translation.vector)
+        self.class
+            .rotate_back(&self.rot, &(x - self.base.translation.vector))
     }
 }
 
@@ -440,6 +549,49 @@ mod tests {
         assert!((arm.reach() - c(0.9)).abs() < c(1e-6));
         let unb = arm.with_limits(JointLimits::unbounded()).unwrap();
         assert!(!unb.reach().finite());
+    }
+
+    /// The bases the benches and the firmware use land in the cheap
+    /// classes; the rest stays general.
+    fn base_classes<T: Real>() {
+        use nalgebra::{Translation3, UnitQuaternion};
+        let class = |axis: [f64; 3], a: f64| {
+            let axis = Vector3::new(c::<T>(axis[0]), c(axis[1]), c(axis[2]));
+            let iso = Isometry3::new(Vector3::new(c(1.0), c(0.5), c(0.0)), axis * c::<T>(a));
+            BaseClass::of(&iso.rotation.to_rotation_matrix().into_inner())
+        };
+        let ident = Isometry3::<T>::from_parts(
+            Translation3::new(c(0.45), c(-0.25), c(0.0)),
+            UnitQuaternion::identity(),
+        );
+        let r = ident.rotation.to_rotation_matrix().into_inner();
+        assert_eq!(BaseClass::of(&r), BaseClass::Identity);
+        assert_eq!(class([0.0, 0.0, 1.0], 0.0), BaseClass::Identity);
+        for a in [0.3, -0.3, 1.0, 2.5, core::f64::consts::PI, -3.0] {
+            for axis in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
+                match class(axis, a) {
+                    BaseClass::AboutZ { c: ct, s: st } => {
+                        let sign = axis[2];
+                        assert!((ct.as_f64() - a.cos()).abs() < 1e-6, "{a}");
+                        assert!((st.as_f64() - sign * a.sin()).abs() < 1e-6, "{a}");
+                    }
+                    other => panic!("angle {a} about {axis:?}: {other:?}"),
+                }
+            }
+        }
+        assert_eq!(class([1.0, 0.0, 0.0], 0.3), BaseClass::General);
+        assert_eq!(class([0.0, 1.0, 0.0], 1e-3), BaseClass::General);
+        assert_eq!(class([0.3, -0.5, 0.8], 0.7), BaseClass::General);
+    }
+
+    #[test]
+    fn base_classes_f32() {
+        base_classes::<f32>();
+    }
+
+    #[test]
+    fn base_classes_f64() {
+        base_classes::<f64>();
     }
 
     #[test]

@@ -178,13 +178,57 @@ impl<T: Real> ElbowDims<T> {
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let (s1, c1) = q.x.sin_cos_fast();
+        self.fk_jacobian_from(q, s1, c1, None)
+    }
+
+    /// `(p + t_b, J)`: the world frame of a base that only translates.
+    #[inline]
+    pub(crate) fn fk_jacobian_translated(
+        &self,
+        q: &Vector3<T>,
+        tb: &Vector3<T>,
+    ) -> (Vector3<T>, Matrix3<T>) {
+        let (s1, c1) = q.x.sin_cos_fast();
+        self.fk_jacobian_from(q, s1, c1, Some(tb))
+    }
+
+    /// `(R_z(θ) p + t_b, R_z(θ) J)` with `(c, s) = (cos θ, sin θ)`: a base
+    /// turned about `z_0` by `θ` is the same arm at `q1 + θ`, so the turn is
+    /// folded into `(cos q1, sin q1)` by the angle-addition identities
+    /// (4 products instead of turning `p` and `J`).
+    #[inline]
+    pub(crate) fn fk_jacobian_about_z(
+        &self,
+        q: &Vector3<T>,
+        c: T,
+        s: T,
+        tb: &Vector3<T>,
+    ) -> (Vector3<T>, Matrix3<T>) {
+        let (s1, c1) = q.x.sin_cos_fast();
+        let (s1, c1) = (s * c1 + c * s1, c * c1 - s * s1);
+        self.fk_jacobian_from(q, s1, c1, Some(tb))
+    }
+
+    /// The shared body of the base-frame, translated and turned forms:
+    /// `(s1, c1)` are `sin`, `cos` of the (possibly offset) first angle.
+    #[inline(always)]
+    fn fk_jacobian_from(
+        &self,
+        q: &Vector3<T>,
+        s1: T,
+        c1: T,
+        tb: Option<&Vector3<T>>,
+    ) -> (Vector3<T>, Matrix3<T>) {
         let (s2, c2) = q.y.sin_cos_fast();
         let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let e = self.a3 * c23;
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
         let h = self.a2 * s2 + f;
-        let p = Vector3::new(c1 * r, s1 * r, self.d1 + h);
+        let p = match tb {
+            None => Vector3::new(c1 * r, s1 * r, self.d1 + h),
+            Some(t) => Vector3::new(c1 * r + t.x, s1 * r + t.y, (self.d1 + h) + t.z),
+        };
         #[rustfmt::skip]
         let j = Matrix3::new(
             -s1 * r, -c1 * h, -c1 * f,
