@@ -255,8 +255,10 @@ impl<T: Real> JointLimits<T> {
 /// - `R_b = I` (every entry within `4ε` of the identity's, `ε` the machine
 ///   epsilon): only `t_b` is added;
 /// - `R_b = R_z(θ)`, a rotation about `z_0` (the off-diagonal blocks exactly
-///   zero, `R_zz` within `4ε` of 1): the `x`, `y` rows turn by `θ` (four
-///   products; the elbow folds it into its `(cos q1, sin q1)` instead);
+///   zero, `R_zz` within `4ε` of 1): the elbow's [`Arm3::fk_jacobian`]
+///   folds the turn into its `(cos q1, sin q1)` (four products); the other
+///   kinematics and calls take the full product (one code path less in
+///   flash for each);
 /// - any other rotation: the full product by `R_b`.
 ///
 /// The three give the same results up to rounding (a few ulps: the
@@ -312,45 +314,31 @@ impl<T: Real> BaseClass<T> {
         }
     }
 
-    /// `R_b v`.
+    /// `R_b v` (the about-`z` class takes the full product here: only the
+    /// elbow's FK+J has a cheaper path for it, see [`Arm3::fk_jacobian`]).
     #[inline(always)]
     fn rotate(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-        match *self {
+        match self {
             Self::Identity => *v,
-            Self::AboutZ { c, s } => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
-            Self::General => rot * v,
+            _ => rot * v,
         }
     }
 
     /// `R_b M`.
     #[inline(always)]
     fn rotate_mat(&self, rot: &Matrix3<T>, m: &Matrix3<T>) -> Matrix3<T> {
-        match *self {
+        match self {
             Self::Identity => *m,
-            Self::AboutZ { c, s } => {
-                let r = |x: T, y: T| (c * x - s * y, s * x + c * y);
-                let (a11, a21) = r(m.m11, m.m21);
-                let (a12, a22) = r(m.m12, m.m22);
-                let (a13, a23) = r(m.m13, m.m23);
-                #[rustfmt::skip]
-                let out = Matrix3::new(
-                    a11, a12, a13,
-                    a21, a22, a23,
-                    m.m31, m.m32, m.m33,
-                );
-                out
-            }
-            Self::General => rot * m,
+            _ => rot * m,
         }
     }
 
     /// `R_bᵀ v`.
     #[inline(always)]
     fn rotate_back(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-        match *self {
+        match self {
             Self::Identity => *v,
-            Self::AboutZ { c, s } => Vector3::new(c * v.x + s * v.y, c * v.y - s * v.x, v.z),
-            Self::General => rot.transpose() * v,
+            _ => rot.transpose() * v,
         }
     }
 }
@@ -456,11 +444,7 @@ impl<T: Real> Arm3<T> {
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let t = &self.base.translation.vector;
         if let Kinematics::Elbow(k) = &self.kin {
-            return match self.class {
-                BaseClass::Identity => k.fk_jacobian_translated(q, t),
-                BaseClass::AboutZ { c, s } => k.fk_jacobian_about_z(q, c, s, t),
-                BaseClass::General => k.fk_jacobian_world(q, &self.rot, t),
-            };
+            return k.fk_jacobian_world(q, &self.class, &self.rot, t);
         }
         let (p, j) = self.kin.fk_jacobian(q);
         (

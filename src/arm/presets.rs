@@ -177,50 +177,59 @@ impl<T: Real> ElbowDims<T> {
     /// ```
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        self.fk_jacobian_from(q, s1, c1, None)
+        let [s1, c1, s2, c2, s23, c23] = Self::trig(q);
+        self.assemble(s1, c1, [s2, c2, s23, c23], None)
     }
 
-    /// `(p + t_b, J)`: the world frame of a base that only translates.
-    #[inline]
-    pub(crate) fn fk_jacobian_translated(
-        &self,
-        q: &Vector3<T>,
-        tb: &Vector3<T>,
-    ) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        self.fk_jacobian_from(q, s1, c1, Some(tb))
-    }
-
-    /// `(R_z(θ) p + t_b, R_z(θ) J)` with `(c, s) = (cos θ, sin θ)`: a base
-    /// turned about `z_0` by `θ` is the same arm at `q1 + θ`, so the turn is
-    /// folded into `(cos q1, sin q1)` by the angle-addition identities
-    /// (4 products instead of turning `p` and `J`).
-    #[inline]
-    pub(crate) fn fk_jacobian_about_z(
-        &self,
-        q: &Vector3<T>,
-        c: T,
-        s: T,
-        tb: &Vector3<T>,
-    ) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s1, c1) = (s * c1 + c * s1, c * c1 - s * s1);
-        self.fk_jacobian_from(q, s1, c1, Some(tb))
-    }
-
-    /// The shared body of the base-frame, translated and turned forms:
-    /// `(s1, c1)` are `sin`, `cos` of the (possibly offset) first angle.
+    /// `(sin, cos)` of `q1`, `q2`, `q2 + q3`, flat.
     #[inline(always)]
-    fn fk_jacobian_from(
-        &self,
-        q: &Vector3<T>,
-        s1: T,
-        c1: T,
-        tb: Option<&Vector3<T>>,
-    ) -> (Vector3<T>, Matrix3<T>) {
+    fn trig(q: &Vector3<T>) -> [T; 6] {
+        let (s1, c1) = q.x.sin_cos_fast();
         let (s2, c2) = q.y.sin_cos_fast();
         let (s23, c23) = (q.y + q.z).sin_cos_fast();
+        [s1, c1, s2, c2, s23, c23]
+    }
+
+    /// `(p, J)` in the world for a base `(R_b, t_b)` of the given class.
+    /// The trigonometry is shared by the classes; only the assembly
+    /// differs:
+    /// - identity: `(p + t_b, J)`;
+    /// - `R_z(θ)`, `(c, s) = (cos θ, sin θ)`: a base turned about `z_0` by
+    ///   `θ` is the same arm at `q1 + θ`, so the turn is folded into
+    ///   `(cos q1, sin q1)` by the angle-addition identities (4 products
+    ///   instead of turning `p` and `J`);
+    /// - general: with `u = R_b (c1, s1, 0)`, `u⊥ = R_b (−s1, c1, 0)`,
+    ///   `z = R_b e_z`, `p = t_b + r u + (d1 + h) z`,
+    ///   `J = [r u⊥, −h u + r z, −a3 s23 u + a3 c23 z]` (fewer operations
+    ///   than `R_b · J`).
+    #[inline]
+    pub(crate) fn fk_jacobian_world(
+        &self,
+        q: &Vector3<T>,
+        class: &super::BaseClass<T>,
+        rb: &Matrix3<T>,
+        tb: &Vector3<T>,
+    ) -> (Vector3<T>, Matrix3<T>) {
+        let [s1, c1, s2, c2, s23, c23] = Self::trig(q);
+        let rest = [s2, c2, s23, c23];
+        match *class {
+            super::BaseClass::Identity => self.assemble(s1, c1, rest, Some(tb)),
+            super::BaseClass::AboutZ { c, s } => {
+                self.assemble(s * c1 + c * s1, c * c1 - s * s1, rest, Some(tb))
+            }
+            super::BaseClass::General => self.assemble_general(s1, c1, rest, rb, tb),
+        }
+    }
+
+    /// `(p + t_b, J)` from the trigonometry (`t_b = 0` for `None`).
+    #[inline(always)]
+    fn assemble(
+        &self,
+        s1: T,
+        c1: T,
+        [s2, c2, s23, c23]: [T; 4],
+        tb: Option<&Vector3<T>>,
+    ) -> (Vector3<T>, Matrix3<T>) {
         let e = self.a3 * c23;
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
@@ -238,20 +247,16 @@ impl<T: Real> ElbowDims<T> {
         (p, j)
     }
 
-    /// `(p, J)` in the world, the base `(R_b, t_b)` folded in: with
-    /// `u = R_b (c1, s1, 0)`, `u⊥ = R_b (−s1, c1, 0)`, `z = R_b e_z`,
-    /// `p = t_b + r u + (d1 + h) z`, `J = [r u⊥, −h u + r z, −a3 s23 u + a3 c23 z]`
-    /// (fewer operations than `R_b · J`).
-    #[inline]
-    pub(crate) fn fk_jacobian_world(
+    /// `(R_b p + t_b, R_b J)` from the trigonometry, any rotation.
+    #[inline(always)]
+    fn assemble_general(
         &self,
-        q: &Vector3<T>,
+        s1: T,
+        c1: T,
+        [s2, c2, s23, c23]: [T; 4],
         rb: &Matrix3<T>,
         tb: &Vector3<T>,
     ) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
-        let (s23, c23) = (q.y + q.z).sin_cos_fast();
         let e = self.a3 * c23;
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
