@@ -55,6 +55,18 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     /// call on a Cortex-M4F under `scripts/count-m4.sh`: `no_std` stable
     /// Rust cannot reach the FPU's `vsqrt` without `unsafe`), this is 35.
     fn sqrt_fast(self) -> Self;
+    /// `[(sin x_i, cos x_i)]` of three angles: exactly
+    /// `[x_0.sin_cos_fast(), x_1.sin_cos_fast(), x_2.sin_cos_fast()]` (same
+    /// bits), evaluated together where that is cheaper (for `f64`, the
+    /// lanes of one kernel, which LLVM packs into SSE2 registers).
+    #[inline(always)]
+    fn sin_cos3(x: [Self; 3]) -> [(Self, Self); 3] {
+        [
+            x[0].sin_cos_fast(),
+            x[1].sin_cos_fast(),
+            x[2].sin_cos_fast(),
+        ]
+    }
 }
 
 impl Real for f64 {
@@ -96,6 +108,56 @@ impl Real for f64 {
     fn sqrt_fast(self) -> Self {
         libm::sqrt(self)
     }
+    #[inline(always)]
+    fn sin_cos3(x: [Self; 3]) -> [(Self, Self); 3] {
+        sin_cos3_f64(x)
+    }
+}
+
+/// [`sin_cos_f64`] of three angles in four lanes (the last one repeated),
+/// written lane-wise so that LLVM evaluates it on packed doubles: the same
+/// operations in the same order per lane, so the same bits. Any lane outside
+/// `TINY ≤ |x| ≤ MAX` (or NaN) sends all three to the scalar function.
+#[inline(always)]
+fn sin_cos3_f64(x3: [f64; 3]) -> [(f64, f64); 3] {
+    let x = [x3[0], x3[1], x3[2], x3[2]];
+    let out_of_range = |v: f64| {
+        let b = v.to_bits() & !(1 << 63);
+        b.wrapping_sub(TINY.to_bits()) > SIN_COS_F64_MAX.to_bits() - TINY.to_bits()
+    };
+    if out_of_range(x3[0]) | out_of_range(x3[1]) | out_of_range(x3[2]) {
+        return x3.map(sin_cos_f64);
+    }
+    let lanes = |f: &dyn Fn(usize) -> f64| -> [f64; 4] { [f(0), f(1), f(2), f(3)] };
+    let t = lanes(&|i| x[i] * core::f64::consts::FRAC_2_PI + TO_INT);
+    let kf = lanes(&|i| t[i] - TO_INT);
+    let y = lanes(&|i| (x[i] - kf[i] * PIO2_1_F64) - kf[i] * PIO2_1T_F64);
+    let z = lanes(&|i| y[i] * y[i]);
+    let ps = lanes(&|i| {
+        let z = z[i];
+        S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))))
+    });
+    let pc = lanes(&|i| {
+        let z = z[i];
+        C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))))
+    });
+    let s = lanes(&|i| y[i] + (y[i] * z[i]) * ps[i]);
+    let c = lanes(&|i| {
+        let hz = 0.5 * z[i];
+        let w = 1.0 - hz;
+        w + (((1.0 - w) - hz) + (z[i] * z[i]) * pc[i])
+    });
+    // Quadrant k = t's low bits: odd k swaps sin and cos, bit 1 of k
+    // negates sin, bit 1 of k + 1 negates cos (branch-free, lane-wise: the
+    // same values as `sin_cos_f64`'s `match`).
+    let bits = |f: &dyn Fn(usize) -> u64| -> [u64; 4] { [f(0), f(1), f(2), f(3)] };
+    let k = bits(&|i| t[i].to_bits());
+    let m = bits(&|i| 0u64.wrapping_sub(k[i] & 1));
+    let so = bits(&|i| ((s[i].to_bits() & !m[i]) | (c[i].to_bits() & m[i])) ^ ((k[i] & 2) << 62));
+    let co = bits(&|i| {
+        ((c[i].to_bits() & !m[i]) | (s[i].to_bits() & m[i])) ^ ((k[i].wrapping_add(1) & 2) << 62)
+    });
+    [0, 1, 2].map(|i| (f64::from_bits(so[i]), f64::from_bits(co[i])))
 }
 
 /// Largest `|x|` handled by [`sin_cos_f64`]'s own reduction: `k·PIO2_1_F64` is

@@ -107,3 +107,44 @@ fn special_values_and_libm_fallback() {
     check(1_048_576.0);
     check(-1_048_576.0);
 }
+
+/// `Real::sin_cos3` gives the bits of three `sin_cos_fast` calls, for
+/// `f64` (the packed kernel) and `f32` (the default), including lanes that
+/// send the group to the scalar fallback (tiny, huge, NaN, ±∞, ±0).
+#[test]
+fn sin_cos3_equals_three_sin_cos_fast() {
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let special = [
+        0.0,
+        -0.0,
+        1e-300,
+        -7e-9,
+        f64::NAN,
+        f64::INFINITY,
+        -f64::INFINITY,
+        2e6,
+        -1_048_576.0,
+        FRAC_PI_2,
+        -3.0 * FRAC_PI_2,
+    ];
+    let bits64 = |r: [(f64, f64); 3]| r.map(|(s, c)| (s.to_bits(), c.to_bits()));
+    let bits32 = |r: [(f32, f32); 3]| r.map(|(s, c)| (s.to_bits(), c.to_bits()));
+    for n in 0..60_000 {
+        let mut x = [0.0f64; 3];
+        for xi in &mut x {
+            *xi = (rng.next() * 2.0 - 1.0) * if n % 2 == 0 { 12.0 } else { 1_048_576.0 };
+        }
+        if n % 7 == 0 {
+            x[n % 3] = special[n % special.len()];
+        }
+        let want = [
+            x[0].sin_cos_fast(),
+            x[1].sin_cos_fast(),
+            x[2].sin_cos_fast(),
+        ];
+        assert_eq!(bits64(f64::sin_cos3(x)), bits64(want), "{x:?}");
+        let x32 = x.map(|v| v as f32);
+        let want32 = x32.map(|v| v.sin_cos_fast());
+        assert_eq!(bits32(f32::sin_cos3(x32)), bits32(want32), "{x32:?}");
+    }
+}

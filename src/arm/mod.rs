@@ -255,10 +255,9 @@ impl<T: Real> JointLimits<T> {
 /// - `R_b = I` (every entry within `4ε` of the identity's, `ε` the machine
 ///   epsilon): only `t_b` is added;
 /// - `R_b = R_z(θ)`, a rotation about `z_0` (the off-diagonal blocks exactly
-///   zero, `R_zz` within `4ε` of 1): the elbow's [`Arm3::fk_jacobian`]
-///   folds the turn into its `(cos q1, sin q1)` (four products); the other
-///   kinematics and calls take the full product (one code path less in
-///   flash for each);
+///   zero, `R_zz` within `4ε` of 1): the `x`, `y` rows turn by `θ` (four
+///   products per vector); the elbow's [`Arm3::fk_jacobian`] folds the turn
+///   into its `(cos q1, sin q1)` instead (four products in all);
 /// - any other rotation: the full product by `R_b`.
 ///
 /// The three give the same results up to rounding (a few ulps: the
@@ -314,22 +313,35 @@ impl<T: Real> BaseClass<T> {
         }
     }
 
-    /// `R_b v` (the about-`z` class takes the full product here: only the
-    /// elbow's FK+J has a cheaper path for it, see [`Arm3::fk_jacobian`]).
+    /// `R_b v`.
     #[inline(always)]
     fn rotate(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-        match self {
+        match *self {
             Self::Identity => *v,
-            _ => rot * v,
+            Self::AboutZ { c, s } => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
+            Self::General => rot * v,
         }
     }
 
     /// `R_b M`.
     #[inline(always)]
     fn rotate_mat(&self, rot: &Matrix3<T>, m: &Matrix3<T>) -> Matrix3<T> {
-        match self {
+        match *self {
             Self::Identity => *m,
-            _ => rot * m,
+            Self::AboutZ { c, s } => {
+                let r = |x: T, y: T| (c * x - s * y, s * x + c * y);
+                let (a11, a21) = r(m.m11, m.m21);
+                let (a12, a22) = r(m.m12, m.m22);
+                let (a13, a23) = r(m.m13, m.m23);
+                #[rustfmt::skip]
+                let out = Matrix3::new(
+                    a11, a12, a13,
+                    a21, a22, a23,
+                    m.m31, m.m32, m.m33,
+                );
+                out
+            }
+            Self::General => rot * m,
         }
     }
 

@@ -184,9 +184,7 @@ impl<T: Real> ElbowDims<T> {
     /// `(sin, cos)` of `q1`, `q2`, `q2 + q3`, flat.
     #[inline(always)]
     fn trig(q: &Vector3<T>) -> [T; 6] {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
-        let (s23, c23) = (q.y + q.z).sin_cos_fast();
+        let [(s1, c1), (s2, c2), (s23, c23)] = T::sin_cos3([q.x, q.y, q.y + q.z]);
         [s1, c1, s2, c2, s23, c23]
     }
 
