@@ -155,4 +155,5 @@ echo "==> footprint of the f32 control path alone (features f32-only: no f64 ref
 build_fw --features f32-only
 footprint_brief
 library_share
+control_path_share
 build_fw

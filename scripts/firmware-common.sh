@@ -116,3 +116,57 @@ print("library code in the image: %d bytes (%.1f KiB; + compiler-builtins %d)" %
     libtotal, libtotal / 1024, size["compiler-builtins (mem*, soft-float helpers)"]))
 '
 }
+
+# control_path_share: code bytes of $ELF reachable (by direct calls and
+# branches, through every callee) from the f32 tick and from the setup,
+# which builds and primes the loop: the footprint of the control path and of
+# construction, whatever LTO chose to inline where.
+control_path_share() {
+    arm-none-eabi-objdump -d -C --no-show-raw-insn "$ELF" | python3 -c '
+import re, subprocess, sys, collections
+elf = sys.argv[1]
+size = {}
+for line in subprocess.run(["arm-none-eabi-nm", "-S", "-C", elf], capture_output=True, text=True).stdout.splitlines():
+    f = line.split(None, 3)
+    if len(f) == 4 and f[2] in "tTwW":
+        size[f[3].strip()] = int(f[1], 16)
+calls = collections.defaultdict(set)
+cur = None
+head = re.compile(r"^[0-9a-f]+ <(.*)>:$")
+br = re.compile(r"\s(?:bl|blx|b|b\.w|b\.n|b[a-z][a-z]\.w|b[a-z][a-z]\.n|b[a-z][a-z])\s+[0-9a-f]+ <(.*)>\s*$")
+for line in sys.stdin:
+    m = head.match(line)
+    if m:
+        cur = m.group(1)
+        continue
+    m = br.search(line)
+    if m and cur:
+        target = re.sub(r"\+0x[0-9a-f]+$", "", m.group(1))
+        if target != cur:
+            calls[cur].add(target)
+def closure(root):
+    seen, todo = set(), [root]
+    while todo:
+        f = todo.pop()
+        if f in seen or f not in size:
+            continue
+        seen.add(f)
+        todo.extend(calls[f])
+    return seen
+def builtin(n):
+    return n.startswith("compiler_builtins") or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", n)
+roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "setup": "hitl_firmware::workloads::setup::<f32>"}
+tick, setup = closure(roots["tick"]), closure(roots["setup"])
+def total(s, keep):
+    return sum(size[f] for f in s if keep(f))
+t = total(tick, lambda f: not builtin(f))
+c = total(setup - tick, lambda f: not builtin(f))
+b = total(tick | setup, builtin)
+print("control path (reachable from Hitl::tick_into, f32): %d bytes (%.1f KiB)" % (t, t / 1024))
+print("construction and priming (reachable from workloads::setup, not the tick): %d bytes (%.1f KiB)" % (c, c / 1024))
+print("compiler-builtins reachable from either: %d bytes" % b)
+if len(sys.argv) > 2:
+    for f in sorted(tick, key=lambda f: -size[f]):
+        print("  %6d  %s" % (size[f], f[:110]))
+' "$ELF" ${CONTROL_PATH_LIST:+list}
+}

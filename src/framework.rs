@@ -382,9 +382,9 @@ pub(crate) fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] 
                     } else {
                         T::one()
                     };
-                    s / (theta.abs() + (theta * theta + T::one()).sqrt())
+                    s / (theta.abs() + (theta * theta + T::one()).sqrt_fast())
                 };
-                let cs = T::one() / (t * t + T::one()).sqrt();
+                let cs = T::one() / (t * t + T::one()).sqrt_fast();
                 let sn = t * cs;
                 let tau = sn / (T::one() + cs);
                 a[p * m + p] = app - t * apq;

@@ -67,7 +67,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
 use crate::impedance::{Fault, Impedance, ImpedanceState, Status};
-use crate::scalar::Real;
+use crate::scalar::{Real, all_finite};
 
 /// Something wrong with the configuration of a [`Hitl`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -383,15 +383,12 @@ impl<T: Real, const N: usize, const E: usize> HitlOutput<T, N, E> {
     }
 }
 
-fn finite3<T: Real>(v: &Vector3<T>) -> bool {
-    v.x.finite() && v.y.finite() && v.z.finite()
-}
-
-/// `finite3` by one test of the sum (NaN and ±∞ survive it), re-checked
-/// entry by entry only when the sum is not finite (it may overflow).
+/// All entries finite, by one test of the sum (NaN and ±∞ survive it),
+/// re-checked entry by entry only when the sum is not finite (it may
+/// overflow).
 #[inline]
 fn sum_finite3<T: Real>(v: &Vector3<T>) -> bool {
-    v.sum().finite() || finite3(v)
+    v.sum().finite() || all_finite(v.as_slice())
 }
 
 /// Which master check fails, in the documented order (non-finite reading,
@@ -406,11 +403,11 @@ fn master_fault<T: Real>(
     x: &Vector3<T>,
     xd: &Vector3<T>,
 ) -> Option<HitlFault> {
-    if !(finite3(q) && finite3(qd)) {
+    if !(all_finite(q.as_slice()) && all_finite(qd.as_slice())) {
         Some(HitlFault::NonFiniteMaster)
     } else if stale {
         Some(HitlFault::MasterStale)
-    } else if !(finite3(x) && finite3(xd)) {
+    } else if !(all_finite(x.as_slice()) && all_finite(xd.as_slice())) {
         Some(HitlFault::Kinematics)
     } else {
         None
@@ -639,7 +636,13 @@ where
             && if step2.finite() {
                 step2 > p.max_master_step * p.max_master_step
             } else {
-                (x_h - s.last_x_h).norm() > p.max_master_step
+                // The step scaled by its largest component: its square
+                // cannot overflow.
+                {
+                    let d = x_h - s.last_x_h;
+                    let m = d.amax();
+                    (d / m).norm_squared().sqrt_fast() * m > p.max_master_step
+                }
             };
         s.last_x_h = x_h;
         if jumped {
@@ -676,7 +679,9 @@ where
                 }
             }
             let (x, j) = arm.fk_jacobian(last_q);
-            if !((x.sum() + j.sum()).finite() || (finite3(&x) && j.iter().all(|v| v.finite()))) {
+            if !((x.sum() + j.sum()).finite()
+                || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
+            {
                 return Err(HitlFault::Kinematics);
             }
             *pos = x;
@@ -809,7 +814,9 @@ where
         // rate; the state keeps its last finite value.
         let xd_m = xd_h + u_0 - e * p.leak;
         let x_m = s.x_m + xd_m * p.period;
-        if !((xd_m.sum() + x_m.sum()).finite() || (finite3(&xd_m) && finite3(&x_m))) {
+        if !((xd_m.sum() + x_m.sum()).finite()
+            || (all_finite(xd_m.as_slice()) && all_finite(x_m.as_slice())))
+        {
             return Err(HitlFault::ReferenceOverflow);
         }
         s.xd_m = xd_m;

@@ -49,11 +49,12 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     ///
     /// For `f64` it is `libm::sqrt` (correctly rounded). For `f32` it is a
     /// single-precision evaluation within 1 ulp of the correctly rounded
-    /// result for every normal positive `x` (tested), and `libm::sqrtf`
-    /// (correctly rounded) for zero, subnormals, negatives, ∞ and NaN:
-    /// `libm`'s `sqrtf` is a bit-by-bit software loop (62 instructions per
-    /// call on a Cortex-M4F under `scripts/count-m4.sh`: `no_std` stable
-    /// Rust cannot reach the FPU's `vsqrt` without `unsafe`), this is 35.
+    /// result for every positive `x`, subnormals included (tested), with
+    /// IEEE results for ±0, +∞, negatives and NaN; no `libm`: `libm`'s
+    /// `sqrtf` is a bit-by-bit software loop (62 instructions per call on a
+    /// Cortex-M4F under `scripts/count-m4.sh`: `no_std` stable Rust cannot
+    /// reach the FPU's `vsqrt` without `unsafe`), this is 35. The crate's
+    /// own square roots all go through it.
     fn sqrt_fast(self) -> Self;
     /// `[(sin x_i, cos x_i)]` of three angles: exactly
     /// `[x_0.sin_cos_fast(), x_1.sin_cos_fast(), x_2.sin_cos_fast()]` (same
@@ -427,14 +428,37 @@ fn sin_cos_f32_large(x: f32) -> (f32, f32) {
 /// error ≤ 3.5·10⁻²), two Newton steps for `1/√x` (≤ 1.8·10⁻³, then
 /// ≤ 5·10⁻⁶), then one
 /// Heron step `(s + x/s)/2` for `√x` (error `≈ ε²/2` plus the rounding of
-/// its three operations: within 1 ulp). Normal positive `x` only; the rest
-/// goes to `libm::sqrtf`.
-#[inline(always)]
+/// its three operations: within 1 ulp). Normal positive `x` directly; the
+/// rest in [`sqrt_f32_special`], without `libm`.
+#[inline(never)]
 fn sqrt_f32(x: f32) -> f32 {
-    // NaN is in no range: it takes the fallback.
+    // NaN is in no range: it takes the special path.
     if !(f32::MIN_POSITIVE..=f32::MAX).contains(&x) {
-        return libm::sqrtf(x);
+        return sqrt_f32_special(x);
     }
+    sqrt_f32_normal(x)
+}
+
+/// [`sqrt_f32`] for zero, subnormals, negatives, ±∞ and NaN, as IEEE 754
+/// says: `√±0 = ±0`, `√+∞ = +∞`, NaN for NaN and for `x < 0`; a subnormal
+/// is scaled by `2^24` (exactly, into the normals) and the root by `2^-12`
+/// (exactly), so it is as accurate as a normal.
+#[cold]
+#[inline(never)]
+fn sqrt_f32_special(x: f32) -> f32 {
+    if x == 0.0 || x == f32::INFINITY {
+        x
+    } else if x > 0.0 {
+        sqrt_f32_normal(x * 16_777_216.0) * (1.0 / 4096.0)
+    } else {
+        // Negative (including −∞) or NaN.
+        f32::NAN
+    }
+}
+
+/// The normal-range evaluation of [`sqrt_f32`].
+#[inline(always)]
+fn sqrt_f32_normal(x: f32) -> f32 {
     let y = f32::from_bits(0x5f37_5a86 - (x.to_bits() >> 1));
     // `(x y) y`, not `(x/2) y²`: `x/2` is subnormal at the bottom binade.
     let y = y * (1.5 - 0.5 * (x * y) * y);
@@ -446,6 +470,14 @@ fn sqrt_f32(x: f32) -> f32 {
 #[inline(always)]
 fn abs_f32(x: f32) -> f32 {
     f32::from_bits(x.to_bits() & 0x7fff_ffff)
+}
+
+/// `true` when every value is finite. Not inlined, one loop: for the cold
+/// paths that name a non-finite input (the hot paths test one sum instead,
+/// since NaN and ±∞ survive it).
+#[inline(never)]
+pub(crate) fn all_finite<T: Real>(xs: &[T]) -> bool {
+    xs.iter().all(|x| x.finite())
 }
 
 /// Shorthand for [`Real::of_f64`], used for literals in generic code.
@@ -559,11 +591,21 @@ mod tests {
         for x in [1.0f32, 4.0, 9.0, 0.25, 2.0, 1e-3, 0.0243, 3.0e38] {
             check(x);
         }
-        // Fallbacks: libm's answers exactly.
-        for x in [0.0f32, -0.0, 1e-40, -1.0, f32::INFINITY, f32::NEG_INFINITY] {
-            assert_eq!(x.sqrt_fast().to_bits(), libm::sqrtf(x).to_bits());
+        // Subnormals: every 97th pattern, and the ends.
+        let mut b = 1u32;
+        while b < f32::MIN_POSITIVE.to_bits() {
+            check(f32::from_bits(b));
+            b += 97;
         }
-        assert!(f32::NAN.sqrt_fast().is_nan());
+        check(f32::from_bits(1));
+        check(f32::from_bits(f32::MIN_POSITIVE.to_bits() - 1));
+        // IEEE specials.
+        assert_eq!(0.0f32.sqrt_fast().to_bits(), 0.0f32.to_bits());
+        assert_eq!((-0.0f32).sqrt_fast().to_bits(), (-0.0f32).to_bits());
+        assert_eq!(f32::INFINITY.sqrt_fast(), f32::INFINITY);
+        for x in [-1.0f32, -1e-40, f32::NEG_INFINITY, f32::NAN] {
+            assert!(x.sqrt_fast().is_nan(), "{x}");
+        }
         assert_eq!(2.0f64.sqrt_fast(), 2.0f64.sqrt());
     }
 

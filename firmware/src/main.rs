@@ -122,6 +122,7 @@ fn run() -> bool {
         let s = region!(sqrt_fast, 11, black_box(black_box(x).sqrt_fast()));
         ok &= sqrt_ok(s, x);
     }
+    #[cfg(not(feature = "f32-only"))]
     for &a in workloads::ANGLES.iter() {
         let x = (a * a + 0.01) as f32;
         let s = region!(libm_sqrtf, 12, black_box(libm::sqrtf(black_box(x))));
@@ -246,18 +247,24 @@ fn run() -> bool {
     out::num("stack_paint_window_bytes=", stack::WINDOW);
     ok &= used < stack::WINDOW;
     // Magnitudes of the measured tick's outputs (to show they are not trivial).
-    out::num("tick_force_uN=", (got.force.norm() * 1e6) as u32);
+    out::num(
+        "tick_force_uN=",
+        (got.force.norm_squared().sqrt_fast() * 1e6) as u32,
+    );
     out::num(
         "tick_rate1_urad_s=",
-        (got.follower_rates[1].norm() * 1e6) as u32,
+        (got.follower_rates[1].norm_squared().sqrt_fast() * 1e6) as u32,
     );
     out::num(
         "tick_rate2_urad_s=",
-        (got.follower_rates[2].norm() * 1e6) as u32,
+        (got.follower_rates[2].norm_squared().sqrt_fast() * 1e6) as u32,
     );
     out::num(
         "tick_ref_offset_um=",
-        ((got.reference - got.positions[0]).norm() * 1e6) as u32,
+        ((got.reference - got.positions[0])
+            .norm_squared()
+            .sqrt_fast()
+            * 1e6) as u32,
     );
     let live = workloads::tick_is_live(&got);
     out::line("tick_live=", if live { "yes" } else { "NO" });

@@ -170,6 +170,7 @@ fn master_at<T: Real>(k: u32) -> (Vector3<T>, Vector3<T>) {
 
 /// Builds the paper's loop and primes it (see the module docs). `None` if a
 /// constructor refuses or a priming tick faults.
+#[inline(never)]
 pub fn setup<T: Real>() -> Option<Bench<T>> {
     let f = T::of_f64;
     let master = elbow_arm::<T>([0.0, 0.0, 0.0], 1e3)?;
@@ -417,7 +418,7 @@ pub fn tick_max_diff<A: Real, B: Real>(a: &TickOutput<A>, b: &TickOutput<B>) -> 
 pub fn tick_is_live<T: Real>(o: &TickOutput<T>) -> bool {
     let tiny = T::of_f64(1e-4);
     o.flags.fault.is_none()
-        && o.follower_rates[1].norm() > tiny
-        && o.follower_rates[2].norm() > tiny
-        && o.force.norm() > tiny
+        && o.follower_rates[1].norm_squared().sqrt_fast() > tiny
+        && o.follower_rates[2].norm_squared().sqrt_fast() > tiny
+        && o.force.norm_squared().sqrt_fast() > tiny
 }

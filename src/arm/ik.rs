@@ -166,7 +166,7 @@ fn wrap<T: Real>(a: T) -> T {
 
 /// Reachability slack on cosines: `|cos| ≤ 1 + slack` counts as reachable.
 fn slack<T: Real>() -> T {
-    T::EPSILON.sqrt() * c(4.0)
+    T::EPSILON.sqrt_fast() * c(4.0)
 }
 
 /// `c` clamped to `[−1, 1]` (and snapped to `±1` within `4ε`, so a
@@ -191,7 +191,7 @@ fn cos_in_range<T: Real>(cv: T) -> Option<T> {
 /// first angles. Returns `None` when unreachable.
 fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
     let cv = cos_in_range((x * x + y * y - a * a - b * b) / (c::<T>(2.0) * a * b))?;
-    let s = (T::one() - cv * cv).sqrt();
+    let s = (T::one() - cv * cv).sqrt_fast();
     let mut out = Vec::new();
     for sv in [s, -s] {
         let elbow = sv.atan2(cv);
@@ -215,7 +215,7 @@ fn norm_robust<T: Real>(v: &Vector3<T>) -> T {
             m + v.sum()
         };
     }
-    (v / m).norm() * m
+    (v / m).norm_squared().sqrt_fast() * m
 }
 
 fn tiny<T: Real>(x: T, scale: T) -> bool {
@@ -225,7 +225,7 @@ fn tiny<T: Real>(x: T, scale: T) -> bool {
 impl<T: Real> ElbowDims<T> {
     fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
         let h = p.z - self.d1;
         let free = tiny(rho, self.a2 + self.a3);
         if free {
@@ -252,7 +252,7 @@ impl<T: Real> ElbowDims<T> {
 impl<T: Real> ScaraDims<T> {
     fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
         if tiny(rho, self.a1 + self.a2) {
             out.free = Some(0);
         }
@@ -269,18 +269,18 @@ impl<T: Real> SphericalDims<T> {
         let mut out = IkSolutions::new();
         let h = p.z - self.d1;
         let rr = p.x * p.x + p.y * p.y;
-        let scale = rr.sqrt() + h.abs() + self.d2.abs();
+        let scale = rr.sqrt_fast() + h.abs() + self.d2.abs();
         let rho2 = rr - self.d2 * self.d2;
         if rho2 < -slack::<T>() * scale * scale {
             return Err(ArmError::Unreachable);
         }
         let rho0 = if rho2 > T::zero() {
-            rho2.sqrt()
+            rho2.sqrt_fast()
         } else {
             T::zero()
         };
-        let len = (rho0 * rho0 + h * h).sqrt();
-        let rho_free = tiny(rr.sqrt(), scale);
+        let len = (rho0 * rho0 + h * h).sqrt_fast();
+        let rho_free = tiny(rr.sqrt_fast(), scale);
         let len_free = tiny(len, scale);
         if rho_free && !len_free {
             out.free = Some(0);
@@ -316,7 +316,7 @@ impl<T: Real> SphericalDims<T> {
 impl<T: Real> CylindricalDims<T> {
     fn ik(&self, p: &Vector3<T>) -> IkSolutions<T> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
         let q2 = p.z - self.d1;
         if tiny(rho, rho + q2.abs()) {
             out.free = Some(0);
@@ -364,7 +364,7 @@ impl<T: Real> Arm3<T> {
         // Beyond the reach bound (with the slack of the boundary test), or
         // so far out that the closed forms' squares would overflow.
         let dist = norm_robust(&p);
-        let far = T::max_value().unwrap_or(T::one()).sqrt() * c(0.25);
+        let far = T::max_value().unwrap_or(T::one()).sqrt_fast() * c(0.25);
         if !(dist <= self.reach() * (T::one() + slack::<T>()) + T::MIN_POSITIVE && dist <= far) {
             return Err(ArmError::Unreachable);
         }
@@ -512,7 +512,9 @@ impl<T: Real> Arm3<T> {
         if !seed.iter().all(|x| x.finite()) {
             return Err(ArmError::NonFinite("seed"));
         }
-        let dist = (target - self.base().translation.vector).norm();
+        let dist = (target - self.base().translation.vector)
+            .norm_squared()
+            .sqrt_fast();
         if dist > self.reach() * (T::one() + slack::<T>()) + opts.tol {
             return Err(ArmError::Unreachable);
         }
@@ -521,7 +523,7 @@ impl<T: Real> Arm3<T> {
         let mut q = lim.clamp(seed);
         let (p, mut j) = self.fk_jacobian(&q);
         let mut e = target - p;
-        let mut n = e.norm();
+        let mut n = e.norm_squared().sqrt_fast();
         if !n.finite() {
             return Err(ArmError::NonFinite("iteration"));
         }
@@ -548,7 +550,7 @@ impl<T: Real> Arm3<T> {
                 q = lim.clamp(&(q + dir * (opts.max_step * size)));
                 let (p, jn) = self.fk_jacobian(&q);
                 (j, e) = (jn, target - p);
-                n = e.norm();
+                n = e.norm_squared().sqrt_fast();
                 if !n.finite() {
                     return Err(ArmError::NonFinite("iteration"));
                 }
@@ -580,7 +582,7 @@ impl<T: Real> Arm3<T> {
             let q_try = lim.clamp(&(q + dq));
             let (p_try, j_try) = self.fk_jacobian(&q_try);
             let e_try = target - p_try;
-            let n_try = e_try.norm();
+            let n_try = e_try.norm_squared().sqrt_fast();
             // Gain ratio: actual decrease of |e|² over the decrease the
             // linear model predicts for the step taken (after the clamp).
             let jdq = j * (q_try - q);
@@ -644,7 +646,7 @@ impl<T: Real> Arm3<T> {
 ///
 /// The fixed direction also stands in when `J` has rank ≤ 1.
 fn escape<T: Real>(j: &Matrix3<T>, k: u32) -> (Vector3<T>, T) {
-    let third = T::one() / c::<T>(3.0).sqrt();
+    let third = T::one() / c::<T>(3.0).sqrt_fast();
     let fixed = Vector3::new(third, -third, third);
     let (r0, r1, r2) = (
         j.row(0).transpose(),
@@ -657,8 +659,8 @@ fn escape<T: Real>(j: &Matrix3<T>, k: u32) -> (Vector3<T>, T) {
             best = v;
         }
     }
-    let b = best.norm();
-    let null = if b.finite() && b > T::EPSILON.sqrt() * j.norm_squared() {
+    let b = best.norm_squared().sqrt_fast();
+    let null = if b.finite() && b > T::EPSILON.sqrt_fast() * j.norm_squared() {
         best / b
     } else {
         fixed

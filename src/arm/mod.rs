@@ -374,8 +374,8 @@ impl<T: Real> Arm3<T> {
         if !(vec_finite(&base.translation.vector) && qv.iter().all(|x| x.finite())) {
             return Err(ArmError::NonFinite("base"));
         }
-        let tol = T::EPSILON.sqrt() * crate::scalar::c(16.0);
-        if (qv.norm() - T::one()).abs() > tol {
+        let tol = T::EPSILON.sqrt_fast() * crate::scalar::c(16.0);
+        if (qv.norm_squared().sqrt_fast() - T::one()).abs() > tol {
             return Err(ArmError::InvalidParameter(
                 "base rotation must be a unit quaternion",
             ));
@@ -500,7 +500,7 @@ impl<T: Real> Arm3<T> {
 }
 
 fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
-    let mut r = chain.tool.norm();
+    let mut r = chain.tool.norm_squared().sqrt_fast();
     for (i, j) in chain.joints.iter().enumerate() {
         let d = match j.kind {
             JointKind::Revolute => j.d.abs(),
@@ -510,7 +510,7 @@ fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
                 if a > b { a } else { b }
             }
         };
-        r += (j.a * j.a + d * d).sqrt();
+        r += (j.a * j.a + d * d).sqrt_fast();
     }
     r
 }

@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::scalar::c;
+use crate::scalar::{all_finite, c};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///
@@ -159,7 +159,7 @@ impl<T: Real> Arm3<T> {
                 slow_solve(j, xd, opts)
             }
         };
-        if !(qd.x + qd.y + qd.z).finite() && !qd.iter().all(|x| x.finite()) {
+        if !((qd.x + qd.y + qd.z).finite() || all_finite(qd.as_slice())) {
             check_inputs(j, xd)?;
             return Err(ArmError::NonFinite("qd"));
         }
@@ -215,13 +215,7 @@ impl<T: Real> Arm3<T> {
 /// when a product leaves the type's range), for [`slow_solve`] to decide.
 #[inline]
 fn fast_solve<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>, sigma0: T) -> Option<(Vector3<T>, T)> {
-    let m = |r: usize, c: usize| j[(r, c)];
-    // Cofactors of the first column's entries and the rest of adj(J)
-    // (adj(J)[c][r] = cofactor (r, c)).
-    let c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
-    let c01 = m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2);
-    let c02 = m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0);
-    let det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
+    let (adj, det) = adjugate(j);
     let f2 = j.norm_squared();
     let two_det = (det + det).abs();
     // Both normal and finite (else the slow path, which rescales `J`); the
@@ -229,29 +223,62 @@ fn fast_solve<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>, sigma0: T) -> Option<(Ve
     if !(two_det >= sigma0 * f2 && two_det >= T::MIN_POSITIVE && two_det.finite() && f2.finite()) {
         return None;
     }
-    let c10 = m(0, 2) * m(2, 1) - m(0, 1) * m(2, 2);
-    let c11 = m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0);
-    let c12 = m(0, 1) * m(2, 0) - m(0, 0) * m(2, 1);
-    let c20 = m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1);
-    let c21 = m(0, 2) * m(1, 0) - m(0, 0) * m(1, 2);
-    let c22 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-    let inv = T::one() / det;
-    let qd = Vector3::new(
-        (c00 * xd.x + c10 * xd.y + c20 * xd.z) * inv,
-        (c01 * xd.x + c11 * xd.y + c21 * xd.z) * inv,
-        (c02 * xd.x + c12 * xd.y + c22 * xd.z) * inv,
+    Some(((adj * xd) * (T::one() / det), two_det / f2))
+}
+
+/// `(adj A, det A)`: the adjugate by cofactors (`adj(A)_rc` is the
+/// cofactor of `A_cr`) and the determinant expanded along the first row,
+/// so `A⁻¹ = adj A / det A`: the undamped solves (fast and scaled) go
+/// through it (21 products for both, no factorisation, no branch).
+#[inline]
+fn adjugate<T: Real>(a: &Matrix3<T>) -> (Matrix3<T>, T) {
+    let m = |r: usize, c: usize| a[(r, c)];
+    let cof =
+        |r0: usize, r1: usize, c0: usize, c1: usize| m(r0, c0) * m(r1, c1) - m(r0, c1) * m(r1, c0);
+    // Cofactors C_rc = (−1)^(r+c) M_rc, with the sign folded into the
+    // order of the rows.
+    let c00 = cof(1, 2, 1, 2);
+    let c01 = cof(1, 2, 2, 0);
+    let c02 = cof(1, 2, 0, 1);
+    let c10 = cof(2, 0, 1, 2);
+    let c11 = cof(2, 0, 2, 0);
+    let c12 = cof(2, 0, 0, 1);
+    let c20 = cof(0, 1, 1, 2);
+    let c21 = cof(0, 1, 2, 0);
+    let c22 = cof(0, 1, 0, 1);
+    let det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
+    #[rustfmt::skip]
+    let adj = Matrix3::new(
+        c00, c10, c20,
+        c01, c11, c21,
+        c02, c12, c22,
     );
-    Some((qd, two_det / f2))
+    (adj, det)
+}
+
+/// `A⁻¹ b` by [`adjugate`] of `A/m`, `m = max |A_ij|` (so that the
+/// determinant of a well-conditioned but tiny or huge `A` neither
+/// underflows nor overflows); `None` when `det(A/m)` is zero or not finite.
+fn solve_adjugate<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
+    let m = a.amax();
+    if !(m > T::zero() && m.finite()) {
+        return None;
+    }
+    let (adj, det) = adjugate(&(a / m));
+    if det == T::zero() || !det.finite() {
+        return None;
+    }
+    Some((adj * b) * (T::one() / (det * m)))
 }
 
 /// `Err` naming `ẋ` or `J` when one is not finite.
 #[cold]
 #[inline(never)]
 fn check_inputs<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>) -> Result<(), ArmError> {
-    if !xd.iter().all(|x| x.finite()) {
+    if !all_finite(xd.as_slice()) {
         return Err(ArmError::NonFinite("xd"));
     }
-    if !j.iter().all(|x| x.finite()) {
+    if !all_finite(j.as_slice()) {
         return Err(ArmError::NonFinite("jacobian"));
     }
     Ok(())
@@ -278,24 +305,42 @@ fn slow_solve<T: Real>(
     (dls_solve(j, xd, lambda), sigma_min, lambda)
 }
 
-/// `J⁻¹ e`, computed as `(J/m)⁻¹ (e/m)` with `m = max |J_ij|` so the
-/// determinant of a well-conditioned but tiny (or huge) `J` does not
-/// underflow (or overflow) and fail the inverse. `None` when `J/m` is
-/// singular.
+/// `J⁻¹ e` ([`solve_adjugate`], scaled); `None` when `J` is singular.
 pub(crate) fn solve_scaled<T: Real>(j: &Matrix3<T>, e: &Vector3<T>) -> Option<Vector3<T>> {
-    let m = j.amax();
-    if !(m > T::zero() && m.finite()) {
-        return None;
-    }
-    (j / m).try_inverse().map(|ji| (ji * e) / m)
+    solve_adjugate(j, e)
 }
 
-/// `Jᵀ (J Jᵀ + λ² I)⁻¹ e`; zero if the solve fails (only for `λ = 0` and a
-/// singular `J`, which callers avoid).
+/// `Jᵀ (J Jᵀ + λ² I)⁻¹ e` by Cholesky (better than the adjugate here:
+/// `J Jᵀ + λ² I` is as ill-conditioned as `λ` is small, and in `f32` the
+/// adjugate's cancellation shows); zero if the solve fails (only for
+/// `λ = 0` and a singular `J`, which callers avoid).
 pub(crate) fn dls_solve<T: Real>(j: &Matrix3<T>, e: &Vector3<T>, lambda: T) -> Vector3<T> {
     let m = j * j.transpose() + Matrix3::from_diagonal_element(lambda * lambda);
-    match m.cholesky() {
-        Some(ch) => j.transpose() * ch.solve(e),
+    match cholesky_solve(&m, e) {
+        Some(y) => j.transpose() * y,
         None => Vector3::zeros(),
     }
+}
+
+/// `A⁻¹ b` for a symmetric positive definite 3×3 `A` by `A = L Lᵀ`
+/// (lower triangle of `A` read), forward then back substitution; `None`
+/// when a pivot is not positive or not finite (`A` not positive definite
+/// to working precision, or NaN).
+fn cholesky_solve<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
+    let pivot = |d: T| (d > T::zero() && d.finite()).then(|| d.sqrt_fast());
+    let l00 = pivot(a[(0, 0)])?;
+    let l10 = a[(1, 0)] / l00;
+    let l20 = a[(2, 0)] / l00;
+    let l11 = pivot(a[(1, 1)] - l10 * l10)?;
+    let l21 = (a[(2, 1)] - l20 * l10) / l11;
+    let l22 = pivot(a[(2, 2)] - l20 * l20 - l21 * l21)?;
+    // L y = b.
+    let y0 = b.x / l00;
+    let y1 = (b.y - l10 * y0) / l11;
+    let y2 = (b.z - l20 * y0 - l21 * y1) / l22;
+    // Lᵀ x = y.
+    let x2 = y2 / l22;
+    let x1 = (y1 - l21 * x2) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    Some(Vector3::new(x0, x1, x2))
 }

@@ -79,8 +79,10 @@ fn dot<T: Real>(x: &[T; 3], y: &[T; 3]) -> T {
 }
 
 /// One Jacobi rotation making columns `x`, `y` orthogonal; `false` (and no
-/// change) when they already are to working precision.
-#[inline(always)]
+/// change) when they already are to working precision. Not inlined: one
+/// copy serves the three pairs (the resolved rate calls the singular values
+/// only near singularities, where size matters more than the call).
+#[inline(never)]
 fn rotate<T: Real>(x: &mut [T; 3], y: &mut [T; 3]) -> bool {
     let g = dot(x, y);
     let (al, be) = (dot(x, x), dot(y, y));

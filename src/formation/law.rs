@@ -5,7 +5,7 @@ use nalgebra::SVector;
 
 use crate::formation::{Formation, LawError};
 use crate::graph::Edge;
-use crate::scalar::{Real, c};
+use crate::scalar::{Real, all_finite, c};
 
 /// An edge counts as *collapsed* when `|z_k| < COLLAPSED_LENGTH_RATIO · d_k`.
 ///
@@ -351,7 +351,7 @@ fn finish_cold<T: Real, const D: usize>(
     v: Option<&[SVector<T, D>]>,
     u: &mut [SVector<T, D>],
 ) -> Result<(), LawError> {
-    let bad = |p: &SVector<T, D>| p.iter().any(|a| !a.finite());
+    let bad = |p: &SVector<T, D>| !all_finite(p.as_slice());
     let err = if let Some(agent) = x.iter().position(bad) {
         Some(LawError::NonFinitePosition { agent })
     } else if let Some(agent) = v.and_then(|v| v.iter().position(bad)) {
@@ -557,7 +557,7 @@ fn agent_pass_cold<T: Real, const D: usize>(
     x: &[SVector<T, D>],
     v: Option<&[SVector<T, D>]>,
 ) -> LawError {
-    let bad = |p: &SVector<T, D>| p.iter().any(|c| !c.finite());
+    let bad = |p: &SVector<T, D>| !all_finite(p.as_slice());
     let involved = |k: usize| {
         k == a
             || edges

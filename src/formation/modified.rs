@@ -145,7 +145,7 @@ impl<T: Real> Default for ExactSolver<T> {
     /// `max_iterations = 500`.
     fn default() -> Self {
         Self {
-            rel_tol: T::EPSILON.sqrt() * c(0.1),
+            rel_tol: T::EPSILON.sqrt_fast() * c(0.1),
             max_iterations: 500,
         }
     }
@@ -499,7 +499,11 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         // The system is linear in b: solve for b / s with s = max |b_i| and
         // scale the solution back, so |b|² neither overflows (which would
         // stop CG at once with u = 0) nor underflows.
-        let s = r.iter().fold(T::zero(), |m, ri| m.max(ri.amax()));
+        let s = r.iter().fold(T::zero(), |m, ri| {
+            // A comparison, not `max` (for `f32` without std, libm's `fmaxf`).
+            let a = ri.amax();
+            if a > m { a } else { m }
+        });
         if s > T::zero() {
             let inv = T::one() / s;
             if inv.finite() {
@@ -562,7 +566,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             }
         }
         let relative_residual = if bb > T::zero() {
-            (rr / bb).sqrt()
+            (rr / bb).sqrt_fast()
         } else {
             T::zero()
         };

@@ -48,7 +48,7 @@ fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Optio
         return Some(T::max_value().unwrap_or(T::one()));
     }
     let unit = *u / m;
-    let un = unit.norm();
+    let un = unit.norm_squared().sqrt_fast();
     *u = unit * (v_max / un);
     // |u| / v_max = m·|unit| / v_max, saturating at the type's maximum.
     let ratio = m / v_max * un;

@@ -175,7 +175,7 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             if z.iter().all(|v| *v == T::zero()) {
                 return Err(FormationError::ZeroLengthEdge { edge });
             }
-            let dk = z.norm();
+            let dk = z.norm_squared().sqrt_fast();
             if !dk.finite() || dk <= T::zero() {
                 return Err(FormationError::DistanceOutOfRange { edge });
             }

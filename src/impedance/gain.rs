@@ -33,9 +33,9 @@ pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
     if scale == T::zero() || !scale.finite() {
         return Vector3::repeat(scale * T::zero());
     }
-    let mut m = (a / scale + a.transpose() / scale) * c::<T>(0.5);
+    let b = a / scale;
+    let mut m = (b + b.transpose()) * c::<T>(0.5);
     for _ in 0..JACOBI_SWEEPS {
-        // Constant indices after inlining: no bounds-check panic path.
         jacobi_rotate(&mut m, 0, 1);
         jacobi_rotate(&mut m, 0, 2);
         jacobi_rotate(&mut m, 1, 2);
@@ -51,9 +51,13 @@ pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
 }
 
 /// One Jacobi rotation annihilating `m[(p, q)]` (classic stable rotation,
-/// Golub & Van Loan §8.5.2); skipped when it is already negligible.
-#[inline(always)]
+/// Golub & Van Loan §8.5.2); skipped when it is already negligible. Not
+/// inlined (one copy for the three pairs: this is construction-time code,
+/// where size matters more than the call); the indices are clamped to the
+/// matrix (a no-op for the callers' pairs), so no bounds-check panic path.
+#[inline(never)]
 fn jacobi_rotate<T: Real>(m: &mut Matrix3<T>, p: usize, q: usize) {
+    let (p, q) = (p.min(2), q.min(2));
     let apq = m[(p, q)];
     let app = m[(p, p)];
     let aqq = m[(q, q)];
@@ -68,15 +72,22 @@ fn jacobi_rotate<T: Real>(m: &mut Matrix3<T>, p: usize, q: usize) {
     } else {
         -T::one()
     };
-    let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt());
-    let cs = T::one() / (t * t + T::one()).sqrt();
+    let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt_fast());
+    let cs = T::one() / (t * t + T::one()).sqrt_fast();
     let sn = t * cs;
-    let mut g = Matrix3::identity();
-    g[(p, p)] = cs;
-    g[(q, q)] = cs;
-    g[(p, q)] = sn;
-    g[(q, p)] = -sn;
-    *m = g.transpose() * *m * g;
+    // m ← Gᵀ m G with G = I except G_pp = G_qq = c, G_pq = s, G_qp = −s:
+    // columns p, q of m G, then rows p, q of Gᵀ (m G), both as
+    // (x_p, x_q) ← (c x_p − s x_q, s x_p + c x_q).
+    for k in 0..3 {
+        let (xp, xq) = (m[(k, p)], m[(k, q)]);
+        m[(k, p)] = cs * xp - sn * xq;
+        m[(k, q)] = sn * xp + cs * xq;
+    }
+    for k in 0..3 {
+        let (xp, xq) = (m[(p, k)], m[(q, k)]);
+        m[(p, k)] = cs * xp - sn * xq;
+        m[(q, k)] = sn * xp + cs * xq;
+    }
     m[(p, q)] = T::zero();
     m[(q, p)] = T::zero();
 }
@@ -153,6 +164,47 @@ mod tests {
             Err(ImpedanceError::NotPositiveSemidefinite("stiffness"))
         );
         assert_eq!(sym_eigenvalues(&Matrix3::<T>::zeros()), Vector3::zeros());
+    }
+
+    /// Against nalgebra's symmetric eigensolver (an independent method) on
+    /// random symmetric matrices, graded and with repeated eigenvalues.
+    fn eig_vs_nalgebra<T: Real>(tol: f64) {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for k in 0..2000 {
+            let r = nalgebra::Rotation3::from_euler_angles(3.0 * rnd(), 3.0 * rnd(), 3.0 * rnd());
+            let mut d = [rnd(), rnd(), rnd()];
+            if k % 3 == 0 {
+                d[1] = d[0];
+            }
+            if k % 5 == 0 {
+                d[2] *= 1e-6;
+            }
+            let a64 =
+                r.matrix() * Matrix3::from_diagonal(&Vector3::from(d)) * r.matrix().transpose();
+            let a = a64.map(T::of_f64);
+            let got = sym_eigenvalues(&a);
+            let mut want: [f64; 3] = a.map(|x| x.as_f64()).symmetric_eigen().eigenvalues.into();
+            want.sort_by(|x, y| x.partial_cmp(y).unwrap());
+            for (g, w) in got.iter().zip(want) {
+                assert!((g.as_f64() - w).abs() <= tol, "{a}: {got} vs {want:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn eigenvalues_match_nalgebra_f32() {
+        eig_vs_nalgebra::<f32>(2e-6);
+    }
+
+    #[test]
+    fn eigenvalues_match_nalgebra_f64() {
+        eig_vs_nalgebra::<f64>(1e-14);
     }
 
     #[test]

@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
+use crate::scalar::all_finite;
 
 /// Mutable per-device state of the impedance law: the derivative filters
 /// and the last torque (for the rate limit).
@@ -62,10 +63,6 @@ impl<T: Real> ImpedanceState<T> {
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<Fault> {
         self.fault
-    }
-
-    fn is_finite(&self) -> bool {
-        finite3(&self.e_prev) && finite3(&self.vel) && finite3(&self.acc) && finite3(&self.tau_prev)
     }
 
     fn latch(&mut self, f: Fault) -> Fault {
@@ -130,20 +127,10 @@ pub struct ImpedanceOutput<T: Real> {
     pub status: Status,
 }
 
-#[inline]
-fn finite3<T: Real>(v: &Vector3<T>) -> bool {
-    v.x.finite() && v.y.finite() && v.z.finite()
-}
-
-#[inline]
-fn finite33<T: Real>(m: &Matrix3<T>) -> bool {
-    m.iter().all(|x| x.finite())
-}
-
 /// Euclidean norm without overflow or underflow for finite input.
 #[inline]
 fn norm3<T: Real>(v: &Vector3<T>) -> T {
-    let n = v.norm();
+    let n = v.norm_squared().sqrt_fast();
     if n.finite() && n * n >= T::MIN_POSITIVE {
         return n;
     }
@@ -151,7 +138,7 @@ fn norm3<T: Real>(v: &Vector3<T>) -> T {
     if m == T::zero() || !m.finite() {
         return n;
     }
-    (v / m).norm() * m
+    (v / m).norm_squared().sqrt_fast() * m
 }
 
 impl<T: Real> Impedance<T> {
@@ -336,7 +323,7 @@ impl<T: Real> Impedance<T> {
                 // maximum.
                 let m = f.amax();
                 let unit = f / m;
-                f = unit * (f_max / unit.norm());
+                f = unit * (f_max / unit.norm_squared().sqrt_fast());
                 saturated = true;
             }
         }
@@ -356,11 +343,12 @@ fn force_fault<T: Real>(
     a: &Vector3<T>,
     f: &Vector3<T>,
 ) -> Option<Fault> {
-    if !finite3(e) {
+    let st = [state.e_prev, state.vel, state.acc, state.tau_prev];
+    if !all_finite(e.as_slice()) {
         Some(Fault::NonFiniteInput("error"))
-    } else if !state.is_finite() {
+    } else if !st.iter().all(|x| all_finite(x.as_slice())) {
         Some(Fault::NonFiniteState)
-    } else if !(finite3(v) && finite3(a) && finite3(f)) {
+    } else if ![v, a, f].iter().all(|x| all_finite(x.as_slice())) {
         Some(Fault::NonFiniteOutput("force"))
     } else {
         None
@@ -377,11 +365,11 @@ fn torque_fault<T: Real>(
     haptic: &Vector3<T>,
     tau: &Vector3<T>,
 ) -> Option<Fault> {
-    if !finite33(jacobian) {
+    if !all_finite(jacobian.as_slice()) {
         Some(Fault::NonFiniteInput("jacobian"))
-    } else if !finite3(g) {
+    } else if !all_finite(g.as_slice()) {
         Some(Fault::NonFiniteInput("gravity"))
-    } else if !(finite3(haptic) && finite3(tau)) {
+    } else if !(all_finite(haptic.as_slice()) && all_finite(tau.as_slice())) {
         Some(Fault::NonFiniteOutput("torque"))
     } else {
         None
