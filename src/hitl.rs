@@ -349,7 +349,8 @@ pub struct HitlOutput<T: Real, const N: usize, const E: usize> {
     pub torque: Vector3<T>,
     /// The haptic force `F` (N) rendered on the hand.
     pub force: Vector3<T>,
-    /// End-effector positions by agent (m); entry 0 is `x_h`.
+    /// End-effector positions by agent (m); entry 0 is `x_h`. Zero on a
+    /// fault, like every diagnostic.
     pub positions: [Vector3<T>; N],
     /// The master reference `x_m` (m) after the tick.
     pub reference: Vector3<T>,
