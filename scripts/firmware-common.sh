@@ -133,12 +133,18 @@ for line in subprocess.run(["arm-none-eabi-nm", "-S", "-C", elf], capture_output
 calls = collections.defaultdict(set)
 cur = None
 head = re.compile(r"^[0-9a-f]+ <(.*)>:$")
+# Register-indirect calls (`blx rN`) would hide callees from the closure:
+# they are counted and must be absent from the reached code.
+indirect = collections.Counter()
+ind = re.compile(r"\sblx\s+r\d+")
 br = re.compile(r"\s(?:bl|blx|b|b\.w|b\.n|b[a-z][a-z]\.w|b[a-z][a-z]\.n|b[a-z][a-z])\s+[0-9a-f]+ <(.*)>\s*$")
 for line in sys.stdin:
     m = head.match(line)
     if m:
         cur = m.group(1)
         continue
+    if cur and ind.search(line):
+        indirect[cur] += 1
     m = br.search(line)
     if m and cur:
         target = re.sub(r"\+0x[0-9a-f]+$", "", m.group(1))
@@ -156,12 +162,18 @@ def closure(root):
 def builtin(n):
     return n.startswith("compiler_builtins") or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", n)
 roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "setup": "hitl_firmware::workloads::setup::<f32>"}
+missing = [r for r in roots.values() if r not in size]
+if missing:
+    sys.exit("control_path_share: root symbol not in the image: " + ", ".join(missing))
 tick, setup = closure(roots["tick"]), closure(roots["setup"])
 def total(s, keep):
     return sum(size[f] for f in s if keep(f))
 t = total(tick, lambda f: not builtin(f))
 c = total(setup - tick, lambda f: not builtin(f))
 b = total(tick | setup, builtin)
+hidden = sorted(f for f in tick | setup if indirect[f])
+if hidden:
+    sys.exit("control_path_share: register-indirect calls in reached code: " + ", ".join(hidden))
 print("control path (reachable from Hitl::tick_into, f32): %d bytes (%.1f KiB)" % (t, t / 1024))
 print("construction and priming (reachable from workloads::setup, not the tick): %d bytes (%.1f KiB)" % (c, c / 1024))
 print("compiler-builtins reachable from either: %d bytes" % b)

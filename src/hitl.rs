@@ -246,8 +246,9 @@ pub struct HitlState<T: Real, S, const N: usize> {
 }
 
 /// The tick's work space, kept in the state so that no tick clears or
-/// copies arrays of it on the stack: every entry a tick reads, the same
-/// tick has written first.
+/// copies arrays of it on the stack. Every entry a tick uses (agents
+/// `0..n`), the same tick has written first; entries from `n` to the
+/// capacity are never used.
 #[derive(Clone, Debug)]
 struct Work<T: Real, const N: usize> {
     /// World Jacobians by agent (entry 0, the master's, unused).
@@ -638,12 +639,12 @@ where
                 step2 > p.max_master_step * p.max_master_step
             } else {
                 // The step scaled by its largest component: its square
-                // cannot overflow.
-                {
-                    let d = x_h - s.last_x_h;
-                    let m = d.amax();
-                    (d / m).norm_squared().sqrt_fast() * m > p.max_master_step
-                }
+                // cannot overflow. A step that is itself infinite gives NaN
+                // (or ∞) here, which counts as a jump.
+                let d = x_h - s.last_x_h;
+                let m = d.amax();
+                let len = (d / m).norm_squared().sqrt_fast() * m;
+                !len.finite() || len > p.max_master_step
             };
         s.last_x_h = x_h;
         if jumped {

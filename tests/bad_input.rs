@@ -415,6 +415,44 @@ fn fuzz_resolved_rate_checks<T: Real>() {
 }
 both!(fuzz_resolved_rate_checks);
 
+/// Review findings on the adjugate solves: `J⁻¹ẋ` representable but an
+/// intermediate beyond the type's range. (a) `adj(J) ẋ` overflows on the
+/// fast path (`J = s·I` with `s² · |ẋ|` beyond the range, `q̇* = ẋ/s`
+/// moderate): the scaled slow path answers, no `NonFinite("qd")`. (b) `J`
+/// with entries near the type's maximum on the scaled path, where forming
+/// `det(J/m) · m` overflowed and gave a silent zero rate.
+fn adjugate_intermediates_do_not_overflow<T: Real>() {
+    let arm = elbow::<T>();
+    let opts = RateOptions::default();
+    let big = |f32v: f64, f64v: f64| t::<T>(if is_f32::<T>() { f32v } else { f64v });
+    // (a) s = 5e12, ẋ = 2e13 (f32: s² ẋ = 5e38); s = 1e100, ẋ = 1e109
+    // (f64: s² ẋ = 1e309). q̇* = ẋ / s, 4 and 1e9 (the arm's rate limit
+    // scales it; the direction and the scale say it was found).
+    let (s, x) = (big(5e12, 1e100), big(2e13, 1e109));
+    let j = Matrix3::identity() * s;
+    let xd = Vector3::new(x, t(0.0), t(0.0));
+    let (qd, rep) = arm.resolved_rate_with_jacobian(&j, &xd, &opts).unwrap();
+    let free = qd.x / rep.scale;
+    assert!((free / (x / s) - t(1.0)).abs() < t(1e-5), "{qd} {rep:?}");
+    assert!(qd.y == t(0.0) && qd.z == t(0.0), "{qd}");
+    // (b) J = 1e38 · M (f32) / 1e307 · M (f64), M with det −4 and σ = 1, 2, 2.
+    let m = big(1e38, 1e307);
+    #[rustfmt::skip]
+    let j = Matrix3::new(
+        t(1.0), t(1.0), t(-1.0),
+        t(1.0), t(-1.0), t(1.0),
+        t(-1.0), t(1.0), t(1.0),
+    ) * m;
+    let xd = Vector3::new(m, t(0.0), t(0.0));
+    let (qd, _) = arm.resolved_rate_with_jacobian(&j, &xd, &opts).unwrap();
+    // J⁻¹ = M⁻¹ / m, M⁻¹ e_x = (0.5, 0.5, 0).
+    assert!(
+        (qd - Vector3::new(t(0.5), t(0.5), t(0.0))).amax() < t(1e-5),
+        "{qd}"
+    );
+}
+both!(adjugate_intermediates_do_not_overflow);
+
 /// Bug (fuzz `arm`): analytic IK returned `Ok` with infinite joint values
 /// for far targets on arms with prismatic joints (`x² + y²` overflowed in
 /// the cylindrical and spherical closed forms). Now `Unreachable`.
@@ -582,8 +620,16 @@ fn impedance_nonfinite_faults<T: Real>() {
     let e = Vector3::repeat(t(0.01));
     let nan = Vector3::new(t(f64::NAN), t(0.0), t(0.0));
     type Case<T> = (Vector3<T>, Matrix3<T>, Option<Vector3<T>>, Fault);
-    let cases: [Case<T>; 3] = [
+    let jnan = Matrix3::from_diagonal(&nan);
+    let inf = Vector3::repeat(t(f64::INFINITY));
+    let huge = Vector3::repeat(t(if is_f32::<T>() { 1e37 } else { 1e306 }));
+    let cases: [Case<T>; 6] = [
         (nan, j, None, Fault::NonFiniteInput("error")),
+        // Several bad at once: the documented order (Jacobian, gravity,
+        // then the error; an overflowing force after a bad Jacobian).
+        (nan, jnan, None, Fault::NonFiniteInput("jacobian")),
+        (nan, j, Some(inf), Fault::NonFiniteInput("gravity")),
+        (huge, jnan, None, Fault::NonFiniteInput("jacobian")),
         (
             e,
             j * t::<T>(f64::INFINITY),

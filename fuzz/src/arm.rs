@@ -285,7 +285,10 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
                 assert!(ropts_ok, "invalid rate options accepted: {ropts:?}");
                 assert!(all_finite(&v), "resolved rate {v} ({rep:?})");
                 assert!(rep.scale >= T::zero() && rep.scale <= T::one(), "{rep:?}");
-                assert!(rep.damping.finite() && rep.sigma_min_bound.finite(), "{rep:?}");
+                assert!(
+                    rep.damping.finite() && rep.sigma_min_bound.finite(),
+                    "{rep:?}"
+                );
                 for i in 0..3 {
                     let l = lim.rate[i].as_f64();
                     let a = v[i].as_f64().abs();

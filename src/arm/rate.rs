@@ -152,7 +152,11 @@ impl<T: Real> Arm3<T> {
         // into `q̇*`, and takes only finite `‖J‖²_F`; so a finite `q̇*`
         // proves finite inputs, and the inputs are checked only on the slow
         // path or when `q̇*` is not finite (NaN and ±∞ survive the sums).
-        let (qd, sigma_min_bound, lambda) = match fast_solve(j, xd, opts.sigma0) {
+        // A fast `q̇*` that overflowed (`adj(J) ẋ` can, where `q̇*` itself
+        // is representable) goes to the slow path too, which rescales.
+        let fast = fast_solve(j, xd, opts.sigma0)
+            .filter(|(qd, _)| (qd.x + qd.y + qd.z).finite() || all_finite(qd.as_slice()));
+        let (qd, sigma_min_bound, lambda) = match fast {
             Some((qd, b)) => (qd, b, T::zero()),
             None => {
                 check_inputs(j, xd)?;
@@ -160,7 +164,6 @@ impl<T: Real> Arm3<T> {
             }
         };
         if !((qd.x + qd.y + qd.z).finite() || all_finite(qd.as_slice())) {
-            check_inputs(j, xd)?;
             return Err(ArmError::NonFinite("qd"));
         }
         let mut qd = qd;
@@ -268,7 +271,14 @@ fn solve_adjugate<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>>
     if det == T::zero() || !det.finite() {
         return None;
     }
-    Some((adj * b) * (T::one() / (det * m)))
+    // `x = adj (b/m) / det`, never forming `det · m` (which overflows or
+    // underflows for an extreme `m`): `b/m` first when `m ≥ 1` (it cannot
+    // overflow), last when `m < 1`.
+    Some(if m >= T::one() {
+        (adj * (b / m)) / det
+    } else {
+        ((adj * b) / det) / m
+    })
 }
 
 /// `Err` naming `ẋ` or `J` when one is not finite.

@@ -154,9 +154,13 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// reference evaluation).
     ///
     /// # Errors
-    /// [`LawError::AgentOutOfRange`] for `agent ≥ n`; otherwise as
-    /// [`compute`](Self::compute) (a non-finite position or velocity of
-    /// `agent` or a neighbour, or an overflowing output, is named by agent).
+    /// [`LawError::AgentOutOfRange`] for `agent ≥ n`; otherwise the kinds
+    /// [`compute`](Self::compute) returns, for what is read: a wrong
+    /// position or velocity count, missing velocities, a non-finite
+    /// position or velocity of `agent` or a neighbour, an overflowing
+    /// output (named by agent). Non-finite values of agents that are not
+    /// neighbours are not read, so not reported; when several checks fail
+    /// the one named may differ from `compute`'s.
     fn compute_agent(
         &self,
         state: &mut Self::State,
@@ -384,7 +388,8 @@ fn finish_cold<T: Real, const D: usize>(
 /// pass. The factor 2 is a margin far above the rounding of `t_k`
 /// (`≈ 3ε d_k²` against `ρ² d_k² = 10⁻⁶ d_k²`; `ε = 6·10⁻⁸` for `f32`), so
 /// no edge with `|z_k|² < ρ² d_k²` is missed. A NaN (from a non-finite
-/// position, which [`finish`] reports) never lowers the minimum.
+/// position) can replace the running minimum and hide an earlier collapsed
+/// edge; that call fails anyway, since [`finish`] reports the position.
 ///
 /// **No per-edge branch.** Both indices are clamped to the last agent
 /// (`min(i, n − 1)`, a no-op on a validated graph), which proves every

@@ -222,6 +222,13 @@ impl<T: Real> Impedance<T> {
             return Err(f);
         }
         let g = gravity.copied().unwrap_or_else(Vector3::zeros);
+        // Inputs first, in the documented order (Jacobian, gravity, then
+        // the force stage's error and state): one test of a sum.
+        if !(jacobian.sum() + g.sum()).finite()
+            && let Some(fault) = input_fault(jacobian, &g)
+        {
+            return Err(state.latch(fault));
+        }
         let (force, force_saturated) = self.force(state, e)?;
         let mut status = Status {
             force_saturated,
@@ -257,14 +264,12 @@ impl<T: Real> Impedance<T> {
                 }
             }
         }
-        // One test for the Jacobian, the gravity torque and the result: a
-        // non-finite `J` entry makes `Jᵀ F` non-finite (`F` is finite
-        // here), and `g` and `Jᵀ F` are summed in themselves because a
-        // limit would clamp an infinite value to a finite one.
-        if !(haptic.sum() + g.sum() + tau.sum()).finite()
-            && let Some(fault) = torque_fault(jacobian, &g, &haptic, &tau)
+        // `Jᵀ F` is summed in itself because a torque limit would clamp an
+        // overflowed (infinite) value to a finite one.
+        if !((haptic.sum() + tau.sum()).finite()
+            || (all_finite(haptic.as_slice()) && all_finite(tau.as_slice())))
         {
-            return Err(state.latch(fault));
+            return Err(state.latch(Fault::NonFiniteOutput("torque")));
         }
         state.tau_prev = tau;
         Ok(ImpedanceOutput {
@@ -355,22 +360,15 @@ fn force_fault<T: Real>(
     }
 }
 
-/// Which input or result of the torque stage is not finite (in the order
-/// Jacobian, gravity, torque), `None` when all are (a sum that overflowed).
+/// Which input of the torque mapping is not finite (Jacobian, then
+/// gravity), `None` when both are (a sum that overflowed).
 #[cold]
 #[inline(never)]
-fn torque_fault<T: Real>(
-    jacobian: &Matrix3<T>,
-    g: &Vector3<T>,
-    haptic: &Vector3<T>,
-    tau: &Vector3<T>,
-) -> Option<Fault> {
+fn input_fault<T: Real>(jacobian: &Matrix3<T>, g: &Vector3<T>) -> Option<Fault> {
     if !all_finite(jacobian.as_slice()) {
         Some(Fault::NonFiniteInput("jacobian"))
     } else if !all_finite(g.as_slice()) {
         Some(Fault::NonFiniteInput("gravity"))
-    } else if !(all_finite(haptic.as_slice()) && all_finite(tau.as_slice())) {
-        Some(Fault::NonFiniteOutput("torque"))
     } else {
         None
     }
