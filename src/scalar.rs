@@ -148,17 +148,17 @@ fn sin_cos3_f64(x3: [f64; 3]) -> [(f64, f64); 3] {
         let w = 1.0 - hz;
         w + (((1.0 - w) - hz) + (z[i] * z[i]) * pc[i])
     });
-    // Quadrant k = t's low bits: odd k swaps sin and cos, bit 1 of k
-    // negates sin, bit 1 of k + 1 negates cos (branch-free, lane-wise: the
-    // same values as `sin_cos_f64`'s `match`).
-    let bits = |f: &dyn Fn(usize) -> u64| -> [u64; 4] { [f(0), f(1), f(2), f(3)] };
-    let k = bits(&|i| t[i].to_bits());
-    let m = bits(&|i| 0u64.wrapping_sub(k[i] & 1));
-    let so = bits(&|i| ((s[i].to_bits() & !m[i]) | (c[i].to_bits() & m[i])) ^ ((k[i] & 2) << 62));
-    let co = bits(&|i| {
-        ((c[i].to_bits() & !m[i]) | (s[i].to_bits() & m[i])) ^ ((k[i].wrapping_add(1) & 2) << 62)
-    });
-    [0, 1, 2].map(|i| (f64::from_bits(so[i]), f64::from_bits(co[i])))
+    // Quadrant k = t's low bits: sin x = s·cos(kπ/2) + c·sin(kπ/2),
+    // cos x = c·cos(kπ/2) − s·sin(kπ/2); the products by 0 and ±1 are
+    // exact and s, c are nonzero, so these are the values of
+    // `sin_cos_f64`'s `match`.
+    const CS_K: [[f64; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+    let j = |i: usize| (t[i].to_bits() & 3) as usize;
+    let ck = lanes(&|i| CS_K[j(i)][0]);
+    let sk = lanes(&|i| CS_K[j(i)][1]);
+    let so = lanes(&|i| s[i] * ck[i] + c[i] * sk[i]);
+    let co = lanes(&|i| c[i] * ck[i] - s[i] * sk[i]);
+    [(so[0], co[0]), (so[1], co[1]), (so[2], co[2])]
 }
 
 /// Largest `|x|` handled by [`sin_cos_f64`]'s own reduction: `k·PIO2_1_F64` is
