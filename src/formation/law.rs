@@ -168,16 +168,28 @@ pub trait FormationLaw<T: Real, const D: usize> {
         agent: usize,
         scratch: &mut [SVector<T, D>],
     ) -> Result<SVector<T, D>, LawError> {
-        let n = self.agent_count();
-        if agent >= n {
-            return Err(LawError::AgentOutOfRange { agent, n });
-        }
-        self.compute(state, input, scratch)?;
-        scratch
-            .get(agent)
-            .copied()
-            .ok_or(LawError::AgentOutOfRange { agent, n })
+        agent_of_whole(self, state, input, agent, scratch)
     }
+}
+
+/// [`FormationLaw::compute_agent`] by the whole call: `compute` into
+/// `scratch`, then its entry `agent`.
+pub(crate) fn agent_of_whole<T: Real, const D: usize, L: FormationLaw<T, D> + ?Sized>(
+    law: &L,
+    state: &mut L::State,
+    input: LawInput<'_, T, D>,
+    agent: usize,
+    scratch: &mut [SVector<T, D>],
+) -> Result<SVector<T, D>, LawError> {
+    let n = law.agent_count();
+    if agent >= n {
+        return Err(LawError::AgentOutOfRange { agent, n });
+    }
+    law.compute(state, input, scratch)?;
+    scratch
+        .get(agent)
+        .copied()
+        .ok_or(LawError::AgentOutOfRange { agent, n })
 }
 
 /// Validates a gain vector: one finite value per edge, `> 0` (`positive`)

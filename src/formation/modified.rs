@@ -5,12 +5,13 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    agent_pass, at, check_gain, check_gains, check_positive, check_velocity_count, edge_pass,
-    finish, prepare, report,
+    agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive, check_velocity_count,
+    edge_pass, finish, prepare, report,
 };
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
+use crate::graph::Edge;
 use crate::scalar::{Real, c};
 
 /// A filtered backward difference: the estimate `r_n` of `ė` from samples
@@ -351,6 +352,16 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         self.gradient.leaders()
     }
 
+    /// Per edge, in label order: the gains `(δ_k, η_k)` and the filter
+    /// memory `(e_{k−1}, r_{k−1})` of [`RateSource::Filtered`].
+    fn filter_memory<'a, const D: usize>(
+        &'a self,
+        state: &'a mut ModifiedState<T, D, N, E>,
+    ) -> impl Iterator<Item = FilterEdge<'a, T>> {
+        let gains = self.gradient.delta().iter().zip(&self.eta[..]);
+        gains.zip(state.prev.iter_mut().zip(state.rate.iter_mut()))
+    }
+
     /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output
     /// layout and error behaviour; on error the filter memory is reset.
     ///
@@ -390,15 +401,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let v = input.velocities.ok_or(LawError::MissingVelocities)?;
         check_velocity_count(n, v)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
-        let two: T = c(2.0);
-        let gains = delta.iter().zip(eta);
-        let collapsed = edge_pass(edges, d2, gains, x, u, |(&dk, &hk), ed, z, e| {
-            match (v.get(ed.i), v.get(ed.j)) {
-                (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
-                _ => dk * e,
-            }
-        });
+        let gains = self.gradient.delta().iter().zip(&self.eta[..]);
+        let collapsed = edge_pass(edges, d2, gains, x, u, measured_coef(v));
         finish(x, Some(v), u)?;
         Ok(report(collapsed, edges, d2, x))
     }
@@ -414,24 +418,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let n = f.graph().agent_count();
         let u = prepare(n, x, u)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let primed = state.primed;
-        let (prev, rate) = (&mut state.prev, &mut state.rate);
-        let per_edge = delta
-            .iter()
-            .zip(eta)
-            .zip(prev.iter_mut().zip(rate.iter_mut()));
-        let collapsed = edge_pass(
-            edges,
-            d2,
-            per_edge,
-            x,
-            u,
-            |((&dk, &hk), (pk, rk)), _, _, e| {
-                let r = filter.step(pk, rk, primed, e);
-                dk * e + hk * r
-            },
-        );
+        let per_edge = self.filter_memory(state);
+        let collapsed = edge_pass(edges, d2, per_edge, x, u, filtered_coef(filter, primed));
         finish(x, None, u)?;
         state.primed = true;
         Ok(report(collapsed, edges, d2, x))
@@ -606,6 +595,37 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     }
 }
 
+/// One edge's item in the filtered pass: the gains `(δ_k, η_k)` and the
+/// filter memory `(e_{k−1}, r_{k−1})`.
+type FilterEdge<'a, T> = ((&'a T, &'a T), (&'a mut T, &'a mut T));
+
+/// The edge coefficient of (9) with measured rates,
+/// `c_k = δ_k e_k + 2 η_k z_kᵀ (ẋ_i − ẋ_j)`: one definition for the whole
+/// call ([`edge_pass`]) and the one-agent call ([`agent_pass`]), so the two
+/// agree bit for bit.
+fn measured_coef<'v, T: Real, const D: usize>(
+    v: &'v [SVector<T, D>],
+) -> impl FnMut((&T, &T), &Edge, &SVector<T, D>, T) -> T + 'v {
+    let two: T = c(2.0);
+    move |(&dk, &hk), ed, z, e| match (v.get(ed.i), v.get(ed.j)) {
+        (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
+        _ => dk * e,
+    }
+}
+
+/// The edge coefficient of (9) with filtered rates, `c_k = δ_k e_k + η_k r_k`,
+/// stepping the edge's filter: as [`measured_coef`], one definition for both
+/// passes.
+fn filtered_coef<T: Real, const D: usize>(
+    filter: &DifferenceFilter<T>,
+    primed: bool,
+) -> impl FnMut(FilterEdge<'_, T>, &Edge, &SVector<T, D>, T) -> T + '_ {
+    move |((&dk, &hk), (pk, rk)), _, _, e| {
+        let r = filter.step(pk, rk, primed, e);
+        dk * e + hk * r
+    }
+}
+
 fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool]) {
     for (vi, &l) in v.iter_mut().zip(mask) {
         if l {
@@ -653,52 +673,25 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     ) -> Result<SVector<T, D>, LawError> {
         let f = self.gradient.formation();
         let n = f.graph().agent_count();
-        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
         let x = input.positions;
         match self.rate {
             RateSource::Measured => {
                 let v = input.velocities.ok_or(LawError::MissingVelocities)?;
                 check_velocity_count(n, v)?;
-                let two: T = c(2.0);
-                let gains = delta.iter().zip(eta);
-                agent_pass(agent, f, gains, x, Some(v), |(&dk, &hk), ed, z, e| {
-                    match (v.get(ed.i), v.get(ed.j)) {
-                        (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
-                        _ => dk * e,
-                    }
-                })
+                let gains = self.gradient.delta().iter().zip(&self.eta[..]);
+                agent_pass(agent, f, gains, x, Some(v), measured_coef(v))
             }
             RateSource::Filtered(filter) => {
                 let primed = state.primed;
-                let (prev, rate) = (&mut state.prev, &mut state.rate);
-                let per_edge = delta
-                    .iter()
-                    .zip(eta)
-                    .zip(prev.iter_mut().zip(rate.iter_mut()));
-                let r = agent_pass(
-                    agent,
-                    f,
-                    per_edge,
-                    x,
-                    None,
-                    |((&dk, &hk), (pk, rk)), _, _, e| dk * e + hk * filter.step(pk, rk, primed, e),
-                );
+                let per_edge = self.filter_memory(state);
+                let r = agent_pass(agent, f, per_edge, x, None, filtered_coef(&filter, primed));
                 match r {
                     Ok(_) => state.primed = true,
                     Err(_) => state.reset(),
                 }
                 r
             }
-            RateSource::Exact(_) => {
-                if agent >= n {
-                    return Err(LawError::AgentOutOfRange { agent, n });
-                }
-                self.inputs(state, input, scratch)?;
-                scratch
-                    .get(agent)
-                    .copied()
-                    .ok_or(LawError::AgentOutOfRange { agent, n })
-            }
+            RateSource::Exact(_) => agent_of_whole(self, state, input, agent, scratch),
         }
     }
 }
