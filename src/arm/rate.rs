@@ -262,7 +262,7 @@ fn adjugate<T: Real>(a: &Matrix3<T>) -> (Matrix3<T>, T) {
 /// `A⁻¹ b` by [`adjugate`] of `A/m`, `m = max |A_ij|` (so that the
 /// determinant of a well-conditioned but tiny or huge `A` neither
 /// underflows nor overflows); `None` when `det(A/m)` is zero or not finite.
-fn solve_adjugate<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
+pub(crate) fn solve_scaled<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
     let m = a.amax();
     if !(m > T::zero() && m.finite()) {
         return None;
@@ -313,11 +313,6 @@ fn slow_solve<T: Real>(
         lambda = opts.lambda_max;
     }
     (dls_solve(j, xd, lambda), sigma_min, lambda)
-}
-
-/// `J⁻¹ e` ([`solve_adjugate`], scaled); `None` when `J` is singular.
-pub(crate) fn solve_scaled<T: Real>(j: &Matrix3<T>, e: &Vector3<T>) -> Option<Vector3<T>> {
-    solve_adjugate(j, e)
 }
 
 /// `Jᵀ (J Jᵀ + λ² I)⁻¹ e` by Cholesky (better than the adjugate here:
