@@ -1,5 +1,5 @@
 //! Seeded inputs shared by the benches and the host instruction counter
-//! (`examples/count_host.rs` includes this file by path).
+//! (`examples/count_lib.rs` includes this file by path).
 //!
 //! Everything is deterministic: a SplitMix64 generator with a fixed seed per
 //! workload, so every run (and every machine) times the same data.
