@@ -7,6 +7,8 @@
 #   scripts/count-lib.sh                  # all workloads
 #   scripts/count-lib.sh 'law9f/*'        # workloads matching a glob
 #   ANNOTATE=1 scripts/count-lib.sh fkj/elbow/f64   # plus callgrind_annotate
+#   CARGO_TARGET_DIR=target/v3 RUSTFLAGS='-C target-cpu=x86-64-v3' \
+#       scripts/count-lib.sh                      # AVX2 + FMA build (not the default)
 #
 # Needs valgrind (installed from Debian packages if missing and run as root).
 set -euo pipefail
@@ -22,7 +24,7 @@ if ! command -v valgrind >/dev/null; then
 fi
 
 cargo build --release --example count_lib --quiet
-bin=target/release/examples/count_lib
+bin=${CARGO_TARGET_DIR:-target}/release/examples/count_lib
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 

@@ -36,14 +36,26 @@
 //! holds).
 //!
 //! **Measurement freshness.** Every reading carries an age in ticks.
-//! A follower whose reading is older than `max_age` (or non-finite) *holds*:
-//! it is commanded zero joint rate, its last good position stands in for it
-//! in the law, and it is flagged. A master reading that is stale,
-//! non-finite, *jumps* (the hand moves more than `max_master_step` metres in
-//! one tick) or *freezes* (bit-identical joint positions for
+//! A follower whose reading is older than `max_age`, non-finite, or that
+//! *jumps* (its end-effector more than `max_follower_step` metres from its
+//! previous fresh reading's) *holds*: it is commanded zero joint rate, its
+//! last used position stands in for it in the law, and it is flagged
+//! ([`HitlFlags::stale`], [`HitlFlags::jumped`]). A master reading that is
+//! stale, non-finite, *jumps* (the hand moves more than `max_master_step`
+//! metres in one tick) or *freezes* (bit-identical joint positions for
 //! `freeze_ticks` ticks while the reported joint rates are not zero) is a
 //! fault: zero torque, every follower holds, and the coupling re-starts from
 //! `x_m = x_h` with fresh filters once good readings return.
+//!
+//! **Re-sync is not latched.** The first good tick after any fault takes
+//! the readings as they are, without the jump checks (there is no trusted
+//! previous position to compare with): a master that jumped, or came back
+//! from a stale spell somewhere else, is followed from its new position on
+//! the next tick, and the followers move towards the formation around it at
+//! their rate limits; the human feels no force from the re-sync itself
+//! (`x_m = x_h`). An application that must confirm a re-sync (an operator
+//! acknowledgement, several consistent ticks) keeps its own latch and, until
+//! it is released, does not apply the tick's torques and rates.
 //!
 //! [`Hitl::tick`] never allocates and never panics: every problem ends in a
 //! [`HitlOutput`] whose [`HitlFlags`] say what happened; on a fault the
@@ -58,6 +70,85 @@
 //! test of a sum per stage, with the culprit named in a cold path. On a
 //! Cortex-M4F the whole tick of the paper's three-arm loop is measured by
 //! `scripts/count-m4.sh` (figures in the README).
+//!
+//! **Size.** A `Hitl`, its [`HitlState`] and a [`HitlOutput`] are plain
+//! values (no heap): for the three-arm `f32` loop 1,264, 736 and 296 bytes
+//! (`size_of`), and the tick's stack high-water mark on the Cortex-M4F is
+//! under 1 KiB (`scripts/count-m4.sh`).
+//!
+//! # Example
+//!
+//! A master and two followers, elbow arms, carrying a triangle under law
+//! (9) with a filtered `ė`, at 1 kHz. The same code runs in `f32` on
+//! firmware (without std: `default-features = false, features = ["libm"]`).
+//!
+//! ```
+//! use hitl_formation::arm::ElbowDims;
+//! use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
+//! use hitl_formation::nalgebra::{Isometry3, Vector3};
+//! use hitl_formation::{
+//!     Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlParams, HitlStateOf,
+//!     Impedance, JointLimits, Kinematics,
+//! };
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let period = 1e-3; // s
+//! // Elbow arms: shoulder height 0.1 m, links 0.2 m, joint rates ≤ 2 rad/s.
+//! let mut limits = JointLimits::unbounded();
+//! limits.rate = Vector3::repeat(2.0);
+//! let elbow = |x: f64, y: f64| {
+//!     let dims = ElbowDims { d1: 0.1, a2: 0.2, a3: 0.2 };
+//!     Arm3::try_new(Kinematics::Elbow(dims), Isometry3::translation(x, y, 0.0), limits)
+//! };
+//! let master = elbow(0.0, 0.0)?;
+//! let followers = [elbow(0.45, -0.25)?, elbow(0.45, 0.25)?];
+//!
+//! // The shape: where the three hands start (m, world frame). Agent 0 is
+//! // the master; agent i is followers[i - 1].
+//! let up = Vector3::new(0.0, 0.6, -1.2); // IK seed: elbow up
+//! let q0 = [
+//!     master.ik_nearest(&Vector3::new(0.2, 0.0, 0.2), &up)?,
+//!     followers[0].ik_nearest(&Vector3::new(0.3, -0.12, 0.2), &up)?,
+//!     followers[1].ik_nearest(&Vector3::new(0.3, 0.12, 0.2), &up)?,
+//! ];
+//! let x0 = [master.fk(&q0[0]), followers[0].fk(&q0[1]), followers[1].fk(&q0[2])];
+//! let shape = Formation::<f64, 3, 3>::from_reference(Graph::triangle()?, &x0)?;
+//!
+//! // Law (9): δ = 200, η = 60, ė filtered at 50 rad/s (at the tick period,
+//! // which `Hitl::try_new` checks); the master is the law's leader.
+//! let rate = RateSource::Filtered(DifferenceFilter::try_new(period, 50.0)?);
+//! let law = ModifiedLaw::uniform(shape, 200.0, 60.0, rate)?.with_leaders(&[0])?;
+//! // Impedance (13): K = 300 N/m, D = 3 N·s/m, ė filtered at 200 rad/s,
+//! // |F| ≤ 10 N.
+//! let imp = Impedance::builder(period, 200.0)
+//!     .stiffness_diagonal(Vector3::repeat(300.0))
+//!     .damping_diagonal(Vector3::repeat(3.0))
+//!     .force_limit(10.0)
+//!     .build()?;
+//! let mut params = HitlParams::new(period);
+//! params.leak = 0.5; // 1/s
+//! let hitl: Hitl<f64, _, 3, 3> = Hitl::try_new(law, master, &followers, imp, None, params)?;
+//! let mut state: HitlStateOf<f64, ModifiedLaw<f64, 3, 3>, 3> = hitl.new_state();
+//!
+//! // Each tick: the joint readings in; master torques and follower
+//! // joint-rate commands out.
+//! let readings = [FollowerReading::fresh(q0[1]), FollowerReading::fresh(q0[2])];
+//! let input = HitlInput {
+//!     q_master: q0[0],
+//!     qd_master: Vector3::zeros(),
+//!     master_age: 0,
+//!     followers: &readings,
+//! };
+//! let out = hitl.tick(&mut state, &input);
+//! assert!(out.flags.is_nominal());
+//! // On the shape and at rest: no force on the hand, the followers still.
+//! assert!(out.force.norm() < 1e-6);
+//! assert!(out.follower_rates[1].norm() < 1e-6 && out.follower_rates[2].norm() < 1e-6);
+//! // `out.torque` goes to the master's motors (N·m), `out.follower_rates[i]`
+//! // to follower i's joint-rate loop (rad/s).
+//! # Ok(())
+//! # }
+//! ```
 
 use core::fmt;
 
@@ -84,12 +175,16 @@ pub enum HitlError {
     /// more than 64 (the width of the flag masks).
     TooManyAgents,
     /// Agent 0 must be the law's only leader; the payload is the offending
-    /// agent.
+    /// agent: `0` when agent 0 is not a leader (build the law with
+    /// `.with_leaders(&[0])`), another agent when it is a leader too.
     Leaders(usize),
-    /// A parameter is NaN, infinite or out of range; the payload names it.
+    /// A parameter is NaN, infinite or out of range; the payload names it
+    /// (`"rate.sigma0"` and `"rate.lambda_max"` for [`HitlParams::rate`]).
     InvalidParameter(&'static str),
-    /// The impedance's sample period differs from the tick period.
-    PeriodMismatch,
+    /// A component's sample period differs from the tick period (beyond
+    /// 10⁻⁶ relative); the payload names it: `"impedance"`, or `"law"` for
+    /// the law's rate filter ([`FormationLaw::sample_period`]).
+    PeriodMismatch(&'static str),
 }
 
 impl fmt::Display for HitlError {
@@ -102,16 +197,19 @@ impl fmt::Display for HitlError {
                 )
             }
             Self::TooManyAgents => write!(f, "too many agents for the controller's capacity"),
+            Self::Leaders(0) => write!(
+                f,
+                "agent 0 (the master) is not a leader of the law: build the law \
+                 with `.with_leaders(&[0])`"
+            ),
             Self::Leaders(a) => write!(
                 f,
-                "agent 0 must be the law's only leader (agent {a} is not as required)"
+                "agent {a} is a leader of the law: agent 0 (the master) must be \
+                 its only leader"
             ),
             Self::InvalidParameter(p) => write!(f, "invalid parameter: {p}"),
-            Self::PeriodMismatch => {
-                write!(
-                    f,
-                    "the impedance's sample period differs from the tick period"
-                )
+            Self::PeriodMismatch(what) => {
+                write!(f, "the {what}'s sample period differs from the tick period")
             }
         }
     }
@@ -189,15 +287,20 @@ pub struct HitlParams<T> {
     pub max_age: u32,
     /// Largest plausible hand motion in one tick (m), `> 0`.
     pub max_master_step: T,
+    /// Largest plausible motion of a follower's end-effector between two
+    /// of its readings (m), `> 0`: a reading beyond it is not used (the
+    /// follower holds and is flagged in [`HitlFlags::jumped`]).
+    pub max_follower_step: T,
     /// Ticks of bit-identical master joint positions, with non-zero
     /// reported rates, that make a freeze; 0 disables the check.
     pub freeze_ticks: u32,
 }
 
 impl<T: Real> HitlParams<T> {
-    /// Defaults for a loop of period `T`: no leak, no speed limit, default
-    /// resolved-rate damping, readings stale after 10 ticks, a jump above
-    /// `5 m/s · T`, a freeze after 50 ticks.
+    /// Defaults for a loop of period `T`: no leak, no speed limit, the
+    /// default resolved-rate damping ([`RateOptions::default`]: `σ0 = 0.02`,
+    /// `λ_max = 0.05`), readings stale after 10 ticks, a master or follower
+    /// jump above `5 m/s · T`, a freeze after 50 ticks.
     pub fn new(period: T) -> Self {
         Self {
             period,
@@ -206,6 +309,7 @@ impl<T: Real> HitlParams<T> {
             rate: RateOptions::default(),
             max_age: 10,
             max_master_step: period * T::of_f64(5.0),
+            max_follower_step: period * T::of_f64(5.0),
             freeze_ticks: 50,
         }
     }
@@ -239,11 +343,39 @@ pub struct HitlState<T: Real, S, const N: usize> {
     last_x_h: Vector3<T>,
     last_q_m: Vector3<T>,
     frozen_for: u32,
-    last_q: [Vector3<T>; N],
-    have_q: [bool; N],
-    last_cmd: [Vector3<T>; N],
+    /// By agent (entry 0, the master's, unused).
+    followers: [FollowerMemory<T>; N],
     work: Work<T, N>,
 }
+
+/// What the loop remembers of one follower between ticks.
+#[derive(Clone, Copy, Debug)]
+struct FollowerMemory<T: Real> {
+    /// The last joint positions used (rad or m), valid when `have_q`.
+    last_q: Vector3<T>,
+    have_q: bool,
+    /// The end-effector position of the last fresh reading, used or not
+    /// (m): the reference of the jump check.
+    prev_x: Vector3<T>,
+    /// The last joint-rate command (rad/s or m/s).
+    last_cmd: Vector3<T>,
+}
+
+impl<T: Real> FollowerMemory<T> {
+    fn empty() -> Self {
+        Self {
+            last_q: Vector3::zeros(),
+            have_q: false,
+            prev_x: Vector3::zeros(),
+            last_cmd: Vector3::zeros(),
+        }
+    }
+}
+
+/// The [`HitlState`] of a loop whose law is `L`: the name to store it
+/// under, e.g. `HitlStateOf<f32, ModifiedLaw<f32, 3, 3>, 3>` beside a
+/// `Hitl<f32, ModifiedLaw<f32, 3, 3>, 3, 3>`.
+pub type HitlStateOf<T, L, const N: usize> = HitlState<T, <L as FormationLaw<T, 3>>::State, N>;
 
 /// The tick's work space, kept in the state so that no tick clears or
 /// copies arrays of it on the stack. Every entry a tick uses (agents
@@ -279,7 +411,11 @@ pub struct FollowerReading<T: Real> {
     /// Joint positions `q_i` (rad or m).
     pub q: Vector3<T>,
     /// Measured joint rates, when the follower has them; otherwise the
-    /// tick estimates the follower's velocity from its last command.
+    /// tick estimates the follower's velocity `J q̇` from its last command.
+    /// Non-finite rates are replaced by the last command and flagged
+    /// ([`HitlFlags::rates_replaced`]). Law (6), and law (9) with a
+    /// filtered `ė` ([`RateSource::Filtered`](crate::formation::RateSource)),
+    /// never read the followers' velocities.
     pub qd: Option<Vector3<T>>,
     /// Ticks since the reading was taken (0 = this tick).
     pub age: u32,
@@ -314,13 +450,27 @@ pub struct HitlInput<'a, T: Real> {
 pub struct HitlFlags {
     /// `Some` when the tick gave the safe output.
     pub fault: Option<HitlFault>,
-    /// Bit `i`: follower `i`'s reading was stale or non-finite; it holds.
+    /// Bit `i`: agent `i`'s reading (the follower at
+    /// `HitlInput::followers[i − 1]`) was not used — stale, non-finite, or
+    /// a jump (then [`jumped`](Self::jumped) has bit `i` too) — so the
+    /// follower holds: zero joint rate, its last used position in the law.
+    /// Bit 0 (the master) is never set: a bad master reading is a fault.
     pub stale: u64,
-    /// Bit `i`: follower `i`'s task velocity was scaled to the speed limit.
+    /// Bit `i`: agent `i`'s end-effector moved more than
+    /// [`HitlParams::max_follower_step`] since its previous fresh reading,
+    /// so this reading was not used. A one-tick outlier holds the follower
+    /// for two ticks (the outlier, then the step back from it); a lasting
+    /// step is taken on the tick after it.
+    pub jumped: u64,
+    /// Bit `i`: agent `i`'s measured joint rates
+    /// ([`FollowerReading::qd`]) were NaN or infinite; its velocity
+    /// estimate used its last command instead.
+    pub rates_replaced: u64,
+    /// Bit `i`: agent `i`'s task velocity was scaled to the speed limit.
     pub speed_limited: u64,
-    /// Bit `i`: follower `i`'s joint rates were scaled to the rate limits.
+    /// Bit `i`: agent `i`'s joint rates were scaled to the rate limits.
     pub rate_limited: u64,
-    /// Bit `i`: follower `i` was near a singularity (damped resolved rate).
+    /// Bit `i`: agent `i` was near a singularity (damped resolved rate).
     pub damped: u64,
     /// Edges of nearly coincident agents in the follower law.
     pub collapsed_edges: usize,
@@ -333,6 +483,8 @@ impl HitlFlags {
     pub fn is_nominal(&self) -> bool {
         self.fault.is_none()
             && self.stale == 0
+            && self.jumped == 0
+            && self.rates_replaced == 0
             && self.speed_limited == 0
             && self.rate_limited == 0
             && self.damped == 0
@@ -383,6 +535,57 @@ impl<T: Real, const N: usize, const E: usize> HitlOutput<T, N, E> {
             flags: HitlFlags::default(),
         }
     }
+}
+
+/// One follower's reading into its position `x` and world Jacobian `j`:
+/// `Ok(Some((good, jumped)))`, where `good` says the reading was used (else
+/// the follower holds at its last used joint positions) and `jumped` that
+/// it was refused for a jump. A fresh, finite reading is used unless
+/// (`synced`) its end-effector moved more than `√max_step2` from the
+/// previous fresh reading's. `Err(())`: nothing to hold at (no reading
+/// used yet); `Ok(None)`: the kinematics overflowed.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn read_follower<T: Real>(
+    arm: &Arm3<T>,
+    r: &FollowerReading<T>,
+    m: &mut FollowerMemory<T>,
+    max_age: u32,
+    synced: bool,
+    max_step2: T,
+    x: &mut Vector3<T>,
+    j: &mut Matrix3<T>,
+) -> Result<Option<(bool, bool)>, ()> {
+    let fresh = r.age <= max_age && sum_finite3(&r.q);
+    if !fresh && !m.have_q {
+        return Err(());
+    }
+    let (kx, kj) = arm.fk_jacobian(if fresh { &r.q } else { &m.last_q });
+    if !((kx.sum() + kj.sum()).finite() || (all_finite(kx.as_slice()) && all_finite(kj.as_slice())))
+    {
+        return Ok(None);
+    }
+    *x = kx;
+    *j = kj;
+    if !fresh {
+        return Ok(Some((false, false)));
+    }
+    // Both positions are finite, so `step2` is not NaN; a step whose square
+    // overflows (+∞) is a jump too.
+    let step2 = (kx - m.prev_x).norm_squared();
+    m.prev_x = kx;
+    if synced && step2 > max_step2 {
+        if !m.have_q {
+            return Err(());
+        }
+        // The last used position: its kinematics were finite when it was
+        // used, and are the same now.
+        (*x, *j) = arm.fk_jacobian(&m.last_q);
+        return Ok(Some((false, true)));
+    }
+    m.last_q = r.q;
+    m.have_q = true;
+    Ok(Some((true, false)))
 }
 
 /// All entries finite, by one test of the sum (NaN and ±∞ survive it),
@@ -460,8 +663,15 @@ where
         if !(p.max_master_step.finite() && p.max_master_step > T::zero()) {
             return Err(HitlError::InvalidParameter("max_master_step"));
         }
-        RateOptions::try_new(p.rate.sigma0, p.rate.lambda_max)
-            .map_err(|_| HitlError::InvalidParameter("rate"))?;
+        if !(p.max_follower_step.finite() && p.max_follower_step > T::zero()) {
+            return Err(HitlError::InvalidParameter("max_follower_step"));
+        }
+        if !(p.rate.sigma0.finite() && p.rate.sigma0 > T::zero()) {
+            return Err(HitlError::InvalidParameter("rate.sigma0"));
+        }
+        if !(p.rate.lambda_max.finite() && p.rate.lambda_max > T::zero()) {
+            return Err(HitlError::InvalidParameter("rate.lambda_max"));
+        }
         let speed = match p.speed_limit {
             Some(v) => Some(
                 VelocityLimit::try_new(v)
@@ -469,9 +679,12 @@ where
             ),
             None => None,
         };
-        let dt = impedance.period() - p.period;
-        if dt.abs() > p.period * T::of_f64(1e-6) {
-            return Err(HitlError::PeriodMismatch);
+        let differs = |t: T| (t - p.period).abs() > p.period * T::of_f64(1e-6);
+        if differs(impedance.period()) {
+            return Err(HitlError::PeriodMismatch("impedance"));
+        }
+        if law.sample_period().is_some_and(differs) {
+            return Err(HitlError::PeriodMismatch("law"));
         }
         let mut arms = Vec::new();
         for a in followers {
@@ -500,9 +713,7 @@ where
             last_x_h: Vector3::zeros(),
             last_q_m: Vector3::zeros(),
             frozen_for: 0,
-            last_q: [Vector3::zeros(); N],
-            have_q: [false; N],
-            last_cmd: [Vector3::zeros(); N],
+            followers: [FollowerMemory::empty(); N],
             work: Work {
                 jac: [Matrix3::zeros(); N],
                 vel: [Vector3::zeros(); N],
@@ -587,7 +798,9 @@ where
         out.potential = T::zero();
         out.flags.fault = Some(fault);
         s.synced = false;
-        s.last_cmd = [Vector3::zeros(); N];
+        for m in &mut s.followers {
+            m.last_cmd = Vector3::zeros();
+        }
     }
 
     fn tick_inner(
@@ -651,9 +864,13 @@ where
             return Err(HitlFault::MasterJump);
         }
 
-        // Followers: positions, Jacobians, velocity estimates.
+        // Followers: positions, Jacobians, velocity estimates. A fresh,
+        // finite reading is used unless its end-effector jumped from the
+        // previous fresh reading's; otherwise the follower holds at its
+        // last used joint positions.
         let Work { jac, vel, u, pos_m } = &mut s.work;
-        let mut stale = 0u64;
+        let (mut stale, mut jumped, mut replaced) = (0u64, 0u64, 0u64);
+        let max_step2 = p.max_follower_step * p.max_follower_step;
         out.positions[0] = x_h;
         vel[0] = xd_h;
         // Agent a = 1, 2, … zipped with its slots (iterators, not indexing:
@@ -663,42 +880,36 @@ where
             .iter_mut()
             .zip(jac.iter_mut())
             .zip(vel.iter_mut()))
-        .zip(s.last_q.iter_mut().zip(s.have_q.iter_mut()))
-        .zip(s.last_cmd.iter())
+        .zip(s.followers.iter_mut())
         .skip(1);
         let agents = self.followers.iter().zip(input.followers).zip(slots);
-        for (a, ((arm, r), ((((pos, jac_a), vel_a), (last_q, have_q)), last_cmd))) in
-            (1..).zip(agents)
-        {
-            let good = r.age <= p.max_age && sum_finite3(&r.q);
-            if good {
-                *last_q = r.q;
-                *have_q = true;
-            } else {
+        for (a, ((arm, r), (((pos, jac_a), vel_a), m))) in (1..).zip(agents) {
+            let (good, jump) = read_follower(arm, r, m, p.max_age, s.synced, max_step2, pos, jac_a)
+                .map_err(|()| HitlFault::NoFollowerPosition(a))?
+                .ok_or(HitlFault::Kinematics)?;
+            if !good {
                 stale |= 1 << a;
-                if !*have_q {
-                    return Err(HitlFault::NoFollowerPosition(a));
-                }
             }
-            let (x, j) = arm.fk_jacobian(last_q);
-            if !((x.sum() + j.sum()).finite()
-                || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
-            {
-                return Err(HitlFault::Kinematics);
+            if jump {
+                jumped |= 1 << a;
             }
-            *pos = x;
-            *jac_a = j;
             let qd = match r.qd {
                 Some(qd) if good && sum_finite3(&qd) => qd,
-                _ if good => *last_cmd,
+                Some(_) if good => {
+                    replaced |= 1 << a;
+                    m.last_cmd
+                }
+                _ if good => m.last_cmd,
                 _ => Vector3::zeros(),
             };
-            *vel_a = j * qd;
+            *vel_a = *jac_a * qd;
         }
         for (pos, vel_a) in out.positions.iter_mut().zip(vel.iter_mut()).skip(n) {
             *pos = Vector3::zeros();
             *vel_a = Vector3::zeros();
         }
+        out.flags.jumped = jumped;
+        out.flags.rates_replaced = replaced;
         out.flags.stale = stale;
 
         if !s.synced {
@@ -742,15 +953,15 @@ where
                     .iter_mut()
                     .zip(out.follower_rates.iter_mut()),
             )
-            .zip(s.last_cmd.iter_mut());
-        for (a, (((&u_a, jac_a), (task_a, rate_a)), last_cmd)) in (0usize..).zip(slots) {
+            .zip(s.followers.iter_mut());
+        for (a, (((&u_a, jac_a), (task_a, rate_a)), m)) in (0usize..).zip(slots) {
             let arm = match a.checked_sub(1).and_then(|k| self.followers.get(k)) {
                 // `a < n ≤ 64` here: the shift is in range.
                 Some(arm) if stale & (1 << a) == 0 => arm,
                 _ => {
                     *task_a = Vector3::zeros();
                     *rate_a = Vector3::zeros();
-                    *last_cmd = Vector3::zeros();
+                    m.last_cmd = Vector3::zeros();
                     continue;
                 }
             };
@@ -771,7 +982,7 @@ where
                 out.flags.damped |= 1 << a;
             }
             *rate_a = qd;
-            *last_cmd = qd;
+            m.last_cmd = qd;
         }
 
         // 2. The leader's law output with the leader at x_m: the leader's

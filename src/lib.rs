@@ -33,7 +33,11 @@ pub use framework::{
 pub use graph::{Edge, Graph, GraphError, Neighbour};
 pub use hitl::{
     FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
-    HitlState,
+    HitlState, HitlStateOf,
 };
 pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
 pub use scalar::Real;
+
+/// The `nalgebra` this crate is built on (its vectors and matrices are in
+/// every signature), so that users need not match its version by hand.
+pub use nalgebra;

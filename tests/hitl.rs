@@ -307,6 +307,86 @@ fn stale_followers_hold_f32() {
     stale_followers_hold::<f32>();
 }
 
+/// A follower reading whose end-effector jumps is not used: a one-tick
+/// outlier holds the follower for two ticks and leaves the reference and
+/// the force exactly as without it; a lasting step is taken on the next
+/// tick; a small step is used at once. Non-finite measured rates are
+/// replaced and flagged.
+fn follower_jumps_hold<T: Real>() {
+    let r = rig::<T>();
+    let (mut clean, mut glitchy) = (r.hitl.new_state(), r.hitl.new_state());
+    let still = Vector3::zeros();
+    let good = [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ];
+    // 0.3 rad on the shoulder: about 0.1 m at the hand, far above the
+    // 5 mm per tick allowed at 1 kHz.
+    let far = r.q0[1] + v(0.0, 0.3, 0.0);
+    let outlier = [FollowerReading::fresh(far), good[1]];
+    for k in 0..8 {
+        let a = r.hitl.tick(&mut clean, &input(r.q0[0], still, &good));
+        let g = r.hitl.tick(
+            &mut glitchy,
+            &input(r.q0[0], still, if k == 4 { &outlier } else { &good }),
+        );
+        let (want_jumped, want_stale) = if k == 4 || k == 5 {
+            (0b010, 0b010)
+        } else {
+            (0, 0)
+        };
+        assert_eq!(
+            (g.flags.jumped, g.flags.stale),
+            (want_jumped, want_stale),
+            "tick {k}"
+        );
+        assert_eq!(g.flags.fault, None, "tick {k}");
+        assert_eq!(g.reference, a.reference, "tick {k}");
+        assert_eq!(g.force, a.force, "tick {k}");
+        assert_eq!(g.positions, a.positions, "tick {k}");
+        if want_stale != 0 {
+            assert_eq!(g.follower_rates[1], Vector3::zeros(), "tick {k}");
+        }
+    }
+    // A lasting step: refused once, then used.
+    let moved = [FollowerReading::fresh(far), good[1]];
+    let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &moved));
+    assert_eq!((out.flags.jumped, out.flags.stale), (0b010, 0b010));
+    let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &moved));
+    assert_eq!((out.flags.jumped, out.flags.stale), (0, 0));
+    // (`fk` and `fk_jacobian` round differently in the last bit.)
+    let fk = r.hitl.followers()[0].fk(&far);
+    assert!((out.positions[1] - fk).norm() < T::of_f64(1e-6), "{fk:?}");
+    // A step within the bound is used at once.
+    let near = far + v(0.0, 1e-3, 0.0);
+    let out = r.hitl.tick(
+        &mut glitchy,
+        &input(r.q0[0], still, &[FollowerReading::fresh(near), good[1]]),
+    );
+    assert_eq!((out.flags.jumped, out.flags.stale), (0, 0));
+    // Non-finite measured rates: the reading is used, the rates replaced.
+    let nan_rates = FollowerReading {
+        qd: Some(v(0.0, f64::NAN, 0.0)),
+        ..FollowerReading::fresh(near)
+    };
+    let out = r
+        .hitl
+        .tick(&mut glitchy, &input(r.q0[0], still, &[nan_rates, good[1]]));
+    assert_eq!(out.flags.rates_replaced, 0b010);
+    assert_eq!(out.flags.stale, 0);
+    assert!(!out.flags.is_nominal());
+}
+
+#[test]
+fn follower_jumps_hold_f64() {
+    follower_jumps_hold::<f64>();
+}
+
+#[test]
+fn follower_jumps_hold_f32() {
+    follower_jumps_hold::<f32>();
+}
+
 #[test]
 fn construction_errors() {
     let r = rig::<f64>();
@@ -353,11 +433,28 @@ fn construction_errors() {
             },
         ),
         (
-            "rate",
+            "max_follower_step",
+            HitlParams {
+                max_follower_step: 0.0,
+                ..p
+            },
+        ),
+        (
+            "rate.sigma0",
             HitlParams {
                 rate: RateOptions {
                     sigma0: -1.0,
                     lambda_max: 1.0,
+                },
+                ..p
+            },
+        ),
+        (
+            "rate.lambda_max",
+            HitlParams {
+                rate: RateOptions {
+                    sigma0: 0.02,
+                    lambda_max: f64::INFINITY,
                 },
                 ..p
             },
@@ -378,8 +475,30 @@ fn construction_errors() {
             HitlParams { period: 2e-3, ..p }
         )
         .err(),
-        Some(HitlError::PeriodMismatch)
+        Some(HitlError::PeriodMismatch("impedance"))
     );
+    // The law's derivative filter at 10 ms in a 1 ms loop: its rates would
+    // be ten times off.
+    let slow_filter = ModifiedLaw::uniform(
+        law.formation().clone(),
+        200.0,
+        60.0,
+        RateSource::Filtered(DifferenceFilter::try_new(1e-2, 50.0).unwrap()),
+    )
+    .unwrap()
+    .with_leaders(&[0])
+    .unwrap();
+    assert_eq!(
+        Hitl::<f64, _, 3, 3>::try_new(slow_filter, master, fol, imp, None, p).err(),
+        Some(HitlError::PeriodMismatch("law"))
+    );
+    // The messages say what to do.
+    assert!(
+        HitlError::Leaders(0)
+            .to_string()
+            .contains("with_leaders(&[0])")
+    );
+    assert!(HitlError::PeriodMismatch("law").to_string().contains("law"));
     // Capacity smaller than the formation.
     let small = GradientLaw::uniform(
         Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap(),

@@ -145,6 +145,9 @@ fn run_typed<T: Real>(b: &mut Bytes) {
     if b.below(4) != 0 {
         params.max_master_step = scalar(b, 0.1);
     }
+    if b.below(4) != 0 {
+        params.max_follower_step = scalar(b, 0.1);
+    }
     params.freeze_ticks = match b.below(4) {
         0 => u32::from(b.u8()),
         _ => u32::from(b.u8() % 5),
@@ -257,16 +260,26 @@ fn expected_error<T: Real, L: FormationLaw<T, 3>>(
     if bad(p.max_master_step, true) {
         return Some(HitlError::InvalidParameter("max_master_step"));
     }
-    if RateOptions::try_new(p.rate.sigma0, p.rate.lambda_max).is_err() {
-        return Some(HitlError::InvalidParameter("rate"));
+    if bad(p.max_follower_step, true) {
+        return Some(HitlError::InvalidParameter("max_follower_step"));
+    }
+    if bad(p.rate.sigma0, true) {
+        return Some(HitlError::InvalidParameter("rate.sigma0"));
+    }
+    if bad(p.rate.lambda_max, true) {
+        return Some(HitlError::InvalidParameter("rate.lambda_max"));
     }
     if p.speed_limit
         .is_some_and(|v| VelocityLimit::try_new(v).is_err())
     {
         return Some(HitlError::InvalidParameter("speed_limit"));
     }
-    if (imp.period() - p.period).abs() > p.period * T::of_f64(1e-6) {
-        return Some(HitlError::PeriodMismatch);
+    let differs = |t: T| (t - p.period).abs() > p.period * T::of_f64(1e-6);
+    if differs(imp.period()) {
+        return Some(HitlError::PeriodMismatch("impedance"));
+    }
+    if law.sample_period().is_some_and(differs) {
+        return Some(HitlError::PeriodMismatch("law"));
     }
     None
 }

@@ -118,6 +118,16 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// `true` when `agent` is a leader.
     fn is_leader(&self, agent: usize) -> bool;
 
+    /// The sample period (s) the law's state assumes between calls, when it
+    /// assumes one: the period of a derivative filter
+    /// ([`RateSource::Filtered`](crate::formation::RateSource)). `None`
+    /// (the provided default) for laws without one. A loop that calls the
+    /// law at another period gets wrong rates, so
+    /// [`Hitl::try_new`](crate::Hitl::try_new) refuses it.
+    fn sample_period(&self) -> Option<T> {
+        None
+    }
+
     /// Computes the inputs into `u[..n]`.
     ///
     /// # Errors

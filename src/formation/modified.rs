@@ -655,6 +655,13 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         self.gradient.leader_set().contains(agent)
     }
 
+    fn sample_period(&self) -> Option<T> {
+        match self.rate {
+            RateSource::Filtered(f) => Some(f.period()),
+            RateSource::Measured | RateSource::Exact(_) => None,
+        }
+    }
+
     fn compute(
         &self,
         state: &mut Self::State,
