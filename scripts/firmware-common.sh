@@ -121,64 +121,112 @@ print("library code in the image: %d bytes (%.1f KiB; + compiler-builtins %d)" %
 # branches, through every callee) from the f32 tick and from the setup,
 # which builds and primes the loop: the footprint of the control path and of
 # construction, whatever LTO chose to inline where.
+#
+# Functions are the sized code symbols of `nm -S`, keyed by address. An
+# instruction belongs to the function whose [address, address + size) holds
+# it, and a branch goes to the function whose range holds its target
+# address: objdump's own labels are not trusted, because it also decodes the
+# bytes between functions (alignment padding) and, without a mapping symbol,
+# data, and names what it finds there after the preceding symbol (a stray
+# `bmi.n <f+0x19e>` in the padding after a 74-byte function would otherwise
+# pull `f` and its callees into the closure). Decoded bytes outside every
+# sized symbol, and the data words of literal pools (`.word`, `.short`), are
+# never scanned for branches. Fails when the roots are missing, or when
+# reached code calls through a register (`blx rN`) or branches to an address
+# outside every sized symbol: either would hide code from the count.
 control_path_share() {
-    arm-none-eabi-objdump -d -C --no-show-raw-insn "$ELF" | python3 -c '
-import re, subprocess, sys, collections
+    arm-none-eabi-objdump -d --no-show-raw-insn "$ELF" | python3 -c '
+import bisect, re, subprocess, sys, collections
 elf = sys.argv[1]
-size = {}
-for line in subprocess.run(["arm-none-eabi-nm", "-S", "-C", elf], capture_output=True, text=True).stdout.splitlines():
-    f = line.split(None, 3)
-    if len(f) == 4 and f[2] in "tTwW":
-        size[f[3].strip()] = int(f[1], 16)
+def nm(*args):
+    out = subprocess.run(["arm-none-eabi-nm", "-S", *args, elf], capture_output=True, text=True, check=True)
+    rows = []
+    for line in out.stdout.splitlines():
+        f = line.split(None, 3)
+        if len(f) == 4 and f[2] in "tTwW":
+            rows.append((int(f[0], 16) & ~1, int(f[1], 16), f[3].strip()))
+    return rows
+# Same symbol table, mangled (unique) and demangled (for the report): nm
+# lists both in the same order.
+raw, shown = nm(), nm("-C")
+assert [(a, z) for a, z, _ in raw] == [(a, z) for a, z, _ in shown]
+funcs = {}                                   # start -> (size, name)
+for (a, z, _), (_, _, n) in zip(raw, shown):
+    if z > 0 and (a not in funcs or z > funcs[a][0]):
+        funcs[a] = (z, n)
+starts = sorted(funcs)
+def owner(addr):
+    i = bisect.bisect_right(starts, addr) - 1
+    if i >= 0 and addr < starts[i] + funcs[starts[i]][0]:
+        return starts[i]
+    return None
 calls = collections.defaultdict(set)
-cur = None
-head = re.compile(r"^[0-9a-f]+ <(.*)>:$")
 # Register-indirect calls (`blx rN`) would hide callees from the closure:
 # they are counted and must be absent from the reached code.
 indirect = collections.Counter()
-ind = re.compile(r"\sblx\s+r\d+")
-br = re.compile(r"\s(?:bl|blx|b|b\.w|b\.n|b[a-z][a-z]\.w|b[a-z][a-z]\.n|b[a-z][a-z])\s+[0-9a-f]+ <(.*)>\s*$")
+# Likewise a branch from reached code to an address no sized symbol holds.
+stray = collections.Counter()
+insn = re.compile(r"^\s*([0-9a-f]+):\s+(\S+)\s*(.*)$")
+ind = re.compile(r"^blx$")
+branch = re.compile(r"^(?:bl|blx|b|b\.w|b\.n|b[a-z][a-z]\.w|b[a-z][a-z]\.n|b[a-z][a-z])$")
+target = re.compile(r"^([0-9a-f]+)\s+<")
 for line in sys.stdin:
-    m = head.match(line)
-    if m:
-        cur = m.group(1)
+    m = insn.match(line)
+    if not m:
         continue
-    if cur and ind.search(line):
+    cur = owner(int(m.group(1), 16))
+    if cur is None:
+        continue                             # padding or other unowned bytes
+    op, args = m.group(2), m.group(3)
+    if ind.match(op) and re.match(r"r\d+\b", args):
         indirect[cur] += 1
-    m = br.search(line)
-    if m and cur:
-        target = re.sub(r"\+0x[0-9a-f]+$", "", m.group(1))
-        if target != cur:
-            calls[cur].add(target)
+        continue
+    if branch.match(op):
+        t = target.match(args)
+        if t:
+            callee = owner(int(t.group(1), 16))
+            if callee is None:
+                stray[cur] += 1              # into no sized symbol: unmeasured code
+            elif callee != cur:
+                calls[cur].add(callee)
 def closure(root):
     seen, todo = set(), [root]
     while todo:
         f = todo.pop()
-        if f in seen or f not in size:
+        if f in seen:
             continue
         seen.add(f)
         todo.extend(calls[f])
     return seen
-def builtin(n):
+def builtin(a):
+    n = funcs[a][1]
     return n.startswith("compiler_builtins") or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", n)
 roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "setup": "hitl_firmware::workloads::setup::<f32>"}
-missing = [r for r in roots.values() if r not in size]
+by_name = {n: a for a, (_, n) in funcs.items()}
+missing = [r for r in roots.values() if r not in by_name]
 if missing:
     sys.exit("control_path_share: root symbol not in the image: " + ", ".join(missing))
-tick, setup = closure(roots["tick"]), closure(roots["setup"])
+tick, setup = closure(by_name[roots["tick"]]), closure(by_name[roots["setup"]])
 def total(s, keep):
-    return sum(size[f] for f in s if keep(f))
+    return sum(funcs[f][0] for f in s if keep(f))
 t = total(tick, lambda f: not builtin(f))
 c = total(setup - tick, lambda f: not builtin(f))
 b = total(tick | setup, builtin)
-hidden = sorted(f for f in tick | setup if indirect[f])
+hidden = sorted(funcs[f][1] for f in tick | setup if indirect[f])
 if hidden:
     sys.exit("control_path_share: register-indirect calls in reached code: " + ", ".join(hidden))
+lost = sorted(funcs[f][1] for f in tick | setup if stray[f])
+if lost:
+    sys.exit("control_path_share: branches out of every sized symbol in reached code: " + ", ".join(lost))
 print("control path (reachable from Hitl::tick_into, f32): %d bytes (%.1f KiB)" % (t, t / 1024))
 print("construction and priming (reachable from workloads::setup, not the tick): %d bytes (%.1f KiB)" % (c, c / 1024))
 print("compiler-builtins reachable from either: %d bytes" % b)
 if len(sys.argv) > 2:
-    for f in sorted(tick, key=lambda f: -size[f]):
-        print("  %6d  %s" % (size[f], f[:110]))
+    print("tick closure by function:")
+    for f in sorted(tick, key=lambda f: -funcs[f][0]):
+        print("  %6d  %s" % (funcs[f][0], funcs[f][1][:110]))
+    print("construction (setup, not the tick) by function:")
+    for f in sorted(setup - tick, key=lambda f: -funcs[f][0]):
+        print("  %6d  %s" % (funcs[f][0], funcs[f][1][:110]))
 ' "$ELF" ${CONTROL_PATH_LIST:+list}
 }
