@@ -426,6 +426,14 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         Ok(report(collapsed, edges, d2, x))
     }
 
+    /// [`RateSource::Exact`]. Out of line, and built from shared pieces:
+    /// one edge pass ([`exact_pass`]) for the right-hand side and the
+    /// leaders' outputs, and the vector operations of the conjugate
+    /// gradients as small out-of-line loops ([`dot`], [`axpy`], ...), each
+    /// with every use in one copy. It is a simulation source: compact, so
+    /// that an image which picks its source at run time pays little flash
+    /// for it.
+    #[inline(never)]
     fn exact<const D: usize>(
         &self,
         solver: &ExactSolver<T>,
@@ -438,6 +446,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let x = input.positions;
         let u = prepare(n, x, u)?;
         let leaders = self.gradient.leader_set();
+        // All `false` without leaders: zeroing the leaders' entries is then
+        // a no-op, so it needs no test of `has_leaders`.
         let mask = &leaders.mask()[..];
         let has_leaders = leaders.count() > 0;
         let zero = SVector::<T, D>::zeros();
@@ -455,116 +465,25 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         };
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
-        let two: T = c(2.0);
         let ModifiedState { r, p, q, .. } = state;
         let (r, p, q) = (&mut r[..n], &mut p[..n], &mut q[..n]);
 
-        // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r.
-        r.fill(zero);
-        let gains = delta.iter().zip(eta);
-        let collapsed = edge_pass(edges, d2, gains, x, r, |(&dk, &hk), ed, z, e| {
-            let mut ck = dk * e;
-            if has_leaders {
-                let vi = if at(mask, ed.i, false) {
-                    at(v, ed.i, zero)
-                } else {
-                    zero
-                };
-                let vj = if at(mask, ed.j, false) {
-                    at(v, ed.j, zero)
-                } else {
-                    zero
-                };
-                ck += two * hk * z.dot(&(vi - vj));
+        // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r; v_L (zero for
+        // the followers) in p, scratch until the solve.
+        let w = if has_leaders {
+            for ((pi, &m), vi) in p.iter_mut().zip(mask).zip(v) {
+                *pi = if m { *vi } else { zero };
             }
-            ck
-        });
-        if has_leaders {
-            zero_leaders(r, mask);
-        }
-        // Finite positions and finite b (b is in r; u is zero here).
-        finish(x, None, r)?;
-
-        // The system is linear in b: solve for b / s with s = max |b_i| and
-        // scale the solution back, so |b|² neither overflows (which would
-        // stop CG at once with u = 0) nor underflows.
-        let s = r.iter().fold(T::zero(), |m, ri| {
-            // A comparison, not `max` (for `f32` without std, libm's `fmaxf`).
-            let a = ri.amax();
-            if a > m { a } else { m }
-        });
-        if s > T::zero() {
-            let inv = T::one() / s;
-            if inv.finite() {
-                for ri in r.iter_mut() {
-                    *ri *= inv;
-                }
-            } else {
-                for ri in r.iter_mut() {
-                    *ri /= s;
-                }
-            }
-        }
-        let bb = dot(r, r);
-        let mut rr = bb;
-        let tol2 = solver.rel_tol * solver.rel_tol * bb;
-        let mut iterations = 0;
-        let mut converged = rr <= tol2;
-        p.copy_from_slice(r);
-        while !converged && iterations < solver.max_iterations {
-            // q = (I + 2RᵀHR) p, restricted to the followers.
-            q.copy_from_slice(p);
-            for (ed, &h) in edges.iter().zip(eta) {
-                let z = at(x, ed.i, zero) - at(x, ed.j, zero);
-                let w = z * (two * h * z.dot(&(at(p, ed.i, zero) - at(p, ed.j, zero))));
-                if let Some(qi) = q.get_mut(ed.i) {
-                    *qi += w;
-                }
-                if let Some(qj) = q.get_mut(ed.j) {
-                    *qj -= w;
-                }
-            }
-            if has_leaders {
-                zero_leaders(q, mask);
-            }
-            let pq = dot(p, q);
-            if !pq.finite() || pq <= T::zero() {
-                break;
-            }
-            let alpha = rr / pq;
-            for ((ui, ri), (pi, qi)) in u.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&*q)) {
-                *ui += pi * alpha;
-                *ri -= qi * alpha;
-            }
-            let rr_new = dot(r, r);
-            if !rr_new.finite() {
-                // The residual overflowed (a system too ill-conditioned for
-                // the type): undo the step and stop at the last iterate.
-                for ((ui, ri), (pi, qi)) in u.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&*q)) {
-                    *ui -= pi * alpha;
-                    *ri += qi * alpha;
-                }
-                break;
-            }
-            iterations += 1;
-            converged = rr_new <= tol2;
-            let beta = rr_new / rr;
-            rr = rr_new;
-            for (pi, ri) in p.iter_mut().zip(&*r) {
-                *pi = ri + *pi * beta;
-            }
-        }
-        let relative_residual = if bb > T::zero() {
-            (rr / bb).sqrt_fast()
+            Some(&*p)
         } else {
-            T::zero()
+            None
         };
-        if s > T::zero() {
-            for ui in u.iter_mut() {
-                *ui *= s;
-            }
-        }
-        finish(x, None, u)?;
+        let collapsed = exact_pass(edges, d2, delta, eta, x, w, r);
+        zero_leaders(r, mask);
+        // Finite positions and finite b (b is in r; u is zero here).
+        finish_out(x, r)?;
+        let solved = exact_solve(solver, edges, eta, x, mask, r, p, q, u);
+        finish_out(x, u)?;
 
         if has_leaders {
             // The leaders' law outputs with the true edge rates: followers
@@ -572,26 +491,139 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             for (((pi, &m), vi), ui) in p.iter_mut().zip(mask).zip(v).zip(u.iter()) {
                 *pi = if m { *vi } else { *ui };
             }
-            q.fill(zero);
-            let w = &*p;
-            let gains = delta.iter().zip(eta);
-            edge_pass(edges, d2, gains, x, q, |(&dk, &hk), ed, z, e| {
-                dk * e + hk * two * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero)))
-            });
+            exact_pass(edges, d2, delta, eta, x, Some(p), q);
             for a in leaders.iter() {
                 if let (Some(ua), Some(&qa)) = (u.get_mut(a), q.get(a)) {
                     *ua = qa;
                 }
             }
-            finish(x, None, u)?;
+            finish_out(x, u)?;
         }
         let mut rep = report(collapsed, edges, d2, x);
-        rep.solver = Some(SolverReport {
-            iterations,
-            relative_residual,
-            converged,
-        });
+        rep.solver = Some(solved);
         Ok(rep)
+    }
+}
+
+/// The edge pass of the exact source into `out` (zeroed first): the
+/// coefficient `c_k = δ_k e_k + 2 η_k z_kᵀ (w_i − w_j)` with the velocities
+/// `w`, or `c_k = δ_k e_k` without. One copy serves the right-hand side
+/// (`w` = the leaders' velocities, zero for the followers; `None` without
+/// leaders) and the leaders' outputs (`w` = everyone's velocity). Returns
+/// [`edge_pass`]'s collapse flag.
+#[inline(never)]
+fn exact_pass<T: Real, const D: usize>(
+    edges: &[Edge],
+    d2: &[T],
+    delta: &[T],
+    eta: &[T],
+    x: &[SVector<T, D>],
+    w: Option<&[SVector<T, D>]>,
+    out: &mut [SVector<T, D>],
+) -> bool {
+    let zero = SVector::<T, D>::zeros();
+    let two: T = c(2.0);
+    out.fill(zero);
+    let gains = delta.iter().zip(eta);
+    edge_pass(edges, d2, gains, x, out, |(&dk, &hk), ed, z, e| match w {
+        Some(w) => dk * e + two * hk * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero))),
+        None => dk * e,
+    })
+}
+
+/// [`finish`] without velocities, one copy for the exact source's checks.
+#[inline(never)]
+fn finish_out<T: Real, const D: usize>(
+    x: &[SVector<T, D>],
+    u: &mut [SVector<T, D>],
+) -> Result<(), LawError> {
+    finish(x, None, u)
+}
+
+/// Conjugate gradients on `(I + 2RᵀHR) u = b`, restricted to the followers
+/// (the entries where `mask` is `true` are held at zero), from `u = 0`; `b`
+/// in `r` on entry, `p` and `q` scratch. The system is linear in `b`: it
+/// solves for `b / s` with `s = max |b_i|` and scales the solution back, so
+/// `|b|²` neither overflows (which would stop CG at once with `u = 0`) nor
+/// underflows.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn exact_solve<T: Real, const D: usize>(
+    solver: &ExactSolver<T>,
+    edges: &[Edge],
+    eta: &[T],
+    x: &[SVector<T, D>],
+    mask: &[bool],
+    r: &mut [SVector<T, D>],
+    p: &mut [SVector<T, D>],
+    q: &mut [SVector<T, D>],
+    u: &mut [SVector<T, D>],
+) -> SolverReport<T> {
+    let zero = SVector::<T, D>::zeros();
+    let two: T = c(2.0);
+    let s = amax(r);
+    if s > T::zero() {
+        let inv = T::one() / s;
+        if inv.finite() {
+            scal(r, inv);
+        } else {
+            div_cold(r, s);
+        }
+    }
+    let bb = dot(r, r);
+    let mut rr = bb;
+    let tol2 = solver.rel_tol * solver.rel_tol * bb;
+    let mut iterations = 0;
+    let mut converged = rr <= tol2;
+    copy(p, r);
+    while !converged && iterations < solver.max_iterations {
+        // q = (I + 2RᵀHR) p, restricted to the followers.
+        copy(q, p);
+        for (ed, &h) in edges.iter().zip(eta) {
+            let z = at(x, ed.i, zero) - at(x, ed.j, zero);
+            let w = z * (two * h * z.dot(&(at(p, ed.i, zero) - at(p, ed.j, zero))));
+            if let Some(qi) = q.get_mut(ed.i) {
+                *qi += w;
+            }
+            if let Some(qj) = q.get_mut(ed.j) {
+                *qj -= w;
+            }
+        }
+        zero_leaders(q, mask);
+        let pq = dot(p, q);
+        if !pq.finite() || pq <= T::zero() {
+            break;
+        }
+        let alpha = rr / pq;
+        // `r + q·(−α)` is `r − q·α`, bit for bit.
+        axpy(u, p, alpha);
+        axpy(r, q, -alpha);
+        let rr_new = dot(r, r);
+        if !rr_new.finite() {
+            // The residual overflowed (a system too ill-conditioned for
+            // the type): undo the step and stop at the last iterate.
+            axpy(u, p, -alpha);
+            axpy(r, q, alpha);
+            break;
+        }
+        iterations += 1;
+        converged = rr_new <= tol2;
+        let beta = rr_new / rr;
+        rr = rr_new;
+        aypx(p, r, beta);
+    }
+    let relative_residual = if bb > T::zero() {
+        (rr / bb).sqrt_fast()
+    } else {
+        T::zero()
+    };
+    if s > T::zero() {
+        scal(u, s);
+    }
+    SolverReport {
+        iterations,
+        relative_residual,
+        converged,
     }
 }
 
@@ -626,6 +658,12 @@ fn filtered_coef<T: Real, const D: usize>(
     }
 }
 
+// The vector operations of the exact source's conjugate gradients. Out of
+// line: each is one copy for all its uses (LLVM unrolls every loop over the
+// agents, so inlined they would multiply).
+
+/// `v_i = 0` where `mask[i]`.
+#[inline(never)]
 fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool]) {
     for (vi, &l) in v.iter_mut().zip(mask) {
         if l {
@@ -634,8 +672,62 @@ fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool])
     }
 }
 
+/// `Σ_i a_iᵀ b_i`, in agent order.
+#[inline(never)]
 fn dot<T: Real, const D: usize>(a: &[SVector<T, D>], b: &[SVector<T, D>]) -> T {
     a.iter().zip(b).fold(T::zero(), |s, (x, y)| s + x.dot(y))
+}
+
+/// `y_i += x_i · a`.
+#[inline(never)]
+fn axpy<T: Real, const D: usize>(y: &mut [SVector<T, D>], x: &[SVector<T, D>], a: T) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += xi * a;
+    }
+}
+
+/// `y_i = x_i + y_i · a`.
+#[inline(never)]
+fn aypx<T: Real, const D: usize>(y: &mut [SVector<T, D>], x: &[SVector<T, D>], a: T) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi = xi + *yi * a;
+    }
+}
+
+/// `max_i |x_i|_∞` (0 for no entries).
+#[inline(never)]
+fn amax<T: Real, const D: usize>(x: &[SVector<T, D>]) -> T {
+    x.iter().fold(T::zero(), |m, xi| {
+        // A comparison, not `max` (for `f32` without std, libm's `fmaxf`).
+        let a = xi.amax();
+        if a > m { a } else { m }
+    })
+}
+
+/// `x_i /= a`, for a subnormal `a` (whose reciprocal overflows).
+#[cold]
+#[inline(never)]
+fn div_cold<T: Real, const D: usize>(x: &mut [SVector<T, D>], a: T) {
+    for xi in x.iter_mut() {
+        *xi /= a;
+    }
+}
+
+/// `x_i *= a`.
+#[inline(never)]
+fn scal<T: Real, const D: usize>(x: &mut [SVector<T, D>], a: T) {
+    for xi in x.iter_mut() {
+        *xi *= a;
+    }
+}
+
+/// `to_i = from_i` (by zip, not `copy_from_slice`: no length-mismatch panic
+/// path).
+#[inline(never)]
+fn copy<T: Real, const D: usize>(to: &mut [SVector<T, D>], from: &[SVector<T, D>]) {
+    for (t, f) in to.iter_mut().zip(from) {
+        *t = *f;
+    }
 }
 
 impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
