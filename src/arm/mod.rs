@@ -49,6 +49,7 @@ pub use error::ArmError;
 pub use gravity::{GravityModel, LinkMass};
 pub use ik::{DlsOptions, DlsSolution, IkSolutions};
 pub use presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
+pub(crate) use rate::cholesky3;
 pub use rate::{RateOptions, RateReport};
 pub use singular::{Singularity, singular_values};
 

@@ -328,17 +328,10 @@ pub(crate) fn dls_solve<T: Real>(j: &Matrix3<T>, e: &Vector3<T>, lambda: T) -> V
 }
 
 /// `A⁻¹ b` for a symmetric positive definite 3×3 `A` by `A = L Lᵀ`
-/// (lower triangle of `A` read), forward then back substitution; `None`
-/// when a pivot is not positive or not finite (`A` not positive definite
-/// to working precision, or NaN).
+/// ([`cholesky3`]), forward then back substitution; `None` when the
+/// factorisation fails.
 fn cholesky_solve<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let pivot = |d: T| (d > T::zero() && d.finite()).then(|| d.sqrt_fast());
-    let l00 = pivot(a[(0, 0)])?;
-    let l10 = a[(1, 0)] / l00;
-    let l20 = a[(2, 0)] / l00;
-    let l11 = pivot(a[(1, 1)] - l10 * l10)?;
-    let l21 = (a[(2, 1)] - l20 * l10) / l11;
-    let l22 = pivot(a[(2, 2)] - l20 * l20 - l21 * l21)?;
+    let [l00, l10, l20, l11, l21, l22] = cholesky3(a)?;
     // L y = b.
     let y0 = b.x / l00;
     let y1 = (b.y - l10 * y0) / l11;
@@ -348,4 +341,21 @@ fn cholesky_solve<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>>
     let x1 = (y1 - l21 * x2) / l11;
     let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
     Some(Vector3::new(x0, x1, x2))
+}
+
+/// The Cholesky factor of a symmetric 3×3 `A = L Lᵀ` (lower triangle of
+/// `A` read), as `[l00, l10, l20, l11, l21, l22]`; `None` when a pivot is
+/// not positive or not finite (`A` not positive definite to working
+/// precision, or NaN). Not inlined: one copy serves the damped
+/// least-squares solves and the impedance gains' semidefiniteness test.
+#[inline(never)]
+pub(crate) fn cholesky3<T: Real>(a: &Matrix3<T>) -> Option<[T; 6]> {
+    let pivot = |d: T| (d > T::zero() && d.finite()).then(|| d.sqrt_fast());
+    let l00 = pivot(a[(0, 0)])?;
+    let l10 = a[(1, 0)] / l00;
+    let l20 = a[(2, 0)] / l00;
+    let l11 = pivot(a[(1, 1)] - l10 * l10)?;
+    let l21 = (a[(2, 1)] - l20 * l10) / l11;
+    let l22 = pivot(a[(2, 2)] - l20 * l20 - l21 * l21)?;
+    Some([l00, l10, l20, l11, l21, l22])
 }
