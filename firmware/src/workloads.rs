@@ -115,13 +115,17 @@ fn v3<T: Real>(a: [f64; 3]) -> Vector3<T> {
     Vector3::new(T::of_f64(a[0]), T::of_f64(a[1]), T::of_f64(a[2]))
 }
 
-fn elbow_arm<T: Real>(base: [f64; 3], rate: f64) -> Option<Arm3<T>> {
+/// An elbow arm of the paper's dimensions on a base at `base` (m), joint
+/// rates limited to `rate` (rad/s). Its arguments are `T`, not `f64`: the
+/// callers' constants convert at compile time, so the `f32` image does no
+/// `f64` arithmetic at run time.
+fn elbow_arm<T: Real>(base: Vector3<T>, rate: T) -> Option<Arm3<T>> {
     let f = T::of_f64;
     let inf = f(f64::INFINITY);
     let limits = JointLimits::try_new(
         Vector3::repeat(-inf),
         Vector3::repeat(inf),
-        Vector3::repeat(f(rate)),
+        Vector3::repeat(rate),
     )
     .ok()?;
     Arm3::try_new(
@@ -130,10 +134,7 @@ fn elbow_arm<T: Real>(base: [f64; 3], rate: f64) -> Option<Arm3<T>> {
             a2: f(0.2),
             a3: f(0.2),
         }),
-        Isometry3::from_parts(
-            Translation3::from(v3::<T>(base)),
-            UnitQuaternion::identity(),
-        ),
+        Isometry3::from_parts(Translation3::from(base), UnitQuaternion::identity()),
         limits,
     )
     .ok()
@@ -154,9 +155,15 @@ fn law<T: Real>() -> Option<Law<T>> {
         .ok()
 }
 
-/// Master joint positions and rates at tick `k`.
-fn master_at<T: Real>(k: u32) -> (Vector3<T>, Vector3<T>) {
-    let t = T::of_f64(f64::from(k) * DT);
+/// The times `k · DT` (s) of ticks `0..=PRIME_TICKS`, converted to `T`
+/// once; `from_fn` over a constant range folds to a table, so no `f64`
+/// arithmetic runs (the `f32` image would do it in software).
+fn tick_times<T: Real>() -> [T; PRIME_TICKS as usize + 1] {
+    core::array::from_fn(|k| T::of_f64(k as f64 * DT))
+}
+
+/// Master joint positions and rates at time `t` (s).
+fn master_at<T: Real>(t: T) -> (Vector3<T>, Vector3<T>) {
     let mut q = v3::<T>(Q_START[0]);
     let mut qd = Vector3::zeros();
     for i in 0..3 {
@@ -173,11 +180,12 @@ fn master_at<T: Real>(k: u32) -> (Vector3<T>, Vector3<T>) {
 #[inline(never)]
 pub fn setup<T: Real>() -> Option<Bench<T>> {
     let f = T::of_f64;
-    let master = elbow_arm::<T>([0.0, 0.0, 0.0], 1e3)?;
+    let master = elbow_arm::<T>(v3([0.0, 0.0, 0.0]), f(1e3))?;
     let followers = [
-        elbow_arm::<T>([0.45, -0.25, 0.0], 0.5)?,
-        elbow_arm::<T>([0.45, 0.25, 0.0], 0.5)?,
+        elbow_arm::<T>(v3([0.45, -0.25, 0.0]), f(0.5))?,
+        elbow_arm::<T>(v3([0.45, 0.25, 0.0]), f(0.5))?,
     ];
+    let times = tick_times::<T>();
     let impedance = Impedance::builder(f(DT), f(200.0))
         .stiffness_diagonal(Vector3::repeat(f(300.0)))
         .damping_diagonal(Vector3::repeat(f(3.0)))
@@ -200,8 +208,8 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         v3::<T>(Q_START[2]) + v3(Q_OFFSET[1]),
     ];
     let mut last: Option<TickOutput<T>> = None;
-    for k in 0..PRIME_TICKS {
-        let (q_m, qd_m) = master_at::<T>(k);
+    for &t in &times[..PRIME_TICKS as usize] {
+        let (q_m, qd_m) = master_at::<T>(t);
         let readings = [
             FollowerReading::fresh(q_f[0]),
             FollowerReading::fresh(q_f[1]),
@@ -236,7 +244,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
     let last = last?;
 
     // The measured tick's inputs and the pieces' data.
-    let (q_master, qd_master) = master_at::<T>(PRIME_TICKS);
+    let (q_master, qd_master) = master_at::<T>(times[PRIME_TICKS as usize]);
     let readings = [
         FollowerReading::fresh(q_f[0]),
         FollowerReading::fresh(q_f[1]),
