@@ -456,10 +456,14 @@ impl<T: Real> Arm3<T> {
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let t = &self.base.translation.vector;
-        if let Kinematics::Elbow(k) = &self.kin {
-            return k.fk_jacobian_world(q, &self.class, &self.rot, t);
-        }
-        let (p, j) = self.kin.fk_jacobian(q);
+        let (p, j) = match &self.kin {
+            Kinematics::Elbow(k) => return k.fk_jacobian_world(q, &self.class, &self.rot, t),
+            Kinematics::Scara(k) => k.fk_jacobian(q),
+            Kinematics::Spherical(k) => k.fk_jacobian(q),
+            Kinematics::Cylindrical(k) => k.fk_jacobian(q),
+            Kinematics::Cartesian(k) => k.fk_jacobian(q),
+            Kinematics::Dh(k) => k.fk_jacobian(q),
+        };
         (
             self.class.rotate(&self.rot, &p) + t,
             self.class.rotate_mat(&self.rot, &j),
