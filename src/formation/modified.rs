@@ -547,7 +547,7 @@ fn finish_out<T: Real, const D: usize>(
 /// `|b|²` neither overflows (which would stop CG at once with `u = 0`) nor
 /// underflows.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline]
 fn exact_solve<T: Real, const D: usize>(
     solver: &ExactSolver<T>,
     edges: &[Edge],
