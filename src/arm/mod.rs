@@ -456,8 +456,22 @@ impl<T: Real> Arm3<T> {
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let t = &self.base.translation.vector;
+        // The elbow first, by its own test: the cheapest dispatch for the
+        // per-tick preset (one compare; a six-way jump table costs more,
+        // on x86-64 too).
+        if let Kinematics::Elbow(k) = &self.kin {
+            return k.fk_jacobian_world(q, &self.class, &self.rot, t);
+        }
         let (p, j) = match &self.kin {
-            Kinematics::Elbow(k) => return k.fk_jacobian_world(q, &self.class, &self.rot, t),
+            // Never taken (returned above). Not `k.fk_jacobian(q)`: LLVM
+            // cannot prove this arm dead through the niche-encoded tag, and
+            // would keep a second, base-frame copy of the elbow's
+            // kinematics (0.9 KiB on a Cortex-M4) on the control path. NaN,
+            // as for any undefined result; no panic path.
+            Kinematics::Elbow(_) => {
+                let nan = T::zero() / T::zero();
+                return (Vector3::repeat(nan), Matrix3::repeat(nan));
+            }
             Kinematics::Scara(k) => k.fk_jacobian(q),
             Kinematics::Spherical(k) => k.fk_jacobian(q),
             Kinematics::Cylindrical(k) => k.fk_jacobian(q),
