@@ -274,11 +274,10 @@ pub(crate) fn solve_scaled<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Ve
     // `x = adj (b/m) / det`, never forming `det · m` (which overflows or
     // underflows for an extreme `m`): `b/m` first when `m ≥ 1` (it cannot
     // overflow), last when `m < 1`.
-    Some(if m >= T::one() {
-        (adj * (b / m)) / det
-    } else {
-        ((adj * b) / det) / m
-    })
+    // One product by `adj` for both orders.
+    let big = m >= T::one();
+    let x = (adj * if big { b / m } else { *b }) / det;
+    Some(if big { x } else { x / m })
 }
 
 /// `Err` naming `ẋ` or `J` when one is not finite.
