@@ -12,7 +12,7 @@ use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
 use crate::graph::Edge;
-use crate::scalar::{Real, c};
+use crate::scalar::{Real, all_finite, c};
 
 /// A filtered backward difference: the estimate `r_n` of `ė` from samples
 /// `e_n` taken every `T` seconds.
@@ -455,7 +455,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             let v = input.velocities.ok_or(LawError::MissingVelocities)?;
             check_velocity_count(n, v)?;
             for a in leaders.iter() {
-                if v.get(a).is_some_and(|va| va.iter().any(|c| !c.finite())) {
+                if v.get(a).is_some_and(|va| !all_finite(va.as_slice())) {
                     return Err(LawError::NonFiniteVelocity { agent: a });
                 }
             }

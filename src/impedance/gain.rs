@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::ImpedanceError;
 use crate::Real;
 use crate::arm::cholesky3;
-use crate::scalar::c;
+use crate::scalar::{all_finite, c};
 
 /// Number of cyclic Jacobi sweeps. Jacobi converges quadratically; for a
 /// 3×3 matrix scaled to unit max-norm, five sweeps reach machine precision
@@ -116,7 +116,7 @@ pub(crate) fn validate_psd<T: Real>(
     a: &Matrix3<T>,
     name: &'static str,
 ) -> Result<Matrix3<T>, ImpedanceError> {
-    if !a.iter().all(|x| x.finite()) {
+    if !all_finite(a.as_slice()) {
         return Err(ImpedanceError::NonFinite(name));
     }
     let scale = max_abs(a);
