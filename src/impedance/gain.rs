@@ -109,7 +109,7 @@ fn jacobi_rotate<T: Real>(m: &mut Matrix3<T>, p: usize, q: usize) {
 /// a Cholesky factor (the one the damped least-squares solves use). That
 /// is the same condition up to rounding at its boundary: the factorisation
 /// is backward stable, and whenever `S ⪰ 0` the smallest eigenvalue of `B`
-/// is at least `tol` (condition number below `3/tol`), so a semidefinite
+/// is at least `tol` (condition number at most `3/tol + 1`), so a semidefinite
 /// `S` (rank-deficient included) always has the factor (Higham, *Accuracy
 /// and Stability of Numerical Algorithms*, Thm. 10.7).
 pub(crate) fn validate_psd<T: Real>(
