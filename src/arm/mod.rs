@@ -49,6 +49,7 @@ pub use error::ArmError;
 pub use gravity::{GravityModel, LinkMass};
 pub use ik::{DlsOptions, DlsSolution, IkSolutions};
 pub use presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
+pub(crate) use rate::cholesky3;
 pub use rate::{RateOptions, RateReport};
 pub use singular::{Singularity, singular_values};
 
@@ -455,10 +456,28 @@ impl<T: Real> Arm3<T> {
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let t = &self.base.translation.vector;
+        // The elbow first, by its own test: the cheapest dispatch for the
+        // per-tick preset (one compare; a six-way jump table costs more,
+        // on x86-64 too).
         if let Kinematics::Elbow(k) = &self.kin {
             return k.fk_jacobian_world(q, &self.class, &self.rot, t);
         }
-        let (p, j) = self.kin.fk_jacobian(q);
+        let (p, j) = match &self.kin {
+            // Never taken (returned above). Not `k.fk_jacobian(q)`: LLVM
+            // cannot prove this arm dead through the niche-encoded tag, and
+            // would keep a second, base-frame copy of the elbow's
+            // kinematics (0.9 KiB on a Cortex-M4) on the control path. NaN,
+            // as for any undefined result; no panic path.
+            Kinematics::Elbow(_) => {
+                let nan = T::zero() / T::zero();
+                return (Vector3::repeat(nan), Matrix3::repeat(nan));
+            }
+            Kinematics::Scara(k) => k.fk_jacobian(q),
+            Kinematics::Spherical(k) => k.fk_jacobian(q),
+            Kinematics::Cylindrical(k) => k.fk_jacobian(q),
+            Kinematics::Cartesian(k) => k.fk_jacobian(q),
+            Kinematics::Dh(k) => k.fk_jacobian(q),
+        };
         (
             self.class.rotate(&self.rot, &p) + t,
             self.class.rotate_mat(&self.rot, &j),
