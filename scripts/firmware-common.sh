@@ -118,9 +118,11 @@ print("library code in the image: %d bytes (%.1f KiB; + compiler-builtins %d)" %
 }
 
 # control_path_share: code bytes of $ELF reachable (by direct calls and
-# branches, through every callee) from the f32 tick and from the setup,
-# which builds and primes the loop: the footprint of the control path and of
-# construction, whatever LTO chose to inline where.
+# branches, through every callee) from the f32 tick and from
+# `workloads::build`, which constructs the loop as a firmware would at
+# start-up (not the priming in `setup`, the harness's own test drive): the
+# footprint of the control path and of construction, whatever LTO chose to
+# inline where.
 #
 # Functions are the sized code symbols of `nm -S`, keyed by address. An
 # instruction belongs to the function whose [address, address + size) holds
@@ -201,32 +203,33 @@ def closure(root):
 def builtin(a):
     n = funcs[a][1]
     return n.startswith("compiler_builtins") or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", n)
-roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "setup": "hitl_firmware::workloads::setup::<f32>"}
+roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "build": "hitl_firmware::workloads::build::<f32>"}
 by_name = {n: a for a, (_, n) in funcs.items()}
 missing = [r for r in roots.values() if r not in by_name]
 if missing:
     sys.exit("control_path_share: root symbol not in the image: " + ", ".join(missing))
-tick, setup = closure(by_name[roots["tick"]]), closure(by_name[roots["setup"]])
+tick, build = closure(by_name[roots["tick"]]), closure(by_name[roots["build"]])
 def total(s, keep):
     return sum(funcs[f][0] for f in s if keep(f))
 t = total(tick, lambda f: not builtin(f))
-c = total(setup - tick, lambda f: not builtin(f))
-b = total(tick | setup, builtin)
-hidden = sorted(funcs[f][1] for f in tick | setup if indirect[f])
+c = total(build - tick, lambda f: not builtin(f))
+b = total(tick | build, builtin)
+hidden = sorted(funcs[f][1] for f in tick | build if indirect[f])
 if hidden:
     sys.exit("control_path_share: register-indirect calls in reached code: " + ", ".join(hidden))
-lost = sorted(funcs[f][1] for f in tick | setup if stray[f])
+lost = sorted(funcs[f][1] for f in tick | build if stray[f])
 if lost:
     sys.exit("control_path_share: branches out of every sized symbol in reached code: " + ", ".join(lost))
 print("control path (reachable from Hitl::tick_into, f32): %d bytes (%.1f KiB)" % (t, t / 1024))
-print("construction and priming (reachable from workloads::setup, not the tick): %d bytes (%.1f KiB)" % (c, c / 1024))
+print("construction (reachable from workloads::build, not the tick): %d bytes (%.1f KiB)" % (c, c / 1024))
+print("control path + construction: %d bytes (%.1f KiB)" % (t + c, (t + c) / 1024))
 print("compiler-builtins reachable from either: %d bytes" % b)
 if len(sys.argv) > 2:
     print("tick closure by function:")
     for f in sorted(tick, key=lambda f: -funcs[f][0]):
         print("  %6d  %s" % (funcs[f][0], funcs[f][1][:110]))
-    print("construction (setup, not the tick) by function:")
-    for f in sorted(setup - tick, key=lambda f: -funcs[f][0]):
+    print("construction (build, not the tick) by function:")
+    for f in sorted(build - tick, key=lambda f: -funcs[f][0]):
         print("  %6d  %s" % (funcs[f][0], funcs[f][1][:110]))
 ' "$ELF" ${CONTROL_PATH_LIST:+list}
 }

@@ -874,14 +874,15 @@ where
         out.positions[0] = x_h;
         vel[0] = xd_h;
         // Agent a = 1, 2, … zipped with its slots (iterators, not indexing:
-        // no bounds-check panic path).
-        let slots = (out
+        // no bounds-check panic path); the master's slot 0 is skipped by
+        // `next` (`skip(1)` would call an out-of-line `nth`).
+        let mut slots = (out
             .positions
             .iter_mut()
             .zip(jac.iter_mut())
             .zip(vel.iter_mut()))
-        .zip(s.followers.iter_mut())
-        .skip(1);
+        .zip(s.followers.iter_mut());
+        slots.next();
         let agents = self.followers.iter().zip(input.followers).zip(slots);
         for (a, ((arm, r), (((pos, jac_a), vel_a), m))) in (1..).zip(agents) {
             let (good, jump) = read_follower(arm, r, m, p.max_age, s.synced, max_step2, pos, jac_a)
@@ -904,9 +905,11 @@ where
             };
             *vel_a = *jac_a * qd;
         }
-        for (pos, vel_a) in out.positions.iter_mut().zip(vel.iter_mut()).skip(n) {
-            *pos = Vector3::zeros();
-            *vel_a = Vector3::zeros();
+        // Entries beyond the agents are zero (`get_mut`, not slicing: no
+        // panic path; `skip(n)` would call an out-of-line `nth`).
+        if let (Some(ps), Some(vs)) = (out.positions.get_mut(n..), vel.get_mut(n..)) {
+            ps.fill(Vector3::zeros());
+            vs.fill(Vector3::zeros());
         }
         out.flags.jumped = jumped;
         out.flags.rates_replaced = replaced;

@@ -175,17 +175,32 @@ fn master_at<T: Real>(t: T) -> (Vector3<T>, Vector3<T>) {
     (q, qd)
 }
 
-/// Builds the paper's loop and primes it (see the module docs). `None` if a
-/// constructor refuses or a priming tick faults.
+/// What [`build`] constructs: the loop and the stand-alone pieces.
+pub struct Parts<T: Real> {
+    /// The loop.
+    pub hitl: Loop<T>,
+    /// The follower arms (copies of the loop's).
+    pub followers: [Arm3<T>; 2],
+    /// The impedance law (a copy of the loop's).
+    pub impedance: Impedance<T>,
+    /// A stand-alone copy of the law.
+    pub law: Law<T>,
+}
+
+/// The paper's loop built by the library's constructors, as a firmware
+/// would at start-up: the arms, the formation and law (9), the impedance,
+/// the parameters, `Hitl::try_new` and a fresh state. Only this (not the
+/// priming in [`setup`], the harness's test drive) is the construction
+/// that `scripts/count-m4.sh` counts beside the tick. `None` if a
+/// constructor refuses.
 #[inline(never)]
-pub fn setup<T: Real>() -> Option<Bench<T>> {
+pub fn build<T: Real>() -> Option<(Parts<T>, LoopState<T>, LawState<T>)> {
     let f = T::of_f64;
     let master = elbow_arm::<T>(v3([0.0, 0.0, 0.0]), f(1e3))?;
     let followers = [
         elbow_arm::<T>(v3([0.45, -0.25, 0.0]), f(0.5))?,
         elbow_arm::<T>(v3([0.45, 0.25, 0.0]), f(0.5))?,
     ];
-    let times = tick_times::<T>();
     let impedance = Impedance::builder(f(DT), f(200.0))
         .stiffness_diagonal(Vector3::repeat(f(300.0)))
         .damping_diagonal(Vector3::repeat(f(3.0)))
@@ -196,11 +211,33 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
     let mut params = HitlParams::new(f(DT));
     params.leak = f(0.5);
     params.max_master_step = f(0.05);
-    let rate = params.rate;
     let hitl = Loop::<T>::try_new(law()?, master, &followers, impedance, None, params).ok()?;
     let law = law::<T>()?;
-    let mut state = hitl.new_state();
-    let mut law_state = law.new_state();
+    let state = hitl.new_state();
+    let law_state = law.new_state();
+    let parts = Parts {
+        hitl,
+        followers,
+        impedance,
+        law,
+    };
+    Some((parts, state, law_state))
+}
+
+/// Builds the paper's loop ([`build`]) and primes it (see the module docs).
+/// `None` if a constructor refuses or a priming tick faults.
+#[inline(never)]
+pub fn setup<T: Real>() -> Option<Bench<T>> {
+    let f = T::of_f64;
+    let times = tick_times::<T>();
+    let (parts, mut state, mut law_state) = build::<T>()?;
+    let Parts {
+        hitl,
+        followers,
+        impedance,
+        law,
+    } = parts;
+    let rate = hitl.params().rate;
     let mut imp_state = ImpedanceState::new();
 
     let mut q_f = [
