@@ -94,8 +94,7 @@
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let period = 1e-3; // s
 //! // Elbow arms: shoulder height 0.1 m, links 0.2 m, joint rates ≤ 2 rad/s.
-//! let mut limits = JointLimits::unbounded();
-//! limits.rate = Vector3::repeat(2.0);
+//! let limits = JointLimits::rates(Vector3::repeat(2.0))?;
 //! let elbow = |x: f64, y: f64| {
 //!     let dims = ElbowDims { d1: 0.1, a2: 0.2, a3: 0.2 };
 //!     Arm3::try_new(Kinematics::Elbow(dims), Isometry3::translation(x, y, 0.0), limits)

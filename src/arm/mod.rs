@@ -174,6 +174,16 @@ impl<T: Real> JointLimits<T> {
         }
     }
 
+    /// Joint-rate limits `|q̇_i| ≤ rate_i` (rad/s or m/s) and no position
+    /// limits.
+    ///
+    /// # Errors
+    /// As [`JointLimits::try_new`]: `rate_i` NaN or `≤ 0`.
+    pub fn rates(rate: Vector3<T>) -> Result<Self, ArmError> {
+        let inf = T::one() / T::zero();
+        Self::try_new(Vector3::repeat(-inf), Vector3::repeat(inf), rate)
+    }
+
     /// Validated limits: `lo_i ≤ hi_i`, no NaN, `lo_i < +∞`, `hi_i > −∞`,
     /// `rate_i > 0` (`+∞` allowed).
     pub fn try_new(lo: Vector3<T>, hi: Vector3<T>, rate: Vector3<T>) -> Result<Self, ArmError> {
