@@ -1059,10 +1059,10 @@ fn constructors_name_the_bad_parameter<T: Real>() {
         ArmError::InvalidLimits("rate[2] must be > 0")
     );
     assert_eq!(
-        JointLimits::rates(v([1.0, 1.0, 0.0])).unwrap_err(),
+        JointLimits::rates(v::<T>([1.0, 1.0, 0.0])).unwrap_err(),
         ArmError::InvalidLimits("rate[2] must be > 0")
     );
-    let rates = JointLimits::rates(v([1.0, 2.0, 3.0])).unwrap();
+    let rates = JointLimits::rates(v::<T>([1.0, 2.0, 3.0])).unwrap();
     assert_eq!(rates.rate, v([1.0, 2.0, 3.0]));
     assert_eq!((rates.lo, rates.hi), (lim().lo, lim().hi));
     let mut b = base::<T>();
