@@ -600,15 +600,21 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
 type FilterEdge<'a, T> = ((&'a T, &'a T), (&'a mut T, &'a mut T));
 
 /// The edge coefficient of (9) with measured rates,
-/// `c_k = δ_k e_k + 2 η_k z_kᵀ (ẋ_i − ẋ_j)`: one definition for the whole
-/// call ([`edge_pass`]) and the one-agent call ([`agent_pass`]), so the two
-/// agree bit for bit.
+/// `c_k = δ_k e_k + η_k ė_k` with `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)` (m²/s) formed
+/// first: one definition for the whole call ([`edge_pass`]) and the
+/// one-agent call ([`agent_pass`]), so the two agree bit for bit.
+///
+/// The grouping `η_k · (2 zᵀ(ẋ_i − ẋ_j))` is the same number as
+/// `(2 η_k) · zᵀ(ẋ_i − ẋ_j)` (doubling is exact short of overflow), but it
+/// keeps LLVM's SLP vectorizer from packing this dot product with `|z_k|²`
+/// into shuffled SSE2 lanes: 60 instead of 68 instructions per edge in the
+/// loop on x86-64 (`D = 3`, `f64`).
 fn measured_coef<'v, T: Real, const D: usize>(
     v: &'v [SVector<T, D>],
 ) -> impl FnMut((&T, &T), &Edge, &SVector<T, D>, T) -> T + 'v {
     let two: T = c(2.0);
     move |(&dk, &hk), ed, z, e| match (v.get(ed.i), v.get(ed.j)) {
-        (Some(vi), Some(vj)) => dk * e + hk * two * z.dot(&(vi - vj)),
+        (Some(vi), Some(vj)) => dk * e + hk * (two * z.dot(&(vi - vj))),
         _ => dk * e,
     }
 }
