@@ -4,7 +4,8 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    Leaders, agent_pass, check_gain, check_gains, edge_pass, finish, prepare, report,
+    Leaders, agent_pass, check_gain, check_gains, collapse_thresholds, edge_pass, finish, prepare,
+    report,
 };
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::scalar::Real;
@@ -47,6 +48,8 @@ use crate::scalar::Real;
 pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     formation: Formation<T, N, E>,
     delta: Vec<T, E>,
+    /// `2ρ² d_k²` per edge: the threshold of the collapse flag.
+    thresholds: Vec<T, E>,
     leaders: Leaders<N>,
 }
 
@@ -65,6 +68,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
             let _ = d.push(v);
         }
         Ok(Self {
+            thresholds: collapse_thresholds(&formation),
             formation,
             delta: d,
             leaders: Leaders::none(),
@@ -82,6 +86,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
             let _ = d.push(delta);
         }
         Ok(Self {
+            thresholds: collapse_thresholds(&formation),
             formation,
             delta: d,
             leaders: Leaders::none(),
@@ -120,6 +125,12 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         &self.leaders
     }
 
+    /// The per-edge collapse thresholds `2ρ² d_k²` (m²) that
+    /// [`edge_pass`] compares `|z_k|²` against.
+    pub(crate) fn thresholds(&self) -> &[T] {
+        &self.thresholds
+    }
+
     /// Computes (6) into `u[..n]` (m/s) from positions `x` (m). See
     /// [`FormationLaw`] for the output layout and error behaviour.
     ///
@@ -136,7 +147,8 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let edges = self.formation.graph().edges();
         let d2 = self.formation.distances_squared();
         let delta = &self.delta[..];
-        let collapsed = edge_pass(edges, d2, delta, x, u, |&dk, _, _, e| dk * e);
+        let thr = &self.thresholds[..];
+        let collapsed = edge_pass(edges, d2, thr, delta, x, u, |&dk, _, _, e| dk * e);
         finish(x, None, u)?;
         Ok(report(collapsed, edges, d2, x))
     }

@@ -386,6 +386,22 @@ fn finish_cold<T: Real, const D: usize>(
     }
 }
 
+/// The per-edge threshold of the collapse flag of [`edge_pass`]:
+/// `2ρ² d_k²` (m²) with `ρ` = [`COLLAPSED_LENGTH_RATIO`], one entry per
+/// edge of `formation`. Precomputed at construction so the pass compares
+/// `|z_k|²` against it without a multiplication.
+pub(crate) fn collapse_thresholds<T: Real, const N: usize, const E: usize>(
+    formation: &Formation<T, N, E>,
+) -> heapless::Vec<T, E> {
+    let two_rho2: T = c(2.0 * COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
+    let mut thr = heapless::Vec::new();
+    for &d2k in formation.distances_squared() {
+        // One entry per edge, and a formation has at most E edges.
+        let _ = thr.push(two_rho2 * d2k);
+    }
+    thr
+}
+
 /// One pass over the edges: for edge `k = (i, j)` with `z = x_i − x_j` and
 /// `e = |z|² − d_k²`, adds `−c_k z` to `u_i` and `+c_k z` to `u_j`, where
 /// `c_k = coef(g_k, edge, z, e)` and `g_k` is the `k`-th item of `per_edge`
@@ -394,35 +410,37 @@ fn finish_cold<T: Real, const D: usize>(
 /// `|z_k|² < 2ρ² d_k²` with `ρ` = [`COLLAPSED_LENGTH_RATIO`] (a superset of
 /// the collapsed edges: [`report`] counts them exactly).
 ///
-/// **Collapse test.** The running minimum of
-/// `t_k = e_k + (1 − 2ρ²) d_k² = |z_k|² − 2ρ² d_k²` (up to rounding), one
-/// `min` per edge on values the law computes anyway; `t_k < 0` flags the
-/// pass. The factor 2 is a margin far above the rounding of `t_k`
-/// (`≈ 3ε d_k²` against `ρ² d_k² = 10⁻⁶ d_k²`; `ε = 6·10⁻⁸` for `f32`), so
-/// no edge with `|z_k|² < ρ² d_k²` is missed. A NaN (from a non-finite
-/// position) can replace the running minimum and hide an earlier collapsed
-/// edge; that call fails anyway, since [`finish`] reports the position.
+/// **Collapse test.** The running minimum of `t_k = |z_k|² − θ_k` with the
+/// threshold `θ_k = 2ρ² d_k²` precomputed per edge
+/// ([`collapse_thresholds`]): one subtraction and one `min` per edge, on
+/// `|z_k|²`, which the law computes anyway; `t_k < 0` flags the pass. A
+/// rounded difference has the sign of the exact one, so the flag is exactly
+/// `fl(|z_k|²) < θ_k`. The factor 2 is a margin far above the rounding of
+/// `|z_k|²` and `θ_k` (relative `≈ 3ε` against `ρ² = 10⁻⁶`; `ε = 6·10⁻⁸`
+/// for `f32`), so no edge with `|z_k|² < ρ² d_k²` is missed. A NaN (from a
+/// non-finite position) can replace the running minimum and hide an earlier
+/// collapsed edge; that call fails anyway, since [`finish`] reports the
+/// position.
 ///
 /// **No per-edge branch.** Both indices are clamped to the last agent
 /// (`min(i, n − 1)`, a no-op on a validated graph), which proves every
 /// access in range, so the loop body is straight-line code with no bounds
-/// check and no panic path (on x86-64, 47 instructions per edge for
+/// check and no panic path (on x86-64, 46 instructions per edge for
 /// `D = 3`, `f64`, law (6)).
 ///
 /// The caller guarantees `x.len() == u.len() == n`, that the edges come
-/// from a graph of `n` agents (so every index is in range), and that `d2`
-/// and `per_edge` have one entry per edge.
+/// from a graph of `n` agents (so every index is in range), and that `d2`,
+/// `thr` and `per_edge` have one entry per edge.
 #[inline(always)]
 pub(crate) fn edge_pass<T: Real, const D: usize, G>(
     edges: &[Edge],
     d2: &[T],
+    thr: &[T],
     per_edge: impl IntoIterator<Item = G>,
     x: &[SVector<T, D>],
     u: &mut [SVector<T, D>],
     mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
 ) -> bool {
-    let rho2 = COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO;
-    let margin: T = c(1.0 - 2.0 * rho2);
     let mut lowest = T::one();
     // Indices are clamped to the last agent (a no-op on a validated graph),
     // which proves every access in range: no per-edge branch. No agents, no
@@ -431,16 +449,18 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
         return false;
     };
     let u = u.get_mut(..=last).unwrap_or_default();
-    for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
+    let consts = edges.iter().zip(d2).zip(thr);
+    for (((e, &d2k), &thk), g) in consts.zip(per_edge) {
         let (i, j) = (e.i.min(last), e.j.min(last));
         let (Some(xi), Some(xj)) = (x.get(i), x.get(j)) else {
             continue;
         };
         let z = xi - xj;
-        let ek = z.norm_squared() - d2k;
+        let s = z.norm_squared();
+        let ek = s - d2k;
         // `if`, not `RealField::min` (for `f32` without std a call to
         // libm's software `fminf`); on x86-64 one `minsd`.
-        let t = ek + margin * d2k;
+        let t = s - thk;
         lowest = if lowest < t { lowest } else { t };
         // The clamped edge (equal to `e` on a validated graph), so the
         // coefficient's own reads by index are provably in range too.

@@ -401,8 +401,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let v = input.velocities.ok_or(LawError::MissingVelocities)?;
         check_velocity_count(n, v)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
+        let thr = self.gradient.thresholds();
         let gains = self.gradient.delta().iter().zip(&self.eta[..]);
-        let collapsed = edge_pass(edges, d2, gains, x, u, measured_coef(v));
+        let collapsed = edge_pass(edges, d2, thr, gains, x, u, measured_coef(v));
         finish(x, Some(v), u)?;
         Ok(report(collapsed, edges, d2, x))
     }
@@ -419,8 +420,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let u = prepare(n, x, u)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let primed = state.primed;
+        let thr = self.gradient.thresholds();
         let per_edge = self.filter_memory(state);
-        let collapsed = edge_pass(edges, d2, per_edge, x, u, filtered_coef(filter, primed));
+        let collapsed = edge_pass(edges, d2, thr, per_edge, x, u, filtered_coef(filter, primed));
         finish(x, None, u)?;
         state.primed = true;
         Ok(report(collapsed, edges, d2, x))
@@ -462,7 +464,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r.
         r.fill(zero);
         let gains = delta.iter().zip(eta);
-        let collapsed = edge_pass(edges, d2, gains, x, r, |(&dk, &hk), ed, z, e| {
+        let thr = self.gradient.thresholds();
+        let collapsed = edge_pass(edges, d2, thr, gains, x, r, |(&dk, &hk), ed, z, e| {
             let mut ck = dk * e;
             if has_leaders {
                 let vi = if at(mask, ed.i, false) {
@@ -575,7 +578,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             q.fill(zero);
             let w = &*p;
             let gains = delta.iter().zip(eta);
-            edge_pass(edges, d2, gains, x, q, |(&dk, &hk), ed, z, e| {
+            edge_pass(edges, d2, thr, gains, x, q, |(&dk, &hk), ed, z, e| {
                 dk * e + hk * two * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero)))
             });
             for a in leaders.iter() {
