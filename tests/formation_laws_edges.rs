@@ -580,6 +580,70 @@ fn bad_positions<T: Real>() {
     assert_eq!(u, u6);
 }
 
+/// Every agent has an edge, so the final check sums the output alone: a
+/// non-finite position or velocity must still reach it, whatever the gains
+/// (`η = 0` included), and also across a collapsed edge (`z = 0`).
+fn bad_inputs_every_agent_linked<T: Real>() {
+    // A triangle and a pendant agent 3 on agent 0.
+    let g = Graph::<4, 4>::from_edges(4, &[(0, 1), (1, 2), (0, 2), (0, 3)]).unwrap();
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 4]).unwrap();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(-1.0, 0.0)];
+    // Agents 1 and 2 coincide: edge (1, 2) has z = 0.
+    let coincident = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.0), v2(-1.0, 0.0)];
+    let vel = [v2::<T>(0.1, 0.0), v2(0.0, 0.2), v2(-0.1, 0.0), v2(0.0, 0.0)];
+    let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
+    for eta in [0.0, 0.5] {
+        let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(eta), RateSource::Measured).unwrap();
+        let mf = ModifiedLaw::uniform(f.clone(), t(1.0), t(eta), RateSource::Filtered(filt))
+            .unwrap();
+        for base in [good, coincident] {
+            for agent in 0..4 {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    for axis in 0..2 {
+                        let mut x = base;
+                        x[agent][axis] = t(bad);
+                        let want = Err(LawError::NonFinitePosition { agent });
+                        let mut u = [v2::<T>(7.0, 7.0); 4];
+                        assert_eq!(g6.inputs(&x, &mut u), want);
+                        assert!(u.iter().all(|p| *p == Vector2::zeros()));
+                        let mut st = ModifiedState::<T, 2, 4, 4>::new();
+                        let input = LawInput::with_velocities(&x, &vel);
+                        assert_eq!(m.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        // Filtered, unprimed and primed.
+                        let mut st = ModifiedState::<T, 2, 4, 4>::new();
+                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        mf.inputs(&mut st, LawInput::positions(&base), &mut u)
+                            .unwrap();
+                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        // A non-finite velocity reaches the measured law's output.
+                        let mut v = vel;
+                        v[agent][axis] = t(bad);
+                        let input = LawInput::with_velocities(&base, &v);
+                        let mut st = ModifiedState::<T, 2, 4, 4>::new();
+                        assert_eq!(
+                            m.inputs(&mut st, input, &mut u),
+                            Err(LawError::NonFiniteVelocity { agent }),
+                            "eta {eta}, agent {agent}, axis {axis}, {bad}"
+                        );
+                        assert!(u.iter().all(|p| *p == Vector2::zeros()));
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_every_agent_linked_f64() {
+    bad_inputs_every_agent_linked::<f64>();
+}
+
+#[test]
+fn bad_inputs_every_agent_linked_f32() {
+    bad_inputs_every_agent_linked::<f32>();
+}
+
 #[test]
 fn bad_positions_f64() {
     bad_positions::<f64>();

@@ -4,8 +4,8 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    Leaders, agent_pass, check_gain, check_gains, collapse_thresholds, edge_pass, finish, prepare,
-    report,
+    Leaders, agent_pass, check_gain, check_gains, collapse_thresholds, edge_pass,
+    every_agent_linked, finish, prepare, report,
 };
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::scalar::Real;
@@ -50,6 +50,8 @@ pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     delta: Vec<T, E>,
     /// `2ρ² d_k²` per edge: the threshold of the collapse flag.
     thresholds: Vec<T, E>,
+    /// Every agent has an edge: the final check may sum the output alone.
+    linked: bool,
     leaders: Leaders<N>,
 }
 
@@ -69,6 +71,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         }
         Ok(Self {
             thresholds: collapse_thresholds(&formation),
+            linked: every_agent_linked(formation.graph()),
             formation,
             delta: d,
             leaders: Leaders::none(),
@@ -87,6 +90,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         }
         Ok(Self {
             thresholds: collapse_thresholds(&formation),
+            linked: every_agent_linked(formation.graph()),
             formation,
             delta: d,
             leaders: Leaders::none(),
@@ -131,6 +135,13 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         &self.thresholds
     }
 
+    /// `true` when every agent has an edge, so the final check of a pass
+    /// that propagates every input into the output may sum the output alone
+    /// (`traced` in [`finish`]).
+    pub(crate) fn linked(&self) -> bool {
+        self.linked
+    }
+
     /// Computes (6) into `u[..n]` (m/s) from positions `x` (m). See
     /// [`FormationLaw`] for the output layout and error behaviour.
     ///
@@ -149,7 +160,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let delta = &self.delta[..];
         let thr = &self.thresholds[..];
         let collapsed = edge_pass(edges, d2, thr, delta, x, u, |&dk, _, _, e| dk * e);
-        finish(x, None, u)?;
+        finish(x, None, u, self.linked)?;
         Ok(report(collapsed, edges, d2, x))
     }
 }

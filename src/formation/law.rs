@@ -4,7 +4,7 @@
 use nalgebra::SVector;
 
 use crate::formation::{Formation, LawError};
-use crate::graph::Edge;
+use crate::graph::{Edge, Graph};
 use crate::scalar::{Real, all_finite, c};
 
 /// An edge counts as *collapsed* when `|z_k| < COLLAPSED_LENGTH_RATIO · d_k`.
@@ -339,25 +339,55 @@ pub(crate) fn check_velocity_count<T: Real, const D: usize>(
 /// `Σ_i (u_i + x_i [+ v_i])` is finite, every term is (NaN and ±∞
 /// propagate through sums). Otherwise a cold re-scan names the culprit and
 /// `u` is zeroed; a spurious alarm (a finite but overflowing sum) passes.
+///
+/// With `traced` the sum is `Σ_i u_i` alone. The caller sets it when every
+/// input is known to reach the output: after the edge pass of law (6) or
+/// of (9) with measured or filtered rates, on a graph where every agent has
+/// an edge ([`every_agent_linked`]). There a non-finite coordinate of `x_i`
+/// (or `v_i`) makes `z_k`, then `e_k` (or `ė_k`), then `c_k` non-finite for
+/// every edge `k` at `i`, so every coordinate of `c_k z_k` is NaN or ±∞ (a
+/// zero coordinate of `z_k` times a non-finite `c_k` is NaN), and so is
+/// the sum `u_i` it is added to. The culprit is named as without `traced`.
 #[inline]
 pub(crate) fn finish<T: Real, const D: usize>(
     x: &[SVector<T, D>],
     v: Option<&[SVector<T, D>]>,
     u: &mut [SVector<T, D>],
+    traced: bool,
 ) -> Result<(), LawError> {
     let mut acc = SVector::<T, D>::zeros();
-    for (ui, xi) in u.iter().zip(x) {
-        acc += ui + xi;
-    }
-    if let Some(v) = v {
-        for vi in v {
-            acc += vi;
+    if traced {
+        for ui in u.iter() {
+            acc += ui;
+        }
+    } else {
+        for (ui, xi) in u.iter().zip(x) {
+            acc += ui + xi;
+        }
+        if let Some(v) = v {
+            for vi in v {
+                acc += vi;
+            }
         }
     }
     if acc.iter().all(|a| a.finite()) {
         return Ok(());
     }
     finish_cold(x, v, u)
+}
+
+/// `true` when every agent of `graph` is an endpoint of at least one edge
+/// (no isolated agent): the condition for a `traced` [`finish`].
+pub(crate) fn every_agent_linked<const N: usize, const E: usize>(graph: &Graph<N, E>) -> bool {
+    let mut linked = [false; N];
+    for e in graph.edges() {
+        for a in [e.i, e.j] {
+            if let Some(l) = linked.get_mut(a) {
+                *l = true;
+            }
+        }
+    }
+    linked.iter().take(graph.agent_count()).all(|&l| l)
 }
 
 #[cold]

@@ -404,7 +404,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let thr = self.gradient.thresholds();
         let gains = self.gradient.delta().iter().zip(&self.eta[..]);
         let collapsed = edge_pass(edges, d2, thr, gains, x, u, measured_coef(v));
-        finish(x, Some(v), u)?;
+        finish(x, Some(v), u, self.gradient.linked())?;
         Ok(report(collapsed, edges, d2, x))
     }
 
@@ -423,7 +423,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let thr = self.gradient.thresholds();
         let per_edge = self.filter_memory(state);
         let collapsed = edge_pass(edges, d2, thr, per_edge, x, u, filtered_coef(filter, primed));
-        finish(x, None, u)?;
+        finish(x, None, u, self.gradient.linked())?;
         state.primed = true;
         Ok(report(collapsed, edges, d2, x))
     }
@@ -486,7 +486,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             zero_leaders(r, mask);
         }
         // Finite positions and finite b (b is in r; u is zero here).
-        finish(x, None, r)?;
+        finish(x, None, r, false)?;
 
         // The system is linear in b: solve for b / s with s = max |b_i| and
         // scale the solution back, so |b|² neither overflows (which would
@@ -567,7 +567,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
                 *ui *= s;
             }
         }
-        finish(x, None, u)?;
+        finish(x, None, u, false)?;
 
         if has_leaders {
             // The leaders' law outputs with the true edge rates: followers
@@ -586,7 +586,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
                     *ua = qa;
                 }
             }
-            finish(x, None, u)?;
+            finish(x, None, u, false)?;
         }
         let mut rep = report(collapsed, edges, d2, x);
         rep.solver = Some(SolverReport {
