@@ -38,7 +38,8 @@ pub struct DifferenceFilter<T> {
     period: T,
     cutoff: Option<T>,
     alpha: T,
-    gain: T,
+    /// `1/T` (1/s).
+    inv_period: T,
 }
 
 impl<T: Real> DifferenceFilter<T> {
@@ -56,7 +57,7 @@ impl<T: Real> DifferenceFilter<T> {
             period,
             cutoff: Some(cutoff),
             alpha,
-            gain: alpha / period,
+            inv_period: T::one() / period,
         })
     }
 
@@ -70,7 +71,7 @@ impl<T: Real> DifferenceFilter<T> {
             period,
             cutoff: None,
             alpha: T::one(),
-            gain: T::one() / period,
+            inv_period: T::one() / period,
         })
     }
 
@@ -90,10 +91,15 @@ impl<T: Real> DifferenceFilter<T> {
     }
 
     /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`.
+    ///
+    /// Evaluated as written above, `r + α·((e_n − e_{n−1})·(1/T) − r)`: a
+    /// chain of dependent operations, which LLVM's SLP vectorizer leaves
+    /// scalar (the form `r + (α/T)(e_n − e_{n−1}) − α r` has two independent
+    /// products, which it packs into shuffled SSE2 lanes at a cost).
     #[inline(always)]
     pub(crate) fn step(&self, prev: &mut T, rate: &mut T, primed: bool, e: T) -> T {
         let r = if primed {
-            *rate + self.gain * (e - *prev) - self.alpha * *rate
+            *rate + self.alpha * ((e - *prev) * self.inv_period - *rate)
         } else {
             T::zero()
         };
