@@ -90,22 +90,41 @@ impl<T: Real> DifferenceFilter<T> {
         self.alpha
     }
 
-    /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`.
-    ///
-    /// Evaluated as written above, `r + α·((e_n − e_{n−1})·(1/T) − r)`: a
-    /// chain of dependent operations, which LLVM's SLP vectorizer leaves
-    /// scalar (the form `r + (α/T)(e_n − e_{n−1}) − α r` has two independent
-    /// products, which it packs into shuffled SSE2 lanes at a cost).
+    /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`
+    /// (`0` when not `primed`).
     #[inline(always)]
     pub(crate) fn step(&self, prev: &mut T, rate: &mut T, primed: bool, e: T) -> T {
         let r = if primed {
-            *rate + self.alpha * ((e - *prev) * self.inv_period - *rate)
+            self.advance(*prev, *rate, self.alpha, e)
         } else {
             T::zero()
         };
         *prev = e;
         *rate = r;
         r
+    }
+
+    /// [`step`](Self::step) without a branch, for the passes over a
+    /// [`ModifiedState`]: `gate` is `α` when primed and `0` when priming,
+    /// where `r + 0·(…) = r = 0` exactly, since the state's memory is zero
+    /// then (a fresh or [`reset`](ModifiedState::reset) state) and the `(…)`
+    /// is finite (an overflow there gives NaN, and the call then fails with
+    /// [`LawError::NonFiniteOutput`]).
+    #[inline(always)]
+    pub(crate) fn step_gated(&self, prev: &mut T, rate: &mut T, gate: T, e: T) -> T {
+        let r = self.advance(*prev, *rate, gate, e);
+        *prev = e;
+        *rate = r;
+        r
+    }
+
+    /// `r + a·((e − e_prev)·(1/T) − r)`, as written: a chain of dependent
+    /// operations, which LLVM's SLP vectorizer leaves scalar (the form
+    /// `r + (α/T)(e − e_prev) − α r` has two independent products, which it
+    /// packs into shuffled SSE2 lanes at a cost).
+    #[inline(always)]
+    fn advance(&self, prev: T, rate: T, a: T, e: T) -> T {
+        rate + a * ((e - prev) * self.inv_period - rate)
     }
 }
 
@@ -204,8 +223,11 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> ModifiedState<T, D
         }
     }
 
-    /// Forgets the filter memory: the next call primes it (`ė = 0`).
+    /// Forgets the filter memory (zeroes it): the next call primes it
+    /// (`ė = 0`).
     pub fn reset(&mut self) {
+        self.prev.fill(T::zero());
+        self.rate.fill(T::zero());
         self.primed = false;
     }
 
@@ -635,8 +657,10 @@ fn filtered_coef<T: Real, const D: usize>(
     filter: &DifferenceFilter<T>,
     primed: bool,
 ) -> impl FnMut(FilterEdge<'_, T>, &Edge, &SVector<T, D>, T) -> T + '_ {
+    // `α`, or `0` to prime: no branch in the edge loop.
+    let gate = if primed { filter.alpha } else { T::zero() };
     move |((&dk, &hk), (pk, rk)), _, _, e| {
-        let r = filter.step(pk, rk, primed, e);
+        let r = filter.step_gated(pk, rk, gate, e);
         dk * e + hk * r
     }
 }
