@@ -444,13 +444,13 @@ pub(crate) fn collapse_thresholds<T: Real, const N: usize, const E: usize>(
 /// threshold `θ_k = 2ρ² d_k²` precomputed per edge
 /// ([`collapse_thresholds`]): one subtraction and one `min` per edge, on
 /// `|z_k|²`, which the law computes anyway; `t_k < 0` flags the pass. A
-/// rounded difference has the sign of the exact one, so the flag is exactly
-/// `fl(|z_k|²) < θ_k`. The factor 2 is a margin far above the rounding of
-/// `|z_k|²` and `θ_k` (relative `≈ 3ε` against `ρ² = 10⁻⁶`; `ε = 6·10⁻⁸`
-/// for `f32`), so no edge with `|z_k|² < ρ² d_k²` is missed. A NaN (from a
-/// non-finite position) can replace the running minimum and hide an earlier
-/// collapsed edge; that call fails anyway, since [`finish`] reports the
-/// position.
+/// rounded difference has the sign of the exact one, so an edge flags it
+/// exactly when `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the
+/// same `fl(|z_k|²)` against `fl(ρ² d_k²)`, which `θ_k` exceeds by nearly
+/// the factor 2 (both products are rounded to a relative `ε`, `6·10⁻⁸` for
+/// `f32`), so every counted edge flags the pass. A NaN (from a non-finite
+/// position) can replace the running minimum and hide an earlier collapsed
+/// edge; that call fails anyway, since [`finish`] reports the position.
 ///
 /// **No per-edge branch.** Both indices are clamped to the last agent
 /// (`min(i, n − 1)`, a no-op on a validated graph), which proves every
