@@ -595,8 +595,8 @@ fn bad_inputs_every_agent_linked<T: Real>() {
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     for eta in [0.0, 0.5] {
         let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(eta), RateSource::Measured).unwrap();
-        let mf = ModifiedLaw::uniform(f.clone(), t(1.0), t(eta), RateSource::Filtered(filt))
-            .unwrap();
+        let mf =
+            ModifiedLaw::uniform(f.clone(), t(1.0), t(eta), RateSource::Filtered(filt)).unwrap();
         for base in [good, coincident] {
             for agent in 0..4 {
                 for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {

@@ -447,10 +447,10 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let n = f.graph().agent_count();
         let u = prepare(n, x, u)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let primed = state.primed;
         let thr = self.gradient.thresholds();
+        let coef = filtered_coef(filter, state.primed);
         let per_edge = self.filter_memory(state);
-        let collapsed = edge_pass(edges, d2, thr, per_edge, x, u, filtered_coef(filter, primed));
+        let collapsed = edge_pass(edges, d2, thr, per_edge, x, u, coef);
         finish(x, None, u, self.gradient.linked())?;
         state.primed = true;
         Ok(report(collapsed, edges, d2, x))
