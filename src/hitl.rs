@@ -48,12 +48,14 @@
 //! `x_m = x_h` with fresh filters once good readings return.
 //!
 //! **Re-sync is not latched.** The first good tick after any fault takes
-//! the readings as they are, without the jump checks (there is no trusted
-//! previous position to compare with): a master that jumped, or came back
-//! from a stale spell somewhere else, is followed from its new position on
-//! the next tick, and the followers move towards the formation around it at
-//! their rate limits; the human feels no force from the re-sync itself
-//! (`x_m = x_h`). An application that must confirm a re-sync (an operator
+//! the master's reading as it is, without the master's jump check (the
+//! hand's previous position is not trusted after a fault): a master that
+//! jumped, or came back from a stale spell somewhere else, is followed from
+//! its new position on the next tick, and the followers move towards the
+//! formation around it at their rate limits; the human feels no force from
+//! the re-sync itself (`x_m = x_h`). The followers' jump check stays on
+//! through faults: each compares with its own previous fresh reading, which
+//! stays valid while the follower holds. An application that must confirm a re-sync (an operator
 //! acknowledgement, several consistent ticks) keeps its own latch and, until
 //! it is released, does not apply the tick's torques and rates.
 //!
@@ -73,7 +75,7 @@
 //!
 //! **Size.** A `Hitl`, its [`HitlState`] and a [`HitlOutput`] are plain
 //! values (no heap): for the three-arm `f32` loop 1,264, 736 and 296 bytes
-//! (`size_of`), and the tick's stack high-water mark on the Cortex-M4F is
+//! (`size_of` on a 64-bit host; less on a 32-bit target), and the tick's stack high-water mark on the Cortex-M4F is
 //! under 1 KiB (`scripts/count-m4.sh`).
 //!
 //! # Example
@@ -287,8 +289,11 @@ pub struct HitlParams<T> {
     /// Largest plausible hand motion in one tick (m), `> 0`.
     pub max_master_step: T,
     /// Largest plausible motion of a follower's end-effector between two
-    /// of its readings (m), `> 0`: a reading beyond it is not used (the
-    /// follower holds and is flagged in [`HitlFlags::jumped`]).
+    /// successive fresh readings (m), `> 0` (its square finite): a reading
+    /// beyond it is not used (the follower holds and is flagged in
+    /// [`HitlFlags::jumped`]). The default assumes a new sample every tick;
+    /// for a sensor slower than the loop, whose samples repeat, allow the
+    /// motion of one sensor period.
     pub max_follower_step: T,
     /// Ticks of bit-identical master joint positions, with non-zero
     /// reported rates, that make a freeze; 0 disables the check.
@@ -354,8 +359,10 @@ struct FollowerMemory<T: Real> {
     last_q: Vector3<T>,
     have_q: bool,
     /// The end-effector position of the last fresh reading, used or not
-    /// (m): the reference of the jump check.
+    /// (m): the reference of the jump check, valid when `have_prev`. It
+    /// stays valid through faults and stale spells (the follower holds).
     prev_x: Vector3<T>,
+    have_prev: bool,
     /// The last joint-rate command (rad/s or m/s).
     last_cmd: Vector3<T>,
 }
@@ -366,6 +373,7 @@ impl<T: Real> FollowerMemory<T> {
             last_q: Vector3::zeros(),
             have_q: false,
             prev_x: Vector3::zeros(),
+            have_prev: false,
             last_cmd: Vector3::zeros(),
         }
     }
@@ -456,10 +464,12 @@ pub struct HitlFlags {
     /// Bit 0 (the master) is never set: a bad master reading is a fault.
     pub stale: u64,
     /// Bit `i`: agent `i`'s end-effector moved more than
-    /// [`HitlParams::max_follower_step`] since its previous fresh reading,
-    /// so this reading was not used. A one-tick outlier holds the follower
-    /// for two ticks (the outlier, then the step back from it); a lasting
-    /// step is taken on the tick after it.
+    /// [`HitlParams::max_follower_step`] since its previous fresh reading
+    /// (used or not; none before the first), so this reading was not used.
+    /// A one-tick outlier holds the follower for two ticks (the outlier,
+    /// then the step back from it) and changes nothing else; a lasting step
+    /// is taken on the tick after it — so is an outlier that repeats for
+    /// two ticks or more, which the follower then follows.
     pub jumped: u64,
     /// Bit `i`: agent `i`'s measured joint rates
     /// ([`FollowerReading::qd`]) were NaN or infinite; its velocity
@@ -539,18 +549,16 @@ impl<T: Real, const N: usize, const E: usize> HitlOutput<T, N, E> {
 /// One follower's reading into its position `x` and world Jacobian `j`:
 /// `Ok(Some((good, jumped)))`, where `good` says the reading was used (else
 /// the follower holds at its last used joint positions) and `jumped` that
-/// it was refused for a jump. A fresh, finite reading is used unless
-/// (`synced`) its end-effector moved more than `√max_step2` from the
-/// previous fresh reading's. `Err(())`: nothing to hold at (no reading
-/// used yet); `Ok(None)`: the kinematics overflowed.
-#[allow(clippy::too_many_arguments)]
+/// it was refused for a jump. A fresh, finite reading is used unless its
+/// end-effector moved more than `√max_step2` from the previous fresh
+/// reading's (there is none before the first). `Err(())`: nothing to hold
+/// at (no reading used yet); `Ok(None)`: the kinematics overflowed.
 #[inline(never)]
 fn read_follower<T: Real>(
     arm: &Arm3<T>,
     r: &FollowerReading<T>,
     m: &mut FollowerMemory<T>,
     max_age: u32,
-    synced: bool,
     max_step2: T,
     x: &mut Vector3<T>,
     j: &mut Matrix3<T>,
@@ -572,8 +580,10 @@ fn read_follower<T: Real>(
     // Both positions are finite, so `step2` is not NaN; a step whose square
     // overflows (+∞) is a jump too.
     let step2 = (kx - m.prev_x).norm_squared();
+    let checked = m.have_prev;
     m.prev_x = kx;
-    if synced && step2 > max_step2 {
+    m.have_prev = true;
+    if checked && step2 > max_step2 {
         if !m.have_q {
             return Err(());
         }
@@ -662,7 +672,10 @@ where
         if !(p.max_master_step.finite() && p.max_master_step > T::zero()) {
             return Err(HitlError::InvalidParameter("max_master_step"));
         }
-        if !(p.max_follower_step.finite() && p.max_follower_step > T::zero()) {
+        // Its square too: the tick compares squared lengths.
+        if !((p.max_follower_step * p.max_follower_step).finite()
+            && p.max_follower_step > T::zero())
+        {
             return Err(HitlError::InvalidParameter("max_follower_step"));
         }
         if !(p.rate.sigma0.finite() && p.rate.sigma0 > T::zero()) {
@@ -884,7 +897,7 @@ where
         slots.next();
         let agents = self.followers.iter().zip(input.followers).zip(slots);
         for (a, ((arm, r), (((pos, jac_a), vel_a), m))) in (1..).zip(agents) {
-            let (good, jump) = read_follower(arm, r, m, p.max_age, s.synced, max_step2, pos, jac_a)
+            let (good, jump) = read_follower(arm, r, m, p.max_age, max_step2, pos, jac_a)
                 .map_err(|()| HitlFault::NoFollowerPosition(a))?
                 .ok_or(HitlFault::Kinematics)?;
             if !good {

@@ -430,6 +430,19 @@ fn bad_gains_and_parameters<T: Real>() {
             edge: 0
         })
     );
+    // A subnormal period: its reciprocal overflows (every rate would be NaN).
+    let tiny = T::MIN_POSITIVE * T::EPSILON;
+    for filter in [
+        DifferenceFilter::raw(tiny),
+        DifferenceFilter::try_new(tiny, t(50.0)),
+    ] {
+        assert_eq!(
+            filter,
+            Err(LawError::InvalidParameter {
+                parameter: "period"
+            })
+        );
+    }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(
             DifferenceFilter::raw(t::<T>(bad)),

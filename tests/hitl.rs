@@ -5,8 +5,8 @@ use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, GradientLaw, Graph, Hitl, HitlError, HitlFault, HitlInput,
-    HitlParams, Impedance, JointLimits, Kinematics, Real,
+    Arm3, FollowerReading, Formation, GradientLaw, Graph, Hitl, HitlError, HitlFault, HitlFlags,
+    HitlInput, HitlParams, Impedance, JointLimits, Kinematics, Real,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -373,8 +373,36 @@ fn follower_jumps_hold<T: Real>() {
         .hitl
         .tick(&mut glitchy, &input(r.q0[0], still, &[nan_rates, good[1]]));
     assert_eq!(out.flags.rates_replaced, 0b010);
-    assert_eq!(out.flags.stale, 0);
-    assert!(!out.flags.is_nominal());
+    assert_eq!((out.flags.stale, out.flags.jumped), (0, 0));
+    for flags in [
+        HitlFlags {
+            rates_replaced: 0b010,
+            ..HitlFlags::default()
+        },
+        HitlFlags {
+            jumped: 0b100,
+            ..HitlFlags::default()
+        },
+    ] {
+        assert!(!flags.is_nominal(), "{flags:?}");
+    }
+    // A fault (here a stale master) does not switch the followers' check
+    // off: agent 2's outlier on the re-sync tick is refused (bit 2).
+    let readings = [FollowerReading::fresh(near), good[1]];
+    let stale_master = HitlInput {
+        master_age: 11,
+        ..input(r.q0[0], still, &readings)
+    };
+    let out = r.hitl.tick(&mut glitchy, &stale_master);
+    assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
+    let outlier2 = [
+        FollowerReading::fresh(near),
+        FollowerReading::fresh(r.q0[2] + v(0.0, 0.3, 0.0)),
+    ];
+    let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &outlier2));
+    assert_eq!(out.flags.fault, None);
+    assert_eq!((out.flags.jumped, out.flags.stale), (0b100, 0b100));
+    assert_eq!(out.follower_rates[2], Vector3::zeros());
 }
 
 #[test]

@@ -11,7 +11,10 @@
 //! (follower count, non-finite master, stale master); follower rates are
 //! within the arms' joint-rate limits; `|F|` is within the impedance's
 //! force limit; a follower flagged stale has zero rate, and a follower is
-//! flagged stale exactly when its reading is non-finite or too old.
+//! flagged stale exactly when its reading is non-finite, too old, or a
+//! jump; a follower is flagged as a jump exactly when its fresh reading's
+//! end-effector is more than `max_follower_step` from its previous fresh
+//! reading's (tracked by the harness: [`Prev`]).
 
 use hitl_formation::arm::{
     Arm3, ElbowDims, GravityModel, JointLimits, Kinematics, LinkMass, RateOptions,
@@ -260,7 +263,7 @@ fn expected_error<T: Real, L: FormationLaw<T, 3>>(
     if bad(p.max_master_step, true) {
         return Some(HitlError::InvalidParameter("max_master_step"));
     }
-    if bad(p.max_follower_step, true) {
+    if bad(p.max_follower_step, true) || !(p.max_follower_step * p.max_follower_step).finite() {
         return Some(HitlError::InvalidParameter("max_follower_step"));
     }
     if bad(p.rate.sigma0, true) {
@@ -312,6 +315,7 @@ fn build_and_drive<T, L>(
     let n = fol.len() + 1;
     let p = *hitl.params();
     let mut s = hitl.new_state();
+    let mut prev = vec![Prev::None; n - 1];
     let mut q_m = q0[0];
     let mut q_f: Vec<Vector3<T>> = q0[1..].to_vec();
     let dq = b.vector_moderate::<T, 3>() * T::of_f64(1e-3);
@@ -373,12 +377,29 @@ fn build_and_drive<T, L>(
             followers: &readings,
         };
         let out = hitl.tick(&mut s, &input);
-        check(&hitl, &input, &out);
+        check(&hitl, &input, &out, &mut prev);
     }
 }
 
-fn check<T, L>(hitl: &Hitl<T, L, N, E>, input: &HitlInput<'_, T>, out: &HitlOutput<T, N, E>)
-where
+/// The harness's model of a follower's jump reference: its previous fresh
+/// reading's end-effector position.
+#[derive(Clone, Copy, Debug)]
+enum Prev<T: Real> {
+    /// No fresh reading yet: the next is not checked.
+    None,
+    /// The end-effector position of the previous fresh reading.
+    At(Vector3<T>),
+    /// A tick faulted partway through the followers: not known until the
+    /// follower's next fresh reading on a tick that gets past them.
+    Unknown,
+}
+
+fn check<T, L>(
+    hitl: &Hitl<T, L, N, E>,
+    input: &HitlInput<'_, T>,
+    out: &HitlOutput<T, N, E>,
+    prev: &mut [Prev<T>],
+) where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
@@ -432,6 +453,47 @@ where
         assert_eq!(out.flags.fault, expect);
     }
 
+    // The jump reference: a fresh reading moves it whenever the tick got
+    // past the followers; a master-stage fault stops before them; others
+    // may stop among them.
+    let fresh = |r: &FollowerReading<T>| finite3(&r.q) && r.age <= p.max_age;
+    let fk = |a: usize, r: &FollowerReading<T>| hitl.followers()[a].fk_jacobian(&r.q).0;
+    let max2 = p.max_follower_step * p.max_follower_step;
+    let expected_jumps: Vec<Option<bool>> = input
+        .followers
+        .iter()
+        .zip(prev.iter())
+        .enumerate()
+        .map(|(i, (r, pv))| match pv {
+            _ if !fresh(r) => Some(false),
+            Prev::None => Some(false),
+            Prev::At(x) => Some((fk(i, r) - x).norm_squared() > max2),
+            Prev::Unknown => None,
+        })
+        .collect();
+    let past_followers = match out.flags.fault {
+        None | Some(HitlFault::Law(_) | HitlFault::Impedance(_) | HitlFault::ReferenceOverflow) => {
+            Some(true)
+        }
+        Some(
+            HitlFault::FollowerCount { .. }
+            | HitlFault::NonFiniteMaster
+            | HitlFault::MasterStale
+            | HitlFault::MasterFrozen
+            | HitlFault::MasterJump,
+        ) => Some(false),
+        Some(_) => None,
+    };
+    if input.followers.len() == prev.len() {
+        for (i, (r, pv)) in input.followers.iter().zip(prev.iter_mut()).enumerate() {
+            match past_followers {
+                Some(true) if fresh(r) => *pv = Prev::At(fk(i, r)),
+                Some(true) | Some(false) => {}
+                None => *pv = Prev::Unknown,
+            }
+        }
+    }
+
     if let Some(f) = out.flags.fault {
         assert_eq!(out.torque, Vector3::zeros(), "{f:?}");
         assert_eq!(out.force, Vector3::zeros(), "{f:?}");
@@ -446,11 +508,16 @@ where
     for (i, (arm, r)) in hitl.followers().iter().zip(input.followers).enumerate() {
         let a = i + 1;
         let stale = out.flags.stale & (1 << a) != 0;
+        let jumped = out.flags.jumped & (1 << a) != 0;
         let bad = !finite3(&r.q) || r.age > p.max_age;
         assert_eq!(
-            stale, bad,
-            "follower {a}: stale flag {stale}, reading {r:?}"
+            stale,
+            bad || jumped,
+            "follower {a}: stale flag {stale}, jumped {jumped}, reading {r:?}"
         );
+        if let Some(want) = expected_jumps[i] {
+            assert_eq!(jumped, want, "follower {a}: jump flag, reading {r:?}");
+        }
         let qd = out.follower_rates[a];
         if stale {
             assert_eq!(qd, Vector3::zeros(), "stale follower {a} moves");

@@ -42,14 +42,21 @@ pub struct DifferenceFilter<T> {
     inv_period: T,
 }
 
+/// A positive, finite period whose reciprocal (the filter's `1/T`) is
+/// finite too: a subnormal period would make every filtered rate NaN.
+fn check_period<T: Real>(period: T) -> Result<(), LawError> {
+    check_positive("period", period)?;
+    check_positive("period", T::one() / period)
+}
+
 impl<T: Real> DifferenceFilter<T> {
     /// A filter for sample period `period` (s) and cutoff `cutoff` (rad/s).
     ///
     /// # Errors
     /// [`LawError::InvalidParameter`] (`"period"` or `"cutoff"`) unless both
-    /// are finite and positive.
+    /// are finite and positive, and `1/period` finite.
     pub fn try_new(period: T, cutoff: T) -> Result<Self, LawError> {
-        check_positive("period", period)?;
+        check_period(period)?;
         check_positive("cutoff", cutoff)?;
         let wt = cutoff * period;
         let alpha = wt / (T::one() + wt);
@@ -64,9 +71,10 @@ impl<T: Real> DifferenceFilter<T> {
     /// The unfiltered backward difference `r_n = (e_n − e_{n−1}) / T`.
     ///
     /// # Errors
-    /// [`LawError::InvalidParameter`] (`"period"`).
+    /// [`LawError::InvalidParameter`] (`"period"`) unless it is finite and
+    /// positive, and `1/period` finite.
     pub fn raw(period: T) -> Result<Self, LawError> {
-        check_positive("period", period)?;
+        check_period(period)?;
         Ok(Self {
             period,
             cutoff: None,
