@@ -357,12 +357,13 @@ pub struct HitlState<T: Real, S, const N: usize> {
 struct FollowerMemory<T: Real> {
     /// The last joint positions used (rad or m), valid when `have_q`.
     last_q: Vector3<T>,
+    /// A reading has been used. The first fresh reading always is (it has
+    /// nothing to jump from), so this also says that `prev_x` is valid.
     have_q: bool,
     /// The end-effector position of the last fresh reading, used or not
-    /// (m): the reference of the jump check, valid when `have_prev`. It
-    /// stays valid through faults and stale spells (the follower holds).
+    /// (m): the reference of the jump check, valid when `have_q`. It stays
+    /// valid through faults and stale spells (the follower holds).
     prev_x: Vector3<T>,
-    have_prev: bool,
     /// The last joint-rate command (rad/s or m/s).
     last_cmd: Vector3<T>,
 }
@@ -373,7 +374,6 @@ impl<T: Real> FollowerMemory<T> {
             last_q: Vector3::zeros(),
             have_q: false,
             prev_x: Vector3::zeros(),
-            have_prev: false,
             last_cmd: Vector3::zeros(),
         }
     }
@@ -580,13 +580,8 @@ fn read_follower<T: Real>(
     // Both positions are finite, so `step2` is not NaN; a step whose square
     // overflows (+∞) is a jump too.
     let step2 = (kx - m.prev_x).norm_squared();
-    let checked = m.have_prev;
     m.prev_x = kx;
-    m.have_prev = true;
-    if checked && step2 > max_step2 {
-        if !m.have_q {
-            return Err(());
-        }
+    if m.have_q && step2 > max_step2 {
         // The last used position: its kinematics were finite when it was
         // used, and are the same now.
         (*x, *j) = arm.fk_jacobian(&m.last_q);
