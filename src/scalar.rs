@@ -58,8 +58,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug + core::fmt::Displ
     fn sqrt_fast(self) -> Self;
     /// `[(sin x_i, cos x_i)]` of three angles: exactly
     /// `[x_0.sin_cos_fast(), x_1.sin_cos_fast(), x_2.sin_cos_fast()]` (same
-    /// bits), evaluated together where that is cheaper (for `f64`, the
-    /// lanes of one kernel, which LLVM packs into SSE2 registers).
+    /// bits), evaluated together where that is cheaper: for `f64`, the
+    /// lanes of one kernel, which LLVM packs into SSE2 registers; for
+    /// `f32`, stage by stage in one basic block, so that the Cortex-M4F
+    /// loads each polynomial constant once for the three.
     #[inline(always)]
     fn sin_cos3(x: [Self; 3]) -> [(Self, Self); 3] {
         [
@@ -297,6 +299,36 @@ impl Real for f32 {
     fn sqrt_fast(self) -> Self {
         sqrt_f32(self)
     }
+    #[inline(always)]
+    fn sin_cos3(x: [Self; 3]) -> [(Self, Self); 3] {
+        sin_cos3_f32(x)
+    }
+}
+
+/// [`sin_cos_f32`] of three angles, stage by stage (the three reductions,
+/// then the three kernels): the same operations in the same order per
+/// angle, so the same bits, but one basic block, so each constant is
+/// loaded once for the three (on the Cortex-M4F, 18 fewer literal loads).
+/// Any angle outside the Cody–Waite range (or NaN) sends all three to the
+/// scalar function.
+#[inline(always)]
+fn sin_cos3_f32(x: [f32; 3]) -> [(f32, f32); 3] {
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let out = |v: f32| !(abs_f32(v) <= SIN_COS_FAST_F32_MAX_ARG);
+    if out(x[0]) | out(x[1]) | out(x[2]) {
+        return sin_cos3_f32_each(x[0], x[1], x[2]);
+    }
+    // Written out, not `map`: an array `map` over a closure is not always
+    // inlined.
+    let k = |v: f32| (v * core::f32::consts::FRAC_2_PI + SIN_COS_MAGIC_F32) - SIN_COS_MAGIC_F32;
+    let (k0, k1, k2) = (k(x[0]), k(x[1]), k(x[2]));
+    let r = |v: f32, k: f32| ((v - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let (r0, r1, r2) = (r(x[0], k0), r(x[1], k1), r(x[2], k2));
+    [
+        kernel_f32(r0, k0 as i32 as u32),
+        kernel_f32(r1, k1 as i32 as u32),
+        kernel_f32(r2, k2 as i32 as u32),
+    ]
 }
 
 /// Largest `|x|` (radians) for which [`Real::sin_cos_fast`] on `f32` uses its
@@ -312,6 +344,17 @@ const PIO2_2: f32 = 4.837_513e-4; // = 2029 · 2^-22 exactly (bits 0x39fd_a000)
 /// reduction error stays below 1e-11 for `|k| < 2^13`).
 const PIO2_3: f32 = 7.549_79e-8; // bits 0x33a2_2169
 
+/// [`sin_cos_f32`] of each angle, out of the fast path's way (the angles
+/// in registers, not spilled to an array for it).
+#[cold]
+#[inline(never)]
+fn sin_cos3_f32_each(x0: f32, x1: f32, x2: f32) -> [(f32, f32); 3] {
+    [sin_cos_f32(x0), sin_cos_f32(x1), sin_cos_f32(x2)]
+}
+
+/// Round to nearest by the 1.5·2^23 trick (exact for |x·2/π| < 2^22).
+const SIN_COS_MAGIC_F32: f32 = 12_582_912.0;
+
 #[inline(always)]
 fn sin_cos_f32(x: f32) -> (f32, f32) {
     // `!(a <= b)` is also true for NaN, which takes the other path.
@@ -319,9 +362,7 @@ fn sin_cos_f32(x: f32) -> (f32, f32) {
     if !(abs_f32(x) <= SIN_COS_FAST_F32_MAX_ARG) {
         return sin_cos_f32_large(x);
     }
-    // Round to nearest by the 1.5·2^23 trick (exact for |x·2/π| < 2^22).
-    const MAGIC: f32 = 12_582_912.0;
-    let kf = (x * core::f32::consts::FRAC_2_PI + MAGIC) - MAGIC;
+    let kf = (x * core::f32::consts::FRAC_2_PI + SIN_COS_MAGIC_F32) - SIN_COS_MAGIC_F32;
     let q = kf as i32 as u32;
     let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
     kernel_f32(r, q)

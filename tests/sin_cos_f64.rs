@@ -109,8 +109,9 @@ fn special_values_and_libm_fallback() {
 }
 
 /// `Real::sin_cos3` gives the bits of three `sin_cos_fast` calls, for
-/// `f64` (the packed kernel) and `f32` (the default), including lanes that
-/// send the group to the scalar fallback (tiny, huge, NaN, ±∞, ±0).
+/// `f64` (the packed kernel) and `f32` (the staged kernel), including lanes
+/// that send the group to the scalar fallback (tiny, huge, NaN, ±∞, ±0; for
+/// `f32`, beyond ±8192).
 #[test]
 fn sin_cos3_equals_three_sin_cos_fast() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
@@ -126,6 +127,8 @@ fn sin_cos3_equals_three_sin_cos_fast() {
         -1_048_576.0,
         FRAC_PI_2,
         -3.0 * FRAC_PI_2,
+        8192.0,
+        -8192.001,
     ];
     let bits64 = |r: [(f64, f64); 3]| r.map(|(s, c)| (s.to_bits(), c.to_bits()));
     let bits32 = |r: [(f32, f32); 3]| r.map(|(s, c)| (s.to_bits(), c.to_bits()));
