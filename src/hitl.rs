@@ -63,7 +63,8 @@
 //! [`HitlOutput`] whose [`HitlFlags`] say what happened; on a fault the
 //! output is the documented safe one: every follower rate, the master
 //! torque and force, and the diagnostics (positions, task velocities,
-//! distance errors, potential) zero; the reference at its last finite value.
+//! distance errors, potential) zero; the reference at its last finite value;
+//! no flag but [`HitlFlags::fault`].
 //!
 //! **Cost.** The leader's law output at `x_m` comes from
 //! [`FormationLaw::compute_agent`], which visits only the leader's edges;
@@ -455,7 +456,9 @@ pub struct HitlInput<'a, T: Real> {
 /// What a tick flags beside its outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct HitlFlags {
-    /// `Some` when the tick gave the safe output.
+    /// `Some` when the tick gave the safe output; every other flag is then
+    /// clear (they describe a tick's outputs, and a faulted tick has only
+    /// the safe ones).
     pub fault: Option<HitlFault>,
     /// Bit `i`: agent `i`'s reading (the follower at
     /// `HitlInput::followers[i − 1]`) was not used — stale, non-finite, or
@@ -777,9 +780,8 @@ where
         input: &HitlInput<'_, T>,
         out: &mut HitlOutput<T, N, E>,
     ) {
-        // Only the flags are cleared here: the nominal path writes every
-        // other field once, a fault gives the safe output.
-        out.flags = HitlFlags::default();
+        // Nothing is cleared here: the nominal path writes every field
+        // once, a fault gives the safe output.
         if let Err(fault) = self.tick_inner(s, input, out) {
             self.safe_output(s, out, fault);
         }
@@ -803,7 +805,10 @@ where
         out.reference = s.x_m;
         out.distance_errors = [T::zero(); E];
         out.potential = T::zero();
-        out.flags.fault = Some(fault);
+        out.flags = HitlFlags {
+            fault: Some(fault),
+            ..HitlFlags::default()
+        };
         s.synced = false;
         for m in &mut s.followers {
             m.last_cmd = Vector3::zeros();
@@ -957,6 +962,9 @@ where
         // Their joint rates (before step 2, whose law call may use `u` as
         // scratch). Entry 0 (the master), stale followers and entries
         // beyond the agents get zero.
+        out.flags.speed_limited = 0;
+        out.flags.rate_limited = 0;
+        out.flags.damped = 0;
         let slots = (u.iter().zip(jac.iter()))
             .zip(
                 out.task_velocities
@@ -1076,6 +1084,7 @@ where
             v += ek * ek;
         }
         out.potential = sat(v * T::of_f64(0.25));
+        out.flags.fault = None;
         Ok(())
     }
 }

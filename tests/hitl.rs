@@ -654,6 +654,14 @@ fn reference_overflow_faults<T: Real>() {
     // Tick 2: −k_c e T overflows.
     let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
     assert_eq!(out.flags.fault, Some(HitlFault::ReferenceOverflow));
+    // Only the fault: the force limit was active in this tick's impedance
+    // stage (a metre of error at 300 N/m against 10 N), but a faulted tick
+    // renders no force, and says so by its fault alone.
+    let only = HitlFlags {
+        fault: Some(HitlFault::ReferenceOverflow),
+        ..HitlFlags::default()
+    };
+    assert_eq!(out.flags, only);
     finite_or_safe(&out);
     assert_eq!(out.reference, x_m);
     assert_eq!(s.reference(), x_m);
@@ -1106,6 +1114,14 @@ fn tick_into_overwrites_everything<T: Real>() {
         assert_eq!(out, want, "tick {k}");
         // The run does reach the faults and the stale follower.
         assert_eq!(want.flags.fault.is_some(), k == 20 || k == 30, "tick {k}");
+        // A faulted tick flags its fault and nothing else.
+        if want.flags.fault.is_some() {
+            let only = HitlFlags {
+                fault: want.flags.fault,
+                ..HitlFlags::default()
+            };
+            assert_eq!(want.flags, only, "tick {k}");
+        }
         if k % 7 == 3 && k != 20 && k != 30 {
             assert_eq!(want.flags.stale, 0b100, "tick {k}");
         }
