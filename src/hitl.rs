@@ -160,7 +160,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
 use crate::impedance::{Fault, Impedance, ImpedanceState, Status};
-use crate::scalar::{Real, all_finite};
+use crate::scalar::{Real, all_finite, sum_of};
 
 /// Something wrong with the configuration of a [`Hitl`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -391,7 +391,7 @@ pub type HitlStateOf<T, L, const N: usize> = HitlState<T, <L as FormationLaw<T, 
 /// capacity are never used.
 #[derive(Clone, Debug)]
 struct Work<T: Real, const N: usize> {
-    /// World Jacobians by agent (entry 0, the master's, unused).
+    /// World Jacobians by agent (entry 0: the master's `J_m`).
     jac: [Matrix3<T>; N],
     /// Velocity estimates by agent (m/s).
     vel: [Vector3<T>; N],
@@ -570,24 +570,25 @@ fn read_follower<T: Real>(
     if !fresh && !m.have_q {
         return Err(());
     }
-    let (kx, kj) = arm.fk_jacobian(if fresh { &r.q } else { &m.last_q });
-    if !((kx.sum() + kj.sum()).finite() || (all_finite(kx.as_slice()) && all_finite(kj.as_slice())))
+    // Straight into the slots (no copy of the result): a fault (`None`)
+    // gives the safe output, which overwrites them.
+    arm.fk_jacobian_into(if fresh { &r.q } else { &m.last_q }, x, j);
+    if !((sum_of(x.as_slice()) + sum_of(j.as_slice())).finite()
+        || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
     {
         return Ok(None);
     }
-    *x = kx;
-    *j = kj;
     if !fresh {
         return Ok(Some((false, false)));
     }
     // Both positions are finite, so `step2` is not NaN; a step whose square
     // overflows (+∞) is a jump too.
-    let step2 = (kx - m.prev_x).norm_squared();
-    m.prev_x = kx;
+    let step2 = (*x - m.prev_x).norm_squared();
+    m.prev_x = *x;
     if m.have_q && step2 > max_step2 {
         // The last used position: its kinematics were finite when it was
         // used, and are the same now.
-        (*x, *j) = arm.fk_jacobian(&m.last_q);
+        arm.fk_jacobian_into(&m.last_q, x, j);
         return Ok(Some((false, true)));
     }
     m.last_q = r.q;
@@ -600,7 +601,7 @@ fn read_follower<T: Real>(
 /// overflow).
 #[inline]
 fn sum_finite3<T: Real>(v: &Vector3<T>) -> bool {
-    v.sum().finite() || all_finite(v.as_slice())
+    sum_of(v.as_slice()).finite() || all_finite(v.as_slice())
 }
 
 /// Which master check fails, in the documented order (non-finite reading,
@@ -835,8 +836,12 @@ where
         // survive a sum: a non-finite `J` entry reaches `J q̇`); the cold
         // path names the culprit, or clears an overflowing sum.
         let (q_m, qd_m) = (input.q_master, input.qd_master);
-        let (x_h, j_m) = self.master.fk_jacobian(&q_m);
-        let xd_h = j_m * qd_m;
+        // Into its slots (no copy): `x_h` is agent 0's position, `J_m` the
+        // work space's entry 0 (until the impedance stage reads it).
+        self.master
+            .fk_jacobian_into(&q_m, &mut out.positions[0], &mut s.work.jac[0]);
+        let x_h = out.positions[0];
+        let xd_h = s.work.jac[0] * qd_m;
         if !(q_m.sum() + qd_m.sum() + x_h.sum() + xd_h.sum()).finite()
             && let Some(fault) =
                 master_fault(&q_m, &qd_m, input.master_age > p.max_age, &x_h, &xd_h)
@@ -883,7 +888,6 @@ where
         let Work { jac, vel, u, pos_m } = &mut s.work;
         let (mut stale, mut jumped, mut replaced) = (0u64, 0u64, 0u64);
         let max_step2 = p.max_follower_step * p.max_follower_step;
-        out.positions[0] = x_h;
         vel[0] = xd_h;
         // Agent a = 1, 2, … zipped with its slots (iterators, not indexing:
         // no bounds-check panic path); the master's slot 0 is skipped by
@@ -1032,7 +1036,7 @@ where
         };
         let imp = self
             .impedance
-            .step(&mut s.impedance, &e, &j_m, tau_g.as_ref());
+            .step(&mut s.impedance, &e, &jac[0], tau_g.as_ref());
         if let Some(f) = imp.status.fault {
             return Err(HitlFault::Impedance(f));
         }

@@ -521,6 +521,17 @@ pub(crate) fn all_finite<T: Real>(xs: &[T]) -> bool {
     xs.iter().all(|x| x.finite())
 }
 
+/// The sum of `xs` from its first entry (`x_0 + x_1 + …`; zero when
+/// empty). For the finiteness checks, which test one sum (NaN and ±∞
+/// survive it): nalgebra's `sum` starts from `0 + x_0`, an addition (and a
+/// constant load) that IEEE arithmetic does not let the compiler drop.
+#[inline(always)]
+pub(crate) fn sum_of<T: Real>(xs: &[T]) -> T {
+    let mut it = xs.iter().copied();
+    let first = it.next().unwrap_or_else(T::zero);
+    it.fold(first, |a, b| a + b)
+}
+
 /// Shorthand for [`Real::of_f64`], used for literals in generic code.
 #[inline]
 pub(crate) fn c<T: Real>(x: f64) -> T {

@@ -285,6 +285,25 @@ fn check_jacobian_fd<T: Real>(u: [f64; 3]) -> Result<(), String> {
 }
 prop_both!(jacobian_matches_central_differences, 128, (u in unit3_singular()), check_jacobian_fd);
 
+/// `fk_jacobian_into` stores exactly what `fk_jacobian` returns (the same
+/// bits), for every kind of arm, over whatever the slots held before.
+fn check_fk_jacobian_into<T: Real>(u: [f64; 3]) -> Result<(), String> {
+    for arm in all_arms::<T>() {
+        let q = joints(&arm, u);
+        let (p, j) = arm.fk_jacobian(&q);
+        let (mut pi, mut ji) = (Vector3::repeat(r::<T>(7.0)), Matrix3::repeat(r::<T>(-7.0)));
+        arm.fk_jacobian_into(&q, &mut pi, &mut ji);
+        let bits = |x: &[T]| x.iter().map(|v| v.as_f64().to_bits()).collect::<Vec<_>>();
+        if bits(pi.as_slice()) != bits(p.as_slice()) || bits(ji.as_slice()) != bits(j.as_slice()) {
+            return Err(format!(
+                "{arm:?} at {q:?}: into ({pi:?}, {ji:?}) != ({p:?}, {j:?})"
+            ));
+        }
+    }
+    Ok(())
+}
+prop_both!(fk_jacobian_into_equals_fk_jacobian, 64, (u in unit3_singular()), check_fk_jacobian_into);
+
 fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     let h = tol::<T>(3e-3, 1e-6);
     let t = tol::<T>(1e-2, 1e-7);

@@ -462,9 +462,26 @@ impl<T: Real> Arm3<T> {
     }
 
     /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
-    /// per-tick call.
+    /// per-tick call ([`fk_jacobian_into`](Self::fk_jacobian_into) writes
+    /// the same into caller-owned storage).
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        self.fk_jacobian_world(q)
+    }
+
+    /// [`Arm3::fk_jacobian`] written into `p` (m) and `j` (m/rad or m/m),
+    /// for a loop that keeps them in its own state or output: the results
+    /// are stored where they go, not returned and copied (on a Cortex-M4F
+    /// the copy costs about a tenth of the kinematics). The same bits.
+    #[inline(never)]
+    pub fn fk_jacobian_into(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) {
+        (*p, *j) = self.fk_jacobian_world(q);
+    }
+
+    /// The body of [`Arm3::fk_jacobian`] and
+    /// [`Arm3::fk_jacobian_into`], inlined into each.
+    #[inline(always)]
+    fn fk_jacobian_world(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         let t = &self.base.translation.vector;
         // The elbow first, by its own test: the cheapest dispatch for the
         // per-tick preset (one compare; a six-way jump table costs more,

@@ -200,7 +200,7 @@ impl<T: Real> ElbowDims<T> {
     ///   `z = R_b e_z`, `p = t_b + r u + (d1 + h) z`,
     ///   `J = [r u⊥, −h u + r z, −a3 s23 u + a3 c23 z]` (fewer operations
     ///   than `R_b · J`).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn fk_jacobian_world(
         &self,
         q: &Vector3<T>,
