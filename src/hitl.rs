@@ -1049,7 +1049,7 @@ where
         // rate; the state keeps its last finite value.
         let xd_m = xd_h + u_0 - e * p.leak;
         let x_m = s.x_m + xd_m * p.period;
-        if !((xd_m.sum() + x_m.sum()).finite()
+        if !((sum_of(xd_m.as_slice()) + sum_of(x_m.as_slice())).finite()
             || (all_finite(xd_m.as_slice()) && all_finite(x_m.as_slice())))
         {
             return Err(HitlFault::ReferenceOverflow);
