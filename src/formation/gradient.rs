@@ -154,7 +154,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError> {
         let n = self.formation.graph().agent_count();
-        let u = prepare(n, x, u)?;
+        let u = prepare::<T, D, N>(n, x, u)?;
         let edges = self.formation.graph().edges();
         let d2 = self.formation.distances_squared();
         let delta = &self.delta[..];

@@ -305,9 +305,9 @@ impl<const N: usize> Leaders<N> {
 }
 
 /// Checks the lengths of positions and output, then zeroes `u[..n]`.
-/// Returns the output re-sliced to `n`.
+/// Returns the output re-sliced to `n`. `N` is the agent capacity.
 #[inline]
-pub(crate) fn prepare<'u, T: Real, const D: usize>(
+pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
     n: usize,
     x: &[SVector<T, D>],
     u: &'u mut [SVector<T, D>],
@@ -320,7 +320,7 @@ pub(crate) fn prepare<'u, T: Real, const D: usize>(
         });
     }
     let u = &mut u[..n];
-    u.fill(SVector::zeros());
+    zero_out::<T, D, N>(u);
     if x.len() != n {
         return Err(LawError::PositionCount {
             expected: n,
@@ -328,6 +328,27 @@ pub(crate) fn prepare<'u, T: Real, const D: usize>(
         });
     }
     Ok(u)
+}
+
+/// `u_i = 0` for every entry. For a small output at full capacity
+/// (`u.len() == N`, at most 64 bytes: the firmware's formations) the zeros
+/// are stored one scalar at a time, inline: the zero is passed through
+/// [`black_box`](core::hint::black_box), which keeps the compiler from
+/// turning the stores back into a call to `memset` (for 36 bytes on the
+/// Cortex-M4, `__aeabi_memclr4`: 40-odd instructions instead of 9 stores).
+/// Otherwise `fill` (`memset`).
+#[inline(always)]
+fn zero_out<T: Real, const D: usize, const N: usize>(u: &mut [SVector<T, D>]) {
+    let small = core::mem::size_of::<[SVector<T, D>; N]>() <= 64;
+    match <&mut [SVector<T, D>; N]>::try_from(&mut *u) {
+        Ok(full) if small => {
+            let z = core::hint::black_box(T::zero());
+            for ui in full.iter_mut() {
+                *ui = SVector::repeat(z);
+            }
+        }
+        _ => u.fill(SVector::zeros()),
+    }
 }
 
 /// Checks the velocity count.
@@ -345,12 +366,13 @@ pub(crate) fn check_velocity_count<T: Real, const D: usize>(
     Ok(())
 }
 
-/// The post-pass check that folds input validation into one sum: if
-/// `Σ_i (u_i + x_i [+ v_i])` is finite, every term is (NaN and ±∞
-/// propagate through sums). Otherwise a cold re-scan names the culprit and
+/// The post-pass check that folds input validation into one sum: if the
+/// scalar sum of every coordinate of the `u_i` and `x_i` [and `v_i`] is
+/// finite, every term is (NaN and ±∞ propagate through sums, and `∞ − ∞`
+/// is NaN). Otherwise a cold re-scan names the culprit and
 /// `u` is zeroed; a spurious alarm (a finite but overflowing sum) passes.
 ///
-/// With `traced` the sum is `Σ_i u_i` alone. The caller sets it when every
+/// With `traced` the sum is over the coordinates of the `u_i` alone. The caller sets it when every
 /// input is known to reach the output: after the edge pass of law (6) or
 /// of (9) with measured or filtered rates, on a graph where every agent has
 /// an edge ([`every_agent_linked`]). There a non-finite coordinate of `x_i`
@@ -365,22 +387,23 @@ pub(crate) fn finish<T: Real, const D: usize>(
     u: &mut [SVector<T, D>],
     traced: bool,
 ) -> Result<(), LawError> {
-    let mut acc = SVector::<T, D>::zeros();
+    // One scalar sum of every coordinate: one finiteness test.
+    let mut acc = T::zero();
     if traced {
         for ui in u.iter() {
-            acc += ui;
+            acc += ui.sum();
         }
     } else {
         for (ui, xi) in u.iter().zip(x) {
-            acc += ui + xi;
+            acc += ui.sum() + xi.sum();
         }
         if let Some(v) = v {
             for vi in v {
-                acc += vi;
+                acc += vi.sum();
             }
         }
     }
-    if acc.iter().all(|a| a.finite()) {
+    if acc.finite() {
         return Ok(());
     }
     finish_cold(x, v, u)
@@ -620,7 +643,9 @@ pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize
     }
     // Non-finite positions or velocities of `a` or a neighbour reach `u`
     // (through `z`, `e` and `c_k`), as does an overflow.
-    if u.iter().all(|c| c.finite()) {
+    // (One test of the sum of the coordinates; an overflowing sum of finite
+    // coordinates is re-checked coordinate by coordinate.)
+    if u.sum().finite() || u.iter().all(|c| c.finite()) {
         return Ok(u);
     }
     Err(agent_pass_cold(a, edges, x, v))

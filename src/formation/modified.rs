@@ -433,7 +433,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let f = self.gradient.formation();
         let n = f.graph().agent_count();
         let x = input.positions;
-        let u = prepare(n, x, u)?;
+        let u = prepare::<T, D, N>(n, x, u)?;
         let v = input.velocities.ok_or(LawError::MissingVelocities)?;
         check_velocity_count(n, v)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
@@ -453,7 +453,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     ) -> Result<LawReport<T>, LawError> {
         let f = self.gradient.formation();
         let n = f.graph().agent_count();
-        let u = prepare(n, x, u)?;
+        let u = prepare::<T, D, N>(n, x, u)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let thr = self.gradient.thresholds();
         let coef = filtered_coef(filter, state.primed);
@@ -482,7 +482,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let f = self.gradient.formation();
         let n = f.graph().agent_count();
         let x = input.positions;
-        let u = prepare(n, x, u)?;
+        let u = prepare::<T, D, N>(n, x, u)?;
         let leaders = self.gradient.leader_set();
         // All `false` without leaders: zeroing the leaders' entries is then
         // a no-op, so it needs no test of `has_leaders`.
