@@ -4,7 +4,7 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    Leaders, agent_pass, check_gain, check_gains, collapse_thresholds, edge_pass,
+    EdgeTerm, Leaders, agent_pass, check_gain, check_gains, edge_pass, edge_terms,
     every_agent_linked, finish, prepare, report,
 };
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
@@ -48,8 +48,9 @@ use crate::scalar::Real;
 pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     formation: Formation<T, N, E>,
     delta: Vec<T, E>,
-    /// `2ρ² d_k²` per edge: the threshold of the collapse flag.
-    thresholds: Vec<T, E>,
+    /// Per edge: endpoints, `d_k²`, the collapse threshold `2ρ² d_k²` and
+    /// `δ_k` (`η_k = 0`), the table the passes read.
+    terms: Vec<EdgeTerm<T>, E>,
     /// Every agent has an edge: the final check may sum the output alone.
     linked: bool,
     leaders: Leaders<N>,
@@ -70,7 +71,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
             let _ = d.push(v);
         }
         Ok(Self {
-            thresholds: collapse_thresholds(&formation),
+            terms: edge_terms(&formation, d.iter().map(|&dk| (dk, T::zero()))),
             linked: every_agent_linked(formation.graph()),
             formation,
             delta: d,
@@ -89,7 +90,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
             let _ = d.push(delta);
         }
         Ok(Self {
-            thresholds: collapse_thresholds(&formation),
+            terms: edge_terms(&formation, d.iter().map(|&dk| (dk, T::zero()))),
             linked: every_agent_linked(formation.graph()),
             formation,
             delta: d,
@@ -129,12 +130,6 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         &self.leaders
     }
 
-    /// The per-edge collapse thresholds `2ρ² d_k²` (m²) that
-    /// [`edge_pass`] compares `|z_k|²` against.
-    pub(crate) fn thresholds(&self) -> &[T] {
-        &self.thresholds
-    }
-
     /// `true` when every agent has an edge, so the final check of a pass
     /// that propagates every input into the output may sum the output alone
     /// (`traced` in [`finish`]).
@@ -157,9 +152,8 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let u = prepare::<T, D, N>(n, x, u)?;
         let edges = self.formation.graph().edges();
         let d2 = self.formation.distances_squared();
-        let delta = &self.delta[..];
-        let thr = &self.thresholds[..];
-        let collapsed = edge_pass(edges, d2, thr, delta, x, u, |&dk, _, _, e| dk * e);
+        let ones = core::iter::repeat(());
+        let collapsed = edge_pass(&self.terms, ones, x, u, |t, (), _, _, e| t.delta * e);
         finish(x, None, u, self.linked)?;
         Ok(report(collapsed, edges, d2, x))
     }
@@ -196,10 +190,11 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         agent: usize,
         _scratch: &mut [SVector<T, D>],
     ) -> Result<SVector<T, D>, LawError> {
-        let delta = &self.delta[..];
+        let n = self.formation.graph().agent_count();
+        let ones = core::iter::repeat(());
         let x = input.positions;
-        agent_pass(agent, &self.formation, delta, x, None, |&dk, _, _, e| {
-            dk * e
+        agent_pass(agent, n, &self.terms, ones, x, None, |t, (), _, _, e| {
+            t.delta * e
         })
     }
 }

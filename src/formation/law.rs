@@ -387,26 +387,35 @@ pub(crate) fn finish<T: Real, const D: usize>(
     u: &mut [SVector<T, D>],
     traced: bool,
 ) -> Result<(), LawError> {
-    // One scalar sum of every coordinate: one finiteness test.
-    let mut acc = T::zero();
+    // A vector sum (packed on x86-64), then one finiteness test of the sum
+    // of its coordinates. It starts from `−0`, the identity of `+` (even
+    // for `−0`), which the compiler drops.
+    let mut acc = SVector::<T, D>::repeat(-T::zero());
     if traced {
         for ui in u.iter() {
-            acc += ui.sum();
+            acc += ui;
         }
     } else {
         for (ui, xi) in u.iter().zip(x) {
-            acc += ui.sum() + xi.sum();
+            acc += ui + xi;
         }
         if let Some(v) = v {
             for vi in v {
-                acc += vi.sum();
+                acc += vi;
             }
         }
     }
-    if acc.finite() {
+    if coordinate_sum(&acc).finite() {
         return Ok(());
     }
     finish_cold(x, v, u)
+}
+
+/// `Σ_c v_c`, from `−0` (the identity of `+`, which the compiler drops;
+/// nalgebra's `sum` starts from `+0`, an addition it must keep).
+#[inline(always)]
+fn coordinate_sum<T: Real, const D: usize>(v: &SVector<T, D>) -> T {
+    v.iter().fold(-T::zero(), |s, &c| s + c)
 }
 
 /// `true` when every agent of `graph` is an endpoint of at least one edge
@@ -449,62 +458,87 @@ fn finish_cold<T: Real, const D: usize>(
     }
 }
 
-/// The per-edge threshold of the collapse flag of [`edge_pass`]:
-/// `2ρ² d_k²` (m²) with `ρ` = [`COLLAPSED_LENGTH_RATIO`], one entry per
-/// edge of `formation`. Precomputed at construction so the pass compares
-/// `|z_k|²` against it without a multiplication.
-pub(crate) fn collapse_thresholds<T: Real, const N: usize, const E: usize>(
+/// One edge's constants, gathered in one table so that a pass reads them
+/// with one length and one stride: the endpoints, `d_k²` (m²), the
+/// threshold `θ_k = 2ρ² d_k²` (m²) of the collapse flag of [`edge_pass`]
+/// (`ρ` = [`COLLAPSED_LENGTH_RATIO`], precomputed so the pass compares
+/// `|z_k|²` against it without a multiplication) and the gains `δ_k` and
+/// `η_k` (`0` for law (6), which does not read it).
+///
+/// `δ_k` and `η_k` are not neighbours, nor are `d_k²` and `θ_k`: LLVM's SLP
+/// vectorizer packs two products (or differences) of adjacent loads into
+/// shuffled SSE2 lanes at a cost (`δ_k e_k + η_k r_k` of the filtered law:
+/// 3 instructions per edge more on x86-64).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct EdgeTerm<T> {
+    pub(crate) edge: Edge,
+    pub(crate) delta: T,
+    pub(crate) d2: T,
+    pub(crate) eta: T,
+    pub(crate) thr: T,
+}
+
+/// The [`EdgeTerm`]s of `formation` in label order, with the gains
+/// `(δ_k, η_k)` of `gains` (one pair per edge).
+pub(crate) fn edge_terms<T: Real, const N: usize, const E: usize>(
     formation: &Formation<T, N, E>,
-) -> heapless::Vec<T, E> {
+    gains: impl IntoIterator<Item = (T, T)>,
+) -> heapless::Vec<EdgeTerm<T>, E> {
     let two_rho2: T = c(2.0 * COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
-    let mut thr = heapless::Vec::new();
-    for &d2k in formation.distances_squared() {
+    let mut terms = heapless::Vec::new();
+    let edges = formation.graph().edges().iter();
+    for ((&edge, &d2), (delta, eta)) in edges.zip(formation.distances_squared()).zip(gains) {
         // One entry per edge, and a formation has at most E edges.
-        let _ = thr.push(two_rho2 * d2k);
+        let _ = terms.push(EdgeTerm {
+            edge,
+            delta,
+            d2,
+            eta,
+            thr: two_rho2 * d2,
+        });
     }
-    thr
+    terms
 }
 
 /// One pass over the edges: for edge `k = (i, j)` with `z = x_i − x_j` and
 /// `e = |z|² − d_k²`, adds `−c_k z` to `u_i` and `+c_k z` to `u_j`, where
-/// `c_k = coef(g_k, edge, z, e)` and `g_k` is the `k`-th item of `per_edge`
-/// (the edge's gains and filter memory, zipped in so the hot loop indexes
-/// nothing by `k`). Returns `true` when some edge may be collapsed,
-/// `|z_k|² < 2ρ² d_k²` with `ρ` = [`COLLAPSED_LENGTH_RATIO`] (a superset of
-/// the collapsed edges: [`report`] counts them exactly).
+/// `c_k = coef(terms[k], m_k, edge, z, e)` (the edge's gains are in
+/// `terms[k]`) and `m_k` the `k`-th item of `memory` (the edge's filter memory, zipped in
+/// so the hot loop indexes nothing by `k`; `repeat(())` for none). Returns
+/// `true` when some edge may be collapsed, `|z_k|² < 2ρ² d_k²` with `ρ` =
+/// [`COLLAPSED_LENGTH_RATIO`] (a superset of the collapsed edges:
+/// [`report`] counts them exactly).
 ///
-/// **Collapse test.** The running minimum of `t_k = |z_k|² − θ_k` with the
-/// threshold `θ_k = 2ρ² d_k²` precomputed per edge
-/// ([`collapse_thresholds`]): one subtraction and one `min` per edge, on
-/// `|z_k|²`, which the law computes anyway; `t_k < 0` flags the pass. A
-/// rounded difference has the sign of the exact one, so an edge flags it
-/// exactly when `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the
-/// same `fl(|z_k|²)` against `fl(ρ² d_k²)`, which `θ_k` exceeds by nearly
-/// the factor 2 (both products are rounded to a relative `ε`, `6·10⁻⁸` for
+/// **Collapse test.** The sign of `t_k = |z_k|² − θ_k` with the threshold
+/// `θ_k = 2ρ² d_k²` precomputed per edge ([`EdgeTerm`]): one subtraction
+/// on `|z_k|²`, which the law computes anyway, and the sign bits OR-ed
+/// together (no comparison: on the Cortex-M4 a float comparison is a
+/// compare, a flag transfer and a conditional move). A rounded difference
+/// has the sign of the exact one, and `t_k` is never `−0` (`|z_k|²` is a
+/// sum of squares, `+0` at least), so a set sign bit means
+/// `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the same
+/// `fl(|z_k|²)` against `fl(ρ² d_k²)`, which `θ_k` exceeds by nearly the
+/// factor 2 (both products are rounded to a relative `ε`, `6·10⁻⁸` for
 /// `f32`), so every counted edge flags the pass. A NaN (from a non-finite
-/// position) can replace the running minimum and hide an earlier collapsed
-/// edge; that call fails anyway, since [`finish`] reports the position.
+/// position) may set the flag spuriously; that call fails anyway, since
+/// [`finish`] reports the position.
 ///
 /// **No per-edge branch.** Both indices are clamped to the last agent
 /// (`min(i, n − 1)`, a no-op on a validated graph), which proves every
 /// access in range, so the loop body is straight-line code with no bounds
-/// check and no panic path (on x86-64, 46 instructions per edge for
-/// `D = 3`, `f64`, law (6)).
+/// check and no panic path.
 ///
-/// The caller guarantees `x.len() == u.len() == n`, that the edges come
-/// from a graph of `n` agents (so every index is in range), and that `d2`,
-/// `thr` and `per_edge` have one entry per edge.
+/// The caller guarantees `x.len() == u.len() == n`, and that the edges of
+/// `terms` come from a graph of `n` agents (so every index is in range).
 #[inline(always)]
-pub(crate) fn edge_pass<T: Real, const D: usize, G>(
-    edges: &[Edge],
-    d2: &[T],
-    thr: &[T],
-    per_edge: impl IntoIterator<Item = G>,
+pub(crate) fn edge_pass<T: Real, const D: usize, M>(
+    terms: &[EdgeTerm<T>],
+    memory: impl IntoIterator<Item = M>,
     x: &[SVector<T, D>],
     u: &mut [SVector<T, D>],
-    mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
+    mut coef: impl FnMut(&EdgeTerm<T>, M, &Edge, &SVector<T, D>, T) -> T,
 ) -> bool {
-    let mut lowest = T::one();
+    let mut flag = CollapseFlag::<T>::new();
     // Indices are clamped to the last agent (a no-op on a validated graph),
     // which proves every access in range: no per-edge branch. No agents, no
     // edges.
@@ -512,22 +546,18 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
         return false;
     };
     let u = u.get_mut(..=last).unwrap_or_default();
-    let consts = edges.iter().zip(d2).zip(thr);
-    for (((e, &d2k), &thk), g) in consts.zip(per_edge) {
-        let (i, j) = (e.i.min(last), e.j.min(last));
+    for (t, m) in terms.iter().zip(memory) {
+        let (i, j) = (t.edge.i.min(last), t.edge.j.min(last));
         let (Some(xi), Some(xj)) = (x.get(i), x.get(j)) else {
             continue;
         };
         let z = xi - xj;
         let s = z.norm_squared();
-        let ek = s - d2k;
-        // `if`, not `RealField::min` (for `f32` without std a call to
-        // libm's software `fminf`); on x86-64 one `minsd`.
-        let t = s - thk;
-        lowest = if lowest < t { lowest } else { t };
-        // The clamped edge (equal to `e` on a validated graph), so the
+        let ek = s - t.d2;
+        flag.add(s - t.thr);
+        // The clamped edge (equal to `t.edge` on a validated graph), so the
         // coefficient's own reads by index are provably in range too.
-        let ck = coef(g, &Edge { i, j }, &z, ek);
+        let ck = coef(t, m, &Edge { i, j }, &z, ek);
         let g = z * ck;
         if let Some(ui) = u.get_mut(i) {
             *ui -= g;
@@ -536,7 +566,51 @@ pub(crate) fn edge_pass<T: Real, const D: usize, G>(
             *uj += g;
         }
     }
-    lowest < T::zero()
+    flag.raised()
+}
+
+/// The collapse flag of [`edge_pass`]: whether some `t_k < 0`. On the
+/// Cortex-M4 (no float `min`, and a float comparison is a compare, a flag
+/// transfer and a conditional move) the sign bits of the `t_k` OR-ed
+/// together; elsewhere the running minimum (on x86-64 one `minsd`).
+#[cfg(target_arch = "arm")]
+struct CollapseFlag<T>(bool, core::marker::PhantomData<T>);
+
+#[cfg(target_arch = "arm")]
+impl<T: Real> CollapseFlag<T> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self(false, core::marker::PhantomData)
+    }
+    #[inline(always)]
+    fn add(&mut self, t: T) {
+        self.0 |= t.is_sign_negative();
+    }
+    #[inline(always)]
+    fn raised(&self) -> bool {
+        self.0
+    }
+}
+
+#[cfg(not(target_arch = "arm"))]
+struct CollapseFlag<T>(T);
+
+#[cfg(not(target_arch = "arm"))]
+impl<T: Real> CollapseFlag<T> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self(T::one())
+    }
+    #[inline(always)]
+    fn add(&mut self, t: T) {
+        // `if`, not `RealField::min` (for `f32` without std a call to
+        // libm's software `fminf`).
+        self.0 = if self.0 < t { self.0 } else { t };
+    }
+    #[inline(always)]
+    fn raised(&self) -> bool {
+        self.0 < T::zero()
+    }
 }
 
 /// `s[i]`, or `zero` when `i` is out of range. Every index on the control
@@ -601,20 +675,19 @@ fn collapsed_cold<T: Real, const D: usize>(
 /// [`edge_pass`]. `coef` is called for the incident edges only (so per-edge
 /// memory of the other edges does not advance).
 ///
-/// Checks the position count and `a < n`, and that the result is finite;
-/// otherwise names the first non-finite position among `a` and its
-/// neighbours (or velocity, with `v`), or the output, in a cold path.
+/// Checks the position count (`n` agents) and `a < n`, and that the result
+/// is finite; otherwise names the first non-finite position among `a` and
+/// its neighbours (or velocity, with `v`), or the output, in a cold path.
 #[inline(always)]
-pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize, G>(
+pub(crate) fn agent_pass<T: Real, const D: usize, M>(
     a: usize,
-    formation: &Formation<T, N, E>,
-    per_edge: impl IntoIterator<Item = G>,
+    n: usize,
+    terms: &[EdgeTerm<T>],
+    memory: impl IntoIterator<Item = M>,
     x: &[SVector<T, D>],
     v: Option<&[SVector<T, D>]>,
-    mut coef: impl FnMut(G, &Edge, &SVector<T, D>, T) -> T,
+    mut coef: impl FnMut(&EdgeTerm<T>, M, &Edge, &SVector<T, D>, T) -> T,
 ) -> Result<SVector<T, D>, LawError> {
-    let n = formation.graph().agent_count();
-    let (edges, d2) = (formation.graph().edges(), formation.distances_squared());
     if x.len() != n {
         return Err(LawError::PositionCount {
             expected: n,
@@ -625,7 +698,8 @@ pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize
         return Err(LawError::AgentOutOfRange { agent: a, n });
     }
     let mut u = SVector::<T, D>::zeros();
-    for ((e, &d2k), g) in edges.iter().zip(d2).zip(per_edge) {
+    for (t, m) in terms.iter().zip(memory) {
+        let e = &t.edge;
         if e.i != a && e.j != a {
             continue;
         }
@@ -633,7 +707,7 @@ pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize
             continue;
         };
         let z = xi - xj;
-        let ck = coef(g, e, &z, z.norm_squared() - d2k);
+        let ck = coef(t, m, e, &z, z.norm_squared() - t.d2);
         let g = z * ck;
         if e.i == a {
             u -= g;
@@ -642,29 +716,30 @@ pub(crate) fn agent_pass<T: Real, const D: usize, const N: usize, const E: usize
         }
     }
     // Non-finite positions or velocities of `a` or a neighbour reach `u`
-    // (through `z`, `e` and `c_k`), as does an overflow.
-    // (One test of the sum of the coordinates; an overflowing sum of finite
-    // coordinates is re-checked coordinate by coordinate.)
-    if u.sum().finite() || u.iter().all(|c| c.finite()) {
+    // (through `z`, `e` and `c_k`), as does an overflow. (One test of the
+    // sum of the coordinates; an overflowing sum of finite coordinates is
+    // re-checked coordinate by coordinate.)
+    if coordinate_sum(&u).finite() || u.iter().all(|c| c.finite()) {
         return Ok(u);
     }
-    Err(agent_pass_cold(a, edges, x, v))
+    Err(agent_pass_cold(a, terms, x, v))
 }
 
 #[cold]
 #[inline(never)]
 fn agent_pass_cold<T: Real, const D: usize>(
     a: usize,
-    edges: &[Edge],
+    terms: &[EdgeTerm<T>],
     x: &[SVector<T, D>],
     v: Option<&[SVector<T, D>]>,
 ) -> LawError {
     let bad = |p: &SVector<T, D>| !all_finite(p.as_slice());
     let involved = |k: usize| {
         k == a
-            || edges
-                .iter()
-                .any(|e| (e.i == a && e.j == k) || (e.j == a && e.i == k))
+            || terms.iter().any(|t| {
+                let e = &t.edge;
+                (e.i == a && e.j == k) || (e.j == a && e.i == k)
+            })
     };
     let first_bad =
         |s: &[SVector<T, D>]| (0..s.len()).find(|&k| involved(k) && s.get(k).is_some_and(bad));

@@ -5,8 +5,8 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive, check_velocity_count,
-    edge_pass, finish, prepare, report,
+    EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive,
+    check_velocity_count, edge_pass, edge_terms, finish, prepare, report,
 };
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
@@ -294,6 +294,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
     gradient: GradientLaw<T, N, E>,
     eta: Vec<T, E>,
+    /// Per edge: endpoints, `d_k²`, the collapse threshold `2ρ² d_k²` and
+    /// `(δ_k, η_k)`, the table the passes read.
+    terms: Vec<EdgeTerm<T>, E>,
     rate: RateSource<T>,
 }
 
@@ -318,11 +321,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for &v in eta {
             let _ = e.push(v);
         }
-        Ok(Self {
-            gradient,
-            eta: e,
-            rate,
-        })
+        Ok(Self::assemble(gradient, e, rate))
     }
 
     /// The law with the same `delta` (1/(m²·s)) and `eta` (1/m²) on every
@@ -342,11 +341,18 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for _ in 0..gradient.formation().graph().edge_count() {
             let _ = e.push(eta);
         }
-        Ok(Self {
+        Ok(Self::assemble(gradient, e, rate))
+    }
+
+    /// The law from its validated parts, with its edge table.
+    fn assemble(gradient: GradientLaw<T, N, E>, eta: Vec<T, E>, rate: RateSource<T>) -> Self {
+        let gains = gradient.delta().iter().copied().zip(eta.iter().copied());
+        Self {
+            terms: edge_terms(gradient.formation(), gains),
             gradient,
-            eta: e,
+            eta,
             rate,
-        })
+        }
     }
 
     /// The same law with `leaders` as leader agents (see [`FormationLaw`]).
@@ -388,14 +394,12 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         self.gradient.leaders()
     }
 
-    /// Per edge, in label order: the gains `(δ_k, η_k)` and the filter
-    /// memory `(e_{k−1}, r_{k−1})` of [`RateSource::Filtered`].
-    fn filter_memory<'a, const D: usize>(
-        &'a self,
-        state: &'a mut ModifiedState<T, D, N, E>,
-    ) -> impl Iterator<Item = FilterEdge<'a, T>> {
-        let gains = self.gradient.delta().iter().zip(&self.eta[..]);
-        gains.zip(state.prev.iter_mut().zip(state.rate.iter_mut()))
+    /// Per edge, in label order: the filter memory `(e_{k−1}, r_{k−1})` of
+    /// [`RateSource::Filtered`].
+    fn filter_memory<const D: usize>(
+        state: &mut ModifiedState<T, D, N, E>,
+    ) -> impl Iterator<Item = FilterEdge<'_, T>> {
+        state.prev.iter_mut().zip(state.rate.iter_mut())
     }
 
     /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output
@@ -437,9 +441,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let v = input.velocities.ok_or(LawError::MissingVelocities)?;
         check_velocity_count(n, v)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let thr = self.gradient.thresholds();
-        let gains = self.gradient.delta().iter().zip(&self.eta[..]);
-        let collapsed = edge_pass(edges, d2, thr, gains, x, u, measured_coef(v));
+        let ones = core::iter::repeat(());
+        let collapsed = edge_pass(&self.terms, ones, x, u, measured_coef(v));
         finish(x, Some(v), u, self.gradient.linked())?;
         Ok(report(collapsed, edges, d2, x))
     }
@@ -455,10 +458,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let n = f.graph().agent_count();
         let u = prepare::<T, D, N>(n, x, u)?;
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let thr = self.gradient.thresholds();
         let coef = filtered_coef(filter, state.primed);
-        let per_edge = self.filter_memory(state);
-        let collapsed = edge_pass(edges, d2, thr, per_edge, x, u, coef);
+        let memory = Self::filter_memory(state);
+        let collapsed = edge_pass(&self.terms, memory, x, u, coef);
         finish(x, None, u, self.gradient.linked())?;
         state.primed = true;
         Ok(report(collapsed, edges, d2, x))
@@ -502,7 +504,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             &[][..]
         };
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
-        let (delta, eta) = (self.gradient.delta(), &self.eta[..]);
+        let eta = &self.eta[..];
         let ModifiedState { r, p, q, .. } = state;
         let (r, p, q) = (&mut r[..n], &mut p[..n], &mut q[..n]);
 
@@ -516,8 +518,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         } else {
             None
         };
-        let thr = self.gradient.thresholds();
-        let collapsed = exact_pass(edges, d2, thr, delta, eta, x, w, r);
+        let terms = &self.terms[..];
+        let collapsed = exact_pass(terms, x, w, r);
         zero_leaders(r, mask);
         // Finite positions and finite b (b is in r; u is zero here).
         finish_out(x, r)?;
@@ -530,7 +532,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
             for (((pi, &m), vi), ui) in p.iter_mut().zip(mask).zip(v).zip(u.iter()) {
                 *pi = if m { *vi } else { *ui };
             }
-            exact_pass(edges, d2, thr, delta, eta, x, Some(p), q);
+            exact_pass(terms, x, Some(p), q);
             for a in leaders.iter() {
                 if let (Some(ua), Some(&qa)) = (u.get_mut(a), q.get(a)) {
                     *ua = qa;
@@ -551,13 +553,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
 /// leaders) and the leaders' outputs (`w` = everyone's velocity). Returns
 /// [`edge_pass`]'s collapse flag.
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
 fn exact_pass<T: Real, const D: usize>(
-    edges: &[Edge],
-    d2: &[T],
-    thr: &[T],
-    delta: &[T],
-    eta: &[T],
+    terms: &[EdgeTerm<T>],
     x: &[SVector<T, D>],
     w: Option<&[SVector<T, D>]>,
     out: &mut [SVector<T, D>],
@@ -565,17 +562,14 @@ fn exact_pass<T: Real, const D: usize>(
     let zero = SVector::<T, D>::zeros();
     let two: T = c(2.0);
     out.fill(zero);
-    let gains = delta.iter().zip(eta);
     edge_pass(
-        edges,
-        d2,
-        thr,
-        gains,
+        terms,
+        core::iter::repeat(()),
         x,
         out,
-        |(&dk, &hk), ed, z, e| match w {
-            Some(w) => dk * e + two * hk * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero))),
-            None => dk * e,
+        |t, (), ed, z, e| match w {
+            Some(w) => t.delta * e + two * t.eta * z.dot(&(at(w, ed.i, zero) - at(w, ed.j, zero))),
+            None => t.delta * e,
         },
     )
 }
@@ -676,9 +670,9 @@ fn exact_solve<T: Real, const D: usize>(
     }
 }
 
-/// One edge's item in the filtered pass: the gains `(δ_k, η_k)` and the
-/// filter memory `(e_{k−1}, r_{k−1})`.
-type FilterEdge<'a, T> = ((&'a T, &'a T), (&'a mut T, &'a mut T));
+/// One edge's memory item in the filtered pass: the filter memory
+/// `(e_{k−1}, r_{k−1})`.
+type FilterEdge<'a, T> = (&'a mut T, &'a mut T);
 
 /// The edge coefficient of (9) with measured rates,
 /// `c_k = δ_k e_k + η_k ė_k` with `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)` (m²/s) formed
@@ -692,9 +686,15 @@ type FilterEdge<'a, T> = ((&'a T, &'a T), (&'a mut T, &'a mut T));
 /// loop on x86-64 (`D = 3`, `f64`).
 fn measured_coef<'v, T: Real, const D: usize>(
     v: &'v [SVector<T, D>],
-) -> impl FnMut((&T, &T), &Edge, &SVector<T, D>, T) -> T + 'v {
+) -> impl FnMut(&EdgeTerm<T>, (), &Edge, &SVector<T, D>, T) -> T + 'v {
     let two: T = c(2.0);
-    move |(&dk, &hk), ed, z, e| match (v.get(ed.i), v.get(ed.j)) {
+    move |&EdgeTerm {
+              delta: dk, eta: hk, ..
+          },
+          (),
+          ed,
+          z,
+          e| match (v.get(ed.i), v.get(ed.j)) {
         (Some(vi), Some(vj)) => dk * e + hk * (two * z.dot(&(vi - vj))),
         _ => dk * e,
     }
@@ -706,10 +706,16 @@ fn measured_coef<'v, T: Real, const D: usize>(
 fn filtered_coef<T: Real, const D: usize>(
     filter: &DifferenceFilter<T>,
     primed: bool,
-) -> impl FnMut(FilterEdge<'_, T>, &Edge, &SVector<T, D>, T) -> T + '_ {
+) -> impl FnMut(&EdgeTerm<T>, FilterEdge<'_, T>, &Edge, &SVector<T, D>, T) -> T + '_ {
     // `α`, or `0` to prime: no branch in the edge loop.
     let gate = if primed { filter.alpha } else { T::zero() };
-    move |((&dk, &hk), (pk, rk)), _, _, e| {
+    move |&EdgeTerm {
+              delta: dk, eta: hk, ..
+          },
+          (pk, rk),
+          _,
+          _,
+          e| {
         let r = filter.step_gated(pk, rk, gate, e);
         dk * e + hk * r
     }
@@ -834,13 +840,14 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
             RateSource::Measured => {
                 let v = input.velocities.ok_or(LawError::MissingVelocities)?;
                 check_velocity_count(n, v)?;
-                let gains = self.gradient.delta().iter().zip(&self.eta[..]);
-                agent_pass(agent, f, gains, x, Some(v), measured_coef(v))
+                let ones = core::iter::repeat(());
+                agent_pass(agent, n, &self.terms, ones, x, Some(v), measured_coef(v))
             }
             RateSource::Filtered(filter) => {
                 let primed = state.primed;
-                let per_edge = self.filter_memory(state);
-                let r = agent_pass(agent, f, per_edge, x, None, filtered_coef(&filter, primed));
+                let memory = Self::filter_memory(state);
+                let coef = filtered_coef(&filter, primed);
+                let r = agent_pass(agent, n, &self.terms, memory, x, None, coef);
                 match r {
                     Ok(_) => state.primed = true,
                     Err(_) => state.reset(),
