@@ -36,6 +36,17 @@ impl<T: Real> RateOptions<T> {
         Ok(s)
     }
 
+    /// The error of options that are not valid (the fallback is not
+    /// reached: callers ask only when a check failed).
+    #[cold]
+    #[inline(never)]
+    fn invalid(&self) -> ArmError {
+        match self.validate() {
+            Err(e) => e,
+            Ok(()) => ArmError::InvalidParameter("invalid RateOptions"),
+        }
+    }
+
     pub(crate) fn validate(&self) -> Result<(), ArmError> {
         if !self.sigma0.finite() {
             return Err(ArmError::NonFinite("sigma0"));
@@ -147,15 +158,47 @@ impl<T: Real> Arm3<T> {
         xd: &Vector3<T>,
         opts: &RateOptions<T>,
     ) -> Result<(Vector3<T>, RateReport<T>), ArmError> {
-        opts.validate()?;
+        // The options are checked in two parts. Here only the signs
+        // (which also rejects NaN); the fast path then admits no `σ0 = +∞`
+        // (`σ0 ‖J‖²_F` would be `+∞` or NaN against a finite `2|det J|`),
+        // and `λ_max − λ_max` (0, or NaN for a `λ_max` that is not finite)
+        // rides on the rates' sum. The general path validates them in full
+        // before anything else, so every invalid option is refused, with
+        // the error [`RateOptions::try_new`] gives.
+        if !(opts.sigma0 > T::zero() && opts.lambda_max > T::zero()) {
+            return Err(opts.invalid());
+        }
+        let lambda_check = opts.lambda_max - opts.lambda_max;
         // The fast path reads every entry of `J` into `‖J‖²_F` and of `ẋ`
         // into `q̇*`, and takes only finite `‖J‖²_F`; so a finite `q̇*`
         // proves finite inputs, and the inputs are checked only on the slow
-        // path or when `q̇*` is not finite (NaN and ±∞ survive the sums).
-        // A fast `q̇*` that overflowed (`adj(J) ẋ` can, where `q̇*` itself
-        // is representable) goes to the slow path too, which rescales.
-        let fast = fast_solve(j, xd, opts.sigma0)
-            .filter(|(qd, _)| (qd.x + qd.y + qd.z).finite() || all_finite(qd.as_slice()));
+        // path (NaN and ±∞ survive the sums). One sum tests the three rates;
+        // when it is not finite (also when finite rates overflow it, or
+        // when `adj(J) ẋ` overflowed where `q̇*` is representable) the
+        // general path decides.
+        match fast_solve(j, xd, opts.sigma0) {
+            Some((qd, b)) if (qd.x + qd.y + qd.z + lambda_check).finite() => {
+                Ok(self.limit_rates(qd, b, T::zero()))
+            }
+            fast => self.general_rate(j, xd, opts, fast),
+        }
+    }
+
+    /// [`Arm3::resolved_rate_with_jacobian`] past the fast path: the
+    /// options' full validation, then the fast solve's rates if they are
+    /// all finite (their sum may have overflowed), else the inputs' checks
+    /// and [`slow_solve`].
+    #[cold]
+    #[inline(never)]
+    fn general_rate(
+        &self,
+        j: &Matrix3<T>,
+        xd: &Vector3<T>,
+        opts: &RateOptions<T>,
+        fast: Option<(Vector3<T>, T)>,
+    ) -> Result<(Vector3<T>, RateReport<T>), ArmError> {
+        opts.validate()?;
+        let fast = fast.filter(|(qd, _)| finite3(qd));
         let (qd, sigma_min_bound, lambda) = match fast {
             Some((qd, b)) => (qd, b, T::zero()),
             None => {
@@ -163,45 +206,49 @@ impl<T: Real> Arm3<T> {
                 slow_solve(j, xd, opts)
             }
         };
-        if !((qd.x + qd.y + qd.z).finite() || all_finite(qd.as_slice())) {
+        if !finite3(&qd) {
             return Err(ArmError::NonFinite("qd"));
         }
-        let mut qd = qd;
-        let r = self.limits().rate;
+        Ok(self.limit_rates(qd, sigma_min_bound, lambda))
+    }
+
+    /// `q̇ = s q̇*` within the rate limits (finite `q̇*`), and the report.
+    ///
+    /// `s = min(1, min_i rate_i / |q̇*_i|)`: the ratio is `≥ 1` for a joint
+    /// within its limit (`+∞` for `q̇*_i = 0`, never NaN: `rate_i > 0`) and
+    /// `< 1` for one beyond it, so `s` is the smallest ratio of the joints
+    /// beyond their limits, and `1` when there is none (then `q̇* · 1`
+    /// leaves `q̇*` unchanged).
+    #[inline(always)]
+    fn limit_rates(
+        &self,
+        qd: Vector3<T>,
+        sigma_min_bound: T,
+        lambda: T,
+    ) -> (Vector3<T>, RateReport<T>) {
+        let r = &self.limits().rate;
         let mut scale = T::one();
-        let mut binding = None;
         for i in 0..3 {
-            let a = qd[i].abs();
-            if a > r[i] {
-                let s = r[i] / a;
-                if s < scale || binding.is_none() {
-                    scale = s;
-                    binding = Some(i);
-                }
+            let s = r[i] / qd[i].abs();
+            if s < scale {
+                scale = s;
             }
         }
-        if let Some(i) = binding {
-            qd = if scale == T::zero() {
-                // `lim / a` underflowed (a rate beyond the type's range
-                // times the limit): scale through the unit direction
-                // instead, so the direction is still kept.
-                (qd / qd[i].abs()) * r[i]
-            } else {
-                qd * scale
-            };
-            // Rounding guard: `qd * scale` is within the limits up to an
-            // ulp (several for subnormal limits). Comparisons, not
-            // `min`/`max` (for `f32` without std, calls to libm).
-            for (q, &l) in qd.iter_mut().zip(r.iter()) {
-                if *q > l {
-                    *q = l;
-                } else if *q < -l {
-                    *q = -l;
-                }
+        let mut y = qd * scale;
+        if scale == T::zero() {
+            y = underflowed(qd.x, qd.y, qd.z, r);
+        }
+        // Rounding guard: `q̇* s` is within the limits up to an ulp (several
+        // for subnormal limits). Comparisons, not `min`/`max` (for `f32`
+        // without std, calls to libm); `|y_i| > rate_i` is `y_i > rate_i`
+        // or `y_i < −rate_i`.
+        for i in 0..3 {
+            if y[i].abs() > r[i] {
+                y[i] = onto_limit(y[i], r[i]);
             }
         }
-        Ok((
-            qd,
+        (
+            y,
             RateReport {
                 scale,
                 saturated: scale < T::one(),
@@ -209,21 +256,55 @@ impl<T: Real> Arm3<T> {
                 damping: lambda,
                 sigma_min_bound,
             },
-        ))
+        )
     }
+}
+
+/// `q̇*` scaled through its unit direction to the binding limit, for a scale
+/// `lim / |q̇*_i|` that underflowed to 0 (a rate beyond the type's range
+/// times the limit): the direction is still kept. The binding joint `i` is
+/// the first whose ratio underflowed.
+#[cold]
+#[inline(never)]
+fn underflowed<T: Real>(x: T, y: T, z: T, r: &Vector3<T>) -> Vector3<T> {
+    let qd = Vector3::new(x, y, z);
+    let mut i = 0;
+    while i < 2 && r[i] / qd[i].abs() != T::zero() {
+        i += 1;
+    }
+    (qd / qd[i].abs()) * r[i]
+}
+
+/// `true` when every entry is finite: one sum first (NaN and ±∞ survive
+/// it), the entries one by one only when it is not finite (finite entries
+/// can overflow it).
+#[inline(always)]
+fn finite3<T: Real>(v: &Vector3<T>) -> bool {
+    (v.x + v.y + v.z).finite() || all_finite(v.as_slice())
+}
+
+/// `±lim` with the sign of `y`, for a `|y| > lim` (the rounding guard of
+/// the rate scaling; out of line, so the usual case is one test a joint).
+#[cold]
+#[inline(never)]
+fn onto_limit<T: Real>(y: T, lim: T) -> T {
+    if y > T::zero() { lim } else { -lim }
 }
 
 /// The undamped solve when the cheap bound `b = 2|det J|/‖J‖²_F ≤ σ3`
 /// clears `σ0`: `(J⁻¹ ẋ, b)` by the adjugate. `None` when it does not (or
 /// when a product leaves the type's range), for [`slow_solve`] to decide.
-#[inline]
+/// `sigma0 > 0` (the caller checks its sign; a `+∞` or NaN never clears).
+#[inline(always)]
 fn fast_solve<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>, sigma0: T) -> Option<(Vector3<T>, T)> {
     let (adj, det) = adjugate(j);
     let f2 = j.norm_squared();
     let two_det = (det + det).abs();
     // Both normal and finite (else the slow path, which rescales `J`); the
     // `!(a >= b)` form also sends NaN there.
-    if !(two_det >= sigma0 * f2 && two_det >= T::MIN_POSITIVE && two_det.finite() && f2.finite()) {
+    // `f2` is finite then too: with `σ0 > 0`, a `‖J‖²_F = +∞` would need
+    // `2|det J| = +∞`.
+    if !(two_det >= sigma0 * f2 && two_det >= T::MIN_POSITIVE && two_det.finite()) {
         return None;
     }
     Some(((adj * xd) * (T::one() / det), two_det / f2))
