@@ -168,6 +168,8 @@ impl<T: Real> Arm3<T> {
         if !(opts.sigma0 > T::zero() && opts.lambda_max > T::zero()) {
             return Err(opts.invalid());
         }
+        // `x − x` is the point: 0 for finite `x`, NaN for ±∞ and NaN.
+        #[allow(clippy::eq_op)]
         let lambda_check = opts.lambda_max - opts.lambda_max;
         // The fast path reads every entry of `J` into `‖J‖²_F` and of `ẋ`
         // into `q̇*`, and takes only finite `‖J‖²_F`; so a finite `q̇*`
