@@ -441,3 +441,91 @@ pub(crate) fn cholesky3<T: Real>(a: &Matrix3<T>) -> Option<[T; 6]> {
     let l22 = pivot(a[(2, 2)] - l20 * l20 - l21 * l21)?;
     Some([l00, l10, l20, l11, l21, l22])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::{ElbowDims, JointLimits, Kinematics};
+    use nalgebra::Isometry3;
+
+    fn arm<T: Real>(rate: f64) -> Arm3<T> {
+        let kin = Kinematics::Elbow(ElbowDims {
+            d1: c(0.3),
+            a2: c(0.4),
+            a3: c(0.35),
+        });
+        let lim = JointLimits::rates(Vector3::repeat(T::of_f64(rate))).unwrap();
+        Arm3::try_new(kin, Isometry3::identity(), lim).unwrap()
+    }
+
+    /// Invalid options are refused with the error `validate` names, also
+    /// with a `J` the fast path takes (where only the signs are tested up
+    /// front), and before any error of the other inputs.
+    fn invalid_options_on_the_fast_path<T: Real>() {
+        let arm = arm::<T>(1.0);
+        let j = Matrix3::<T>::identity();
+        let xd = Vector3::new(c(0.1), c(-0.2), c(0.3));
+        let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, -1.0];
+        let check = |s0: f64, lm: f64| {
+            let o = RateOptions {
+                sigma0: T::of_f64(s0),
+                lambda_max: T::of_f64(lm),
+            };
+            let want = o.validate().unwrap_err();
+            assert_eq!(arm.resolved_rate_with_jacobian(&j, &xd, &o), Err(want));
+            let nan = Matrix3::repeat(T::of_f64(f64::NAN));
+            assert_eq!(arm.resolved_rate_with_jacobian(&nan, &xd, &o), Err(want));
+        };
+        for &b in &bad {
+            check(b, 0.05);
+            check(0.02, b);
+            for &b2 in &bad {
+                check(b, b2);
+            }
+        }
+        let o = RateOptions::default();
+        let (qd, rep) = arm.resolved_rate_with_jacobian(&j, &xd, &o).unwrap();
+        assert_eq!(qd, xd);
+        assert!(!rep.saturated && !rep.damped && rep.scale == T::one());
+    }
+
+    /// Finite rates whose sum overflows leave the fast path and are still
+    /// used as the fast solve gave them.
+    fn rate_sum_overflow<T: Real>() {
+        let arm = arm::<T>(1.0);
+        let big = T::of_f64(if core::mem::size_of::<T>() == 4 {
+            3e38
+        } else {
+            1.7e308
+        });
+        let xd = Vector3::new(big, big, c(0.0));
+        let (qd, rep) = arm
+            .resolved_rate_with_jacobian(&Matrix3::identity(), &xd, &RateOptions::default())
+            .unwrap();
+        assert!(rep.saturated && !rep.damped, "{rep:?}");
+        assert_eq!(rep.sigma_min_bound, c(2.0 / 3.0));
+        let tol = T::EPSILON * c(2.0);
+        assert!((qd.x - T::one()).abs() <= tol && qd.x <= T::one(), "{qd}");
+        assert!(qd.x == qd.y && qd.z == T::zero(), "{qd}");
+    }
+
+    #[test]
+    fn invalid_options_on_the_fast_path_f32() {
+        invalid_options_on_the_fast_path::<f32>();
+    }
+
+    #[test]
+    fn invalid_options_on_the_fast_path_f64() {
+        invalid_options_on_the_fast_path::<f64>();
+    }
+
+    #[test]
+    fn rate_sum_overflow_f32() {
+        rate_sum_overflow::<f32>();
+    }
+
+    #[test]
+    fn rate_sum_overflow_f64() {
+        rate_sum_overflow::<f64>();
+    }
+}
