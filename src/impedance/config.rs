@@ -49,12 +49,61 @@ pub struct Impedance<T: Real> {
     pub(crate) mass: Matrix3<T>,
     pub(crate) damping: Matrix3<T>,
     pub(crate) stiffness: Matrix3<T>,
+    /// The shape of `K`, `D`, `M`, detected once, so an update of diagonal
+    /// gains skips the zero products.
+    pub(crate) gains: Gains<T>,
     pub(crate) force_limit: Option<T>,
+    /// The square of the force limit below which a squared force norm is
+    /// clearly under the limit: `min(0.99 f_max², max)` when `f_max²` is
+    /// normal, else `−1` (never); unused without a limit.
+    pub(crate) force_clear_sq: T,
     pub(crate) torque_limits: Option<Vector3<T>>,
     pub(crate) torque_limit_mode: TorqueLimitMode,
     pub(crate) torque_rate_limit: Option<Vector3<T>>,
     /// `torque_rate_limit · T`: the largest torque change per sample (N·m).
     pub(crate) torque_step: Option<Vector3<T>>,
+}
+
+/// The gains `K`, `D`, `M` of an [`Impedance`] by shape: derived from the
+/// matrices in [`ImpedanceBuilder::build`], never set on its own.
+///
+/// For finite `e`, `v`, `a`, the diagonal forms give the full mat-vecs'
+/// `(K e + D v) + M a` (in that order), except that the zero products of
+/// the off-diagonal (and, without mass, the mass) terms are not added, which
+/// can only change the sign of a zero force component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Gains<T: Real> {
+    /// `K`, `D`, `M` all diagonal: their diagonals.
+    Diagonal {
+        k: Vector3<T>,
+        d: Vector3<T>,
+        m: Vector3<T>,
+    },
+    /// `K`, `D` diagonal (their diagonals) and `M = 0`.
+    DiagonalNoMass { k: Vector3<T>, d: Vector3<T> },
+    /// Some off-diagonal entry is non-zero: full mat-vecs.
+    Full,
+}
+
+impl<T: Real> Gains<T> {
+    fn of(k: &Matrix3<T>, d: &Matrix3<T>, m: &Matrix3<T>) -> Self {
+        let diagonal =
+            |x: &Matrix3<T>| (0..3).all(|i| (0..3).all(|j| i == j || x[(i, j)] == T::zero()));
+        if !(diagonal(k) && diagonal(d) && diagonal(m)) {
+            Self::Full
+        } else if m.iter().all(|x| *x == T::zero()) {
+            Self::DiagonalNoMass {
+                k: k.diagonal(),
+                d: d.diagonal(),
+            }
+        } else {
+            Self::Diagonal {
+                k: k.diagonal(),
+                d: d.diagonal(),
+                m: m.diagonal(),
+            }
+        }
+    }
 }
 
 /// Builder for [`Impedance`]; every parameter is checked in
@@ -200,6 +249,14 @@ impl<T: Real> ImpedanceBuilder<T> {
             Some(v) => Some(positive3(v, "torque_rate_limit")?),
             None => None,
         };
+        let force_clear_sq = match force_limit {
+            Some(f) if f * f >= T::MIN_POSITIVE => {
+                let max = T::max_value().unwrap_or(T::one());
+                let x = f * f * c::<T>(0.99);
+                if x < max { x } else { max }
+            }
+            _ => -T::one(),
+        };
         let cfg = Impedance {
             period,
             cutoff,
@@ -208,7 +265,9 @@ impl<T: Real> ImpedanceBuilder<T> {
             mass,
             damping,
             stiffness,
+            gains: Gains::of(&stiffness, &damping, &mass),
             force_limit,
+            force_clear_sq,
             torque_limits,
             torque_limit_mode: self.torque_limit_mode,
             torque_rate_limit,

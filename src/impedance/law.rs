@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::config::Gains;
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
 use crate::scalar::all_finite;
@@ -65,6 +66,15 @@ impl<T: Real> ImpedanceState<T> {
         self.fault
     }
 
+    /// Stores a checked update's filter memory; primes the filters.
+    #[inline(always)]
+    fn commit(&mut self, e: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) {
+        self.e_prev = *e;
+        self.vel = *v;
+        self.acc = *a;
+        self.primed = true;
+    }
+
     fn latch(&mut self, f: Fault) -> Fault {
         *self = Self::new();
         self.fault = Some(f);
@@ -115,6 +125,15 @@ pub struct ForceOutput<T: Real> {
     pub status: Status,
 }
 
+impl<T: Real> ForceOutput<T> {
+    fn faulted(f: Fault) -> Self {
+        Self {
+            force: Vector3::zeros(),
+            status: Status::faulted(f),
+        }
+    }
+}
+
 /// Result of [`Impedance::step`]: force and joint torques.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
@@ -125,6 +144,23 @@ pub struct ImpedanceOutput<T: Real> {
     pub torque: Vector3<T>,
     /// Limits and faults.
     pub status: Status,
+}
+
+impl<T: Real> ImpedanceOutput<T> {
+    fn faulted(f: Fault) -> Self {
+        Self {
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+            status: Status::faulted(f),
+        }
+    }
+}
+
+/// `x + y + z`, for the finiteness tests (nalgebra's `sum` adds a leading
+/// `0`, which the compiler must keep).
+#[inline(always)]
+fn sum3<T: Real>(v: &Vector3<T>) -> T {
+    v.x + v.y + v.z
 }
 
 /// Euclidean norm without overflow or underflow for finite input.
@@ -162,19 +198,23 @@ impl<T: Real> Impedance<T> {
     /// [`Status::fault`] set and latches the fault in `state` until
     /// [`ImpedanceState::reset`].
     pub fn update(&self, state: &mut ImpedanceState<T>, e: &Vector3<T>) -> ForceOutput<T> {
-        match self.force(state, e) {
-            Ok((force, force_saturated)) => ForceOutput {
-                force,
-                status: Status {
-                    force_saturated,
-                    ..Status::default()
-                },
-            },
-            Err(f) => ForceOutput {
-                force: Vector3::zeros(),
-                status: Status::faulted(f),
-            },
+        if let Some(f) = state.fault {
+            return ForceOutput::faulted(f);
         }
+        let (v, a, f) = self.filter_force(state, e);
+        // One test of everything read and computed (NaN and ±∞ survive a
+        // sum); `a` stands for `e`, `v` and the filter state (see
+        // `filter_force`). The cold path names the culprit, or clears an
+        // overflowing sum of finite values.
+        if !(sum3(&a) + sum3(&f) + sum3(&state.tau_prev)).finite()
+            && let Some(fault) = force_fault(state, e, &v, &a, &f)
+        {
+            return ForceOutput::faulted(state.latch(fault));
+        }
+        state.commit(e, &v, &a);
+        let mut status = Status::default();
+        let force = self.saturate(f, &mut status.force_saturated);
+        ForceOutput { force, status }
     }
 
     /// One sample of law (13) mapped to joint torques:
@@ -193,7 +233,9 @@ impl<T: Real> Impedance<T> {
     ///
     /// Never panics, never allocates. Any non-finite input or state, or an
     /// overflow, returns zero force and zero torque (not rate limited) with
-    /// [`Status::fault`] set, latched until [`ImpedanceState::reset`].
+    /// [`Status::fault`] set, latched until [`ImpedanceState::reset`]. The
+    /// fault names the first culprit in the order Jacobian, gravity, error,
+    /// state, force, torque.
     pub fn step(
         &self,
         state: &mut ImpedanceState<T>,
@@ -201,48 +243,25 @@ impl<T: Real> Impedance<T> {
         jacobian: &Matrix3<T>,
         gravity: Option<&Vector3<T>>,
     ) -> ImpedanceOutput<T> {
-        match self.step_inner(state, e, jacobian, gravity) {
-            Ok(out) => out,
-            Err(f) => ImpedanceOutput {
-                force: Vector3::zeros(),
-                torque: Vector3::zeros(),
-                status: Status::faulted(f),
-            },
-        }
-    }
-
-    fn step_inner(
-        &self,
-        state: &mut ImpedanceState<T>,
-        e: &Vector3<T>,
-        jacobian: &Matrix3<T>,
-        gravity: Option<&Vector3<T>>,
-    ) -> Result<ImpedanceOutput<T>, Fault> {
         if let Some(f) = state.fault {
-            return Err(f);
+            return ImpedanceOutput::faulted(f);
         }
-        let g = gravity.copied().unwrap_or_else(Vector3::zeros);
-        // Inputs first, in the documented order (Jacobian, gravity, then
-        // the force stage's error and state): one test of a sum.
-        if !(jacobian.sum() + g.sum()).finite()
-            && let Some(fault) = input_fault(jacobian, &g)
-        {
-            return Err(state.latch(fault));
-        }
-        let (force, force_saturated) = self.force(state, e)?;
-        let mut status = Status {
-            force_saturated,
-            ..Status::default()
-        };
+        let (v, a, f) = self.filter_force(state, e);
+        let mut status = Status::default();
+        let force = self.saturate(f, &mut status.force_saturated);
         let haptic = jacobian.tr_mul(&force);
-        let mut tau = match self.torque_limits {
-            None => haptic + g,
-            Some(lim) => match self.torque_limit_mode {
-                TorqueLimitMode::ScaleUniform => scale_uniform(&haptic, &g, &lim, &mut status),
-                TorqueLimitMode::ClampPerJoint => {
-                    clamp(&(haptic + g), &lim, &mut status.torque_limited)
+        let mut tau = match (self.torque_limits, gravity) {
+            (None, None) => haptic,
+            (None, Some(g)) => haptic + g,
+            (Some(lim), _) => {
+                let g = gravity.copied().unwrap_or_else(Vector3::zeros);
+                match self.torque_limit_mode {
+                    TorqueLimitMode::ScaleUniform => scale_uniform(&haptic, &g, &lim, &mut status),
+                    TorqueLimitMode::ClampPerJoint => {
+                        clamp(&(haptic + g), &lim, &mut status.torque_limited)
+                    }
                 }
-            },
+            }
         };
         if let Some(step) = self.torque_step {
             let d = tau - state.tau_prev;
@@ -264,30 +283,52 @@ impl<T: Real> Impedance<T> {
                 }
             }
         }
-        // `Jᵀ F` is summed in itself because a torque limit would clamp an
-        // overflowed (infinite) value to a finite one.
-        if !((haptic.sum() + tau.sum()).finite()
-            || (all_finite(haptic.as_slice()) && all_finite(tau.as_slice())))
-        {
-            return Err(state.latch(Fault::NonFiniteOutput("torque")));
+        // One test of everything read and computed, after the fact (nothing
+        // is committed before it): NaN and ±∞ survive a sum and every
+        // arithmetic step here. `a` stands for `e`, `v` and the filter state
+        // (see `filter_force`); `τ` for `Jᵀ F` (every Jacobian entry
+        // multiplies a component of `F`) and `g`, unless a torque limit,
+        // which would clamp an infinite value to a finite one, sits between
+        // them: then `Jᵀ F` and `g` are summed in themselves. (The rate
+        // limit keeps a non-finite `τ` non-finite: `∞·0` is NaN.) The cold
+        // path names the first culprit in the documented order, or clears
+        // an overflowing sum of finite values.
+        let mut sum = sum3(&a) + sum3(&f) + sum3(&state.tau_prev) + sum3(&tau);
+        if self.torque_limits.is_some() {
+            sum += sum3(&haptic);
+            if let Some(g) = gravity {
+                sum += sum3(g);
+            }
         }
+        if !sum.finite()
+            && let Some(fault) = step_fault(state, e, jacobian, gravity, &[v, a, f], &[haptic, tau])
+        {
+            return ImpedanceOutput::faulted(state.latch(fault));
+        }
+        state.commit(e, &v, &a);
         state.tau_prev = tau;
-        Ok(ImpedanceOutput {
+        ImpedanceOutput {
             force,
             torque: tau,
             status,
-        })
+        }
     }
 
-    /// Filters, force (13), saturation. Commits the state only on success.
-    fn force(
+    /// The filters and force (13) of one sample, `(v, a, F)` before
+    /// saturation, without checks and without touching the state.
+    ///
+    /// Every component of `a` is computed from the same component of `v`,
+    /// `e` and the filter state, and every operation propagates NaN and ±∞
+    /// (`β = 0` makes `0·∞ = NaN`), so `a` is finite only if those are:
+    /// a primed state's memory is used, an unprimed state's is zero (as
+    /// [`ImpedanceState::new`] made it; only [`ImpedanceState::commit`]
+    /// primes it, with checked values).
+    #[inline(always)]
+    fn filter_force(
         &self,
-        state: &mut ImpedanceState<T>,
+        state: &ImpedanceState<T>,
         e: &Vector3<T>,
-    ) -> Result<(Vector3<T>, bool), Fault> {
-        if let Some(f) = state.fault {
-            return Err(f);
-        }
+    ) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
         let (e_prev, v_prev, a_prev) = if state.primed {
             (state.e_prev, state.vel, state.acc)
         } else {
@@ -295,48 +336,42 @@ impl<T: Real> Impedance<T> {
         };
         let v = v_prev * self.beta + (e - e_prev) * self.gamma;
         let a = a_prev * self.beta + (v - v_prev) * self.gamma;
-        let mut f = self.stiffness * e + self.damping * v + self.mass * a;
-        // One test of everything read and computed (NaN and ±∞ survive a
-        // sum; the state is summed in itself, used or not); the cold path
-        // names the culprit, or clears an overflowing sum of finite values.
-        let st = state.e_prev + state.vel + state.acc + state.tau_prev;
-        if !(e.sum() + st.sum() + v.sum() + a.sum() + f.sum()).finite()
-            && let Some(fault) = force_fault(state, e, &v, &a, &f)
-        {
-            return Err(state.latch(fault));
-        }
-        state.e_prev = *e;
-        state.vel = v;
-        state.acc = a;
-        state.primed = true;
-        let mut saturated = false;
-        if let Some(f_max) = self.force_limit {
-            // The squared norm rules out the limit cheaply (no square root)
-            // when it is clearly below it with both squares normal and
-            // finite; otherwise the overflow-safe norm decides.
-            let n2 = f.norm_squared();
-            let lim2 = f_max * f_max;
-            let clearly_below =
-                n2.finite() && lim2 >= T::MIN_POSITIVE && n2 <= lim2 * T::of_f64(0.99);
-            if !clearly_below
-                && let n = norm3(&f)
-                && n > f_max
-            {
-                // Unit direction first (through f / max|f_i|, which cannot
-                // overflow): f_max / n would underflow for a huge force and a
-                // small limit, and n itself overflows for |f| > the type's
-                // maximum.
-                let m = f.amax();
-                let unit = f / m;
-                f = unit * (f_max / unit.norm_squared().sqrt_fast());
-                saturated = true;
+        let f = match &self.gains {
+            Gains::DiagonalNoMass { k, d } => k.component_mul(e) + d.component_mul(&v),
+            Gains::Diagonal { k, d, m } => {
+                k.component_mul(e) + d.component_mul(&v) + m.component_mul(&a)
             }
+            Gains::Full => self.stiffness * e + self.damping * v + self.mass * a,
+        };
+        (v, a, f)
+    }
+
+    /// Scales `f` to `|f| ≤ f_max` if a force limit is set.
+    #[inline(always)]
+    fn saturate(&self, f: Vector3<T>, saturated: &mut bool) -> Vector3<T> {
+        let Some(f_max) = self.force_limit else {
+            return f;
+        };
+        // The squared norm rules out the limit cheaply (no square root) when
+        // it is clearly below it with both squares normal and finite (the
+        // bound is precomputed); otherwise the overflow-safe norm decides.
+        if f.norm_squared() <= self.force_clear_sq {
+            return f;
         }
-        Ok((f, saturated))
+        let n = norm3(&f);
+        if !(n > f_max) {
+            return f;
+        }
+        // Unit direction first (through f / max|f_i|, which cannot
+        // overflow): f_max / n would underflow for a huge force and a small
+        // limit, and n itself overflows for |f| > the type's maximum.
+        let m = f.amax();
+        let unit = f / m;
+        *saturated = true;
+        unit * (f_max / unit.norm_squared().sqrt_fast())
     }
 }
 
-/// `|x_i| ≤ lim_i`, recording clamped joints.
 /// Which input or result of the force stage is not finite (in the order
 /// error, state, force), `None` when all are (a sum that overflowed).
 #[cold]
@@ -360,20 +395,33 @@ fn force_fault<T: Real>(
     }
 }
 
-/// Which input of the torque mapping is not finite (Jacobian, then
-/// gravity), `None` when both are (a sum that overflowed).
+/// Which input, state or result of [`Impedance::step`] is not finite, in
+/// the order Jacobian, gravity, error, state, force (`v`, `a`, `F`), torque
+/// (`Jᵀ F`, `τ`); `None` when all are (a sum that overflowed).
 #[cold]
 #[inline(never)]
-fn input_fault<T: Real>(jacobian: &Matrix3<T>, g: &Vector3<T>) -> Option<Fault> {
+fn step_fault<T: Real>(
+    state: &ImpedanceState<T>,
+    e: &Vector3<T>,
+    jacobian: &Matrix3<T>,
+    gravity: Option<&Vector3<T>>,
+    force: &[Vector3<T>; 3],
+    torque: &[Vector3<T>; 2],
+) -> Option<Fault> {
     if !all_finite(jacobian.as_slice()) {
         Some(Fault::NonFiniteInput("jacobian"))
-    } else if !all_finite(g.as_slice()) {
+    } else if !gravity.is_none_or(|g| all_finite(g.as_slice())) {
         Some(Fault::NonFiniteInput("gravity"))
+    } else if let Some(fault) = force_fault(state, e, &force[0], &force[1], &force[2]) {
+        Some(fault)
+    } else if !torque.iter().all(|x| all_finite(x.as_slice())) {
+        Some(Fault::NonFiniteOutput("torque"))
     } else {
         None
     }
 }
 
+/// `|x_i| ≤ lim_i`, recording clamped joints.
 fn clamp<T: Real>(x: &Vector3<T>, lim: &Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
     let mut out = *x;
     for ((o, l), h) in out.iter_mut().zip(lim.iter()).zip(hit.iter_mut()) {
