@@ -250,58 +250,34 @@ impl<T: Real> Impedance<T> {
         let mut status = Status::default();
         let force = self.saturate(f, &mut status.force_saturated);
         let haptic = jacobian.tr_mul(&force);
-        let mut tau = match (self.torque_limits, gravity) {
-            (None, None) => haptic,
-            (None, Some(g)) => haptic + g,
-            (Some(lim), _) => {
-                let g = gravity.copied().unwrap_or_else(Vector3::zeros);
-                match self.torque_limit_mode {
-                    TorqueLimitMode::ScaleUniform => scale_uniform(&haptic, &g, &lim, &mut status),
-                    TorqueLimitMode::ClampPerJoint => {
-                        clamp(&(haptic + g), &lim, &mut status.torque_limited)
-                    }
-                }
-            }
-        };
-        if let Some(step) = self.torque_step {
-            let d = tau - state.tau_prev;
-            let mut s = T::one();
-            for (di, mi) in d.iter().zip(step.iter()) {
-                let ad = di.abs();
-                if ad * s > *mi {
-                    s = *mi / ad;
-                }
-            }
-            if s < T::one() {
-                status.rate_limited = true;
-                tau = state.tau_prev + d * s;
-                if let Some(lim) = self.torque_limits {
-                    // Rounding guard: the convex combination is in range
-                    // up to an ulp.
-                    let mut unused = [false; 3];
-                    tau = clamp(&tau, &lim, &mut unused);
-                }
-            }
-        }
         // One test of everything read and computed, after the fact (nothing
-        // is committed before it): NaN and ±∞ survive a sum and every
-        // arithmetic step here. `a` stands for `e`, `v` and the filter state
-        // (see `filter_force`); `τ` for `Jᵀ F` (every Jacobian entry
-        // multiplies a component of `F`) and `g`, unless a torque limit,
-        // which would clamp an infinite value to a finite one, sits between
-        // them: then `Jᵀ F` and `g` are summed in themselves. (The rate
-        // limit keeps a non-finite `τ` non-finite: `∞·0` is NaN.) The cold
-        // path names the first culprit in the documented order, or clears
-        // an overflowing sum of finite values.
-        let mut sum = sum3(&a) + sum3(&f) + sum3(&state.tau_prev) + sum3(&tau);
-        if self.torque_limits.is_some() {
-            sum += sum3(&haptic);
+        // is committed before it), as a sum: NaN and ±∞ survive a sum and
+        // every step here (`0·∞` is NaN), so a sum stands for what it was
+        // computed from. `a` stands for `e`, `v` and the filter state (see
+        // `filter_force`); `τ` for `Jᵀ F` (every Jacobian entry multiplies
+        // a component of `F`) and `g`; `F` for the unsaturated force (the
+        // saturation returns it unless its norm, NaN for a NaN, exceeds the
+        // limit, and then divides an infinite component by an infinite
+        // `max|F_i|`). A torque limit would clamp an infinite value to a
+        // finite one, so with limits `Jᵀ F` and `g` are summed in themselves.
+        // The cold path names the first culprit in the documented order, or
+        // clears an overflowing sum of finite values.
+        let (tau, sum) = if self.torque_limits.is_none() && self.torque_step.is_none() {
+            let tau = match gravity {
+                None => haptic,
+                Some(g) => haptic + g,
+            };
+            (tau, sum3(&tau))
+        } else {
+            let tau = self.limit_torque(haptic, gravity, state.tau_prev, &mut status);
+            let mut sum = sum3(&haptic) + sum3(&tau);
             if let Some(g) = gravity {
                 sum += sum3(g);
             }
-        }
-        if !sum.finite()
-            && let Some(fault) = step_fault(state, e, jacobian, gravity, &[v, a, f], &[haptic, tau])
+            (tau, sum)
+        };
+        if !(sum3(&a) + sum3(&state.tau_prev) + sum).finite()
+            && let Some(fault) = self.step_fault(state, e, jacobian, gravity, tau)
         {
             return ImpedanceOutput::faulted(state.latch(fault));
         }
@@ -312,6 +288,87 @@ impl<T: Real> Impedance<T> {
             torque: tau,
             status,
         }
+    }
+
+    /// `τ = Jᵀ F + g` through the torque limits and the torque-rate limit,
+    /// as [`step`](Self::step) documents, setting the limits' status flags.
+    #[inline(always)]
+    fn limit_torque(
+        &self,
+        haptic: Vector3<T>,
+        gravity: Option<&Vector3<T>>,
+        tau_prev: Vector3<T>,
+        status: &mut Status,
+    ) -> Vector3<T> {
+        let g = gravity.copied().unwrap_or_else(Vector3::zeros);
+        let mut tau = match self.torque_limits {
+            None => haptic + g,
+            Some(lim) => match self.torque_limit_mode {
+                TorqueLimitMode::ScaleUniform => scale_uniform(
+                    haptic,
+                    g,
+                    lim,
+                    &mut status.torque_limited,
+                    &mut status.gravity_clamped,
+                ),
+                TorqueLimitMode::ClampPerJoint => {
+                    clamp(haptic + g, lim, &mut status.torque_limited)
+                }
+            },
+        };
+        if let Some(step) = self.torque_step {
+            let d = tau - tau_prev;
+            let mut s = T::one();
+            for (di, mi) in d.iter().zip(step.iter()) {
+                let ad = di.abs();
+                if ad * s > *mi {
+                    s = *mi / ad;
+                }
+            }
+            if s < T::one() {
+                status.rate_limited = true;
+                tau = tau_prev + d * s;
+                if let Some(lim) = self.torque_limits {
+                    // Rounding guard: the convex combination is in range
+                    // up to an ulp.
+                    tau = clamp(tau, lim, &mut [false; 3]);
+                }
+            }
+        }
+        tau
+    }
+
+    /// Which input, state or result of [`step`](Self::step) is not finite,
+    /// in the order Jacobian, gravity, error, state, force (`v`, `a`, `F`),
+    /// torque (`Jᵀ F`, `τ`); `None` when all are (a sum that overflowed).
+    /// The state is as `step` found it, so the force stage is recomputed
+    /// (the same operations on the same values: the same results) rather
+    /// than kept in memory on the hot path.
+    #[cold]
+    #[inline(never)]
+    fn step_fault(
+        &self,
+        state: &ImpedanceState<T>,
+        e: &Vector3<T>,
+        jacobian: &Matrix3<T>,
+        gravity: Option<&Vector3<T>>,
+        tau: Vector3<T>,
+    ) -> Option<Fault> {
+        if !all_finite(jacobian.as_slice()) {
+            return Some(Fault::NonFiniteInput("jacobian"));
+        }
+        if !gravity.is_none_or(|g| all_finite(g.as_slice())) {
+            return Some(Fault::NonFiniteInput("gravity"));
+        }
+        let (v, a, f) = self.filter_force(state, e);
+        if let Some(fault) = force_fault(state, e, &v, &a, &f) {
+            return Some(fault);
+        }
+        let haptic = jacobian.tr_mul(&self.saturate(f, &mut false));
+        if !(all_finite(haptic.as_slice()) && all_finite(tau.as_slice())) {
+            return Some(Fault::NonFiniteOutput("torque"));
+        }
+        None
     }
 
     /// The filters and force (13) of one sample, `(v, a, F)` before
@@ -395,35 +452,9 @@ fn force_fault<T: Real>(
     }
 }
 
-/// Which input, state or result of [`Impedance::step`] is not finite, in
-/// the order Jacobian, gravity, error, state, force (`v`, `a`, `F`), torque
-/// (`Jᵀ F`, `τ`); `None` when all are (a sum that overflowed).
-#[cold]
-#[inline(never)]
-fn step_fault<T: Real>(
-    state: &ImpedanceState<T>,
-    e: &Vector3<T>,
-    jacobian: &Matrix3<T>,
-    gravity: Option<&Vector3<T>>,
-    force: &[Vector3<T>; 3],
-    torque: &[Vector3<T>; 2],
-) -> Option<Fault> {
-    if !all_finite(jacobian.as_slice()) {
-        Some(Fault::NonFiniteInput("jacobian"))
-    } else if !gravity.is_none_or(|g| all_finite(g.as_slice())) {
-        Some(Fault::NonFiniteInput("gravity"))
-    } else if let Some(fault) = force_fault(state, e, &force[0], &force[1], &force[2]) {
-        Some(fault)
-    } else if !torque.iter().all(|x| all_finite(x.as_slice())) {
-        Some(Fault::NonFiniteOutput("torque"))
-    } else {
-        None
-    }
-}
-
 /// `|x_i| ≤ lim_i`, recording clamped joints.
-fn clamp<T: Real>(x: &Vector3<T>, lim: &Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
-    let mut out = *x;
+fn clamp<T: Real>(x: Vector3<T>, lim: Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
+    let mut out = x;
     for ((o, l), h) in out.iter_mut().zip(lim.iter()).zip(hit.iter_mut()) {
         if *o > *l {
             *o = *l;
@@ -439,16 +470,17 @@ fn clamp<T: Real>(x: &Vector3<T>, lim: &Vector3<T>, hit: &mut [bool; 3]) -> Vect
 /// `g + s·haptic` with the largest `s ∈ [0, 1]` keeping every joint within
 /// its limit; see [`TorqueLimitMode::ScaleUniform`].
 fn scale_uniform<T: Real>(
-    haptic: &Vector3<T>,
-    g: &Vector3<T>,
-    lim: &Vector3<T>,
-    status: &mut Status,
+    haptic: Vector3<T>,
+    g: Vector3<T>,
+    lim: Vector3<T>,
+    torque_limited: &mut [bool; 3],
+    gravity_clamped: &mut bool,
 ) -> Vector3<T> {
     let mut gravity_hit = [false; 3];
     let gc = clamp(g, lim, &mut gravity_hit);
     if gravity_hit.iter().any(|&h| h) {
-        status.gravity_clamped = true;
-        status.torque_limited = gravity_hit;
+        *gravity_clamped = true;
+        *torque_limited = gravity_hit;
         return gc;
     }
     let mut s = T::one();
@@ -469,12 +501,11 @@ fn scale_uniform<T: Real>(
             binding = Some(i);
         }
     }
-    if let Some(flag) = binding.and_then(|i| status.torque_limited.get_mut(i)) {
+    if let Some(flag) = binding.and_then(|i| torque_limited.get_mut(i)) {
         *flag = true;
     }
-    let mut unused = [false; 3];
     // Rounding guard: g + s·h is within the limits up to an ulp.
-    clamp(&(g + haptic * s), lim, &mut unused)
+    clamp(g + haptic * s, lim, &mut [false; 3])
 }
 
 #[cfg(test)]
