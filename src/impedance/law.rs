@@ -535,6 +535,160 @@ mod tests {
         assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
     }
 
+    fn fault_order<T: Real>() {
+        let f = T::of_f64;
+        let nan = f(f64::NAN);
+        let inf = f(f64::INFINITY);
+        let base = Impedance::<T>::builder(f(1e-3), f(200.0))
+            .stiffness_diagonal(Vector3::repeat(f(100.0)))
+            .damping_diagonal(Vector3::repeat(f(1.0)));
+        let lim = Vector3::repeat(f(1.0));
+        let cfgs = [
+            base.build().expect("valid"),
+            base.torque_limits(lim).build().expect("valid"),
+            base.torque_limits(lim)
+                .torque_limit_mode(TorqueLimitMode::ClampPerJoint)
+                .build()
+                .expect("valid"),
+            base.torque_rate_limit(Vector3::repeat(f(10.0)))
+                .build()
+                .expect("valid"),
+            base.stiffness(Matrix3::new(
+                f(100.0),
+                f(1.0),
+                f(0.0),
+                f(1.0),
+                f(100.0),
+                f(0.0),
+                f(0.0),
+                f(0.0),
+                f(100.0),
+            ))
+            .mass_diagonal(Vector3::repeat(f(0.01)))
+            .build()
+            .expect("valid"),
+        ];
+        let good = Vector3::new(f(0.01), f(0.0), f(-0.02));
+        let j = Matrix3::identity();
+        let mut jn = j;
+        jn[(1, 2)] = nan;
+        let g_inf = Vector3::new(f(0.0), inf, f(0.0));
+        let big = if f(1e300).finite() { 1e300 } else { 1e37 };
+        let e_nan = Vector3::new(nan, f(0.0), f(0.0));
+        for cfg in &cfgs {
+            let run = |e: &Vector3<T>, j: &Matrix3<T>, g: Option<&Vector3<T>>| {
+                let mut st = ImpedanceState::new();
+                // Primed, then the update under test.
+                assert!(
+                    cfg.step(&mut st, &good, &Matrix3::identity(), None)
+                        .status
+                        .fault
+                        .is_none()
+                );
+                let out = cfg.step(&mut st, e, j, g);
+                assert_eq!(
+                    (out.force, out.torque),
+                    (Vector3::zeros(), Vector3::zeros())
+                );
+                assert_eq!(st.fault(), out.status.fault);
+                out.status.fault
+            };
+            let input = |s| Some(Fault::NonFiniteInput(s));
+            assert_eq!(run(&e_nan, &jn, Some(&g_inf)), input("jacobian"));
+            assert_eq!(run(&e_nan, &j, Some(&g_inf)), input("gravity"));
+            assert_eq!(run(&e_nan, &j, None), input("error"));
+            assert_eq!(run(&Vector3::repeat(inf), &j, None), input("error"));
+            // An overflowing force, and a finite force whose Jᵀ F overflows
+            // (clamped to the limits, it would be finite).
+            assert_eq!(
+                run(&Vector3::repeat(T::max_value().unwrap_or(inf)), &j, None),
+                Some(Fault::NonFiniteOutput("force"))
+            );
+            assert_eq!(
+                run(&good, &(j * T::max_value().unwrap_or(inf)), None),
+                Some(Fault::NonFiniteOutput("torque"))
+            );
+            // A corrupted last torque.
+            let mut st = ImpedanceState::new();
+            cfg.step(&mut st, &good, &j, None);
+            st.tau_prev.z = nan;
+            let out = cfg.step(&mut st, &good, &j, None);
+            assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
+            // A finite sum that overflows is no fault.
+            let mut st = ImpedanceState::new();
+            let g = Vector3::new(f(big), f(big), f(0.0));
+            if cfg.torque_limits().is_none() && cfg.torque_rate_limit().is_none() {
+                let out = cfg.step(&mut st, &good, &j, Some(&g));
+                assert_eq!(out.status.fault, None);
+            }
+        }
+    }
+
+    #[test]
+    fn fault_order_f32() {
+        fault_order::<f32>();
+    }
+
+    #[test]
+    fn fault_order_f64() {
+        fault_order::<f64>();
+    }
+
+    /// The diagonal gains give the full mat-vecs' force (`==`: up to the
+    /// sign of a zero) and the same state; `update` and `step` agree.
+    fn diagonal_is_full<T: Real>() {
+        let f = T::of_f64;
+        for m in [0.0, 0.05] {
+            let cfg = Impedance::<T>::builder(f(1e-3), f(300.0))
+                .stiffness_diagonal(Vector3::new(f(300.0), f(0.0), f(120.0)))
+                .damping_diagonal(Vector3::new(f(3.0), f(2.0), f(0.0)))
+                .mass_diagonal(Vector3::new(f(m), f(0.0), f(m)))
+                .force_limit(f(5.0))
+                .build()
+                .expect("valid");
+            assert!(!matches!(cfg.gains, Gains::Full));
+            let (mut s1, mut s2) = (ImpedanceState::new(), ImpedanceState::new());
+            let j = Matrix3::new(
+                f(0.1),
+                f(-0.2),
+                f(0.0),
+                f(0.3),
+                f(0.1),
+                f(0.05),
+                f(0.0),
+                f(0.2),
+                f(-0.1),
+            );
+            for k in 0..200 {
+                let x = f(k as f64 * 0.05);
+                let e = Vector3::new(x.sin() * f(0.02), -x.cos() * f(0.01), f(0.03) * x.sin());
+                let prev = s1;
+                let out = cfg.step(&mut s1, &e, &j, None);
+                let u = cfg.update(&mut s2, &e);
+                assert_eq!(
+                    (u.force, u.status.force_saturated),
+                    (out.force, out.status.force_saturated)
+                );
+                assert_eq!(s1.velocity(), s2.velocity());
+                let full = cfg.stiffness * e + cfg.damping * s1.vel + cfg.mass * s1.acc;
+                let mut sat = false;
+                assert_eq!(cfg.saturate(full, &mut sat), out.force);
+                assert_eq!(out.torque, j.tr_mul(&out.force));
+                assert!(prev.primed || k == 0);
+            }
+        }
+    }
+
+    #[test]
+    fn diagonal_is_full_f32() {
+        diagonal_is_full::<f32>();
+    }
+
+    #[test]
+    fn diagonal_is_full_f64() {
+        diagonal_is_full::<f64>();
+    }
+
     #[test]
     fn corrupted_state_faults_f32() {
         corrupted_state_faults::<f32>();
