@@ -73,14 +73,14 @@ pub struct Impedance<T: Real> {
 /// can only change the sign of a zero force component.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Gains<T: Real> {
+    /// `K`, `D` diagonal (their diagonals) and `M = 0`.
+    DiagonalNoMass { k: Vector3<T>, d: Vector3<T> },
     /// `K`, `D`, `M` all diagonal: their diagonals.
     Diagonal {
         k: Vector3<T>,
         d: Vector3<T>,
         m: Vector3<T>,
     },
-    /// `K`, `D` diagonal (their diagonals) and `M = 0`.
-    DiagonalNoMass { k: Vector3<T>, d: Vector3<T> },
     /// Some off-diagonal entry is non-zero: full mat-vecs.
     Full,
 }
