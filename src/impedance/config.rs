@@ -86,12 +86,14 @@ pub(crate) enum Gains<T: Real> {
 }
 
 impl<T: Real> Gains<T> {
+    /// The shape of validated gains, which are exactly symmetric
+    /// ([`validate_psd`] symmetrises them), so the upper triangle decides.
     fn of(k: &Matrix3<T>, d: &Matrix3<T>, m: &Matrix3<T>) -> Self {
-        let diagonal =
-            |x: &Matrix3<T>| (0..3).all(|i| (0..3).all(|j| i == j || x[(i, j)] == T::zero()));
+        let z = T::zero();
+        let diagonal = |x: &Matrix3<T>| x.m12 == z && x.m13 == z && x.m23 == z;
         if !(diagonal(k) && diagonal(d) && diagonal(m)) {
             Self::Full
-        } else if m.iter().all(|x| *x == T::zero()) {
+        } else if m.m11 == z && m.m22 == z && m.m33 == z {
             Self::DiagonalNoMass {
                 k: k.diagonal(),
                 d: d.diagonal(),
