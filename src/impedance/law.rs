@@ -318,11 +318,12 @@ impl<T: Real> Impedance<T> {
         };
         if let Some(step) = self.torque_step {
             let d = tau - tau_prev;
+            let (da, m): ([T; 3], [T; 3]) = (d.into(), step.into());
             let mut s = T::one();
-            for (di, mi) in d.iter().zip(step.iter()) {
-                let ad = di.abs();
-                if ad * s > *mi {
-                    s = *mi / ad;
+            for i in 0..3 {
+                let ad = da[i].abs();
+                if ad * s > m[i] {
+                    s = m[i] / ad;
                 }
             }
             if s < T::one() {
@@ -416,16 +417,17 @@ impl<T: Real> Impedance<T> {
             return f;
         }
         let n = norm3(&f);
-        if !(n > f_max) {
-            return f;
+        if n > f_max {
+            // Unit direction first (through f / max|f_i|, which cannot
+            // overflow): f_max / n would underflow for a huge force and a
+            // small limit, and n itself overflows for |f| > the type's
+            // maximum.
+            let m = f.amax();
+            let unit = f / m;
+            *saturated = true;
+            return unit * (f_max / unit.norm_squared().sqrt_fast());
         }
-        // Unit direction first (through f / max|f_i|, which cannot
-        // overflow): f_max / n would underflow for a huge force and a small
-        // limit, and n itself overflows for |f| > the type's maximum.
-        let m = f.amax();
-        let unit = f / m;
-        *saturated = true;
-        unit * (f_max / unit.norm_squared().sqrt_fast())
+        f
     }
 }
 
@@ -454,21 +456,25 @@ fn force_fault<T: Real>(
 
 /// `|x_i| ≤ lim_i`, recording clamped joints.
 fn clamp<T: Real>(x: Vector3<T>, lim: Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
+    // On arrays, not nalgebra's strided iterators, which LLVM does not
+    // unroll into straight code.
+    let (x, l): ([T; 3], [T; 3]) = (x.into(), lim.into());
     let mut out = x;
-    for ((o, l), h) in out.iter_mut().zip(lim.iter()).zip(hit.iter_mut()) {
-        if *o > *l {
-            *o = *l;
-            *h = true;
-        } else if *o < -*l {
-            *o = -*l;
-            *h = true;
+    for i in 0..3 {
+        if x[i] > l[i] {
+            out[i] = l[i];
+            hit[i] = true;
+        } else if x[i] < -l[i] {
+            out[i] = -l[i];
+            hit[i] = true;
         }
     }
-    out
+    out.into()
 }
 
 /// `g + s·haptic` with the largest `s ∈ [0, 1]` keeping every joint within
 /// its limit; see [`TorqueLimitMode::ScaleUniform`].
+#[inline]
 fn scale_uniform<T: Real>(
     haptic: Vector3<T>,
     g: Vector3<T>,
@@ -483,19 +489,20 @@ fn scale_uniform<T: Real>(
         *torque_limited = gravity_hit;
         return gc;
     }
+    let (h, gv, l): ([T; 3], [T; 3], [T; 3]) = (haptic.into(), g.into(), lim.into());
     let mut s = T::one();
     let mut binding = None;
-    for (i, ((h, gi), l)) in haptic.iter().zip(g.iter()).zip(lim.iter()).enumerate() {
+    for i in 0..3 {
         // Room left on this joint in the direction of h.
-        let room = if *h > T::zero() {
-            *l - *gi
-        } else if *h < T::zero() {
-            -*l - *gi
+        let room = if h[i] > T::zero() {
+            l[i] - gv[i]
+        } else if h[i] < T::zero() {
+            -l[i] - gv[i]
         } else {
             continue;
         };
         // room/h ≥ 0: g is within the limits here.
-        let s_i = room / *h;
+        let s_i = room / h[i];
         if s_i < s {
             s = s_i;
             binding = Some(i);
