@@ -255,11 +255,12 @@ impl<T: Real> Impedance<T> {
         // every step here (`0·∞` is NaN), so a sum stands for what it was
         // computed from. `a` stands for `e`, `v` and the filter state (see
         // `filter_force`); `τ` for `Jᵀ F` (every Jacobian entry multiplies
-        // a component of `F`) and `g`; `F` for the unsaturated force (the
-        // saturation returns it unless its norm, NaN for a NaN, exceeds the
-        // limit, and then divides an infinite component by an infinite
-        // `max|F_i|`). A torque limit would clamp an infinite value to a
-        // finite one, so with limits `Jᵀ F` and `g` are summed in themselves.
+        // a component of `F`) and `g`; the saturated `F` for the force of
+        // (13) (the saturation returns it as it is unless its norm exceeds
+        // the limit, which a NaN norm does not, and then divides an infinite
+        // component by the infinite `max|F_i|`: NaN). A torque limit would
+        // clamp an infinite value to a finite one, so with limits `Jᵀ F` and
+        // `g` are summed in themselves.
         // The cold path names the first culprit in the documented order, or
         // clears an overflowing sum of finite values.
         let (tau, sum) = if self.torque_limits.is_none() && self.torque_step.is_none() {

@@ -48,7 +48,9 @@
 //! cutoff `ω_c = 2/T`, `β = 0`, `γ = 1/T` and the filters are the plain
 //! backward differences `(e_k − e_{k−1})/T` and `(v_k − v_{k−1})/T`. `K e`
 //! uses the measured error directly. The coefficients are computed once
-//! in [`ImpedanceBuilder::build`]; an update costs three 3×3 mat-vecs.
+//! in [`ImpedanceBuilder::build`]; an update costs three 3×3 mat-vecs, or
+//! three products per axis when `K`, `D`, `M` are all diagonal (two when
+//! `M = 0`), which `build` detects.
 //!
 //! After saturation the force is scaled to `|F| ≤ f_max` keeping its
 //! direction; `τ = Jᵀ F + g` is then limited per joint
