@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::config::Gains;
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
 use crate::scalar::all_finite;
@@ -65,6 +66,15 @@ impl<T: Real> ImpedanceState<T> {
         self.fault
     }
 
+    /// Stores a checked update's filter memory; primes the filters.
+    #[inline(always)]
+    fn commit(&mut self, e: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) {
+        self.e_prev = *e;
+        self.vel = *v;
+        self.acc = *a;
+        self.primed = true;
+    }
+
     fn latch(&mut self, f: Fault) -> Fault {
         *self = Self::new();
         self.fault = Some(f);
@@ -115,6 +125,15 @@ pub struct ForceOutput<T: Real> {
     pub status: Status,
 }
 
+impl<T: Real> ForceOutput<T> {
+    fn faulted(f: Fault) -> Self {
+        Self {
+            force: Vector3::zeros(),
+            status: Status::faulted(f),
+        }
+    }
+}
+
 /// Result of [`Impedance::step`]: force and joint torques.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
@@ -125,6 +144,23 @@ pub struct ImpedanceOutput<T: Real> {
     pub torque: Vector3<T>,
     /// Limits and faults.
     pub status: Status,
+}
+
+impl<T: Real> ImpedanceOutput<T> {
+    fn faulted(f: Fault) -> Self {
+        Self {
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+            status: Status::faulted(f),
+        }
+    }
+}
+
+/// `x + y + z`, for the finiteness tests (nalgebra's `sum` adds a leading
+/// `0`, which the compiler must keep).
+#[inline(always)]
+fn sum3<T: Real>(v: &Vector3<T>) -> T {
+    v.x + v.y + v.z
 }
 
 /// Euclidean norm without overflow or underflow for finite input.
@@ -162,19 +198,23 @@ impl<T: Real> Impedance<T> {
     /// [`Status::fault`] set and latches the fault in `state` until
     /// [`ImpedanceState::reset`].
     pub fn update(&self, state: &mut ImpedanceState<T>, e: &Vector3<T>) -> ForceOutput<T> {
-        match self.force(state, e) {
-            Ok((force, force_saturated)) => ForceOutput {
-                force,
-                status: Status {
-                    force_saturated,
-                    ..Status::default()
-                },
-            },
-            Err(f) => ForceOutput {
-                force: Vector3::zeros(),
-                status: Status::faulted(f),
-            },
+        if let Some(f) = state.fault {
+            return ForceOutput::faulted(f);
         }
+        let (v, a, f) = self.filter_force(state, e);
+        // One test of everything read and computed (NaN and ±∞ survive a
+        // sum); `a` stands for `e`, `v` and the filter state (see
+        // `filter_force`). The cold path names the culprit, or clears an
+        // overflowing sum of finite values.
+        if !(sum3(&a) + sum3(&f) + sum3(&state.tau_prev)).finite()
+            && let Some(fault) = force_fault(state, e, &v, &a, &f)
+        {
+            return ForceOutput::faulted(state.latch(fault));
+        }
+        state.commit(e, &v, &a);
+        let mut status = Status::default();
+        let force = self.saturate(f, &mut status.force_saturated);
+        ForceOutput { force, status }
     }
 
     /// One sample of law (13) mapped to joint torques:
@@ -193,7 +233,9 @@ impl<T: Real> Impedance<T> {
     ///
     /// Never panics, never allocates. Any non-finite input or state, or an
     /// overflow, returns zero force and zero torque (not rate limited) with
-    /// [`Status::fault`] set, latched until [`ImpedanceState::reset`].
+    /// [`Status::fault`] set, latched until [`ImpedanceState::reset`]. The
+    /// fault names the first culprit in the order Jacobian, gravity, error,
+    /// state, force, torque.
     pub fn step(
         &self,
         state: &mut ImpedanceState<T>,
@@ -201,93 +243,151 @@ impl<T: Real> Impedance<T> {
         jacobian: &Matrix3<T>,
         gravity: Option<&Vector3<T>>,
     ) -> ImpedanceOutput<T> {
-        match self.step_inner(state, e, jacobian, gravity) {
-            Ok(out) => out,
-            Err(f) => ImpedanceOutput {
-                force: Vector3::zeros(),
-                torque: Vector3::zeros(),
-                status: Status::faulted(f),
-            },
+        if let Some(f) = state.fault {
+            return ImpedanceOutput::faulted(f);
+        }
+        let (v, a, f) = self.filter_force(state, e);
+        let mut status = Status::default();
+        let force = self.saturate(f, &mut status.force_saturated);
+        let haptic = jacobian.tr_mul(&force);
+        // One test of everything read and computed, after the fact (nothing
+        // is committed before it), as a sum: NaN and ±∞ survive a sum and
+        // every step here (`0·∞` is NaN), so a sum stands for what it was
+        // computed from. `a` stands for `e`, `v` and the filter state (see
+        // `filter_force`); `τ` for `Jᵀ F` (every Jacobian entry multiplies
+        // a component of `F`) and `g`; the saturated `F` for the force of
+        // (13) (the saturation returns it as it is unless its norm exceeds
+        // the limit, which a NaN norm does not, and then divides an infinite
+        // component by the infinite `max|F_i|`: NaN). A torque limit would
+        // clamp an infinite value to a finite one, so with limits `Jᵀ F` and
+        // `g` are summed in themselves.
+        // The cold path names the first culprit in the documented order, or
+        // clears an overflowing sum of finite values.
+        let (tau, sum) = if self.torque_limits.is_none() && self.torque_step.is_none() {
+            let tau = match gravity {
+                None => haptic,
+                Some(g) => haptic + g,
+            };
+            (tau, sum3(&tau))
+        } else {
+            let tau = self.limit_torque(haptic, gravity, state.tau_prev, &mut status);
+            let mut sum = sum3(&haptic) + sum3(&tau);
+            if let Some(g) = gravity {
+                sum += sum3(g);
+            }
+            (tau, sum)
+        };
+        if !(sum3(&a) + sum3(&state.tau_prev) + sum).finite()
+            && let Some(fault) = self.step_fault(state, e, jacobian, gravity, tau)
+        {
+            return ImpedanceOutput::faulted(state.latch(fault));
+        }
+        state.commit(e, &v, &a);
+        state.tau_prev = tau;
+        ImpedanceOutput {
+            force,
+            torque: tau,
+            status,
         }
     }
 
-    fn step_inner(
+    /// `τ = Jᵀ F + g` through the torque limits and the torque-rate limit,
+    /// as [`step`](Self::step) documents, setting the limits' status flags.
+    #[inline(always)]
+    fn limit_torque(
         &self,
-        state: &mut ImpedanceState<T>,
-        e: &Vector3<T>,
-        jacobian: &Matrix3<T>,
+        haptic: Vector3<T>,
         gravity: Option<&Vector3<T>>,
-    ) -> Result<ImpedanceOutput<T>, Fault> {
-        if let Some(f) = state.fault {
-            return Err(f);
-        }
+        tau_prev: Vector3<T>,
+        status: &mut Status,
+    ) -> Vector3<T> {
         let g = gravity.copied().unwrap_or_else(Vector3::zeros);
-        // Inputs first, in the documented order (Jacobian, gravity, then
-        // the force stage's error and state): one test of a sum.
-        if !(jacobian.sum() + g.sum()).finite()
-            && let Some(fault) = input_fault(jacobian, &g)
-        {
-            return Err(state.latch(fault));
-        }
-        let (force, force_saturated) = self.force(state, e)?;
-        let mut status = Status {
-            force_saturated,
-            ..Status::default()
-        };
-        let haptic = jacobian.tr_mul(&force);
         let mut tau = match self.torque_limits {
             None => haptic + g,
             Some(lim) => match self.torque_limit_mode {
-                TorqueLimitMode::ScaleUniform => scale_uniform(&haptic, &g, &lim, &mut status),
+                TorqueLimitMode::ScaleUniform => scale_uniform(
+                    haptic,
+                    g,
+                    lim,
+                    &mut status.torque_limited,
+                    &mut status.gravity_clamped,
+                ),
                 TorqueLimitMode::ClampPerJoint => {
-                    clamp(&(haptic + g), &lim, &mut status.torque_limited)
+                    clamp(haptic + g, lim, &mut status.torque_limited)
                 }
             },
         };
         if let Some(step) = self.torque_step {
-            let d = tau - state.tau_prev;
+            let d = tau - tau_prev;
+            let (da, m): ([T; 3], [T; 3]) = (d.into(), step.into());
             let mut s = T::one();
-            for (di, mi) in d.iter().zip(step.iter()) {
-                let ad = di.abs();
-                if ad * s > *mi {
-                    s = *mi / ad;
+            for i in 0..3 {
+                let ad = da[i].abs();
+                if ad * s > m[i] {
+                    s = m[i] / ad;
                 }
             }
             if s < T::one() {
                 status.rate_limited = true;
-                tau = state.tau_prev + d * s;
+                tau = tau_prev + d * s;
                 if let Some(lim) = self.torque_limits {
                     // Rounding guard: the convex combination is in range
                     // up to an ulp.
-                    let mut unused = [false; 3];
-                    tau = clamp(&tau, &lim, &mut unused);
+                    tau = clamp(tau, lim, &mut [false; 3]);
                 }
             }
         }
-        // `Jᵀ F` is summed in itself because a torque limit would clamp an
-        // overflowed (infinite) value to a finite one.
-        if !((haptic.sum() + tau.sum()).finite()
-            || (all_finite(haptic.as_slice()) && all_finite(tau.as_slice())))
-        {
-            return Err(state.latch(Fault::NonFiniteOutput("torque")));
-        }
-        state.tau_prev = tau;
-        Ok(ImpedanceOutput {
-            force,
-            torque: tau,
-            status,
-        })
+        tau
     }
 
-    /// Filters, force (13), saturation. Commits the state only on success.
-    fn force(
+    /// Which input, state or result of [`step`](Self::step) is not finite,
+    /// in the order Jacobian, gravity, error, state, force (`v`, `a`, `F`),
+    /// torque (`Jᵀ F`, `τ`); `None` when all are (a sum that overflowed).
+    /// The state is as `step` found it, so the force stage is recomputed
+    /// (the same operations on the same values: the same results) rather
+    /// than kept in memory on the hot path.
+    #[cold]
+    #[inline(never)]
+    fn step_fault(
         &self,
-        state: &mut ImpedanceState<T>,
+        state: &ImpedanceState<T>,
         e: &Vector3<T>,
-    ) -> Result<(Vector3<T>, bool), Fault> {
-        if let Some(f) = state.fault {
-            return Err(f);
+        jacobian: &Matrix3<T>,
+        gravity: Option<&Vector3<T>>,
+        tau: Vector3<T>,
+    ) -> Option<Fault> {
+        if !all_finite(jacobian.as_slice()) {
+            return Some(Fault::NonFiniteInput("jacobian"));
         }
+        if !gravity.is_none_or(|g| all_finite(g.as_slice())) {
+            return Some(Fault::NonFiniteInput("gravity"));
+        }
+        let (v, a, f) = self.filter_force(state, e);
+        if let Some(fault) = force_fault(state, e, &v, &a, &f) {
+            return Some(fault);
+        }
+        let haptic = jacobian.tr_mul(&self.saturate(f, &mut false));
+        if !(all_finite(haptic.as_slice()) && all_finite(tau.as_slice())) {
+            return Some(Fault::NonFiniteOutput("torque"));
+        }
+        None
+    }
+
+    /// The filters and force (13) of one sample, `(v, a, F)` before
+    /// saturation, without checks and without touching the state.
+    ///
+    /// Every component of `a` is computed from the same component of `v`,
+    /// `e` and the filter state, and every operation propagates NaN and ±∞
+    /// (`β = 0` makes `0·∞ = NaN`), so `a` is finite only if those are:
+    /// a primed state's memory is used, an unprimed state's is zero (as
+    /// [`ImpedanceState::new`] made it; only [`ImpedanceState::commit`]
+    /// primes it, with checked values).
+    #[inline(always)]
+    fn filter_force(
+        &self,
+        state: &ImpedanceState<T>,
+        e: &Vector3<T>,
+    ) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
         let (e_prev, v_prev, a_prev) = if state.primed {
             (state.e_prev, state.vel, state.acc)
         } else {
@@ -295,48 +395,43 @@ impl<T: Real> Impedance<T> {
         };
         let v = v_prev * self.beta + (e - e_prev) * self.gamma;
         let a = a_prev * self.beta + (v - v_prev) * self.gamma;
-        let mut f = self.stiffness * e + self.damping * v + self.mass * a;
-        // One test of everything read and computed (NaN and ±∞ survive a
-        // sum; the state is summed in itself, used or not); the cold path
-        // names the culprit, or clears an overflowing sum of finite values.
-        let st = state.e_prev + state.vel + state.acc + state.tau_prev;
-        if !(e.sum() + st.sum() + v.sum() + a.sum() + f.sum()).finite()
-            && let Some(fault) = force_fault(state, e, &v, &a, &f)
-        {
-            return Err(state.latch(fault));
-        }
-        state.e_prev = *e;
-        state.vel = v;
-        state.acc = a;
-        state.primed = true;
-        let mut saturated = false;
-        if let Some(f_max) = self.force_limit {
-            // The squared norm rules out the limit cheaply (no square root)
-            // when it is clearly below it with both squares normal and
-            // finite; otherwise the overflow-safe norm decides.
-            let n2 = f.norm_squared();
-            let lim2 = f_max * f_max;
-            let clearly_below =
-                n2.finite() && lim2 >= T::MIN_POSITIVE && n2 <= lim2 * T::of_f64(0.99);
-            if !clearly_below
-                && let n = norm3(&f)
-                && n > f_max
-            {
-                // Unit direction first (through f / max|f_i|, which cannot
-                // overflow): f_max / n would underflow for a huge force and a
-                // small limit, and n itself overflows for |f| > the type's
-                // maximum.
-                let m = f.amax();
-                let unit = f / m;
-                f = unit * (f_max / unit.norm_squared().sqrt_fast());
-                saturated = true;
+        let f = match &self.gains {
+            Gains::DiagonalNoMass { k, d } => k.component_mul(e) + d.component_mul(&v),
+            Gains::Diagonal { k, d, m } => {
+                k.component_mul(e) + d.component_mul(&v) + m.component_mul(&a)
             }
+            Gains::Full => self.stiffness * e + self.damping * v + self.mass * a,
+        };
+        (v, a, f)
+    }
+
+    /// Scales `f` to `|f| ≤ f_max` if a force limit is set.
+    #[inline(always)]
+    fn saturate(&self, f: Vector3<T>, saturated: &mut bool) -> Vector3<T> {
+        let Some(f_max) = self.force_limit else {
+            return f;
+        };
+        // The squared norm rules out the limit cheaply (no square root) when
+        // it is clearly below it with both squares normal and finite (the
+        // bound is precomputed); otherwise the overflow-safe norm decides.
+        if f.norm_squared() <= self.force_clear_sq {
+            return f;
         }
-        Ok((f, saturated))
+        let n = norm3(&f);
+        if n > f_max {
+            // Unit direction first (through f / max|f_i|, which cannot
+            // overflow): f_max / n would underflow for a huge force and a
+            // small limit, and n itself overflows for |f| > the type's
+            // maximum.
+            let m = f.amax();
+            let unit = f / m;
+            *saturated = true;
+            return unit * (f_max / unit.norm_squared().sqrt_fast());
+        }
+        f
     }
 }
 
-/// `|x_i| ≤ lim_i`, recording clamped joints.
 /// Which input or result of the force stage is not finite (in the order
 /// error, state, force), `None` when all are (a sum that overflowed).
 #[cold]
@@ -360,73 +455,65 @@ fn force_fault<T: Real>(
     }
 }
 
-/// Which input of the torque mapping is not finite (Jacobian, then
-/// gravity), `None` when both are (a sum that overflowed).
-#[cold]
-#[inline(never)]
-fn input_fault<T: Real>(jacobian: &Matrix3<T>, g: &Vector3<T>) -> Option<Fault> {
-    if !all_finite(jacobian.as_slice()) {
-        Some(Fault::NonFiniteInput("jacobian"))
-    } else if !all_finite(g.as_slice()) {
-        Some(Fault::NonFiniteInput("gravity"))
-    } else {
-        None
-    }
-}
-
-fn clamp<T: Real>(x: &Vector3<T>, lim: &Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
-    let mut out = *x;
-    for ((o, l), h) in out.iter_mut().zip(lim.iter()).zip(hit.iter_mut()) {
-        if *o > *l {
-            *o = *l;
-            *h = true;
-        } else if *o < -*l {
-            *o = -*l;
-            *h = true;
+/// `|x_i| ≤ lim_i`, recording clamped joints.
+fn clamp<T: Real>(x: Vector3<T>, lim: Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
+    // On arrays, not nalgebra's strided iterators, which LLVM does not
+    // unroll into straight code.
+    let (x, l): ([T; 3], [T; 3]) = (x.into(), lim.into());
+    let mut out = x;
+    for i in 0..3 {
+        if x[i] > l[i] {
+            out[i] = l[i];
+            hit[i] = true;
+        } else if x[i] < -l[i] {
+            out[i] = -l[i];
+            hit[i] = true;
         }
     }
-    out
+    out.into()
 }
 
 /// `g + s·haptic` with the largest `s ∈ [0, 1]` keeping every joint within
 /// its limit; see [`TorqueLimitMode::ScaleUniform`].
+#[inline]
 fn scale_uniform<T: Real>(
-    haptic: &Vector3<T>,
-    g: &Vector3<T>,
-    lim: &Vector3<T>,
-    status: &mut Status,
+    haptic: Vector3<T>,
+    g: Vector3<T>,
+    lim: Vector3<T>,
+    torque_limited: &mut [bool; 3],
+    gravity_clamped: &mut bool,
 ) -> Vector3<T> {
     let mut gravity_hit = [false; 3];
     let gc = clamp(g, lim, &mut gravity_hit);
     if gravity_hit.iter().any(|&h| h) {
-        status.gravity_clamped = true;
-        status.torque_limited = gravity_hit;
+        *gravity_clamped = true;
+        *torque_limited = gravity_hit;
         return gc;
     }
+    let (h, gv, l): ([T; 3], [T; 3], [T; 3]) = (haptic.into(), g.into(), lim.into());
     let mut s = T::one();
     let mut binding = None;
-    for (i, ((h, gi), l)) in haptic.iter().zip(g.iter()).zip(lim.iter()).enumerate() {
+    for i in 0..3 {
         // Room left on this joint in the direction of h.
-        let room = if *h > T::zero() {
-            *l - *gi
-        } else if *h < T::zero() {
-            -*l - *gi
+        let room = if h[i] > T::zero() {
+            l[i] - gv[i]
+        } else if h[i] < T::zero() {
+            -l[i] - gv[i]
         } else {
             continue;
         };
         // room/h ≥ 0: g is within the limits here.
-        let s_i = room / *h;
+        let s_i = room / h[i];
         if s_i < s {
             s = s_i;
             binding = Some(i);
         }
     }
-    if let Some(flag) = binding.and_then(|i| status.torque_limited.get_mut(i)) {
+    if let Some(flag) = binding.and_then(|i| torque_limited.get_mut(i)) {
         *flag = true;
     }
-    let mut unused = [false; 3];
     // Rounding guard: g + s·h is within the limits up to an ulp.
-    clamp(&(g + haptic * s), lim, &mut unused)
+    clamp(g + haptic * s, lim, &mut [false; 3])
 }
 
 #[cfg(test)]
@@ -454,6 +541,160 @@ mod tests {
         st.tau_prev.x = T::of_f64(f64::INFINITY);
         let out = cfg.update(&mut st, &e);
         assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
+    }
+
+    fn fault_order<T: Real>() {
+        let f = T::of_f64;
+        let nan = f(f64::NAN);
+        let inf = f(f64::INFINITY);
+        let base = Impedance::<T>::builder(f(1e-3), f(200.0))
+            .stiffness_diagonal(Vector3::repeat(f(100.0)))
+            .damping_diagonal(Vector3::repeat(f(1.0)));
+        let lim = Vector3::repeat(f(1.0));
+        let cfgs = [
+            base.build().expect("valid"),
+            base.torque_limits(lim).build().expect("valid"),
+            base.torque_limits(lim)
+                .torque_limit_mode(TorqueLimitMode::ClampPerJoint)
+                .build()
+                .expect("valid"),
+            base.torque_rate_limit(Vector3::repeat(f(10.0)))
+                .build()
+                .expect("valid"),
+            base.stiffness(Matrix3::new(
+                f(100.0),
+                f(1.0),
+                f(0.0),
+                f(1.0),
+                f(100.0),
+                f(0.0),
+                f(0.0),
+                f(0.0),
+                f(100.0),
+            ))
+            .mass_diagonal(Vector3::repeat(f(0.01)))
+            .build()
+            .expect("valid"),
+        ];
+        let good = Vector3::new(f(0.01), f(0.0), f(-0.02));
+        let j = Matrix3::identity();
+        let mut jn = j;
+        jn[(1, 2)] = nan;
+        let g_inf = Vector3::new(f(0.0), inf, f(0.0));
+        let big = if f(1e300).finite() { 1e300 } else { 1e37 };
+        let e_nan = Vector3::new(nan, f(0.0), f(0.0));
+        for cfg in &cfgs {
+            let run = |e: &Vector3<T>, j: &Matrix3<T>, g: Option<&Vector3<T>>| {
+                let mut st = ImpedanceState::new();
+                // Primed, then the update under test.
+                assert!(
+                    cfg.step(&mut st, &good, &Matrix3::identity(), None)
+                        .status
+                        .fault
+                        .is_none()
+                );
+                let out = cfg.step(&mut st, e, j, g);
+                assert_eq!(
+                    (out.force, out.torque),
+                    (Vector3::zeros(), Vector3::zeros())
+                );
+                assert_eq!(st.fault(), out.status.fault);
+                out.status.fault
+            };
+            let input = |s| Some(Fault::NonFiniteInput(s));
+            assert_eq!(run(&e_nan, &jn, Some(&g_inf)), input("jacobian"));
+            assert_eq!(run(&e_nan, &j, Some(&g_inf)), input("gravity"));
+            assert_eq!(run(&e_nan, &j, None), input("error"));
+            assert_eq!(run(&Vector3::repeat(inf), &j, None), input("error"));
+            // An overflowing force, and a finite force whose Jᵀ F overflows
+            // (clamped to the limits, it would be finite).
+            assert_eq!(
+                run(&Vector3::repeat(T::max_value().unwrap_or(inf)), &j, None),
+                Some(Fault::NonFiniteOutput("force"))
+            );
+            assert_eq!(
+                run(&good, &(j * T::max_value().unwrap_or(inf)), None),
+                Some(Fault::NonFiniteOutput("torque"))
+            );
+            // A corrupted last torque.
+            let mut st = ImpedanceState::new();
+            cfg.step(&mut st, &good, &j, None);
+            st.tau_prev.z = nan;
+            let out = cfg.step(&mut st, &good, &j, None);
+            assert_eq!(out.status.fault, Some(Fault::NonFiniteState));
+            // A finite sum that overflows is no fault.
+            let mut st = ImpedanceState::new();
+            let g = Vector3::new(f(big), f(big), f(0.0));
+            if cfg.torque_limits().is_none() && cfg.torque_rate_limit().is_none() {
+                let out = cfg.step(&mut st, &good, &j, Some(&g));
+                assert_eq!(out.status.fault, None);
+            }
+        }
+    }
+
+    #[test]
+    fn fault_order_f32() {
+        fault_order::<f32>();
+    }
+
+    #[test]
+    fn fault_order_f64() {
+        fault_order::<f64>();
+    }
+
+    /// The diagonal gains give the full mat-vecs' force (`==`: up to the
+    /// sign of a zero) and the same state; `update` and `step` agree.
+    fn diagonal_is_full<T: Real>() {
+        let f = T::of_f64;
+        for m in [0.0, 0.05] {
+            let cfg = Impedance::<T>::builder(f(1e-3), f(300.0))
+                .stiffness_diagonal(Vector3::new(f(300.0), f(0.0), f(120.0)))
+                .damping_diagonal(Vector3::new(f(3.0), f(2.0), f(0.0)))
+                .mass_diagonal(Vector3::new(f(m), f(0.0), f(m)))
+                .force_limit(f(5.0))
+                .build()
+                .expect("valid");
+            assert!(!matches!(cfg.gains, Gains::Full));
+            let (mut s1, mut s2) = (ImpedanceState::new(), ImpedanceState::new());
+            let j = Matrix3::new(
+                f(0.1),
+                f(-0.2),
+                f(0.0),
+                f(0.3),
+                f(0.1),
+                f(0.05),
+                f(0.0),
+                f(0.2),
+                f(-0.1),
+            );
+            for k in 0..200 {
+                let x = f(k as f64 * 0.05);
+                let e = Vector3::new(x.sin() * f(0.02), -x.cos() * f(0.01), f(0.03) * x.sin());
+                let prev = s1;
+                let out = cfg.step(&mut s1, &e, &j, None);
+                let u = cfg.update(&mut s2, &e);
+                assert_eq!(
+                    (u.force, u.status.force_saturated),
+                    (out.force, out.status.force_saturated)
+                );
+                assert_eq!(s1.velocity(), s2.velocity());
+                let full = cfg.stiffness * e + cfg.damping * s1.vel + cfg.mass * s1.acc;
+                let mut sat = false;
+                assert_eq!(cfg.saturate(full, &mut sat), out.force);
+                assert_eq!(out.torque, j.tr_mul(&out.force));
+                assert!(prev.primed || k == 0);
+            }
+        }
+    }
+
+    #[test]
+    fn diagonal_is_full_f32() {
+        diagonal_is_full::<f32>();
+    }
+
+    #[test]
+    fn diagonal_is_full_f64() {
+        diagonal_is_full::<f64>();
     }
 
     #[test]
