@@ -345,11 +345,23 @@ const PIO2_2: f32 = 4.837_513e-4; // = 2029 · 2^-22 exactly (bits 0x39fd_a000)
 const PIO2_3: f32 = 7.549_79e-8; // bits 0x33a2_2169
 
 /// [`sin_cos_f32`] of each angle, out of the fast path's way (the angles
-/// in registers, not spilled to an array for it).
+/// in registers, not spilled to an array for it), through one out-of-line
+/// copy of it (flash).
 #[cold]
 #[inline(never)]
 fn sin_cos3_f32_each(x0: f32, x1: f32, x2: f32) -> [(f32, f32); 3] {
-    [sin_cos_f32(x0), sin_cos_f32(x1), sin_cos_f32(x2)]
+    [
+        sin_cos_f32_once(x0),
+        sin_cos_f32_once(x1),
+        sin_cos_f32_once(x2),
+    ]
+}
+
+/// [`sin_cos_f32`], not inlined.
+#[cold]
+#[inline(never)]
+fn sin_cos_f32_once(x: f32) -> (f32, f32) {
+    sin_cos_f32(x)
 }
 
 /// Round to nearest by the 1.5·2^23 trick (exact for |x·2/π| < 2^22).
