@@ -463,8 +463,9 @@ impl<T: Real> Arm3<T> {
 
     /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
     /// per-tick call ([`fk_jacobian_into`](Self::fk_jacobian_into) writes
-    /// the same into caller-owned storage).
-    #[inline]
+    /// the same into caller-owned storage). Not inlined: one copy of the
+    /// kinematics of every arm kind, whatever the number of callers.
+    #[inline(never)]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         self.fk_jacobian_world(q)
     }
