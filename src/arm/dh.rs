@@ -31,7 +31,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::ArmError;
+use super::{ArmError, col};
 use crate::Real;
 
 /// Whether a joint rotates (`q` in rad) or slides (`q` in m).
@@ -151,18 +151,18 @@ pub(crate) struct Frames<T: Real> {
 /// `R · Rz(θ)` from `(sin θ, cos θ)`: a column rotation, no matrix product.
 #[inline]
 fn post_rz<T: Real>(r: &Matrix3<T>, s: T, c: T) -> Matrix3<T> {
-    let x = r.column(0).into_owned();
-    let y = r.column(1).into_owned();
-    let z = r.column(2).into_owned();
+    let x = col::<T, 0>(&r);
+    let y = col::<T, 1>(&r);
+    let z = col::<T, 2>(&r);
     Matrix3::from_columns(&[x * c + y * s, y * c - x * s, z])
 }
 
 /// `R · Rx(α)` from `(sin α, cos α)`.
 #[inline]
 fn post_rx<T: Real>(r: &Matrix3<T>, s: T, c: T) -> Matrix3<T> {
-    let x = r.column(0).into_owned();
-    let y = r.column(1).into_owned();
-    let z = r.column(2).into_owned();
+    let x = col::<T, 0>(&r);
+    let y = col::<T, 1>(&r);
+    let z = col::<T, 2>(&r);
     Matrix3::from_columns(&[x, y * c + z * s, z * c - y * s])
 }
 
@@ -212,19 +212,19 @@ impl<T: Real> DhChain<T> {
             let (sa, ca) = j.alpha.sin_cos_fast();
             match j.convention {
                 DhConvention::Standard => {
-                    f.axis[i] = r.column(2).into_owned();
+                    f.axis[i] = col::<T, 2>(&r);
                     f.axis_origin[i] = o;
                     r = post_rz(&r, st, ct);
-                    o += r.column(2) * d + r.column(0) * j.a;
+                    o += col::<T, 2>(&r) * d + col::<T, 0>(&r) * j.a;
                     r = post_rx(&r, sa, ca);
                 }
                 DhConvention::Modified => {
-                    o += r.column(0) * j.a;
+                    o += col::<T, 0>(&r) * j.a;
                     r = post_rx(&r, sa, ca);
-                    f.axis[i] = r.column(2).into_owned();
+                    f.axis[i] = col::<T, 2>(&r);
                     f.axis_origin[i] = o;
                     r = post_rz(&r, st, ct);
-                    o += r.column(2) * d;
+                    o += col::<T, 2>(&r) * d;
                 }
             }
             f.link_rot[i] = r;

@@ -59,6 +59,14 @@ use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::Real;
 
+/// Column `K` of `m`, by its entries: a column view's arithmetic goes
+/// through nalgebra's iterator constructor, whose length check LLVM does
+/// not always remove (a panic path), depending on what it inlined where.
+#[inline(always)]
+pub(crate) fn col<T: Real, const K: usize>(m: &Matrix3<T>) -> Vector3<T> {
+    Vector3::new(m[(0, K)], m[(1, K)], m[(2, K)])
+}
+
 /// The kinematic model of a 3-DOF arm: a closed-form preset or a general DH
 /// chain. All closed forms are in the arm's base frame `0`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -463,9 +471,8 @@ impl<T: Real> Arm3<T> {
 
     /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
     /// per-tick call ([`fk_jacobian_into`](Self::fk_jacobian_into) writes
-    /// the same into caller-owned storage). Not inlined: one copy of the
-    /// kinematics of every arm kind, whatever the number of callers.
-    #[inline(never)]
+    /// the same into caller-owned storage).
+    #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         self.fk_jacobian_world(q)
     }

@@ -11,8 +11,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::ArmError;
 use super::dh::{DhChain, DhJoint};
+use super::{ArmError, col};
 use crate::Real;
 use crate::scalar::c;
 
@@ -259,9 +259,9 @@ impl<T: Real> ElbowDims<T> {
         let f = self.a3 * s23;
         let r = self.a2 * c2 + e;
         let h = self.a2 * s2 + f;
-        let bx = rb.column(0);
-        let by = rb.column(1);
-        let z = rb.column(2).into_owned();
+        let bx = col::<T, 0>(rb);
+        let by = col::<T, 1>(rb);
+        let z = col::<T, 2>(rb);
         let u = bx * c1 + by * s1;
         let up = by * c1 - bx * s1;
         let p = tb + u * r + z * (self.d1 + h);
