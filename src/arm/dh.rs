@@ -151,18 +151,18 @@ pub(crate) struct Frames<T: Real> {
 /// `R · Rz(θ)` from `(sin θ, cos θ)`: a column rotation, no matrix product.
 #[inline]
 fn post_rz<T: Real>(r: &Matrix3<T>, s: T, c: T) -> Matrix3<T> {
-    let x = col::<T, 0>(&r);
-    let y = col::<T, 1>(&r);
-    let z = col::<T, 2>(&r);
+    let x = col::<T, 0>(r);
+    let y = col::<T, 1>(r);
+    let z = col::<T, 2>(r);
     Matrix3::from_columns(&[x * c + y * s, y * c - x * s, z])
 }
 
 /// `R · Rx(α)` from `(sin α, cos α)`.
 #[inline]
 fn post_rx<T: Real>(r: &Matrix3<T>, s: T, c: T) -> Matrix3<T> {
-    let x = col::<T, 0>(&r);
-    let y = col::<T, 1>(&r);
-    let z = col::<T, 2>(&r);
+    let x = col::<T, 0>(r);
+    let y = col::<T, 1>(r);
+    let z = col::<T, 2>(r);
     Matrix3::from_columns(&[x, y * c + z * s, z * c - y * s])
 }
 
