@@ -485,8 +485,12 @@ fn sin_cos_f32_large(x: f32) -> (f32, f32) {
 /// rest in [`sqrt_f32_special`], without `libm`.
 #[inline(never)]
 fn sqrt_f32(x: f32) -> f32 {
-    // NaN is in no range: it takes the special path.
-    if !(f32::MIN_POSITIVE..=f32::MAX).contains(&x) {
+    // `MIN_POSITIVE ≤ x ≤ MAX` on the bits (an integer compare; positive
+    // floats order as their bits, and negatives, ±∞ and NaN fall outside):
+    // the rest takes the special path.
+    const LO: u32 = f32::MIN_POSITIVE.to_bits();
+    const HI: u32 = f32::MAX.to_bits();
+    if x.to_bits().wrapping_sub(LO) > HI - LO {
         return sqrt_f32_special(x);
     }
     sqrt_f32_normal(x)
