@@ -11,33 +11,47 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
-pub mod arm;
-pub mod formation;
-pub mod framework;
-pub mod graph;
-pub mod hitl;
-pub mod impedance;
-pub mod scalar;
-pub mod sim;
+/// Every item of the crate, only with a math feature: without one, the
+/// `compile_error!` above is the only error (not a cascade of missing
+/// `RealField` implementations from nalgebra).
+macro_rules! with_math {
+    ($($item:item)*) => {
+        $(
+            #[cfg(any(feature = "std", feature = "libm"))]
+            $item
+        )*
+    };
+}
 
-pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
-pub use formation::{
-    AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
-    FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
-    ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
-    SolverReport, StepBound, VelocityLimit,
-};
-pub use framework::{
-    Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
-};
-pub use graph::{Edge, Graph, GraphError, Neighbour};
-pub use hitl::{
-    FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
-    HitlState, HitlStateOf,
-};
-pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
-pub use scalar::Real;
+with_math! {
+    pub mod arm;
+    pub mod formation;
+    pub mod framework;
+    pub mod graph;
+    pub mod hitl;
+    pub mod impedance;
+    pub mod scalar;
+    pub mod sim;
 
-/// The `nalgebra` this crate is built on (its vectors and matrices are in
-/// every signature), so that users need not match its version by hand.
-pub use nalgebra;
+    pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
+    pub use formation::{
+        AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
+        FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
+        ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
+        SolverReport, StepBound, VelocityLimit,
+    };
+    pub use framework::{
+        Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
+    };
+    pub use graph::{Edge, Graph, GraphError, Neighbour};
+    pub use hitl::{
+        FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
+        HitlState, HitlStateOf,
+    };
+    pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
+    pub use scalar::Real;
+
+    /// The `nalgebra` this crate is built on (its vectors and matrices are in
+    /// every signature), so that users need not match its version by hand.
+    pub use nalgebra;
+}
