@@ -64,7 +64,7 @@
 //! output is the documented safe one: every follower rate, the master
 //! torque and force, and the diagnostics (positions, task velocities,
 //! distance errors, potential) zero; the reference at its last finite value;
-//! no flag but [`HitlFlags::fault`].
+//! no output flag, only [`HitlFlags::fault`] and the flags of the readings.
 //!
 //! **Cost.** The leader's law output at `x_m` comes from
 //! [`FormationLaw::compute_agent`], which visits only the leader's edges;
@@ -456,9 +456,16 @@ pub struct HitlInput<'a, T: Real> {
 /// What a tick flags beside its outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct HitlFlags {
-    /// `Some` when the tick gave the safe output; every other flag is then
-    /// clear (they describe a tick's outputs, and a faulted tick has only
-    /// the safe ones).
+    /// `Some` when the tick gave the safe output. The flags of the outputs
+    /// ([`speed_limited`](Self::speed_limited),
+    /// [`rate_limited`](Self::rate_limited), [`damped`](Self::damped),
+    /// [`collapsed_edges`](Self::collapsed_edges),
+    /// [`impedance`](Self::impedance)) are then clear: a faulted tick has
+    /// only the safe outputs. The flags of the readings
+    /// ([`stale`](Self::stale), [`jumped`](Self::jumped),
+    /// [`rates_replaced`](Self::rates_replaced)) say what the tick found of
+    /// the follower readings before it stopped (nothing, all zero, if it
+    /// stopped at the master or at a follower).
     pub fault: Option<HitlFault>,
     /// Bit `i`: agent `i`'s reading (the follower at
     /// `HitlInput::followers[i − 1]`) was not used — stale, non-finite, or
@@ -781,8 +788,12 @@ where
         input: &HitlInput<'_, T>,
         out: &mut HitlOutput<T, N, E>,
     ) {
-        // Nothing is cleared here: the nominal path writes every field
-        // once, a fault gives the safe output.
+        // Only the reading flags are cleared here (a fault keeps what the
+        // tick found of the readings): the nominal path writes every other
+        // field once, a fault gives the safe output.
+        out.flags.stale = 0;
+        out.flags.jumped = 0;
+        out.flags.rates_replaced = 0;
         if let Err(fault) = self.tick_inner(s, input, out) {
             self.safe_output(s, out, fault);
         }
@@ -808,6 +819,9 @@ where
         out.potential = T::zero();
         out.flags = HitlFlags {
             fault: Some(fault),
+            stale: out.flags.stale,
+            jumped: out.flags.jumped,
+            rates_replaced: out.flags.rates_replaced,
             ..HitlFlags::default()
         };
         s.synced = false;

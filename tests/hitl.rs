@@ -651,17 +651,20 @@ fn reference_overflow_faults<T: Real>() {
     finite_or_safe(&out);
     let x_m = out.reference;
     assert!((x_m - out.positions[0]).norm() > f(1.0));
-    // Tick 2: −k_c e T overflows.
-    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
+    // Tick 2: −k_c e T overflows; follower 2's reading is stale.
+    let mut late = fol;
+    late[1].age = 1000;
+    let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &late));
     assert_eq!(out.flags.fault, Some(HitlFault::ReferenceOverflow));
-    // Only the fault: the force limit was active in this tick's impedance
-    // stage (a metre of error at 300 N/m against 10 N), but a faulted tick
-    // renders no force, and says so by its fault alone.
-    let only = HitlFlags {
+    // The fault and the readings' flags, no output flag: the force limit
+    // was active in this tick's impedance stage (a metre of error at
+    // 300 N/m against 10 N), but a faulted tick renders no force.
+    let want = HitlFlags {
         fault: Some(HitlFault::ReferenceOverflow),
+        stale: 0b100,
         ..HitlFlags::default()
     };
-    assert_eq!(out.flags, only);
+    assert_eq!(out.flags, want);
     finite_or_safe(&out);
     assert_eq!(out.reference, x_m);
     assert_eq!(s.reference(), x_m);
@@ -1091,7 +1094,14 @@ fn tick_into_overwrites_everything<T: Real>() {
         out.distance_errors = [f(4.0); 3];
         out.potential = f(8.0);
         out.flags.stale = u64::MAX;
+        out.flags.jumped = u64::MAX;
+        out.flags.rates_replaced = u64::MAX;
+        out.flags.speed_limited = u64::MAX;
+        out.flags.rate_limited = u64::MAX;
+        out.flags.damped = u64::MAX;
         out.flags.collapsed_edges = 99;
+        out.flags.impedance.force_saturated = true;
+        out.flags.impedance.rate_limited = true;
         let t = f(f64::from(k) * 1e-3);
         let mut q_m = r.q0[0] + Vector3::new(t * f(0.3), t * f(-0.2), t * f(0.1));
         if k == 20 {
@@ -1114,7 +1124,8 @@ fn tick_into_overwrites_everything<T: Real>() {
         assert_eq!(out, want, "tick {k}");
         // The run does reach the faults and the stale follower.
         assert_eq!(want.flags.fault.is_some(), k == 20 || k == 30, "tick {k}");
-        // A faulted tick flags its fault and nothing else.
+        // A fault at the master: the fault alone (no reading was looked
+        // at, no output flag).
         if want.flags.fault.is_some() {
             let only = HitlFlags {
                 fault: want.flags.fault,

@@ -315,6 +315,18 @@ fn build_and_drive<T, L>(
     let n = fol.len() + 1;
     let p = *hitl.params();
     let mut s = hitl.new_state();
+    // `tick_into` on a second state, into one output reused for every tick:
+    // it must give what `tick` gives (nothing left over from a tick before).
+    let mut s_into = hitl.new_state();
+    let mut reused = hitl.tick(
+        &mut hitl.new_state(),
+        &HitlInput {
+            q_master: q0[0],
+            qd_master: Vector3::zeros(),
+            master_age: 0,
+            followers: &[],
+        },
+    );
     let mut prev = vec![Prev::None; n - 1];
     let mut q_m = q0[0];
     let mut q_f: Vec<Vector3<T>> = q0[1..].to_vec();
@@ -377,6 +389,11 @@ fn build_and_drive<T, L>(
             followers: &readings,
         };
         let out = hitl.tick(&mut s, &input);
+        hitl.tick_into(&mut s_into, &input, &mut reused);
+        assert_eq!(
+            reused, out,
+            "tick_into into a reused output differs from tick"
+        );
         check(&hitl, &input, &out, &mut prev);
     }
 }
@@ -495,6 +512,27 @@ fn check<T, L>(
     }
 
     if let Some(f) = out.flags.fault {
+        // A faulted tick has no output flag; the readings' flags only when
+        // it got past the master.
+        let fl = &out.flags;
+        assert_eq!(
+            (
+                fl.speed_limited,
+                fl.rate_limited,
+                fl.damped,
+                fl.collapsed_edges
+            ),
+            (0, 0, 0, 0),
+            "{f:?}: {fl:?}"
+        );
+        assert!(fl.impedance.is_nominal(), "{f:?}: {fl:?}");
+        if past_followers == Some(false) {
+            assert_eq!(
+                (fl.stale, fl.jumped, fl.rates_replaced),
+                (0, 0, 0),
+                "{f:?}: {fl:?}"
+            );
+        }
         assert_eq!(out.torque, Vector3::zeros(), "{f:?}");
         assert_eq!(out.force, Vector3::zeros(), "{f:?}");
         assert!(
