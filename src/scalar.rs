@@ -548,6 +548,23 @@ pub(crate) fn sum_of<T: Real>(xs: &[T]) -> T {
     it.fold(first, |a, b| a + b)
 }
 
+/// Euclidean norm `|v|` without underflow or overflow of the squares: the
+/// plain `√(Σ v_i²)` when `Σ v_i²` is normal and finite, else the same of
+/// `v / max|v_i|` times `max|v_i|` (so a vector of `10⁻³⁰`-sized entries in
+/// `f32` keeps its length instead of giving 0). NaN for NaN entries, `+∞`
+/// for infinite ones.
+pub(crate) fn norm<T: Real, const D: usize>(v: &nalgebra::SVector<T, D>) -> T {
+    let n = v.norm_squared().sqrt_fast();
+    if n.finite() && n * n >= T::MIN_POSITIVE {
+        return n;
+    }
+    let m = v.amax();
+    if m == T::zero() || !m.finite() {
+        return n;
+    }
+    (v / m).norm_squared().sqrt_fast() * m
+}
+
 /// Shorthand for [`Real::of_f64`], used for literals in generic code.
 #[inline]
 pub(crate) fn c<T: Real>(x: f64) -> T {

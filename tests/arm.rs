@@ -1175,3 +1175,62 @@ fn ik_at_singular_targets<T: Real>() {
     assert!((m.manipulability.as_f64() - 1.0).abs() < 1e-6);
 }
 both!(ik_at_singular_targets);
+
+/// Fuzz regression (`fuzz/src/arm.rs`): an `f32` elbow arm of 10⁻³⁷ m links,
+/// whose squared lengths and residuals underflow. Its reach was 0 and the
+/// DLS solver reported convergence (residual 0 at iteration 0) with the
+/// tool 1.7·10⁻³⁶ m from the target, 3× the tolerance: the norms are now
+/// scaled, so the reach is the links' and the residual is the true one.
+#[test]
+fn tiny_arm_norms_do_not_underflow() {
+    let arm = Arm3::try_new(
+        Kinematics::Elbow(ElbowDims::<f32> {
+            d1: 0.0,
+            a2: 9.1488e-41,
+            a3: 9.38748e-37,
+        }),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap();
+    assert!(arm.reach() >= 9.38748e-37, "reach {}", arm.reach());
+    let target = Vector3::new(-2.527_845_2e-38, 0.0, 9.384_472e-37);
+    let seed = Vector3::repeat(5.082_275_4f32);
+    let opts = DlsOptions {
+        tol: 5.363_049e-37,
+        max_iter: 63,
+        max_step: 5.082_275_4,
+        damping: RateOptions {
+            sigma0: 5.082_275_4,
+            lambda_max: 5.082_275_4,
+        },
+    };
+    match arm.ik_dls(&target, &seed, &opts) {
+        Ok(sol) => {
+            let r = f64::from((arm.fk(&sol.q) - target).norm());
+            let r_scaled = {
+                let d = arm.fk(&sol.q) - target;
+                let m = d.amax();
+                if m == 0.0 {
+                    0.0
+                } else {
+                    f64::from((d / m).norm() * m)
+                }
+            };
+            assert!(sol.residual <= opts.tol, "{sol:?}");
+            assert!(
+                r_scaled <= f64::from(opts.tol) * 1.01,
+                "converged at {sol:?} but the tool is {r_scaled:e} m away ({r:e} unscaled)"
+            );
+        }
+        Err(e) => assert!(
+            matches!(
+                e,
+                ArmError::Unreachable
+                    | ArmError::LocalMinimum { .. }
+                    | ArmError::NoConvergence { .. }
+            ),
+            "{e:?}"
+        ),
+    }
+}

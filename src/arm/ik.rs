@@ -8,7 +8,7 @@ use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, Spher
 use super::rate::{dls_solve, solve_scaled};
 use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
 use crate::Real;
-use crate::scalar::c;
+use crate::scalar::{c, norm};
 
 /// Every analytic inverse-kinematics branch for one target (at most 4).
 ///
@@ -204,20 +204,6 @@ fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
     Some(out)
 }
 
-/// `|v|` through `v / max|v_i|`: no overflow or underflow for finite `v`
-/// (`∞` only when `|v|` itself exceeds the type's range).
-fn norm_robust<T: Real>(v: &Vector3<T>) -> T {
-    let m = v.amax();
-    if m <= T::zero() || !m.finite() {
-        return if v.iter().all(|x| x.finite()) {
-            m
-        } else {
-            m + v.sum()
-        };
-    }
-    (v / m).norm_squared().sqrt_fast() * m
-}
-
 fn tiny<T: Real>(x: T, scale: T) -> bool {
     x.abs() <= T::EPSILON * c(8.0) * scale
 }
@@ -363,7 +349,7 @@ impl<T: Real> Arm3<T> {
         let p = self.world_to_base(target);
         // Beyond the reach bound (with the slack of the boundary test), or
         // so far out that the closed forms' squares would overflow.
-        let dist = norm_robust(&p);
+        let dist = norm(&p);
         let far = T::max_value().unwrap_or(T::one()).sqrt_fast() * c(0.25);
         if !(dist <= self.reach() * (T::one() + slack::<T>()) + T::MIN_POSITIVE && dist <= far) {
             return Err(ArmError::Unreachable);
@@ -512,9 +498,10 @@ impl<T: Real> Arm3<T> {
         if !seed.iter().all(|x| x.finite()) {
             return Err(ArmError::NonFinite("seed"));
         }
-        let dist = (target - self.base().translation.vector)
-            .norm_squared()
-            .sqrt_fast();
+        // Scaled norms here and below: a residual whose square underflows
+        // is not zero (for an arm of 10⁻³⁰ m links in `f32`, it would report
+        // convergence that did not happen).
+        let dist = norm(&(target - self.base().translation.vector));
         if dist > self.reach() * (T::one() + slack::<T>()) + opts.tol {
             return Err(ArmError::Unreachable);
         }
@@ -523,7 +510,7 @@ impl<T: Real> Arm3<T> {
         let mut q = lim.clamp(seed);
         let (p, mut j) = self.fk_jacobian(&q);
         let mut e = target - p;
-        let mut n = e.norm_squared().sqrt_fast();
+        let mut n = norm(&e);
         if !n.finite() {
             return Err(ArmError::NonFinite("iteration"));
         }
@@ -550,7 +537,7 @@ impl<T: Real> Arm3<T> {
                 q = lim.clamp(&(q + dir * (opts.max_step * size)));
                 let (p, jn) = self.fk_jacobian(&q);
                 (j, e) = (jn, target - p);
-                n = e.norm_squared().sqrt_fast();
+                n = norm(&e);
                 if !n.finite() {
                     return Err(ArmError::NonFinite("iteration"));
                 }
@@ -582,7 +569,7 @@ impl<T: Real> Arm3<T> {
             let q_try = lim.clamp(&(q + dq));
             let (p_try, j_try) = self.fk_jacobian(&q_try);
             let e_try = target - p_try;
-            let n_try = e_try.norm_squared().sqrt_fast();
+            let n_try = norm(&e_try);
             // Gain ratio: actual decrease of |e|² over the decrease the
             // linear model predicts for the step taken (after the clamp).
             let jdq = j * (q_try - q);

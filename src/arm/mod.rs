@@ -58,6 +58,7 @@ use core::cmp::Ordering;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::Real;
+use crate::scalar::norm;
 
 /// Column `K` of `m`, by its entries: a column view's arithmetic goes
 /// through nalgebra's iterator constructor, whose length check LLVM does
@@ -554,7 +555,8 @@ impl<T: Real> Arm3<T> {
 }
 
 fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
-    let mut r = chain.tool.norm_squared().sqrt_fast();
+    // Scaled norms: link lengths whose squares underflow still count.
+    let mut r = norm(&chain.tool);
     for (i, j) in chain.joints.iter().enumerate() {
         let d = match j.kind {
             JointKind::Revolute => j.d.abs(),
@@ -564,7 +566,7 @@ fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
                 if a > b { a } else { b }
             }
         };
-        r += (j.a * j.a + d * d).sqrt_fast();
+        r += norm(&nalgebra::Vector2::new(j.a, d));
     }
     r
 }
