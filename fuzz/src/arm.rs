@@ -295,10 +295,17 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
                     assert!(a <= l, "rate {i}: {a} > {l}");
                 }
             }
-            Err(e) => assert!(
-                matches!(e, ArmError::NonFinite(_) | ArmError::InvalidParameter(_)),
-                "{e:?}"
-            ),
+            Err(e) => {
+                assert!(
+                    matches!(e, ArmError::NonFinite(_) | ArmError::InvalidParameter(_)),
+                    "{e:?}"
+                );
+                // Invalid options are named first, as `try_new` names them
+                // (the fast path tests only their signs up front).
+                if let Err(want) = RateOptions::try_new(ropts.sigma0, ropts.lambda_max) {
+                    assert_eq!(e, want, "options {ropts:?}");
+                }
+            }
         }
     }
 

@@ -470,9 +470,9 @@ impl<T: Real> Arm3<T> {
         self.class.rotate_mat(&self.rot, &self.kin.fk_jacobian(q).1)
     }
 
-    /// `(p(q), J(q))` in the world, sharing the trigonometry. This is the
-    /// per-tick call ([`fk_jacobian_into`](Self::fk_jacobian_into) writes
-    /// the same into caller-owned storage).
+    /// `(p(q), J(q))` in the world, sharing the trigonometry: the
+    /// kinematics of a control tick. [`fk_jacobian_into`](Self::fk_jacobian_into)
+    /// writes the same into caller-owned storage (the HITL tick uses it).
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         self.fk_jacobian_world(q)

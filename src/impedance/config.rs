@@ -55,7 +55,7 @@ pub struct Impedance<T: Real> {
     pub(crate) force_limit: Option<T>,
     /// The square of the force limit below which a squared force norm is
     /// clearly under the limit: `min(0.99 f_max², max)` when `f_max²` is
-    /// normal, else `−1` (never); unused without a limit.
+    /// normal or `+∞`, else `−1` (never); unused without a limit.
     pub(crate) force_clear_sq: T,
     pub(crate) torque_limits: Option<Vector3<T>>,
     pub(crate) torque_limit_mode: TorqueLimitMode,

@@ -191,7 +191,9 @@ impl<T: Real> Impedance<T> {
     ///
     /// then scales `F_k` to `|F_k| ≤ f_max` if a force limit is set. The
     /// first update after [`ImpedanceState::new`] or
-    /// [`ImpedanceState::reset`] uses `e_{−1} = e_0`, `v = a = 0`.
+    /// [`ImpedanceState::reset`] uses `e_{−1} = e_0`, `v = a = 0`. Diagonal
+    /// gains are applied per axis (the zero products are skipped), so a
+    /// zero component of `F` may be `−0` where the full products give `+0`.
     ///
     /// Never panics, never allocates. A non-finite `e` or state, or an
     /// overflowing force, returns zero force with
