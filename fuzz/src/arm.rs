@@ -276,9 +276,12 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
         }
     };
     let ropts_ok = RateOptions::try_new(ropts.sigma0, ropts.lambda_max).is_ok();
-    for r in [
-        arm.resolved_rate(&q, &xd, &ropts),
-        arm.resolved_rate_with_jacobian(&m, &xd, &ropts),
+    // `resolved_rate` names a non-finite `q` first; after it, and for the
+    // call with the Jacobian given, invalid options come before the rest.
+    let q_ok = all_finite(&q);
+    for (r, options_first) in [
+        (arm.resolved_rate(&q, &xd, &ropts), q_ok),
+        (arm.resolved_rate_with_jacobian(&m, &xd, &ropts), true),
     ] {
         match r {
             Ok((v, rep)) => {
@@ -302,7 +305,10 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
                 );
                 // Invalid options are named first, as `try_new` names them
                 // (the fast path tests only their signs up front).
-                if let Err(want) = RateOptions::try_new(ropts.sigma0, ropts.lambda_max) {
+                if let (true, Err(want)) = (
+                    options_first,
+                    RateOptions::try_new(ropts.sigma0, ropts.lambda_max),
+                ) {
                     assert_eq!(e, want, "options {ropts:?}");
                 }
             }
