@@ -5,7 +5,7 @@ use nalgebra::SVector;
 
 use crate::formation::law::{
     EdgeTerm, Leaders, agent_pass, check_gain, check_gains, edge_pass, edge_terms,
-    every_agent_linked, finish, prepare, report,
+    every_agent_linked, finish, prepare, reported,
 };
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::scalar::Real;
@@ -155,7 +155,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         let ones = core::iter::repeat(());
         let collapsed = edge_pass(&self.terms, ones, x, u, |t, (), _, _, e| t.delta * e);
         finish(x, None, u, self.linked)?;
-        Ok(report(collapsed, edges, d2, x))
+        reported(collapsed, edges, d2, x)
     }
 }
 

@@ -6,7 +6,7 @@ use nalgebra::SVector;
 
 use crate::formation::law::{
     EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive,
-    check_velocity_count, edge_pass, edge_terms, finish, prepare, report,
+    check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
 };
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
@@ -444,7 +444,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let ones = core::iter::repeat(());
         let collapsed = edge_pass(&self.terms, ones, x, u, measured_coef(v));
         finish(x, Some(v), u, self.gradient.linked())?;
-        Ok(report(collapsed, edges, d2, x))
+        reported(collapsed, edges, d2, x)
     }
 
     fn filtered<const D: usize>(
@@ -463,7 +463,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let collapsed = edge_pass(&self.terms, memory, x, u, coef);
         finish(x, None, u, self.gradient.linked())?;
         state.primed = true;
-        Ok(report(collapsed, edges, d2, x))
+        reported(collapsed, edges, d2, x)
     }
 
     /// [`RateSource::Exact`]. Out of line, and built from shared pieces:
