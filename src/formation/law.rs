@@ -469,7 +469,10 @@ fn finish_cold<T: Real, const D: usize>(
 /// vectorizer packs two products (or differences) of adjacent loads into
 /// shuffled SSE2 lanes at a cost (`δ_k e_k + η_k r_k` of the filtered law:
 /// 3 instructions per edge more on x86-64).
+///
+/// `repr(C)` keeps the fields in their declared order, which is the point.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub(crate) struct EdgeTerm<T> {
     pub(crate) edge: Edge,
     pub(crate) delta: T,
@@ -519,9 +522,12 @@ pub(crate) fn edge_terms<T: Real, const N: usize, const E: usize>(
 /// `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the same
 /// `fl(|z_k|²)` against `fl(ρ² d_k²)`, which `θ_k` exceeds by nearly the
 /// factor 2 (both products are rounded to a relative `ε`, `6·10⁻⁸` for
-/// `f32`), so every counted edge flags the pass. A NaN (from a non-finite
-/// position) may set the flag spuriously; that call fails anyway, since
-/// [`finish`] reports the position.
+/// `f32`), so every counted edge flags the pass. The Cortex-M4 ORs the
+/// sign bits ([`SignFlag`]); other targets keep the running minimum
+/// ([`MinFlag`]), the same answer for finite `t_k`. A NaN (from a
+/// non-finite position) may set the flag, or, as the running minimum, hide
+/// an earlier edge; either way that call fails, since [`finish`] reports
+/// the position.
 ///
 /// **No per-edge branch.** Both indices are clamped to the last agent
 /// (`min(i, n − 1)`, a no-op on a validated graph), which proves every
@@ -572,12 +578,21 @@ pub(crate) fn edge_pass<T: Real, const D: usize, M>(
 /// The collapse flag of [`edge_pass`]: whether some `t_k < 0`. On the
 /// Cortex-M4 (no float `min`, and a float comparison is a compare, a flag
 /// transfer and a conditional move) the sign bits of the `t_k` OR-ed
-/// together; elsewhere the running minimum (on x86-64 one `minsd`).
+/// together ([`SignFlag`]); elsewhere the running minimum ([`MinFlag`], on
+/// x86-64 one `minsd`). Both are compiled, and tested against each other,
+/// on every target.
 #[cfg(target_arch = "arm")]
-struct CollapseFlag<T>(bool, core::marker::PhantomData<T>);
+type CollapseFlag<T> = SignFlag<T>;
+#[cfg(not(target_arch = "arm"))]
+type CollapseFlag<T> = MinFlag<T>;
 
-#[cfg(target_arch = "arm")]
-impl<T: Real> CollapseFlag<T> {
+/// `some t_k < 0` by the OR of the sign bits (exact for the `t_k` of
+/// [`edge_pass`], which are never `−0`).
+#[cfg_attr(not(target_arch = "arm"), allow(dead_code))]
+struct SignFlag<T>(bool, core::marker::PhantomData<T>);
+
+#[cfg_attr(not(target_arch = "arm"), allow(dead_code))]
+impl<T: Real> SignFlag<T> {
     #[inline(always)]
     fn new() -> Self {
         Self(false, core::marker::PhantomData)
@@ -592,11 +607,12 @@ impl<T: Real> CollapseFlag<T> {
     }
 }
 
-#[cfg(not(target_arch = "arm"))]
-struct CollapseFlag<T>(T);
+/// `some t_k < 0` by the running minimum.
+#[cfg_attr(target_arch = "arm", allow(dead_code))]
+struct MinFlag<T>(T);
 
-#[cfg(not(target_arch = "arm"))]
-impl<T: Real> CollapseFlag<T> {
+#[cfg_attr(target_arch = "arm", allow(dead_code))]
+impl<T: Real> MinFlag<T> {
     #[inline(always)]
     fn new() -> Self {
         Self(T::one())
@@ -766,5 +782,51 @@ fn agent_pass_cold<T: Real, const D: usize>(
         LawError::NonFiniteVelocity { agent }
     } else {
         LawError::NonFiniteOutput { agent: a }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two collapse flags agree with `some t_k < 0` on every sequence of
+    /// the values an edge pass gives them (finite, never `−0`), whichever
+    /// one this target uses.
+    fn flags_agree<T: Real>() {
+        let values = [3.0, 1.0, 0.0, 1e-30, -1e-30, -0.5, -2.0, 7e20, -7e20];
+        let mut seq = [0usize; 4];
+        // Every sequence of up to four values, in every order.
+        for len in 0..=seq.len() {
+            let total = values.len().pow(len as u32);
+            for code in 0..total {
+                let mut c = code;
+                for slot in seq.iter_mut().take(len) {
+                    *slot = c % values.len();
+                    c /= values.len();
+                }
+                let ts: heapless::Vec<T, 4> = seq[..len]
+                    .iter()
+                    .map(|&k| T::of_f64(values[k]))
+                    .collect();
+                let want = ts.iter().any(|&t| t < T::zero());
+                let (mut sign, mut min) = (SignFlag::<T>::new(), MinFlag::<T>::new());
+                for &t in &ts {
+                    sign.add(t);
+                    min.add(t);
+                }
+                assert_eq!(sign.raised(), want, "sign flag on {ts:?}");
+                assert_eq!(min.raised(), want, "min flag on {ts:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn collapse_flags_agree_f32() {
+        flags_agree::<f32>();
+    }
+
+    #[test]
+    fn collapse_flags_agree_f64() {
+        flags_agree::<f64>();
     }
 }
