@@ -94,7 +94,7 @@
 //!     Impedance, JointLimits, Kinematics,
 //! };
 //!
-//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! # fn main() -> Result<(), hitl_formation::Error> {
 //! let period = 1e-3; // s
 //! // Elbow arms: shoulder height 0.1 m, links 0.2 m, joint rates ≤ 2 rad/s.
 //! let limits = JointLimits::rates(Vector3::repeat(2.0))?;

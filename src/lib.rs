@@ -25,6 +25,7 @@ macro_rules! with_math {
 
 with_math! {
     pub mod arm;
+    mod error;
     pub mod formation;
     pub mod framework;
     pub mod graph;
@@ -34,6 +35,7 @@ with_math! {
     pub mod sim;
 
     pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
+    pub use error::Error;
     pub use formation::{
         AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
         FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
