@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::config::Gains;
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
-use crate::scalar::all_finite;
+use crate::scalar::{all_finite, norm};
 
 /// Mutable per-device state of the impedance law: the derivative filters
 /// and the last torque (for the rate limit).
@@ -161,20 +161,6 @@ impl<T: Real> ImpedanceOutput<T> {
 #[inline(always)]
 fn sum3<T: Real>(v: &Vector3<T>) -> T {
     v.x + v.y + v.z
-}
-
-/// Euclidean norm without overflow or underflow for finite input.
-#[inline]
-fn norm3<T: Real>(v: &Vector3<T>) -> T {
-    let n = v.norm_squared().sqrt_fast();
-    if n.finite() && n * n >= T::MIN_POSITIVE {
-        return n;
-    }
-    let m = v.amax();
-    if m == T::zero() || !m.finite() {
-        return n;
-    }
-    (v / m).norm_squared().sqrt_fast() * m
 }
 
 impl<T: Real> Impedance<T> {
@@ -419,7 +405,7 @@ impl<T: Real> Impedance<T> {
         if f.norm_squared() <= self.force_clear_sq {
             return f;
         }
-        let n = norm3(&f);
+        let n = norm(&f);
         if n > f_max {
             // Unit direction first (through f / max|f_i|, which cannot
             // overflow): f_max / n would underflow for a huge force and a
