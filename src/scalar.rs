@@ -313,8 +313,10 @@ impl Real for f32 {
 /// scalar function.
 #[inline(always)]
 fn sin_cos3_f32(x: [f32; 3]) -> [(f32, f32); 3] {
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    let out = |v: f32| !(abs_f32(v) <= SIN_COS_FAST_F32_MAX_ARG);
+    // `|v| ≤ MAX_ARG` by the bits (NaN and ±∞ compare above it): one
+    // integer compare per angle, chained, instead of three FP compares.
+    let lim = SIN_COS_FAST_F32_MAX_ARG.to_bits() << 1;
+    let out = |v: f32| v.to_bits() << 1 > lim;
     if out(x[0]) | out(x[1]) | out(x[2]) {
         return sin_cos3_f32_each(x[0], x[1], x[2]);
     }
