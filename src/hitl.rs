@@ -579,9 +579,8 @@ fn read_follower<T: Real>(
     }
     // Straight into the slots (no copy of the result): a fault (`None`)
     // gives the safe output, which overwrites them.
-    arm.fk_jacobian_into(if fresh { &r.q } else { &m.last_q }, x, j);
-    if !((sum_of(x.as_slice()) + sum_of(j.as_slice())).finite()
-        || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
+    let sum = arm.fk_jacobian_sum_into(if fresh { &r.q } else { &m.last_q }, x, j);
+    if !(sum.finite() || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
     {
         return Ok(None);
     }
@@ -852,11 +851,14 @@ where
         let (q_m, qd_m) = (input.q_master, input.qd_master);
         // Into its slots (no copy): `x_h` is agent 0's position, `J_m` the
         // work space's entry 0 (until the impedance stage reads it).
-        self.master
-            .fk_jacobian_into(&q_m, &mut out.positions[0], &mut s.work.jac[0]);
+        // The sum of `x_h` and `J_m` comes with them (from registers).
+        let fk_sum =
+            self.master
+                .fk_jacobian_sum_into(&q_m, &mut out.positions[0], &mut s.work.jac[0]);
         let x_h = out.positions[0];
         let xd_h = s.work.jac[0] * qd_m;
-        if !(q_m.sum() + qd_m.sum() + x_h.sum() + xd_h.sum()).finite()
+        if !(q_m.sum() + qd_m.sum() + fk_sum + xd_h.sum())
+            .finite()
             && let Some(fault) =
                 master_fault(&q_m, &qd_m, input.master_age > p.max_age, &x_h, &xd_h)
         {

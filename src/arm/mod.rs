@@ -482,9 +482,25 @@ impl<T: Real> Arm3<T> {
     /// for a loop that keeps them in its own state or output: the results
     /// are stored where they go, not returned and copied (on a Cortex-M4F
     /// the copy costs about a tenth of the kinematics). The same bits.
-    #[inline(never)]
+    #[inline]
     pub fn fk_jacobian_into(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) {
-        (*p, *j) = self.fk_jacobian_world(q);
+        self.fk_jacobian_sum_into(q, p, j);
+    }
+
+    /// [`Arm3::fk_jacobian_into`], returning the sum of the entries of `p`
+    /// and `j` (in some order): finite if they all are, and NaN or ±∞ if
+    /// one is not (or if the sum overflowed). For the HITL tick's
+    /// finiteness tests, summed from registers rather than reloaded.
+    #[inline(never)]
+    pub(crate) fn fk_jacobian_sum_into(
+        &self,
+        q: &Vector3<T>,
+        p: &mut Vector3<T>,
+        j: &mut Matrix3<T>,
+    ) -> T {
+        let (pw, jw) = self.fk_jacobian_world(q);
+        (*p, *j) = (pw, jw);
+        crate::scalar::sum_of(pw.as_slice()) + crate::scalar::sum_of(jw.as_slice())
     }
 
     /// The body of [`Arm3::fk_jacobian`] and
