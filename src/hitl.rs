@@ -848,32 +848,32 @@ where
         // finiteness test of the reading and what it gave (NaN and ±∞
         // survive a sum: a non-finite `J` entry reaches `J q̇`); the cold
         // path names the culprit, or clears an overflowing sum.
-        let (q_m, qd_m) = (input.q_master, input.qd_master);
+        let (q_m, qd_m) = (&input.q_master, &input.qd_master);
         // Into its slots (no copy): `x_h` is agent 0's position, `J_m` the
         // work space's entry 0 (until the impedance stage reads it).
         // The sum of `x_h` and `J_m` comes with them (from registers).
         let fk_sum =
             self.master
-                .fk_jacobian_sum_into(&q_m, &mut out.positions[0], &mut s.work.jac[0]);
+                .fk_jacobian_sum_into(q_m, &mut out.positions[0], &mut s.work.jac[0]);
         let x_h = out.positions[0];
-        let xd_h = s.work.jac[0] * qd_m;
+        let xd_h = s.work.jac[0] * *qd_m;
         if !(q_m.sum() + qd_m.sum() + fk_sum + xd_h.sum())
             .finite()
             && let Some(fault) =
-                master_fault(&q_m, &qd_m, input.master_age > p.max_age, &x_h, &xd_h)
+                master_fault(q_m, qd_m, input.master_age > p.max_age, &x_h, &xd_h)
         {
             return Err(fault);
         }
         if input.master_age > p.max_age {
             return Err(HitlFault::MasterStale);
         }
-        let moving = qd_m != Vector3::zeros();
-        s.frozen_for = if q_m == s.last_q_m && moving {
+        let moving = *qd_m != Vector3::zeros();
+        s.frozen_for = if *q_m == s.last_q_m && moving {
             s.frozen_for.saturating_add(1)
         } else {
             0
         };
-        s.last_q_m = q_m;
+        s.last_q_m = *q_m;
         if p.freeze_ticks > 0 && s.frozen_for >= p.freeze_ticks {
             return Err(HitlFault::MasterFrozen);
         }
@@ -1045,7 +1045,7 @@ where
         let e = s.x_m - x_h;
         let tau_g = match &self.gravity {
             Some(g) => Some(
-                g.torques(&self.master, &q_m)
+                g.torques(&self.master, q_m)
                     .map_err(|_| HitlFault::Kinematics)?,
             ),
             None => None,
