@@ -880,9 +880,14 @@ where
         // Squared lengths: no square root on the nominal path (the norm
         // itself only if the square overflowed).
         let step2 = (x_h - s.last_x_h).norm_squared();
+        // `step2 < max²` first: the nominal path's one compare (a step
+        // below the bound is finite, and the tests after it give `false`).
+        let max2 = p.max_master_step * p.max_master_step;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         let jumped = s.synced
+            && !(step2 < max2)
             && if step2.finite() {
-                step2 > p.max_master_step * p.max_master_step
+                step2 > max2
             } else {
                 // The step scaled by its largest component: its square
                 // cannot overflow. A step that is itself infinite gives NaN
