@@ -318,7 +318,13 @@ fn sin_cos3_f32(x: [f32; 3]) -> [(f32, f32); 3] {
     let lim = SIN_COS_FAST_F32_MAX_ARG.to_bits() << 1;
     let out = |v: f32| v.to_bits() << 1 > lim;
     if out(x[0]) | out(x[1]) | out(x[2]) {
-        return sin_cos3_f32_each(x[0], x[1], x[2]);
+        // Three calls returning in registers (not one returning an array
+        // through the stack: no stack frame for the caller's fast path).
+        return [
+            sin_cos_f32_once(x[0]),
+            sin_cos_f32_once(x[1]),
+            sin_cos_f32_once(x[2]),
+        ];
     }
     // Written out, not `map`: an array `map` over a closure is not always
     // inlined.
@@ -345,19 +351,6 @@ const PIO2_2: f32 = 4.837_513e-4; // = 2029 · 2^-22 exactly (bits 0x39fd_a000)
 /// π/2 − PIO2_1 − PIO2_2, rounded to `f32` (residual −1.7e-15, so the
 /// reduction error stays below 1e-11 for `|k| < 2^13`).
 const PIO2_3: f32 = 7.549_79e-8; // bits 0x33a2_2169
-
-/// [`sin_cos_f32`] of each angle, out of the fast path's way (the angles
-/// in registers, not spilled to an array for it), through one out-of-line
-/// copy of it (flash).
-#[cold]
-#[inline(never)]
-fn sin_cos3_f32_each(x0: f32, x1: f32, x2: f32) -> [(f32, f32); 3] {
-    [
-        sin_cos_f32_once(x0),
-        sin_cos_f32_once(x1),
-        sin_cos_f32_once(x2),
-    ]
-}
 
 /// [`sin_cos_f32`], not inlined.
 #[cold]

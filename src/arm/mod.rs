@@ -498,7 +498,24 @@ impl<T: Real> Arm3<T> {
         p: &mut Vector3<T>,
         j: &mut Matrix3<T>,
     ) -> T {
-        let (pw, jw) = self.fk_jacobian_world(q);
+        let sum = |p: &Vector3<T>, j: &Matrix3<T>| {
+            crate::scalar::sum_of(p.as_slice()) + crate::scalar::sum_of(j.as_slice())
+        };
+        // The elbow inline, the other kinematics behind a tail call: the
+        // elbow's path needs no stack frame of theirs.
+        if let Kinematics::Elbow(k) = &self.kin {
+            let (pw, jw) = k.fk_jacobian_world(q, &self.class, &self.rot, &self.base.translation.vector);
+            (*p, *j) = (pw, jw);
+            return sum(&pw, &jw);
+        }
+        self.fk_jacobian_sum_other(q, p, j)
+    }
+
+    /// [`Arm3::fk_jacobian_sum_into`] for the kinematics other than the
+    /// elbow.
+    #[inline(never)]
+    fn fk_jacobian_sum_other(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) -> T {
+        let (pw, jw) = self.fk_jacobian_other(q);
         (*p, *j) = (pw, jw);
         crate::scalar::sum_of(pw.as_slice()) + crate::scalar::sum_of(jw.as_slice())
     }
@@ -514,6 +531,13 @@ impl<T: Real> Arm3<T> {
         if let Kinematics::Elbow(k) = &self.kin {
             return k.fk_jacobian_world(q, &self.class, &self.rot, t);
         }
+        self.fk_jacobian_other(q)
+    }
+
+    /// [`Arm3::fk_jacobian_world`] for the kinematics other than the elbow.
+    #[inline(always)]
+    fn fk_jacobian_other(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        let t = &self.base.translation.vector;
         let (p, j) = match &self.kin {
             // Never taken (returned above). Not `k.fk_jacobian(q)`: LLVM
             // cannot prove this arm dead through the niche-encoded tag, and
