@@ -296,8 +296,8 @@ pub struct Arm3<T: Real> {
 /// The class of an arm's base rotation (see [`Arm3`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum BaseClass<T> {
-    /// `R_b = I`.
-    Identity,
+    /// Any other rotation.
+    General,
     /// `R_b = R_z(θ)`, `(c, s) = (cos θ, sin θ)`.
     AboutZ {
         /// `cos θ`.
@@ -305,8 +305,9 @@ pub(crate) enum BaseClass<T> {
         /// `sin θ`.
         s: T,
     },
-    /// Any other rotation.
-    General,
+    /// `R_b = I`. Declared last (the highest tag): on the Cortex-M4F the
+    /// dispatch then finds the common base in fewer instructions.
+    Identity,
 }
 
 impl<T: Real> BaseClass<T> {
