@@ -857,7 +857,7 @@ where
                 .fk_jacobian_sum_into(q_m, &mut out.positions[0], &mut s.work.jac[0]);
         let x_h = out.positions[0];
         let xd_h = s.work.jac[0] * *qd_m;
-        if !(q_m.sum() + qd_m.sum() + fk_sum + xd_h.sum())
+        if !(sum_of(q_m.as_slice()) + sum_of(qd_m.as_slice()) + fk_sum + sum_of(xd_h.as_slice()))
             .finite()
             && let Some(fault) =
                 master_fault(q_m, qd_m, input.master_age > p.max_age, &x_h, &xd_h)
