@@ -296,8 +296,8 @@ pub struct Arm3<T: Real> {
 /// The class of an arm's base rotation (see [`Arm3`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum BaseClass<T> {
-    /// Any other rotation.
-    General,
+    /// `R_b = I`.
+    Identity,
     /// `R_b = R_z(θ)`, `(c, s) = (cos θ, sin θ)`.
     AboutZ {
         /// `cos θ`.
@@ -305,9 +305,8 @@ pub(crate) enum BaseClass<T> {
         /// `sin θ`.
         s: T,
     },
-    /// `R_b = I`. Declared last (the highest tag): on the Cortex-M4F the
-    /// dispatch then finds the common base in fewer instructions.
-    Identity,
+    /// Any other rotation.
+    General,
 }
 
 impl<T: Real> BaseClass<T> {
