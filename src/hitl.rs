@@ -579,9 +579,8 @@ fn read_follower<T: Real>(
     }
     // Straight into the slots (no copy of the result): a fault (`None`)
     // gives the safe output, which overwrites them.
-    arm.fk_jacobian_into(if fresh { &r.q } else { &m.last_q }, x, j);
-    if !((sum_of(x.as_slice()) + sum_of(j.as_slice())).finite()
-        || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
+    let sum = arm.fk_jacobian_sum_into(if fresh { &r.q } else { &m.last_q }, x, j);
+    if !(sum.finite() || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
     {
         return Ok(None);
     }
@@ -849,38 +848,46 @@ where
         // finiteness test of the reading and what it gave (NaN and ±∞
         // survive a sum: a non-finite `J` entry reaches `J q̇`); the cold
         // path names the culprit, or clears an overflowing sum.
-        let (q_m, qd_m) = (input.q_master, input.qd_master);
+        let (q_m, qd_m) = (&input.q_master, &input.qd_master);
         // Into its slots (no copy): `x_h` is agent 0's position, `J_m` the
         // work space's entry 0 (until the impedance stage reads it).
-        self.master
-            .fk_jacobian_into(&q_m, &mut out.positions[0], &mut s.work.jac[0]);
+        // The sum of `x_h` and `J_m` comes with them (from registers).
+        let fk_sum =
+            self.master
+                .fk_jacobian_sum_into(q_m, &mut out.positions[0], &mut s.work.jac[0]);
         let x_h = out.positions[0];
-        let xd_h = s.work.jac[0] * qd_m;
-        if !(q_m.sum() + qd_m.sum() + x_h.sum() + xd_h.sum()).finite()
+        let xd_h = s.work.jac[0] * *qd_m;
+        if !(sum_of(q_m.as_slice()) + sum_of(qd_m.as_slice()) + fk_sum + sum_of(xd_h.as_slice()))
+            .finite()
             && let Some(fault) =
-                master_fault(&q_m, &qd_m, input.master_age > p.max_age, &x_h, &xd_h)
+                master_fault(q_m, qd_m, input.master_age > p.max_age, &x_h, &xd_h)
         {
             return Err(fault);
         }
         if input.master_age > p.max_age {
             return Err(HitlFault::MasterStale);
         }
-        let moving = qd_m != Vector3::zeros();
-        s.frozen_for = if q_m == s.last_q_m && moving {
+        let moving = *qd_m != Vector3::zeros();
+        s.frozen_for = if *q_m == s.last_q_m && moving {
             s.frozen_for.saturating_add(1)
         } else {
             0
         };
-        s.last_q_m = q_m;
+        s.last_q_m = *q_m;
         if p.freeze_ticks > 0 && s.frozen_for >= p.freeze_ticks {
             return Err(HitlFault::MasterFrozen);
         }
         // Squared lengths: no square root on the nominal path (the norm
         // itself only if the square overflowed).
         let step2 = (x_h - s.last_x_h).norm_squared();
+        // `step2 < max²` first: the nominal path's one compare (a step
+        // below the bound is finite, and the tests after it give `false`).
+        let max2 = p.max_master_step * p.max_master_step;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         let jumped = s.synced
+            && !(step2 < max2)
             && if step2.finite() {
-                step2 > p.max_master_step * p.max_master_step
+                step2 > max2
             } else {
                 // The step scaled by its largest component: its square
                 // cannot overflow. A step that is itself infinite gives NaN
@@ -1043,7 +1050,7 @@ where
         let e = s.x_m - x_h;
         let tau_g = match &self.gravity {
             Some(g) => Some(
-                g.torques(&self.master, &q_m)
+                g.torques(&self.master, q_m)
                     .map_err(|_| HitlFault::Kinematics)?,
             ),
             None => None,

@@ -482,9 +482,42 @@ impl<T: Real> Arm3<T> {
     /// for a loop that keeps them in its own state or output: the results
     /// are stored where they go, not returned and copied (on a Cortex-M4F
     /// the copy costs about a tenth of the kinematics). The same bits.
-    #[inline(never)]
+    #[inline]
     pub fn fk_jacobian_into(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) {
-        (*p, *j) = self.fk_jacobian_world(q);
+        self.fk_jacobian_sum_into(q, p, j);
+    }
+
+    /// [`Arm3::fk_jacobian_into`], returning the sum of the entries of `p`
+    /// and `j` (in some order): finite if they all are, and NaN or ±∞ if
+    /// one is not (or if the sum overflowed). For the HITL tick's
+    /// finiteness tests, summed from registers rather than reloaded.
+    #[inline(never)]
+    pub(crate) fn fk_jacobian_sum_into(
+        &self,
+        q: &Vector3<T>,
+        p: &mut Vector3<T>,
+        j: &mut Matrix3<T>,
+    ) -> T {
+        let sum = |p: &Vector3<T>, j: &Matrix3<T>| {
+            crate::scalar::sum_of(p.as_slice()) + crate::scalar::sum_of(j.as_slice())
+        };
+        // The elbow inline, the other kinematics behind a tail call: the
+        // elbow's path needs no stack frame of theirs.
+        if let Kinematics::Elbow(k) = &self.kin {
+            let (pw, jw) = k.fk_jacobian_world(q, &self.class, &self.rot, &self.base.translation.vector);
+            (*p, *j) = (pw, jw);
+            return sum(&pw, &jw);
+        }
+        self.fk_jacobian_sum_other(q, p, j)
+    }
+
+    /// [`Arm3::fk_jacobian_sum_into`] for the kinematics other than the
+    /// elbow.
+    #[inline(never)]
+    fn fk_jacobian_sum_other(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) -> T {
+        let (pw, jw) = self.fk_jacobian_other(q);
+        (*p, *j) = (pw, jw);
+        crate::scalar::sum_of(pw.as_slice()) + crate::scalar::sum_of(jw.as_slice())
     }
 
     /// The body of [`Arm3::fk_jacobian`] and
@@ -498,6 +531,13 @@ impl<T: Real> Arm3<T> {
         if let Kinematics::Elbow(k) = &self.kin {
             return k.fk_jacobian_world(q, &self.class, &self.rot, t);
         }
+        self.fk_jacobian_other(q)
+    }
+
+    /// [`Arm3::fk_jacobian_world`] for the kinematics other than the elbow.
+    #[inline(always)]
+    fn fk_jacobian_other(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        let t = &self.base.translation.vector;
         let (p, j) = match &self.kin {
             // Never taken (returned above). Not `k.fk_jacobian(q)`: LLVM
             // cannot prove this arm dead through the niche-encoded tag, and
