@@ -34,7 +34,7 @@ use core::fmt;
 use nalgebra::SVector;
 
 use crate::graph::Graph;
-use crate::scalar::{Real, c};
+use crate::math::{Real, c};
 
 /// What is wrong with a framework, its positions or a buffer passed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -160,7 +160,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
 use crate::impedance::{Fault, Impedance, ImpedanceState, Status};
-use crate::scalar::{Real, all_finite, sum_of};
+use crate::math::{Real, all_finite, sum_of};
 
 /// Something wrong with the configuration of a [`Hitl`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

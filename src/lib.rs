@@ -31,7 +31,7 @@ with_math! {
     pub mod graph;
     pub mod hitl;
     pub mod impedance;
-    pub mod scalar;
+    pub mod math;
     pub mod sim;
 
     pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
@@ -51,7 +51,7 @@ with_math! {
         HitlState, HitlStateOf,
     };
     pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
-    pub use scalar::Real;
+    pub use math::Real;
 
     /// The `nalgebra` this crate is built on (its vectors and matrices are in
     /// every signature), so that users need not match its version by hand.

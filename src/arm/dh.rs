@@ -305,7 +305,7 @@ impl<T: Real> DhChain<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scalar::c;
+    use crate::math::c;
 
     /// One link `(a, α, d, θ)` places the next origin at
     /// `(a cθ, a sθ, d)` in standard DH and at `(a, −d sα, d cα)` in

@@ -4,7 +4,7 @@ use nalgebra::Vector3;
 
 use super::{Arm3, ArmError, JointKind};
 use crate::Real;
-use crate::scalar::c;
+use crate::math::c;
 
 /// Mass and centre of mass of one link.
 ///

@@ -8,7 +8,7 @@ use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, Spher
 use super::rate::{dls_solve, solve_scaled};
 use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
 use crate::Real;
-use crate::scalar::{c, norm};
+use crate::math::{c, norm};
 
 /// Every analytic inverse-kinematics branch for one target (at most 4).
 ///

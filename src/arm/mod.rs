@@ -58,7 +58,7 @@ use core::cmp::Ordering;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::Real;
-use crate::scalar::norm;
+use crate::math::norm;
 
 /// Column `K` of `m`, by its entries: a column view's arithmetic goes
 /// through nalgebra's iterator constructor, whose length check LLVM does
@@ -312,7 +312,7 @@ pub(crate) enum BaseClass<T> {
 impl<T: Real> BaseClass<T> {
     fn of(r: &Matrix3<T>) -> Self {
         let z = T::zero();
-        let tol = T::EPSILON * crate::scalar::c(4.0);
+        let tol = T::EPSILON * crate::math::c(4.0);
         let near_one = |x: T| (x - T::one()).abs() <= tol;
         let about_z = r[(0, 2)] == z
             && r[(1, 2)] == z
@@ -394,7 +394,7 @@ impl<T: Real> Arm3<T> {
         if !(vec_finite(&base.translation.vector) && qv.iter().all(|x| x.finite())) {
             return Err(ArmError::NonFinite("base"));
         }
-        let tol = T::EPSILON.sqrt_fast() * crate::scalar::c(16.0);
+        let tol = T::EPSILON.sqrt_fast() * crate::math::c(16.0);
         if (qv.norm_squared().sqrt_fast() - T::one()).abs() > tol {
             return Err(ArmError::InvalidParameter(
                 "base rotation must be a unit quaternion",
@@ -499,7 +499,7 @@ impl<T: Real> Arm3<T> {
         j: &mut Matrix3<T>,
     ) -> T {
         let sum = |p: &Vector3<T>, j: &Matrix3<T>| {
-            crate::scalar::sum_of(p.as_slice()) + crate::scalar::sum_of(j.as_slice())
+            crate::math::sum_of(p.as_slice()) + crate::math::sum_of(j.as_slice())
         };
         // The elbow inline, the other kinematics behind a tail call: the
         // elbow's path needs no stack frame of theirs.
@@ -517,7 +517,7 @@ impl<T: Real> Arm3<T> {
     fn fk_jacobian_sum_other(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) -> T {
         let (pw, jw) = self.fk_jacobian_other(q);
         (*p, *j) = (pw, jw);
-        crate::scalar::sum_of(pw.as_slice()) + crate::scalar::sum_of(jw.as_slice())
+        crate::math::sum_of(pw.as_slice()) + crate::math::sum_of(jw.as_slice())
     }
 
     /// The body of [`Arm3::fk_jacobian`] and
@@ -614,7 +614,7 @@ fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scalar::c;
+    use crate::math::c;
 
     fn limits_and_reach<T: Real>() {
         let lim = JointLimits::<T>::try_new(

@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::dh::{DhChain, DhJoint};
 use super::{ArmError, col};
 use crate::Real;
-use crate::scalar::c;
+use crate::math::c;
 
 fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
     if x.finite() {

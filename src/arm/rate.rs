@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::scalar::{all_finite, c};
+use crate::math::{all_finite, c};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::Real;
-use crate::scalar::c;
+use crate::math::c;
 
 /// One-sided Jacobi sweeps done at most by [`singular_values`]: 3 rotations
 /// each.

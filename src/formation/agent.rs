@@ -8,7 +8,7 @@ use crate::formation::shape::check_square;
 use crate::formation::{
     DifferenceFilter, FormationError, GradientLaw, LawError, ModifiedLaw, RateSource,
 };
-use crate::scalar::{Real, c};
+use crate::math::{Real, c};
 
 /// The configuration of one neighbour slot of an [`AgentController`].
 #[derive(Clone, Copy, Debug, PartialEq)]

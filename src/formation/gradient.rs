@@ -8,7 +8,7 @@ use crate::formation::law::{
     every_agent_linked, finish, prepare, reported,
 };
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// The gradient law (6): for every agent `i`,
 ///

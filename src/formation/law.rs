@@ -5,7 +5,7 @@ use nalgebra::SVector;
 
 use crate::formation::{Formation, LawError};
 use crate::graph::{Edge, Graph};
-use crate::scalar::{Real, all_finite, c};
+use crate::math::{Real, all_finite, c};
 
 /// An edge counts as *collapsed* when `|z_k| < COLLAPSED_LENGTH_RATIO · d_k`.
 ///

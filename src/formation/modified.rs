@@ -12,7 +12,7 @@ use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
 use crate::graph::Edge;
-use crate::scalar::{Real, all_finite, c};
+use crate::math::{Real, all_finite, c};
 
 /// A filtered backward difference: the estimate `r_n` of `ė` from samples
 /// `e_n` taken every `T` seconds.

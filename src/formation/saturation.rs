@@ -4,7 +4,7 @@ use nalgebra::SVector;
 
 use crate::formation::LawError;
 use crate::formation::law::check_positive;
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// A speed limit `|u_i| ≤ v_max` (m/s) applied by scaling: an input over
 /// the limit becomes `u_i · v_max / |u_i|`, so its direction is kept.

@@ -7,7 +7,7 @@ use nalgebra::SVector;
 
 use crate::framework::{FrameworkError, check_positions};
 use crate::graph::{Graph, GraphError};
-use crate::scalar::{Real, c};
+use crate::math::{Real, c};
 
 /// What is wrong with a formation, or with the data passed to one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,7 +4,7 @@ use nalgebra::SVector;
 
 use crate::formation::{GradientLaw, LawError};
 use crate::framework::symmetric_eigenvalues;
-use crate::scalar::{Real, c};
+use crate::math::{Real, c};
 
 /// The Euler step bound of the gradient law at a realisation `x*` of the
 /// prescribed shape.

@@ -7,7 +7,7 @@ use super::ImpedanceError;
 use super::gain::validate_psd;
 use super::passivity::PassivityReport;
 use crate::Real;
-use crate::scalar::c;
+use crate::math::c;
 
 /// How per-joint torque limits are enforced on `τ = Jᵀ F (+ g)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

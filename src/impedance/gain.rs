@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::ImpedanceError;
 use crate::Real;
 use crate::arm::cholesky3;
-use crate::scalar::{all_finite, c};
+use crate::math::{all_finite, c};
 
 /// Number of cyclic Jacobi sweeps. Jacobi converges quadratically; for a
 /// 3×3 matrix scaled to unit max-norm, five sweeps reach machine precision

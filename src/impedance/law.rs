@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::config::Gains;
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
-use crate::scalar::{all_finite, norm};
+use crate::math::{all_finite, norm};
 
 /// Mutable per-device state of the impedance law: the derivative filters
 /// and the last torque (for the rate limit).

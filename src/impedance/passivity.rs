@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::Impedance;
 use super::gain::sym_eigenvalues;
 use crate::Real;
-use crate::scalar::c;
+use crate::math::c;
 
 /// Passivity margins of an [`Impedance`] rendered on a device with
 /// physical viscous damping `b` (N·s/m per Cartesian axis), sampled with

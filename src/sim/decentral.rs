@@ -25,7 +25,7 @@ use super::{HumanHand, HumanHandState, JointRatePlant, JointState, PaperScenario
 use super::{SimError, WindowedStats};
 use crate::formation::{AgentController, AgentState, NeighbourReading};
 use crate::hitl::{FollowerReading, Hitl, HitlInput};
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// A decentralised run: the scenario plus the measurement imperfections.
 #[derive(Clone, Copy, Debug, PartialEq)]

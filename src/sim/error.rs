@@ -27,7 +27,7 @@ impl fmt::Display for SimError {
 
 impl core::error::Error for SimError {}
 
-use crate::scalar::Real;
+use crate::math::Real;
 use nalgebra::Vector3;
 
 pub(crate) fn finite_vec<T: Real>(v: &Vector3<T>, name: &'static str) -> Result<(), SimError> {

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::error::{SimError, positive};
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// The simulated human arm/hand holding the master's handle.
 ///

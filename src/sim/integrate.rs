@@ -2,7 +2,7 @@
 
 use core::ops::{Add, Mul};
 
-use crate::scalar::{Real, c};
+use crate::math::{Real, c};
 
 /// One classical fourth-order Runge–Kutta step of `ẏ = f(t, y)` from `(t, y)`
 /// over `h` seconds. `S` is any state that adds and scales, e.g. an

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::error::{SimError, finite_vec};
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// A per-axis sinusoid `x_des(t) = x_offs + A ∘ sin(ω ∘ t + φ)` (m), the
 /// human leader's intended position in the paper's experiment (`∘` is the

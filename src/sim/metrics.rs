@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::error::SimError;
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// Running RMS and peak of a stream of 3-vectors, per axis and in norm.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::error::{SimError, non_negative, positive};
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// A velocity-controlled 3-joint arm with the "dynamic effects" the paper
 /// blames for formation breakups (§II): each joint's rate follows the

@@ -36,7 +36,7 @@ use crate::formation::{
 use crate::graph::Graph;
 use crate::hitl::{FollowerReading, Hitl, HitlFlags, HitlInput, HitlParams};
 use crate::impedance::Impedance;
-use crate::scalar::Real;
+use crate::math::Real;
 
 /// Which formation law the followers run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
