@@ -13,6 +13,10 @@
 
 use nalgebra::RealField;
 
+mod finite;
+
+pub use finite::{FiniteCheck, all_finite};
+
 /// A real scalar type usable on the control path: `f32` or `f64`.
 ///
 /// All methods are total: they never panic, whatever the input (NaN and
@@ -522,14 +526,6 @@ fn sqrt_f32_normal(x: f32) -> f32 {
 #[inline(always)]
 fn abs_f32(x: f32) -> f32 {
     f32::from_bits(x.to_bits() & 0x7fff_ffff)
-}
-
-/// `true` when every value is finite. Not inlined, one loop: for the cold
-/// paths that name a non-finite input (the hot paths test one sum instead,
-/// since NaN and ±∞ survive it).
-#[inline(never)]
-pub(crate) fn all_finite<T: Real>(xs: &[T]) -> bool {
-    xs.iter().all(|x| x.finite())
 }
 
 /// The sum of `xs` from its first entry (`x_0 + x_1 + …`; zero when
