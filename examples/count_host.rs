@@ -19,7 +19,7 @@ use core::hint::black_box;
 #[allow(dead_code)]
 mod workloads;
 
-use hitl_formation::Real;
+use hitl_formation::math::sin_cos;
 use workloads::{ANGLES, Bench, LawState, LoopState, TickOutput, setup};
 
 /// Inputs, built once before any region runs, and the scratch copies of the
@@ -73,7 +73,7 @@ fn region_empty(_d: &mut Data, i: usize) {
 #[inline(never)]
 fn region_sin_cos_fast_f32(_d: &mut Data, i: usize) {
     let x = ANGLES[i % ANGLES.len()] as f32;
-    black_box(black_box(x).sin_cos_fast());
+    black_box(sin_cos(black_box(x)));
 }
 
 #[inline(never)]
@@ -85,7 +85,7 @@ fn region_libm_sincosf(_d: &mut Data, i: usize) {
 #[inline(never)]
 fn region_sin_cos_fast_f64(_d: &mut Data, i: usize) {
     let x = ANGLES[i % ANGLES.len()];
-    black_box(black_box(x).sin_cos_fast());
+    black_box(sin_cos(black_box(x)));
 }
 
 #[inline(never)]

@@ -34,7 +34,7 @@ use core::fmt;
 use nalgebra::SVector;
 
 use crate::graph::Graph;
-use crate::math::{Real, c};
+use crate::math::{Real, symmetric_eigenvalues};
 
 /// What is wrong with a framework, its positions or a buffer passed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -347,74 +347,6 @@ fn report_from_gram<T: Real>(
     }
 }
 
-/// Eigenvalues of the symmetric `m × m` matrix stored row-major in `a`, by
-/// cyclic Jacobi rotations (at most 60 sweeps; stops when the off-diagonal
-/// mass falls below `ε²` of the total). Returns them sorted ascending in the
-/// first `m` entries of `a` (the rest of `a` is left scrambled).
-pub(crate) fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
-    let total: T = a.iter().fold(T::zero(), |s, &v| s + v * v);
-    let stop = total * T::EPSILON * T::EPSILON;
-    for _sweep in 0..60 {
-        let mut off = T::zero();
-        for p in 0..m {
-            for q in (p + 1)..m {
-                off += a[p * m + q] * a[p * m + q];
-            }
-        }
-        if off <= stop {
-            break;
-        }
-        for p in 0..m {
-            for q in (p + 1)..m {
-                let apq = a[p * m + q];
-                if apq == T::zero() {
-                    continue;
-                }
-                let app = a[p * m + p];
-                let aqq = a[q * m + q];
-                let theta = (aqq - app) / (c::<T>(2.0) * apq);
-                // t = tan of the rotation angle, the smaller root.
-                let t = if theta.abs() > c(1e15) {
-                    c::<T>(0.5) / theta
-                } else {
-                    let s = if theta < T::zero() {
-                        -T::one()
-                    } else {
-                        T::one()
-                    };
-                    s / (theta.abs() + (theta * theta + T::one()).sqrt_fast())
-                };
-                let cs = T::one() / (t * t + T::one()).sqrt_fast();
-                let sn = t * cs;
-                let tau = sn / (T::one() + cs);
-                a[p * m + p] = app - t * apq;
-                a[q * m + q] = aqq + t * apq;
-                a[p * m + q] = T::zero();
-                a[q * m + p] = T::zero();
-                for r in 0..m {
-                    if r == p || r == q {
-                        continue;
-                    }
-                    let g = a[r * m + p];
-                    let h = a[r * m + q];
-                    let rp = g - sn * (h + g * tau);
-                    let rq = h + sn * (g - h * tau);
-                    a[r * m + p] = rp;
-                    a[p * m + r] = rp;
-                    a[r * m + q] = rq;
-                    a[q * m + r] = rq;
-                }
-            }
-        }
-    }
-    for i in 0..m {
-        a[i] = a[i * m + i];
-    }
-    let eig = &mut a[..m];
-    eig.sort_unstable_by(|x, y| x.partial_cmp(y).unwrap_or(core::cmp::Ordering::Equal));
-    eig
-}
-
 /// The result of the (2,3) pebble game on a graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PebbleReport {
@@ -649,16 +581,6 @@ mod tests {
                 got: 3
             })
         );
-    }
-
-    #[test]
-    fn jacobi_matches_known_spectrum() {
-        // [[2,1,0],[1,2,0],[0,0,5]] has eigenvalues 1, 3, 5.
-        let mut a = [2.0f64, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 5.0];
-        let e = symmetric_eigenvalues(3, &mut a);
-        for (got, want) in e.iter().zip([1.0, 3.0, 5.0]) {
-            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
-        }
     }
 
     #[test]

@@ -160,7 +160,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::arm::{Arm3, ArmError, GravityModel, RateOptions};
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, VelocityLimit};
 use crate::impedance::{Fault, Impedance, ImpedanceState, Status};
-use crate::math::{Real, all_finite, sum_of};
+use crate::math::{Real, all_finite, norm, sqrt, sum_of};
 
 /// Something wrong with the configuration of a [`Hitl`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -889,12 +889,9 @@ where
             && if step2.finite() {
                 step2 > max2
             } else {
-                // The step scaled by its largest component: its square
-                // cannot overflow. A step that is itself infinite gives NaN
-                // (or ∞) here, which counts as a jump.
-                let d = x_h - s.last_x_h;
-                let m = d.amax();
-                let len = (d / m).norm_squared().sqrt_fast() * m;
+                // The overflow-safe norm. A step that is itself infinite
+                // gives NaN (or ∞) here, which counts as a jump.
+                let len = norm(&(x_h - s.last_x_h));
                 !len.finite() || len > p.max_master_step
             };
         s.last_x_h = x_h;
@@ -1104,7 +1101,7 @@ where
                 continue;
             };
             let z2 = (xi - xj).norm_squared();
-            *de = sat(z2.sqrt_fast() - d);
+            *de = sat(sqrt(z2) - d);
             let ek = z2 - d2;
             v += ek * ek;
         }

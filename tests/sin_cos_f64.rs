@@ -1,9 +1,9 @@
-//! The `f64` `Real::sin_cos_fast` against libm: the error bounds its doc
+//! The `f64` `math::sin_cos` against libm: the error bounds its doc
 //! states, on a dense sweep (runs in well under a second in debug).
 
 use core::f64::consts::FRAC_PI_2;
 
-use hitl_formation::Real;
+use hitl_formation::math::{sin_cos, sin_cos3};
 
 /// The spacing of doubles at `|v|` (the ulp of the result).
 fn ulp(v: f64) -> f64 {
@@ -18,7 +18,7 @@ fn ulp(v: f64) -> f64 {
 /// Checks one argument; returns the largest error in ulps where the doc
 /// promises 1 ulp (0 elsewhere).
 fn check(x: f64) -> f64 {
-    let (s, c) = x.sin_cos_fast();
+    let (s, c) = sin_cos(x);
     let (ls, lc) = libm::sincos(x);
     let mut worst = 0.0f64;
     for (v, l, name) in [(s, ls, "sin"), (c, lc, "cos")] {
@@ -83,19 +83,19 @@ fn within_stated_bounds_of_libm() {
 #[test]
 fn special_values_and_libm_fallback() {
     // Signed zero kept.
-    let (s, c) = (-0.0f64).sin_cos_fast();
+    let (s, c) = sin_cos(-0.0f64);
     assert!(s == 0.0 && s.is_sign_negative() && c == 1.0);
-    let (s, c) = 0.0f64.sin_cos_fast();
+    let (s, c) = sin_cos(0.0f64);
     assert!(s == 0.0 && s.is_sign_positive() && c == 1.0);
     // NaN and infinities give NaN.
     for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let (s, c) = x.sin_cos_fast();
+        let (s, c) = sin_cos(x);
         assert!(s.is_nan() && c.is_nan(), "{x}");
     }
     // Beyond 2^20 the result is libm's, bit for bit.
     let above = f64::from_bits(1_048_576.0f64.to_bits() + 1);
     for x in [above, -above, 3.0e6, 1.0e10, -1.0e300, f64::MAX] {
-        let (s, c) = x.sin_cos_fast();
+        let (s, c) = sin_cos(x);
         let (ls, lc) = libm::sincos(x);
         assert_eq!(
             (s.to_bits(), c.to_bits()),
@@ -108,12 +108,12 @@ fn special_values_and_libm_fallback() {
     check(-1_048_576.0);
 }
 
-/// `Real::sin_cos3` gives the bits of three `sin_cos_fast` calls, for
+/// `math::sin_cos3` gives the bits of three `sin_cos` calls, for
 /// `f64` (the packed kernel) and `f32` (the staged kernel), including lanes
 /// that send the group to the scalar fallback (tiny, huge, NaN, ±∞, ±0; for
 /// `f32`, beyond ±8192).
 #[test]
-fn sin_cos3_equals_three_sin_cos_fast() {
+fn sin_cos3_equals_three_sin_cos() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let special = [
         0.0,
@@ -140,14 +140,10 @@ fn sin_cos3_equals_three_sin_cos_fast() {
         if n % 7 == 0 {
             x[n % 3] = special[n % special.len()];
         }
-        let want = [
-            x[0].sin_cos_fast(),
-            x[1].sin_cos_fast(),
-            x[2].sin_cos_fast(),
-        ];
-        assert_eq!(bits64(f64::sin_cos3(x)), bits64(want), "{x:?}");
+        let want = [sin_cos(x[0]), sin_cos(x[1]), sin_cos(x[2])];
+        assert_eq!(bits64(sin_cos3(x)), bits64(want), "{x:?}");
         let x32 = x.map(|v| v as f32);
-        let want32 = x32.map(|v| v.sin_cos_fast());
-        assert_eq!(bits32(f32::sin_cos3(x32)), bits32(want32), "{x32:?}");
+        let want32 = x32.map(sin_cos);
+        assert_eq!(bits32(sin_cos3(x32)), bits32(want32), "{x32:?}");
     }
 }

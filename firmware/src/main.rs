@@ -28,6 +28,7 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use hitl_formation::Real;
+use hitl_formation::math::{sin_cos, sqrt};
 
 #[cfg(feature = "panic-never")]
 use panic_never as _;
@@ -100,10 +101,10 @@ fn run() -> bool {
         ok &= r.0 == x;
     }
 
-    // One f32 sin_cos_fast per region, over all the test angles.
+    // One f32 `math::sin_cos` per region, over all the test angles.
     for &a in workloads::ANGLES.iter() {
         let x = a as f32;
-        let (s, c) = region!(sin_cos_fast, 2, black_box(black_box(x).sin_cos_fast()));
+        let (s, c) = region!(sin_cos_fast, 2, black_box(sin_cos(black_box(x))));
         ok &= trig_ok(s, c, a);
     }
 
@@ -115,11 +116,11 @@ fn run() -> bool {
         ok &= trig_ok(s, c, a);
     }
 
-    // One f32 square root per region: the library's `sqrt_fast`, then
+    // One f32 square root per region: the library's `math::sqrt`, then
     // libm's `sqrtf` (what nalgebra's `sqrt`/`norm` call without std).
     for &a in workloads::ANGLES.iter() {
         let x = (a * a + 0.01) as f32;
-        let s = region!(sqrt_fast, 11, black_box(black_box(x).sqrt_fast()));
+        let s = region!(sqrt_fast, 11, black_box(sqrt(black_box(x))));
         ok &= sqrt_ok(s, x);
     }
     #[cfg(not(feature = "f32-only"))]
@@ -249,22 +250,19 @@ fn run() -> bool {
     // Magnitudes of the measured tick's outputs (to show they are not trivial).
     out::num(
         "tick_force_uN=",
-        (got.force.norm_squared().sqrt_fast() * 1e6) as u32,
+        (sqrt(got.force.norm_squared()) * 1e6) as u32,
     );
     out::num(
         "tick_rate1_urad_s=",
-        (got.follower_rates[1].norm_squared().sqrt_fast() * 1e6) as u32,
+        (sqrt(got.follower_rates[1].norm_squared()) * 1e6) as u32,
     );
     out::num(
         "tick_rate2_urad_s=",
-        (got.follower_rates[2].norm_squared().sqrt_fast() * 1e6) as u32,
+        (sqrt(got.follower_rates[2].norm_squared()) * 1e6) as u32,
     );
     out::num(
         "tick_ref_offset_um=",
-        ((got.reference - got.positions[0])
-            .norm_squared()
-            .sqrt_fast()
-            * 1e6) as u32,
+        (sqrt((got.reference - got.positions[0]).norm_squared()) * 1e6) as u32,
     );
     let live = workloads::tick_is_live(&got);
     out::line("tick_live=", if live { "yes" } else { "NO" });

@@ -27,6 +27,7 @@ use hitl_formation::formation::{
 };
 use hitl_formation::hitl::{HitlOutput, HitlState};
 use hitl_formation::impedance::ImpedanceOutput;
+use hitl_formation::math::{sin_cos, sqrt};
 use hitl_formation::{
     Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlParams, Impedance,
     ImpedanceState, JointLimits, Kinematics, Real,
@@ -168,7 +169,7 @@ fn master_at<T: Real>(t: T) -> (Vector3<T>, Vector3<T>) {
     let mut qd = Vector3::zeros();
     for i in 0..3 {
         let (a, w) = (T::of_f64(MASTER_AMP[i]), T::of_f64(MASTER_OMEGA[i]));
-        let (s, c) = (w * t).sin_cos_fast();
+        let (s, c) = sin_cos(w * t);
         q[i] += a * s;
         qd[i] = a * w * c;
     }
@@ -463,7 +464,7 @@ pub fn tick_max_diff<A: Real, B: Real>(a: &TickOutput<A>, b: &TickOutput<B>) -> 
 pub fn tick_is_live<T: Real>(o: &TickOutput<T>) -> bool {
     let tiny = T::of_f64(1e-4);
     o.flags.fault.is_none()
-        && o.follower_rates[1].norm_squared().sqrt_fast() > tiny
-        && o.follower_rates[2].norm_squared().sqrt_fast() > tiny
-        && o.force.norm_squared().sqrt_fast() > tiny
+        && sqrt(o.follower_rates[1].norm_squared()) > tiny
+        && sqrt(o.follower_rates[2].norm_squared()) > tiny
+        && sqrt(o.force.norm_squared()) > tiny
 }

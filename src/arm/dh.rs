@@ -33,6 +33,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{ArmError, col};
 use crate::Real;
+use crate::math::sin_cos;
 
 /// Whether a joint rotates (`q` in rad) or slides (`q` in m).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -189,7 +190,7 @@ impl<T: Real> DhChain<T> {
     }
 
     /// All frames of the chain at `q`, starting from pose `(r0, o0)` of
-    /// frame 0. Straight product of the DH transforms (one `sin_cos_fast` per
+    /// frame 0. Straight product of the DH transforms (one `sin_cos` per
     /// joint angle and per twist).
     pub(crate) fn frames(&self, q: &Vector3<T>, r0: &Matrix3<T>, o0: &Vector3<T>) -> Frames<T> {
         let zero = Vector3::zeros();
@@ -208,8 +209,8 @@ impl<T: Real> DhChain<T> {
                 JointKind::Revolute => (qi + j.theta, j.d),
                 JointKind::Prismatic => (j.theta, qi + j.d),
             };
-            let (st, ct) = theta.sin_cos_fast();
-            let (sa, ca) = j.alpha.sin_cos_fast();
+            let (st, ct) = sin_cos(theta);
+            let (sa, ca) = sin_cos(j.alpha);
             match j.convention {
                 DhConvention::Standard => {
                     f.axis[i] = col::<T, 2>(&r);

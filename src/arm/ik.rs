@@ -5,10 +5,9 @@ use heapless::Vec;
 use nalgebra::{Matrix3, Vector3};
 
 use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
-use super::rate::{dls_solve, solve_scaled};
 use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
 use crate::Real;
-use crate::math::{c, norm};
+use crate::math::{c, dls_solve, norm, solve_scaled, sqrt};
 
 /// Every analytic inverse-kinematics branch for one target (at most 4).
 ///
@@ -166,7 +165,7 @@ fn wrap<T: Real>(a: T) -> T {
 
 /// Reachability slack on cosines: `|cos| ≤ 1 + slack` counts as reachable.
 fn slack<T: Real>() -> T {
-    T::EPSILON.sqrt_fast() * c(4.0)
+    sqrt(T::EPSILON) * c(4.0)
 }
 
 /// `c` clamped to `[−1, 1]` (and snapped to `±1` within `4ε`, so a
@@ -191,7 +190,7 @@ fn cos_in_range<T: Real>(cv: T) -> Option<T> {
 /// first angles. Returns `None` when unreachable.
 fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
     let cv = cos_in_range((x * x + y * y - a * a - b * b) / (c::<T>(2.0) * a * b))?;
-    let s = (T::one() - cv * cv).sqrt_fast();
+    let s = sqrt(T::one() - cv * cv);
     let mut out = Vec::new();
     for sv in [s, -s] {
         let elbow = sv.atan2(cv);
@@ -211,7 +210,7 @@ fn tiny<T: Real>(x: T, scale: T) -> bool {
 impl<T: Real> ElbowDims<T> {
     fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
+        let rho = sqrt(p.x * p.x + p.y * p.y);
         let h = p.z - self.d1;
         let free = tiny(rho, self.a2 + self.a3);
         if free {
@@ -238,7 +237,7 @@ impl<T: Real> ElbowDims<T> {
 impl<T: Real> ScaraDims<T> {
     fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
+        let rho = sqrt(p.x * p.x + p.y * p.y);
         if tiny(rho, self.a1 + self.a2) {
             out.free = Some(0);
         }
@@ -255,18 +254,18 @@ impl<T: Real> SphericalDims<T> {
         let mut out = IkSolutions::new();
         let h = p.z - self.d1;
         let rr = p.x * p.x + p.y * p.y;
-        let scale = rr.sqrt_fast() + h.abs() + self.d2.abs();
+        let scale = sqrt(rr) + h.abs() + self.d2.abs();
         let rho2 = rr - self.d2 * self.d2;
         if rho2 < -slack::<T>() * scale * scale {
             return Err(ArmError::Unreachable);
         }
         let rho0 = if rho2 > T::zero() {
-            rho2.sqrt_fast()
+            sqrt(rho2)
         } else {
             T::zero()
         };
-        let len = (rho0 * rho0 + h * h).sqrt_fast();
-        let rho_free = tiny(rr.sqrt_fast(), scale);
+        let len = sqrt(rho0 * rho0 + h * h);
+        let rho_free = tiny(sqrt(rr), scale);
         let len_free = tiny(len, scale);
         if rho_free && !len_free {
             out.free = Some(0);
@@ -302,7 +301,7 @@ impl<T: Real> SphericalDims<T> {
 impl<T: Real> CylindricalDims<T> {
     fn ik(&self, p: &Vector3<T>) -> IkSolutions<T> {
         let mut out = IkSolutions::new();
-        let rho = (p.x * p.x + p.y * p.y).sqrt_fast();
+        let rho = sqrt(p.x * p.x + p.y * p.y);
         let q2 = p.z - self.d1;
         if tiny(rho, rho + q2.abs()) {
             out.free = Some(0);
@@ -350,7 +349,7 @@ impl<T: Real> Arm3<T> {
         // Beyond the reach bound (with the slack of the boundary test), or
         // so far out that the closed forms' squares would overflow.
         let dist = norm(&p);
-        let far = T::max_value().unwrap_or(T::one()).sqrt_fast() * c(0.25);
+        let far = sqrt(T::max_value().unwrap_or(T::one())) * c(0.25);
         if !(dist <= self.reach() * (T::one() + slack::<T>()) + T::MIN_POSITIVE && dist <= far) {
             return Err(ArmError::Unreachable);
         }
@@ -633,7 +632,7 @@ impl<T: Real> Arm3<T> {
 ///
 /// The fixed direction also stands in when `J` has rank ≤ 1.
 fn escape<T: Real>(j: &Matrix3<T>, k: u32) -> (Vector3<T>, T) {
-    let third = T::one() / c::<T>(3.0).sqrt_fast();
+    let third = T::one() / sqrt(c::<T>(3.0));
     let fixed = Vector3::new(third, -third, third);
     let (r0, r1, r2) = (
         j.row(0).transpose(),
@@ -646,8 +645,8 @@ fn escape<T: Real>(j: &Matrix3<T>, k: u32) -> (Vector3<T>, T) {
             best = v;
         }
     }
-    let b = best.norm_squared().sqrt_fast();
-    let null = if b.finite() && b > T::EPSILON.sqrt_fast() * j.norm_squared() {
+    let b = sqrt(best.norm_squared());
+    let null = if b.finite() && b > sqrt(T::EPSILON) * j.norm_squared() {
         best / b
     } else {
         fixed

@@ -49,7 +49,6 @@ pub use error::ArmError;
 pub use gravity::{GravityModel, LinkMass};
 pub use ik::{DlsOptions, DlsSolution, IkSolutions};
 pub use presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
-pub(crate) use rate::cholesky3;
 pub use rate::{RateOptions, RateReport};
 pub use singular::{Singularity, singular_values};
 
@@ -58,7 +57,7 @@ use core::cmp::Ordering;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::Real;
-use crate::math::norm;
+use crate::math::{norm, sqrt};
 
 /// Column `K` of `m`, by its entries: a column view's arithmetic goes
 /// through nalgebra's iterator constructor, whose length check LLVM does
@@ -394,8 +393,8 @@ impl<T: Real> Arm3<T> {
         if !(vec_finite(&base.translation.vector) && qv.iter().all(|x| x.finite())) {
             return Err(ArmError::NonFinite("base"));
         }
-        let tol = T::EPSILON.sqrt_fast() * crate::math::c(16.0);
-        if (qv.norm_squared().sqrt_fast() - T::one()).abs() > tol {
+        let tol = sqrt(T::EPSILON) * crate::math::c(16.0);
+        if (sqrt(qv.norm_squared()) - T::one()).abs() > tol {
             return Err(ArmError::InvalidParameter(
                 "base rotation must be a unit quaternion",
             ));

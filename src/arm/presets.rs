@@ -1,9 +1,9 @@
 //! Closed forms for the usual 3-DOF positioners.
 //!
 //! Each preset is built from named dimensions, has hand-written straight-line
-//! `p(q)`, `J(q)` and `J̇q̇` (one [`Real::sin_cos_fast`] per revolute joint,
+//! `p(q)`, `J(q)` and `J̇q̇` (one [`sin_cos`](crate::math::sin_cos) per revolute joint,
 //! sum angles by the angle-addition identities — except the elbow's, which
-//! takes `sin_cos_fast(q2 + q3)` directly since `q3` alone never appears),
+//! takes `sin_cos(q2 + q3)` directly since `q3` alone never appears),
 //! and an equivalent standard
 //! DH table ([`ElbowDims::dh`] and siblings) which the tests compare against
 //! the general DH product. All positions are in the arm's base frame, before
@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::dh::{DhChain, DhJoint};
 use super::{ArmError, col};
 use crate::Real;
-use crate::math::c;
+use crate::math::{c, sin_cos, sin_cos3};
 
 fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
     if x.finite() {
@@ -161,9 +161,9 @@ impl<T: Real> ElbowDims<T> {
     /// `p(q)` in the base frame (m).
     #[inline]
     pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
-        let (s23, c23) = (q.y + q.z).sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
+        let (s23, c23) = sin_cos(q.y + q.z);
         let r = self.a2 * c2 + self.a3 * c23;
         Vector3::new(c1 * r, s1 * r, self.d1 + self.a2 * s2 + self.a3 * s23)
     }
@@ -184,7 +184,7 @@ impl<T: Real> ElbowDims<T> {
     /// `(sin, cos)` of `q1`, `q2`, `q2 + q3`, flat.
     #[inline(always)]
     fn trig(q: &Vector3<T>) -> [T; 6] {
-        let [(s1, c1), (s2, c2), (s23, c23)] = T::sin_cos3([q.x, q.y, q.y + q.z]);
+        let [(s1, c1), (s2, c2), (s23, c23)] = sin_cos3([q.x, q.y, q.y + q.z]);
         [s1, c1, s2, c2, s23, c23]
     }
 
@@ -274,9 +274,9 @@ impl<T: Real> ElbowDims<T> {
     /// `(c1 (r̈ − r q̇1²) − 2 s1 q̇1 ṙ, s1 (r̈ − r q̇1²) + 2 c1 q̇1 ṙ, ḧ)`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
-        let (s23, c23) = (q.y + q.z).sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
+        let (s23, c23) = sin_cos(q.y + q.z);
         let r = self.a2 * c2 + self.a3 * c23;
         let w = qd.y + qd.z;
         let rd = -(self.a2 * s2 * qd.y + self.a3 * s23 * w);
@@ -330,8 +330,8 @@ impl<T: Real> ScaraDims<T> {
     /// ```
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
         let x2 = self.a2 * c12;
@@ -353,8 +353,8 @@ impl<T: Real> ScaraDims<T> {
     /// `ω = q̇1 + q̇2`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
         let w1 = qd.x * qd.x;
@@ -401,8 +401,8 @@ impl<T: Real> SphericalDims<T> {
     /// ```
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
         let rho = s2 * q.z;
         let h = c2 * q.z;
         let x = c1 * rho - s1 * self.d2;
@@ -423,8 +423,8 @@ impl<T: Real> SphericalDims<T> {
     /// −c2 q3 q̇2² − 2 s2 q̇2 q̇3)`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
+        let (s2, c2) = sin_cos(q.y);
         let two = c::<T>(2.0);
         let rho = s2 * q.z;
         let x = c1 * rho - s1 * self.d2;
@@ -474,7 +474,7 @@ impl<T: Real> CylindricalDims<T> {
     /// ```
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let (s1, c1) = q.x.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
         let x = -s1 * q.z;
         let y = c1 * q.z;
         let p = Vector3::new(x, y, self.d1 + q.y);
@@ -491,7 +491,7 @@ impl<T: Real> CylindricalDims<T> {
     /// `J̇ q̇` (m/s²): `(s1 q3 q̇1² − 2 c1 q̇1 q̇3, −c1 q3 q̇1² − 2 s1 q̇1 q̇3, 0)`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
+        let (s1, c1) = sin_cos(q.x);
         let w2 = qd.x * qd.x;
         let cor = c::<T>(2.0) * qd.x * qd.z;
         Vector3::new(

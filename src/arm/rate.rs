@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::math::{all_finite, c};
+use crate::math::{adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///
@@ -70,7 +70,7 @@ impl<T: Real> RateOptions<T> {
             T::zero()
         } else {
             let r = sigma_min / self.sigma0;
-            self.lambda_max * (T::one() - r * r).sqrt_fast()
+            self.lambda_max * sqrt(T::one() - r * r)
         }
     }
 }
@@ -312,57 +312,6 @@ fn fast_solve<T: Real>(j: &Matrix3<T>, xd: &Vector3<T>, sigma0: T) -> Option<(Ve
     Some(((adj * xd) * (T::one() / det), two_det / f2))
 }
 
-/// `(adj A, det A)`: the adjugate by cofactors (`adj(A)_rc` is the
-/// cofactor of `A_cr`) and the determinant expanded along the first row,
-/// so `A⁻¹ = adj A / det A`: the undamped solves (fast and scaled) go
-/// through it (21 products for both, no factorisation, no branch).
-#[inline]
-fn adjugate<T: Real>(a: &Matrix3<T>) -> (Matrix3<T>, T) {
-    let m = |r: usize, c: usize| a[(r, c)];
-    let cof =
-        |r0: usize, r1: usize, c0: usize, c1: usize| m(r0, c0) * m(r1, c1) - m(r0, c1) * m(r1, c0);
-    // Cofactors C_rc = (−1)^(r+c) M_rc, with the sign folded into the
-    // order of the rows.
-    let c00 = cof(1, 2, 1, 2);
-    let c01 = cof(1, 2, 2, 0);
-    let c02 = cof(1, 2, 0, 1);
-    let c10 = cof(2, 0, 1, 2);
-    let c11 = cof(2, 0, 2, 0);
-    let c12 = cof(2, 0, 0, 1);
-    let c20 = cof(0, 1, 1, 2);
-    let c21 = cof(0, 1, 2, 0);
-    let c22 = cof(0, 1, 0, 1);
-    let det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
-    #[rustfmt::skip]
-    let adj = Matrix3::new(
-        c00, c10, c20,
-        c01, c11, c21,
-        c02, c12, c22,
-    );
-    (adj, det)
-}
-
-/// `A⁻¹ b` by [`adjugate`] of `A/m`, `m = max |A_ij|` (so that the
-/// determinant of a well-conditioned but tiny or huge `A` neither
-/// underflows nor overflows); `None` when `det(A/m)` is zero or not finite.
-pub(crate) fn solve_scaled<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let m = a.amax();
-    if !(m > T::zero() && m.finite()) {
-        return None;
-    }
-    let (adj, det) = adjugate(&(a / m));
-    if det == T::zero() || !det.finite() {
-        return None;
-    }
-    // `x = adj (b/m) / det`, never forming `det · m` (which overflows or
-    // underflows for an extreme `m`): `b/m` first when `m ≥ 1` (it cannot
-    // overflow), last when `m < 1`.
-    // One product by `adj` for both orders.
-    let big = m >= T::one();
-    let x = (adj * if big { b / m } else { *b }) / det;
-    Some(if big { x } else { x / m })
-}
-
 /// `Err` naming `ẋ` or `J` when one is not finite.
 #[cold]
 #[inline(never)]
@@ -395,51 +344,6 @@ fn slow_solve<T: Real>(
         lambda = opts.lambda_max;
     }
     (dls_solve(j, xd, lambda), sigma_min, lambda)
-}
-
-/// `Jᵀ (J Jᵀ + λ² I)⁻¹ e` by Cholesky (better than the adjugate here:
-/// `J Jᵀ + λ² I` is as ill-conditioned as `λ` is small, and in `f32` the
-/// adjugate's cancellation shows); zero if the solve fails (only for
-/// `λ = 0` and a singular `J`, which callers avoid).
-pub(crate) fn dls_solve<T: Real>(j: &Matrix3<T>, e: &Vector3<T>, lambda: T) -> Vector3<T> {
-    let m = j * j.transpose() + Matrix3::from_diagonal_element(lambda * lambda);
-    match cholesky_solve(&m, e) {
-        Some(y) => j.transpose() * y,
-        None => Vector3::zeros(),
-    }
-}
-
-/// `A⁻¹ b` for a symmetric positive definite 3×3 `A` by `A = L Lᵀ`
-/// ([`cholesky3`]), forward then back substitution; `None` when the
-/// factorisation fails.
-fn cholesky_solve<T: Real>(a: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
-    let [l00, l10, l20, l11, l21, l22] = cholesky3(a)?;
-    // L y = b.
-    let y0 = b.x / l00;
-    let y1 = (b.y - l10 * y0) / l11;
-    let y2 = (b.z - l20 * y0 - l21 * y1) / l22;
-    // Lᵀ x = y.
-    let x2 = y2 / l22;
-    let x1 = (y1 - l21 * x2) / l11;
-    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
-    Some(Vector3::new(x0, x1, x2))
-}
-
-/// The Cholesky factor of a symmetric 3×3 `A = L Lᵀ` (lower triangle of
-/// `A` read), as `[l00, l10, l20, l11, l21, l22]`; `None` when a pivot is
-/// not positive or not finite (`A` not positive definite to working
-/// precision, or NaN). Not inlined: one copy serves the damped
-/// least-squares solves and the impedance gains' semidefiniteness test.
-#[inline(never)]
-pub(crate) fn cholesky3<T: Real>(a: &Matrix3<T>) -> Option<[T; 6]> {
-    let pivot = |d: T| (d > T::zero() && d.finite()).then(|| d.sqrt_fast());
-    let l00 = pivot(a[(0, 0)])?;
-    let l10 = a[(1, 0)] / l00;
-    let l20 = a[(2, 0)] / l00;
-    let l11 = pivot(a[(1, 1)] - l10 * l10)?;
-    let l21 = (a[(2, 1)] - l20 * l10) / l11;
-    let l22 = pivot(a[(2, 2)] - l20 * l20 - l21 * l21)?;
-    Some([l00, l10, l20, l11, l21, l22])
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use nalgebra::SVector;
 
 use crate::formation::{Formation, LawError};
 use crate::graph::{Edge, Graph};
-use crate::math::{Real, all_finite, c};
+use crate::math::{FiniteCheck, Real, all_finite, c};
 
 /// An edge counts as *collapsed* when `|z_k| < COLLAPSED_LENGTH_RATIO · d_k`.
 ///
@@ -387,9 +387,8 @@ pub(crate) fn finish<T: Real, const D: usize>(
     u: &mut [SVector<T, D>],
     traced: bool,
 ) -> Result<(), LawError> {
-    // A vector sum (packed on x86-64), then one finiteness test of the sum
-    // of its coordinates. It starts from `−0`, the identity of `+` (even
-    // for `−0`), which the compiler drops.
+    // A vector sum, then one finiteness test of its coordinates. It starts
+    // from `−0`, the identity of `+` (even for `−0`).
     let mut acc = SVector::<T, D>::repeat(-T::zero());
     if traced {
         for ui in u.iter() {
@@ -405,17 +404,12 @@ pub(crate) fn finish<T: Real, const D: usize>(
             }
         }
     }
-    if coordinate_sum(&acc).finite() {
+    let mut check = FiniteCheck::new();
+    check.add_all(&acc);
+    if check.all_finite() {
         return Ok(());
     }
     finish_cold(x, v, u)
-}
-
-/// `Σ_c v_c`, from `−0` (the identity of `+`, which the compiler drops;
-/// nalgebra's `sum` starts from `+0`, an addition it must keep).
-#[inline(always)]
-fn coordinate_sum<T: Real, const D: usize>(v: &SVector<T, D>) -> T {
-    v.iter().fold(-T::zero(), |s, &c| s + c)
 }
 
 /// `true` when every agent of `graph` is an endpoint of at least one edge
@@ -752,7 +746,9 @@ pub(crate) fn agent_pass<T: Real, const D: usize, M>(
     // (through `z`, `e` and `c_k`), as does an overflow. (One test of the
     // sum of the coordinates; an overflowing sum of finite coordinates is
     // re-checked coordinate by coordinate.)
-    if coordinate_sum(&u).finite() || u.iter().all(|c| c.finite()) {
+    let mut check = FiniteCheck::new();
+    check.add_all(&u);
+    if check.all_finite() || all_finite(u.as_slice()) {
         return Ok(u);
     }
     Err(agent_pass_cold(a, terms, x, v))

@@ -12,7 +12,8 @@ use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
 use crate::graph::Edge;
-use crate::math::{Real, all_finite, c};
+use crate::math::stacked::{amax, axpy, aypx, copy, div, dot, scal};
+use crate::math::{Real, all_finite, c, sqrt};
 
 /// A filtered backward difference: the estimate `r_n` of `ė` from samples
 /// `e_n` taken every `T` seconds.
@@ -179,7 +180,7 @@ impl<T: Real> Default for ExactSolver<T> {
     /// `max_iterations = 500`.
     fn default() -> Self {
         Self {
-            rel_tol: T::EPSILON.sqrt_fast() * c(0.1),
+            rel_tol: sqrt(T::EPSILON) * c(0.1),
             max_iterations: 500,
         }
     }
@@ -610,7 +611,7 @@ fn exact_solve<T: Real, const D: usize>(
         if inv.finite() {
             scal(r, inv);
         } else {
-            div_cold(r, s);
+            div(r, s);
         }
     }
     let bb = dot(r, r);
@@ -656,7 +657,7 @@ fn exact_solve<T: Real, const D: usize>(
         aypx(p, r, beta);
     }
     let relative_residual = if bb > T::zero() {
-        (rr / bb).sqrt_fast()
+        sqrt(rr / bb)
     } else {
         T::zero()
     };
@@ -721,10 +722,6 @@ fn filtered_coef<T: Real, const D: usize>(
     }
 }
 
-// The vector operations of the exact source's conjugate gradients. Out of
-// line: each is one copy for all its uses (LLVM unrolls every loop over the
-// agents, so inlined they would multiply).
-
 /// `v_i = 0` where `mask[i]`.
 #[inline(never)]
 fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool]) {
@@ -732,64 +729,6 @@ fn zero_leaders<T: Real, const D: usize>(v: &mut [SVector<T, D>], mask: &[bool])
         if l {
             *vi = SVector::zeros();
         }
-    }
-}
-
-/// `Σ_i a_iᵀ b_i`, in agent order.
-#[inline(never)]
-fn dot<T: Real, const D: usize>(a: &[SVector<T, D>], b: &[SVector<T, D>]) -> T {
-    a.iter().zip(b).fold(T::zero(), |s, (x, y)| s + x.dot(y))
-}
-
-/// `y_i += x_i · a`.
-#[inline(never)]
-fn axpy<T: Real, const D: usize>(y: &mut [SVector<T, D>], x: &[SVector<T, D>], a: T) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += xi * a;
-    }
-}
-
-/// `y_i = x_i + y_i · a`.
-#[inline(never)]
-fn aypx<T: Real, const D: usize>(y: &mut [SVector<T, D>], x: &[SVector<T, D>], a: T) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi = xi + *yi * a;
-    }
-}
-
-/// `max_i |x_i|_∞` (0 for no entries).
-#[inline(never)]
-fn amax<T: Real, const D: usize>(x: &[SVector<T, D>]) -> T {
-    x.iter().fold(T::zero(), |m, xi| {
-        // A comparison, not `max` (for `f32` without std, libm's `fmaxf`).
-        let a = xi.amax();
-        if a > m { a } else { m }
-    })
-}
-
-/// `x_i /= a`, for a subnormal `a` (whose reciprocal overflows).
-#[cold]
-#[inline(never)]
-fn div_cold<T: Real, const D: usize>(x: &mut [SVector<T, D>], a: T) {
-    for xi in x.iter_mut() {
-        *xi /= a;
-    }
-}
-
-/// `x_i *= a`.
-#[inline(never)]
-fn scal<T: Real, const D: usize>(x: &mut [SVector<T, D>], a: T) {
-    for xi in x.iter_mut() {
-        *xi *= a;
-    }
-}
-
-/// `to_i = from_i` (by zip, not `copy_from_slice`: no length-mismatch panic
-/// path).
-#[inline(never)]
-fn copy<T: Real, const D: usize>(to: &mut [SVector<T, D>], from: &[SVector<T, D>]) {
-    for (t, f) in to.iter_mut().zip(from) {
-        *t = *f;
     }
 }
 

@@ -4,7 +4,7 @@ use nalgebra::SVector;
 
 use crate::formation::LawError;
 use crate::formation::law::check_positive;
-use crate::math::Real;
+use crate::math::{Real, Scaled, all_finite, sqrt};
 
 /// A speed limit `|u_i| ≤ v_max` (m/s) applied by scaling: an input over
 /// the limit becomes `u_i · v_max / |u_i|`, so its direction is kept.
@@ -42,16 +42,14 @@ pub struct VelocityLimit<T> {
 #[cold]
 #[inline(never)]
 fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Option<T> {
-    let m = u.amax();
-    if !m.finite() || u.iter().any(|x| !x.finite()) {
+    let s = Scaled::of(u);
+    if !s.scale.finite() || !all_finite(u.as_slice()) {
         *u = SVector::zeros();
         return Some(T::max_value().unwrap_or(T::one()));
     }
-    let unit = *u / m;
-    let un = unit.norm_squared().sqrt_fast();
-    *u = unit * (v_max / un);
+    *u = s.with_norm(v_max);
     // |u| / v_max = m·|unit| / v_max, saturating at the type's maximum.
-    let ratio = m / v_max * un;
+    let ratio = s.scale / v_max * s.len;
     Some(if ratio.finite() {
         ratio
     } else {
@@ -110,7 +108,7 @@ impl<T: Real> VelocityLimit<T> {
             return None;
         }
         if n2.finite() {
-            let norm = n2.sqrt_fast();
+            let norm = sqrt(n2);
             *u *= self.v_max / norm;
             return Some(norm / self.v_max);
         }

@@ -7,7 +7,7 @@ use nalgebra::SVector;
 
 use crate::framework::{FrameworkError, check_positions};
 use crate::graph::{Graph, GraphError};
-use crate::math::{Real, c};
+use crate::math::{Real, c, sqrt};
 
 /// What is wrong with a formation, or with the data passed to one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -175,7 +175,7 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             if z.iter().all(|v| *v == T::zero()) {
                 return Err(FormationError::ZeroLengthEdge { edge });
             }
-            let dk = z.norm_squared().sqrt_fast();
+            let dk = sqrt(z.norm_squared());
             if !dk.finite() || dk <= T::zero() {
                 return Err(FormationError::DistanceOutOfRange { edge });
             }

@@ -3,8 +3,7 @@
 use nalgebra::SVector;
 
 use crate::formation::{GradientLaw, LawError};
-use crate::framework::symmetric_eigenvalues;
-use crate::math::{Real, c};
+use crate::math::{Real, c, symmetric_eigenvalues};
 
 /// The Euler step bound of the gradient law at a realisation `x*` of the
 /// prescribed shape.

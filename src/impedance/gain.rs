@@ -1,17 +1,10 @@
-//! Validation of symmetric positive semi-definite 3×3 gain matrices and
-//! their eigenvalues (fixed-iteration cyclic Jacobi, no allocation).
+//! Validation of symmetric positive semi-definite 3×3 gain matrices.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 use super::ImpedanceError;
 use crate::Real;
-use crate::arm::cholesky3;
-use crate::math::{all_finite, c};
-
-/// Number of cyclic Jacobi sweeps. Jacobi converges quadratically; for a
-/// 3×3 matrix scaled to unit max-norm, five sweeps reach machine precision
-/// in `f64` from any start, so eight leave a wide margin.
-const JACOBI_SWEEPS: usize = 8;
+use crate::math::{all_finite, c, cholesky3};
 
 /// Largest absolute entry of `a` (0 for the zero matrix).
 pub(crate) fn max_abs<T: Real>(a: &Matrix3<T>) -> T {
@@ -19,78 +12,6 @@ pub(crate) fn max_abs<T: Real>(a: &Matrix3<T>) -> T {
         let ax = x.abs();
         if ax > m { ax } else { m }
     })
-}
-
-/// Eigenvalues of the symmetric matrix `a` in ascending order.
-///
-/// Cyclic Jacobi with a fixed number of sweeps on `a` scaled to unit
-/// max-norm (so no square overflows); accurate to a few ulps of
-/// `max |a_ij|` whatever the eigenvalue multiplicities, unlike the
-/// trigonometric closed form, which loses half the digits near a double
-/// eigenvalue. Only the symmetric part of `a` is used. Finite input gives
-/// finite output.
-pub(crate) fn sym_eigenvalues<T: Real>(a: &Matrix3<T>) -> Vector3<T> {
-    let scale = max_abs(a);
-    if scale == T::zero() || !scale.finite() {
-        return Vector3::repeat(scale * T::zero());
-    }
-    let b = a / scale;
-    let mut m = (b + b.transpose()) * c::<T>(0.5);
-    for _ in 0..JACOBI_SWEEPS {
-        jacobi_rotate(&mut m, 0, 1);
-        jacobi_rotate(&mut m, 0, 2);
-        jacobi_rotate(&mut m, 1, 2);
-    }
-    let mut d = [m[(0, 0)], m[(1, 1)], m[(2, 2)]];
-    // Three-element sort network.
-    for (i, j) in [(0usize, 1usize), (1, 2), (0, 1)] {
-        if d[j] < d[i] {
-            d.swap(i, j);
-        }
-    }
-    Vector3::new(d[0], d[1], d[2]) * scale
-}
-
-/// One Jacobi rotation annihilating `m[(p, q)]` (classic stable rotation,
-/// Golub & Van Loan §8.5.2); skipped when it is already negligible. Not
-/// inlined (one copy for the three pairs: this is construction-time code,
-/// where size matters more than the call); the indices are clamped to the
-/// matrix (a no-op for the callers' pairs), so no bounds-check panic path.
-#[inline(never)]
-fn jacobi_rotate<T: Real>(m: &mut Matrix3<T>, p: usize, q: usize) {
-    let (p, q) = (p.min(2), q.min(2));
-    let apq = m[(p, q)];
-    let app = m[(p, p)];
-    let aqq = m[(q, q)];
-    if apq.abs() <= T::EPSILON * c::<T>(0.25) * (app.abs() + aqq.abs() + T::EPSILON) {
-        m[(p, q)] = T::zero();
-        m[(q, p)] = T::zero();
-        return;
-    }
-    let theta = (aqq - app) / (c::<T>(2.0) * apq);
-    let sign = if theta >= T::zero() {
-        T::one()
-    } else {
-        -T::one()
-    };
-    let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt_fast());
-    let cs = T::one() / (t * t + T::one()).sqrt_fast();
-    let sn = t * cs;
-    // m ← Gᵀ m G with G = I except G_pp = G_qq = c, G_pq = s, G_qp = −s:
-    // columns p, q of m G, then rows p, q of Gᵀ (m G), both as
-    // (x_p, x_q) ← (c x_p − s x_q, s x_p + c x_q).
-    for k in 0..3 {
-        let (xp, xq) = (m[(k, p)], m[(k, q)]);
-        m[(k, p)] = cs * xp - sn * xq;
-        m[(k, q)] = sn * xp + cs * xq;
-    }
-    for k in 0..3 {
-        let (xp, xq) = (m[(p, k)], m[(q, k)]);
-        m[(p, k)] = cs * xp - sn * xq;
-        m[(q, k)] = sn * xp + cs * xq;
-    }
-    m[(p, q)] = T::zero();
-    m[(q, p)] = T::zero();
 }
 
 /// Validates a gain matrix and returns its symmetrised copy.
@@ -145,18 +66,11 @@ pub(crate) fn validate_psd<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
-    fn eig_known<T: Real>(tol: f64) {
-        // Rotated diag(3, 1, 1): a double eigenvalue, the hard case for
-        // the trigonometric closed form.
-        let r = nalgebra::Rotation3::from_euler_angles(c::<T>(0.3), c::<T>(-0.7), c::<T>(1.1));
-        let d = Matrix3::from_diagonal(&Vector3::new(c::<T>(3.0), c::<T>(1.0), c::<T>(1.0)));
-        let a = r.matrix() * d * r.matrix().transpose();
-        let e = sym_eigenvalues(&a);
-        assert!((e.x.as_f64() - 1.0).abs() < tol, "{e}");
-        assert!((e.y.as_f64() - 1.0).abs() < tol, "{e}");
-        assert!((e.z.as_f64() - 3.0).abs() < tol, "{e}");
-        // Indefinite.
+    /// The indefinite matrix of the eigenvalue tests (eigenvalues −1, 3, 5)
+    /// is refused.
+    fn refuses_indefinite<T: Real>() {
         let b = Matrix3::new(
             c::<T>(1.0),
             c::<T>(2.0),
@@ -168,46 +82,10 @@ mod tests {
             c::<T>(0.0),
             c::<T>(5.0),
         );
-        let e = sym_eigenvalues(&b);
-        assert!((e.x.as_f64() + 1.0).abs() < tol, "{e}");
-        assert!((e.y.as_f64() - 3.0).abs() < tol, "{e}");
-        assert!((e.z.as_f64() - 5.0).abs() < tol, "{e}");
         assert_eq!(
             validate_psd(&b, "stiffness"),
             Err(ImpedanceError::NotPositiveSemidefinite("stiffness"))
         );
-        assert_eq!(sym_eigenvalues(&Matrix3::<T>::zeros()), Vector3::zeros());
-    }
-
-    /// Against nalgebra's symmetric eigensolver (an independent method) on
-    /// random symmetric matrices, graded and with repeated eigenvalues.
-    fn eig_vs_nalgebra<T: Real>(tol: f64) {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        for k in 0..2000 {
-            let r = nalgebra::Rotation3::from_euler_angles(3.0 * rnd(), 3.0 * rnd(), 3.0 * rnd());
-            let mut d = [rnd(), rnd(), rnd()];
-            if k % 3 == 0 {
-                d[1] = d[0];
-            }
-            if k % 5 == 0 {
-                d[2] *= 1e-6;
-            }
-            let a64 =
-                r.matrix() * Matrix3::from_diagonal(&Vector3::from(d)) * r.matrix().transpose();
-            let a = a64.map(T::of_f64);
-            let got = sym_eigenvalues(&a);
-            let mut want: [f64; 3] = a.map(|x| x.as_f64()).symmetric_eigen().eigenvalues.into();
-            want.sort_by(|x, y| x.partial_cmp(y).unwrap());
-            for (g, w) in got.iter().zip(want) {
-                assert!((g.as_f64() - w).abs() <= tol, "{a}: {got} vs {want:?}");
-            }
-        }
     }
 
     /// The Cholesky test of check 4 against the eigenvalues it stands for,
@@ -275,22 +153,12 @@ mod tests {
     }
 
     #[test]
-    fn eigenvalues_match_nalgebra_f32() {
-        eig_vs_nalgebra::<f32>(2e-6);
+    fn refuses_indefinite_f32() {
+        refuses_indefinite::<f32>();
     }
 
     #[test]
-    fn eigenvalues_match_nalgebra_f64() {
-        eig_vs_nalgebra::<f64>(1e-14);
-    }
-
-    #[test]
-    fn eigenvalues_f32() {
-        eig_known::<f32>(1e-5);
-    }
-
-    #[test]
-    fn eigenvalues_f64() {
-        eig_known::<f64>(1e-13);
+    fn refuses_indefinite_f64() {
+        refuses_indefinite::<f64>();
     }
 }

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::config::Gains;
 use super::{Fault, Impedance, TorqueLimitMode};
 use crate::Real;
-use crate::math::{all_finite, norm};
+use crate::math::{FiniteCheck, Scaled, all_finite, norm};
 
 /// Mutable per-device state of the impedance law: the derivative filters
 /// and the last torque (for the rate limit).
@@ -156,13 +156,6 @@ impl<T: Real> ImpedanceOutput<T> {
     }
 }
 
-/// `x + y + z`, for the finiteness tests (nalgebra's `sum` adds a leading
-/// `0`, which the compiler must keep).
-#[inline(always)]
-fn sum3<T: Real>(v: &Vector3<T>) -> T {
-    v.x + v.y + v.z
-}
-
 impl<T: Real> Impedance<T> {
     /// One sample of law (13): the force for error `e = x_m − x_h` (m).
     ///
@@ -194,7 +187,11 @@ impl<T: Real> Impedance<T> {
         // sum); `a` stands for `e`, `v` and the filter state (see
         // `filter_force`). The cold path names the culprit, or clears an
         // overflowing sum of finite values.
-        if !(sum3(&a) + sum3(&f) + sum3(&state.tau_prev)).finite()
+        let mut check = FiniteCheck::new();
+        check.add_all(&a);
+        check.add_all(&f);
+        check.add_all(&state.tau_prev);
+        if !check.all_finite()
             && let Some(fault) = force_fault(state, e, &v, &a, &f)
         {
             return ForceOutput::faulted(state.latch(fault));
@@ -251,21 +248,26 @@ impl<T: Real> Impedance<T> {
         // `g` are summed in themselves.
         // The cold path names the first culprit in the documented order, or
         // clears an overflowing sum of finite values.
-        let (tau, sum) = if self.torque_limits.is_none() && self.torque_step.is_none() {
+        let mut check = FiniteCheck::new();
+        let tau = if self.torque_limits.is_none() && self.torque_step.is_none() {
             let tau = match gravity {
                 None => haptic,
                 Some(g) => haptic + g,
             };
-            (tau, sum3(&tau))
+            check.add_all(&tau);
+            tau
         } else {
             let tau = self.limit_torque(haptic, gravity, state.tau_prev, &mut status);
-            let mut sum = sum3(&haptic) + sum3(&tau);
+            check.add_all(&haptic);
+            check.add_all(&tau);
             if let Some(g) = gravity {
-                sum += sum3(g);
+                check.add_all(g);
             }
-            (tau, sum)
+            tau
         };
-        if !(sum3(&a) + sum3(&state.tau_prev) + sum).finite()
+        check.add_all(&a);
+        check.add_all(&state.tau_prev);
+        if !check.all_finite()
             && let Some(fault) = self.step_fault(state, e, jacobian, gravity, tau)
         {
             return ImpedanceOutput::faulted(state.latch(fault));
@@ -411,10 +413,8 @@ impl<T: Real> Impedance<T> {
             // overflow): f_max / n would underflow for a huge force and a
             // small limit, and n itself overflows for |f| > the type's
             // maximum.
-            let m = f.amax();
-            let unit = f / m;
             *saturated = true;
-            return unit * (f_max / unit.norm_squared().sqrt_fast());
+            return Scaled::of(&f).with_norm(f_max);
         }
         f
     }

@@ -3,9 +3,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::Impedance;
-use super::gain::sym_eigenvalues;
 use crate::Real;
-use crate::math::c;
+use crate::math::{c, sym_eigenvalues3};
 
 /// Passivity margins of an [`Impedance`] rendered on a device with
 /// physical viscous damping `b` (N·s/m per Cartesian axis), sampled with
@@ -81,7 +80,7 @@ impl<T: Real> PassivityReport<T> {
         }
         Self {
             margin,
-            matrix_margin: sym_eigenvalues(&p).x,
+            matrix_margin: sym_eigenvalues3(&p).x,
             required_damping: required,
         }
     }
