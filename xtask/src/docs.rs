@@ -1,0 +1,173 @@
+//! The generated tables of `docs/performance.md`: each sits between a
+//! `<!-- xtask:NAME:begin -->` and a `<!-- xtask:NAME:end -->` line, and
+//! `--write-docs` replaces what is between them.
+
+use std::fs;
+
+use crate::budget::{self, Budget};
+use crate::firmware::M4Counts;
+use crate::host::Count;
+use crate::util::{self, Result, ctx, thousands};
+
+/// Replaces the text between the markers of `name` with `body`.
+pub fn splice(doc: &str, name: &str, body: &str) -> Result<String> {
+    let begin = format!("<!-- xtask:{name}:begin -->");
+    let end = format!("<!-- xtask:{name}:end -->");
+    let b = doc
+        .find(&begin)
+        .ok_or_else(|| format!("docs: no `{begin}` marker"))?;
+    let after = b + begin.len();
+    let e = doc[after..]
+        .find(&end)
+        .map(|i| after + i)
+        .ok_or_else(|| format!("docs: no `{end}` marker after `{begin}`"))?;
+    let body = body.trim_end_matches('\n');
+    Ok(format!("{}\n{body}\n{}", &doc[..after], &doc[e..]))
+}
+
+/// Rewrites the section `name` of `docs/performance.md`.
+pub fn write(name: &str, body: &str) -> Result {
+    let path = util::root().join("docs").join("performance.md");
+    let doc = ctx(fs::read_to_string(&path), "docs/performance.md")?;
+    let new = splice(&doc, name, body)?;
+    ctx(fs::write(&path, new), "docs/performance.md")?;
+    println!("docs/performance.md: section {name} rewritten");
+    Ok(())
+}
+
+fn limit(b: &Budget) -> String {
+    if b.limit.fract() == 0.0 {
+        format!("≤ {}", thousands(b.limit as u64))
+    } else {
+        format!("≤ {:.1}", b.limit)
+    }
+}
+
+/// The Cortex-M4 tables.
+pub fn m4_tables(c: &M4Counts) -> String {
+    let mut s = String::from(
+        "| region | runs | instructions (mean) | net of `empty` |\n|---|---|---|---|\n",
+    );
+    for r in &c.regions {
+        s.push_str(&format!(
+            "| `{}` | {} | {:.1} | {:.1} |\n",
+            r.name, r.runs, r.mean, r.net
+        ));
+    }
+    let tick = c
+        .regions
+        .iter()
+        .find(|r| r.name == "tick")
+        .map_or(f64::NAN, |r| r.net);
+    let kib = |n: u64| format!("{} B ({:.1} KiB)", thousands(n), n as f64 / 1024.0);
+    s.push_str("\n| figure | value | budget |\n|---|---|---|\n");
+    let rows = [
+        (
+            "whole HITL tick (`Hitl::tick_into`), instructions net",
+            format!("{tick:.0}"),
+            limit(&budget::M4_TICK),
+        ),
+        (
+            "tick stack high-water mark (stack painting)",
+            format!("{} B", c.stack),
+            limit(&budget::M4_STACK) + " B",
+        ),
+        (
+            "control path (reachable from the f32 tick)",
+            kib(c.control.tick),
+            String::new(),
+        ),
+        (
+            "construction (reachable from `build`, not the tick)",
+            kib(c.control.construction),
+            String::new(),
+        ),
+        (
+            "control path + construction",
+            kib(c.control.total()),
+            limit(&budget::M4_CONTROL_PATH) + " B",
+        ),
+        (
+            "compiler-builtins reachable from either",
+            format!("{} B", thousands(c.control.builtins)),
+            String::new(),
+        ),
+        (
+            "library code in the f32-only image, by symbol",
+            kib(c.library),
+            String::new(),
+        ),
+        (
+            "flash of the f32-only image",
+            kib(c.f32_only_flash),
+            String::new(),
+        ),
+        (
+            "flash / static RAM of the measurement image",
+            format!("{} B / {} B", thousands(c.flash), thousands(c.ram)),
+            String::new(),
+        ),
+    ];
+    for (what, v, b) in rows {
+        s.push_str(&format!("| {what} | {v} | {b} |\n"));
+    }
+    s
+}
+
+/// The host table.
+pub fn host_table(counts: &[Count]) -> String {
+    let mut s = String::from(
+        "| workload | calls | per call | per unit | budget |\n|---|---|---|---|---|\n",
+    );
+    for c in counts {
+        let unit = if c.unit == "call" {
+            String::new()
+        } else {
+            format!("{:.2} / {}", c.per_unit(), c.unit)
+        };
+        let gate = budget::HOST
+            .iter()
+            .find(|g| g.0 == c.name)
+            .map_or(String::new(), |g| limit(&g.2));
+        s.push_str(&format!(
+            "| `{}` | {} | {:.1} | {} | {} |\n",
+            c.name,
+            thousands(c.iters),
+            c.per_call(),
+            unit,
+            gate
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splice_replaces_between_markers_only() {
+        let doc = "# t\n<!-- xtask:m4:begin -->\nold\nold\n<!-- xtask:m4:end -->\nrest\n";
+        let new = splice(doc, "m4", "new\n").unwrap();
+        assert_eq!(
+            new,
+            "# t\n<!-- xtask:m4:begin -->\nnew\n<!-- xtask:m4:end -->\nrest\n"
+        );
+        assert_eq!(splice(&new, "m4", "new").unwrap(), new);
+        assert!(splice(doc, "host", "x").is_err());
+        assert!(splice("<!-- xtask:m4:begin -->", "m4", "x").is_err());
+    }
+
+    #[test]
+    fn host_table_marks_the_gated_rows() {
+        let c = Count {
+            name: "law6/3d/10000/f64".into(),
+            iters: 10,
+            total: 14_415_000,
+            units: 30_000,
+            unit: "edge".into(),
+        };
+        let t = host_table(&[c]);
+        assert!(t.contains("| `law6/3d/10000/f64` | 10 | 1441500.0 | 48.05 / edge | ≤ 52.9 |"));
+    }
+}
