@@ -3,7 +3,7 @@
 //! (13) and `JᵀF`, two resolved-rate solves), `f32` and `f64`.
 //!
 //! The loop, its primed state and the tick's inputs are the firmware's
-//! (`firmware/src/workloads.rs`, included by path), so this times the same
+//! (the `hitl-workloads` crate), so this times the same
 //! tick that `scripts/count-m4.sh` counts on the Cortex-M4 and
 //! `scripts/count-host.sh` counts on the host. Every iteration starts from
 //! the same primed state (restored outside the timed call), so every
@@ -16,9 +16,7 @@ use core::hint::black_box;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use hitl_formation::Real;
 
-#[path = "../firmware/src/workloads.rs"]
-#[allow(dead_code)]
-mod workloads;
+use hitl_workloads as workloads;
 
 fn tick<T: Real>(c: &mut Criterion, ty: &str) {
     let b = workloads::setup::<T>().expect("the firmware's loop builds and primes");

@@ -6,7 +6,7 @@
 //! runs it under `valgrind --tool=callgrind --toggle-collect=...region_<name>`
 //! (so only that function and what it calls is counted) and divides by `N`.
 //!
-//! The workloads are the firmware's (`firmware/src/workloads.rs`), so the
+//! The workloads are the firmware's (the `hitl-workloads` crate), so the
 //! host and the Cortex-M4 measure the same code on the same data.
 //!
 //! Adding a workload: one `region_<name>` function below (inputs prepared
@@ -15,9 +15,7 @@
 
 use core::hint::black_box;
 
-#[path = "../firmware/src/workloads.rs"]
-#[allow(dead_code)]
-mod workloads;
+use hitl_workloads as workloads;
 
 use hitl_formation::Real;
 use workloads::{ANGLES, Bench, LawState, LoopState, TickOutput, setup};

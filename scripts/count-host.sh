@@ -16,7 +16,7 @@
 # Adding a workload (FK+J per preset, formation law at n agents, impedance
 # update, the full HITL tick): one `region_<name>` function and one line in
 # `REGIONS` in examples/count_host.rs (shared workloads go in
-# firmware/src/workloads.rs, which the firmware counts too). This script
+# the hitl-workloads crate, which the firmware counts too). This script
 # picks it up from `count_host list`.
 set -euo pipefail
 cd "$(dirname "$0")/.."

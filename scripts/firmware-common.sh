@@ -55,7 +55,7 @@ footprint() {
 import sys
 for line in sys.stdin:
     f = line.split(None, 3)
-    if len(f) == 4 and "workloads::" in f[3]:
+    if len(f) == 4 and "hitl_workloads::" in f[3]:
         print("  %6d  %s" % (int(f[1], 16), f[3].strip()))
 '
     echo "code by crate (symbol sizes; LTO inlines library code into its callers, so"
@@ -103,7 +103,7 @@ for line in sys.stdin:
     n = int(f[1], 16)
     if crate in lib:
         size["library (" + crate + ")"] += n
-    elif name.startswith("hitl_firmware::workloads::"):
+    elif name.startswith("hitl_workloads::"):
         size["library (inlined into workloads::)"] += n
     elif crate == "compiler_builtins" or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", name):
         size["compiler-builtins (mem*, soft-float helpers)"] += n
@@ -203,7 +203,7 @@ def closure(root):
 def builtin(a):
     n = funcs[a][1]
     return n.startswith("compiler_builtins") or re.match(r"(__aeabi|__.*[sd]f.*|mem(cpy|set|move|cmp))", n)
-roots = {"tick": "hitl_firmware::workloads::tick_into::<f32>", "build": "hitl_firmware::workloads::build::<f32>"}
+roots = {"tick": "hitl_workloads::measured::tick_into::<f32>", "build": "hitl_workloads::measured::build::<f32>"}
 by_name = {n: a for a, (_, n) in funcs.items()}
 missing = [r for r in roots.values() if r not in by_name]
 if missing:

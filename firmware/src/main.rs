@@ -19,8 +19,8 @@
 
 mod out;
 mod stack;
-#[allow(dead_code)]
-mod workloads;
+
+use hitl_workloads as workloads;
 
 use core::hint::black_box;
 use core::sync::atomic::{AtomicU32, Ordering};

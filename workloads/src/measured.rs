@@ -1,37 +1,27 @@
-//! The measured workloads, shared by the firmware image (`firmware/src/main.rs`,
-//! counted under QEMU by `scripts/count-m4.sh`) and the host counter
-//! (`examples/count_host.rs`, counted under callgrind by
-//! `scripts/count-host.sh`), so both measure the same code on the same data.
+//! The measured workloads, shared by the firmware image (counted under
+//! QEMU) and the host counter (counted under callgrind), so both measure
+//! the same code on the same data.
 //!
-//! Only `core`, `nalgebra` and `hitl_formation` may be used here.
-//!
-//! The configuration is the paper's (`PaperScenario::paper`, law (9)): three
-//! elbow arms (`d1 = 0.1`, `a2 = a3 = 0.2` m) on bases `(0, 0, 0)`,
-//! `(0.45, ∓0.25, 0)`, the triangle of their tips at `(0.2, 0, 0.2)`,
-//! `(0.3, ∓0.12, 0.2)`, `δ = 200`, `η = 60`, `ė` filtered at 50 rad/s,
-//! leader 0; impedance `K = 300`, `D = 3`, `M = 0`, force limit 10 N, filter
-//! 200 rad/s; leak 0.5 /s; 1 kHz. [`setup`] builds the [`Hitl`] once and
-//! primes it with [`PRIME_TICKS`] ticks of a moving master (joint-space
-//! sinusoid) and followers that start a few centimetres off the shape and
-//! integrate their commanded rates, so every filter is primed and every
-//! output of the measured tick is non-trivial. The per-piece workloads
-//! ([`fk_jacobian_elbow`], [`law_inputs`], [`impedance_step`],
-//! [`resolved_rate`]) get the data of that same next tick.
+//! The configuration is the paper's ([`PaperConfig::paper`], law (9)). [`setup`]
+//! builds the [`Hitl`] once and primes it with [`PRIME_TICKS`] ticks of a
+//! moving master (joint-space sinusoid) and followers that start a few
+//! centimetres off the shape and integrate their commanded rates, so every
+//! filter is primed and every output of the measured tick is non-trivial.
+//! The per-piece workloads ([`fk_jacobian_elbow`], [`law_inputs`],
+//! [`impedance_step`], [`resolved_rate`]) get the data of that same next
+//! tick.
 //!
 //! Every workload is generic: the firmware runs it in `f32` (measured) and
 //! in `f64` (the reference its result is checked against).
 
 use hitl_formation::arm::{ElbowDims, RateOptions};
-use hitl_formation::formation::{
-    DifferenceFilter, FormationLaw, LawInput, ModifiedLaw, ModifiedState, RateSource,
-};
+use hitl_formation::formation::{FormationLaw, LawInput, ModifiedLaw, ModifiedState};
 use hitl_formation::hitl::{HitlOutput, HitlState};
 use hitl_formation::impedance::ImpedanceOutput;
-use hitl_formation::{
-    Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlParams, Impedance,
-    ImpedanceState, JointLimits, Kinematics, Real,
-};
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use hitl_formation::{Arm3, FollowerReading, Hitl, HitlInput, Impedance, ImpedanceState, Real};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::paper::{PERIOD, PaperConfig};
 
 /// Joint angles (rad) used by the per-call trig workloads: a spread over the
 /// joint range `[-4π, 4π]`, all four quadrants.
@@ -42,9 +32,6 @@ pub const ANGLES: [f64; 16] = [
 /// Ticks run by [`setup`] before the measured one (the first only syncs the
 /// master reference; the filters are primed from the second on).
 pub const PRIME_TICKS: u32 = 20;
-
-/// Tick period (s).
-const DT: f64 = 1e-3;
 
 /// Elbow-up joint angles of the paper's start pose (tips on the prescribed
 /// triangle): master, follower 1, follower 2.
@@ -115,51 +102,11 @@ fn v3<T: Real>(a: [f64; 3]) -> Vector3<T> {
     Vector3::new(T::of_f64(a[0]), T::of_f64(a[1]), T::of_f64(a[2]))
 }
 
-/// An elbow arm of the paper's dimensions on a base at `base` (m), joint
-/// rates limited to `rate` (rad/s). Its arguments are `T`, not `f64`: the
-/// callers' constants convert at compile time, so the `f32` image does no
-/// `f64` arithmetic at run time.
-fn elbow_arm<T: Real>(base: Vector3<T>, rate: T) -> Option<Arm3<T>> {
-    let f = T::of_f64;
-    let inf = f(f64::INFINITY);
-    let limits = JointLimits::try_new(
-        Vector3::repeat(-inf),
-        Vector3::repeat(inf),
-        Vector3::repeat(rate),
-    )
-    .ok()?;
-    Arm3::try_new(
-        Kinematics::Elbow(ElbowDims {
-            d1: f(0.1),
-            a2: f(0.2),
-            a3: f(0.2),
-        }),
-        Isometry3::from_parts(Translation3::from(base), UnitQuaternion::identity()),
-        limits,
-    )
-    .ok()
-}
-
-fn law<T: Real>() -> Option<Law<T>> {
-    let f = T::of_f64;
-    let tips = [
-        v3::<T>([0.2, 0.0, 0.2]),
-        v3([0.3, -0.12, 0.2]),
-        v3([0.3, 0.12, 0.2]),
-    ];
-    let shape = Formation::from_reference(Graph::<3, 3>::triangle().ok()?, &tips).ok()?;
-    let filter = DifferenceFilter::try_new(f(DT), f(50.0)).ok()?;
-    ModifiedLaw::uniform(shape, f(200.0), f(60.0), RateSource::Filtered(filter))
-        .ok()?
-        .with_leaders(&[0])
-        .ok()
-}
-
-/// The times `k · DT` (s) of ticks `0..=PRIME_TICKS`, converted to `T`
+/// The times `k · PERIOD` (s) of ticks `0..=PRIME_TICKS`, converted to `T`
 /// once; `from_fn` over a constant range folds to a table, so no `f64`
 /// arithmetic runs (the `f32` image would do it in software).
 fn tick_times<T: Real>() -> [T; PRIME_TICKS as usize + 1] {
-    core::array::from_fn(|k| T::of_f64(k as f64 * DT))
+    core::array::from_fn(|k| T::of_f64(k as f64 * PERIOD))
 }
 
 /// Master joint positions and rates at time `t` (s).
@@ -189,30 +136,17 @@ pub struct Parts<T: Real> {
 
 /// The paper's loop built by the library's constructors, as a firmware
 /// would at start-up: the arms, the formation and law (9), the impedance,
-/// the parameters, `Hitl::try_new` and a fresh state. Only this (not the
-/// priming in [`setup`], the harness's test drive) is the construction
-/// that `scripts/count-m4.sh` counts beside the tick. `None` if a
-/// constructor refuses.
+/// the parameters, the loop and a fresh state ([`PaperConfig::hitl`]). Only this
+/// (not the priming in [`setup`], the harness's test drive) is the
+/// construction that the Cortex-M4 count measures beside the tick. `None`
+/// if a constructor refuses.
 #[inline(never)]
 pub fn build<T: Real>() -> Option<(Parts<T>, LoopState<T>, LawState<T>)> {
-    let f = T::of_f64;
-    let master = elbow_arm::<T>(v3([0.0, 0.0, 0.0]), f(1e3))?;
-    let followers = [
-        elbow_arm::<T>(v3([0.45, -0.25, 0.0]), f(0.5))?,
-        elbow_arm::<T>(v3([0.45, 0.25, 0.0]), f(0.5))?,
-    ];
-    let impedance = Impedance::builder(f(DT), f(200.0))
-        .stiffness_diagonal(Vector3::repeat(f(300.0)))
-        .damping_diagonal(Vector3::repeat(f(3.0)))
-        .mass_diagonal(Vector3::zeros())
-        .force_limit(f(10.0))
-        .build()
-        .ok()?;
-    let mut params = HitlParams::new(f(DT));
-    params.leak = f(0.5);
-    params.max_master_step = f(0.05);
-    let hitl = Loop::<T>::try_new(law()?, master, &followers, impedance, None, params).ok()?;
-    let law = law::<T>()?;
+    let paper = PaperConfig::<T>::paper();
+    let hitl = paper.hitl(paper.modified_law().ok()?).ok()?;
+    let followers = *hitl.followers().first_chunk::<2>()?;
+    let impedance = *hitl.impedance();
+    let law = paper.modified_law().ok()?;
     let state = hitl.new_state();
     let law_state = law.new_state();
     let parts = Parts {
@@ -274,7 +208,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         let j_m = hitl.master().fk_jacobian(&q_m).1;
         impedance.step(&mut imp_state, &e, &j_m, None);
         for (q, qd) in q_f.iter_mut().zip(&out.follower_rates[1..]) {
-            *q += qd * f(DT);
+            *q += qd * f(PERIOD);
         }
         last = Some(out);
     }
@@ -306,11 +240,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         q_master,
         qd_master,
         readings,
-        elbow: ElbowDims {
-            d1: f(0.1),
-            a2: f(0.2),
-            a3: f(0.2),
-        },
+        elbow: PaperConfig::elbow_dims(),
         e: last.reference - x_h,
         j_master,
         follower: followers[0],
@@ -344,7 +274,7 @@ pub fn tick<T: Real>(b: &Bench<T>, state: &mut LoopState<T>) -> TickOutput<T> {
 }
 
 /// The same tick through [`Hitl::tick_into`], which writes its output in
-/// place (what firmware calls: no copy of the 240-byte output).
+/// place (what firmware calls: no copy of the output).
 #[inline(never)]
 pub fn tick_into<T: Real>(b: &Bench<T>, state: &mut LoopState<T>, out: &mut TickOutput<T>) {
     b.hitl.tick_into(
