@@ -10,7 +10,7 @@
 //! vectors (revolute joints over a full turn), so branchy trigonometry is
 //! not timed on one lucky input.
 
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 

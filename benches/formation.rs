@@ -13,7 +13,7 @@
 //! bench runs on a thread with a large stack: `Graph<10_000, 30_000>` alone
 //! is ~480 KB and the constructors return by value.
 
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 

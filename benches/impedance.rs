@@ -8,7 +8,7 @@
 //! Inputs cycle through [`common::POOL`] seeded samples: a slowly varying
 //! position error of a few cm and master Jacobians of the elbow arm.
 
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 

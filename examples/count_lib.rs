@@ -9,14 +9,12 @@
 //! scripts/count-lib.sh                                   # all workloads under callgrind
 //! ```
 //!
-//! Inputs are the benches' seeded inputs (`benches/common/mod.rs`). Each
+//! Inputs are the benches' seeded inputs (`hitl_workloads::seeded`). Each
 //! workload reports how many `UNITS` of work one call does (1 call, or the
 //! edge count for formation laws), so the script can print instructions per
 //! call and per unit. To add a workload, add one line to [`WORKLOADS`].
 
-#[path = "../benches/common/mod.rs"]
-#[allow(unreachable_pub)]
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 use std::process::ExitCode;

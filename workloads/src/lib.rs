@@ -7,17 +7,20 @@
 //!   so that the `f32` firmware and the `f64` simulation share one
 //!   definition;
 //! - [`measured`]: the paper's loop built, primed by a seeded drive and
-//!   ticked, and the per-piece workloads on the data of that tick.
+//!   ticked, and the per-piece workloads on the data of that tick;
+//! - [`seeded`]: seeded arms, joint pools, formations and impedance inputs
+//!   of the benches and the host counter.
 //!
 //! `no_std`; the `std` feature (host) or the `libm` feature (firmware)
 //! selects the library's float math.
 #![no_std]
 
 #[cfg(feature = "std")]
-extern crate std;
+extern crate alloc;
 
 pub mod measured;
 mod paper;
+pub mod seeded;
 
 pub use measured::{
     ANGLES, Bench, Law, LawState, Loop, LoopState, PRIME_TICKS, Parts, TickOutput, build,

@@ -1,18 +1,25 @@
-//! Seeded inputs shared by the benches and the host instruction counter
-//! (`examples/count_lib.rs` includes this file by path).
+//! Seeded inputs shared by the benches and the host instruction counter.
 //!
 //! Everything is deterministic: a SplitMix64 generator with a fixed seed per
-//! workload, so every run (and every machine) times the same data.
-#![allow(dead_code)]
+//! workload, so every run (and every machine) times the same data. The
+//! pools and the formation cases are allocated (feature `std`); the arms
+//! and the impedance are not.
 
-use hitl_formation::arm::{
-    CartesianDims, CylindricalDims, ElbowDims, JointKind, ScaraDims, SphericalDims,
-};
-use hitl_formation::formation::{
-    DifferenceFilter, ExactSolver, GradientLaw, ModifiedLaw, ModifiedState, RateSource,
-};
-use hitl_formation::{Arm3, Formation, Graph, Impedance, JointLimits, Kinematics, Real};
-use nalgebra::{Isometry3, Matrix3, SVector, Vector3};
+use hitl_formation::arm::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
+use hitl_formation::formation::{DifferenceFilter, ExactSolver, RateSource};
+use hitl_formation::{Arm3, Impedance, JointLimits, Kinematics, Real};
+use nalgebra::{Isometry3, Vector3};
+
+#[cfg(feature = "std")]
+use alloc::{boxed::Box, vec, vec::Vec};
+#[cfg(feature = "std")]
+use hitl_formation::arm::JointKind;
+#[cfg(feature = "std")]
+use hitl_formation::formation::{GradientLaw, ModifiedLaw, ModifiedState};
+#[cfg(feature = "std")]
+use hitl_formation::{Formation, Graph};
+#[cfg(feature = "std")]
+use nalgebra::{Matrix3, SVector};
 
 /// SplitMix64 (Steele, Lea, Flood 2014): tiny, fast, good enough for
 /// benchmark inputs.
@@ -112,6 +119,7 @@ pub fn arms<T: Real>() -> [(&'static str, Arm3<T>); 6] {
 
 /// [`POOL`] seeded joint vectors for `arm`: revolute joints uniform in
 /// `[−π, π)` rad, prismatic in `[0.05, 0.5)` m.
+#[cfg(feature = "std")]
 pub fn joint_pool<T: Real>(arm: &Arm3<T>, seed: u64) -> Vec<Vector3<T>> {
     let kinds = arm.kinematics().kinds();
     let mut rng = Rng::new(seed);
@@ -131,6 +139,7 @@ pub fn joint_pool<T: Real>(arm: &Arm3<T>, seed: u64) -> Vec<Vector3<T>> {
 /// strip (3D, `3n − 6` edges) or a triangulated strip (2D, `2n − 3` edges),
 /// its reference shape a seeded walk (generic, so the strip is rigid, and
 /// with edges of order 1 m), and two seeded position sets near it.
+#[cfg(feature = "std")]
 pub struct FormationCase<T: Real, const D: usize, const N: usize, const E: usize> {
     /// The formation.
     pub formation: Box<Formation<T, N, E>>,
@@ -140,6 +149,7 @@ pub struct FormationCase<T: Real, const D: usize, const N: usize, const E: usize
     pub v: Vec<SVector<T, D>>,
 }
 
+#[cfg(feature = "std")]
 impl<T: Real, const D: usize, const N: usize, const E: usize> FormationCase<T, D, N, E> {
     /// Builds the case (on the heap; call on a thread with a large stack
     /// for big capacities: the constructors return by value).
@@ -232,6 +242,7 @@ pub fn impedance<T: Real>() -> Impedance<T> {
 /// [`POOL`] seeded position errors `e = x_m − x_h` (m, a slowly varying
 /// signal of a few cm, so the filters see realistic increments) and master
 /// Jacobians (of the elbow arm at seeded joint vectors).
+#[cfg(feature = "std")]
 pub fn impedance_inputs<T: Real>(seed: u64) -> (Vec<Vector3<T>>, Vec<Matrix3<T>>) {
     let mut rng = Rng::new(seed);
     let mut e = Vector3::<f64>::zeros();
