@@ -4,8 +4,8 @@
 //!
 //! The loop, its primed state and the tick's inputs are the firmware's
 //! (the `hitl-workloads` crate), so this times the same
-//! tick that `scripts/count-m4.sh` counts on the Cortex-M4 and
-//! `scripts/count-host.sh` counts on the host. Every iteration starts from
+//! tick that `cargo xtask count-m4` counts on the Cortex-M4 and
+//! `cargo xtask count-host` counts on the host. Every iteration starts from
 //! the same primed state (restored outside the timed call), so every
 //! iteration runs the same tick.
 //!

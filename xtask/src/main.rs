@@ -281,7 +281,12 @@ fn ci(a: &Args) -> Result {
     firmware::run(&o)?;
     firmware::panic_never(&o)?;
     let m4 = firmware::count_m4(&o, None, false)?;
-    let counts = host::count(&host::Options::default(), true)?;
+    // The gated workloads only: the full table is `count-host --write-docs`.
+    let gated_only = host::Options {
+        patterns: budget::HOST.iter().map(|g| g.0.to_string()).collect(),
+        ..host::Options::default()
+    };
+    let counts = host::count(&gated_only, true)?;
     step("gates");
     let mut all = firmware::gates(&m4);
     all.extend(host::gates(&counts));

@@ -1,27 +1,33 @@
-//! Host instruction counting: runs one named workload many times inside a
-//! `#[inline(never)]` marker function, so `valgrind --tool=callgrind
-//! --toggle-collect='count_lib::measure*'` counts exactly the workload
-//! calls (setup, input generation and process start-up are not counted).
+//! Host instruction counting harness for `cargo xtask count-host`.
+//!
+//! Runs one named workload many times, each call inside the
+//! `#[inline(never)]` function [`measure`], so that `valgrind
+//! --tool=callgrind --toggle-collect='count_host::measure*'` counts exactly
+//! the workload's calls (set-up, input generation and process start-up are
+//! not counted).
 //!
 //! ```text
-//! cargo run --release --example count_lib -- --list
-//! cargo run --release --example count_lib -- WORKLOAD   # prints "WORKLOAD ITERS UNITS UNIT"
-//! scripts/count-lib.sh                                   # all workloads under callgrind
+//! count-host --list              the workload names
+//! count-host WORKLOAD [ITERS]    runs it; prints "WORKLOAD ITERS UNITS UNIT"
 //! ```
 //!
-//! Inputs are the benches' seeded inputs (`hitl_workloads::seeded`). Each
-//! workload reports how many `UNITS` of work one call does (1 call, or the
-//! edge count for formation laws), so the script can print instructions per
-//! call and per unit. To add a workload, add one line to [`WORKLOADS`].
-
-use hitl_workloads::seeded as common;
+//! Each workload reports how many `UNITS` of work one call does (1 call, or
+//! the edge count for the formation laws), so the xtask can print
+//! instructions per call and per unit. The inputs are this crate's: the
+//! seeded inputs of the benches ([`hitl_workloads::seeded`]) and the
+//! firmware's measured loop ([`hitl_workloads::measured`]), so the host and
+//! the Cortex-M4 count the same code on the same data. To add a workload,
+//! add one line to [`WORKLOADS`].
 
 use core::hint::black_box;
 use std::process::ExitCode;
 
-use common::{FormationCase, POOL, arms, filtered, impedance, impedance_inputs, joint_pool};
 use hitl_formation::formation::{LawInput, RateSource};
 use hitl_formation::{ImpedanceState, Real};
+use hitl_workloads::seeded::{
+    FormationCase, POOL, arms, elbow, filtered, impedance, impedance_inputs, joint_pool, t,
+};
+use hitl_workloads::{ANGLES, Bench};
 use nalgebra::{Matrix3, Vector3};
 
 /// The counted region: `iters` calls of `f`, each result passed through
@@ -54,7 +60,7 @@ impl Ran {
 /// Harness overhead: the loop, one joint-vector load and a `black_box` of
 /// an FK+J-sized result (`(Vector3, Matrix3)`), no kinematics.
 fn harness(iters: usize) -> Ran {
-    let pool = joint_pool(&common::elbow::<f64>(), 1);
+    let pool = joint_pool(&elbow::<f64>(), 1);
     measure(iters, |i| {
         let q = pool[i % POOL];
         (q, Matrix3::from_diagonal(&q))
@@ -62,7 +68,14 @@ fn harness(iters: usize) -> Ran {
     Ran::calls(iters)
 }
 
-/// `Arm3::fk_jacobian` of preset `which` (index into `common::arms`).
+/// One sine-cosine pair per call, over the firmware's test angles.
+fn sin_cos<T: Real>(iters: usize) -> Ran {
+    let angles = ANGLES.map(t::<T>);
+    measure(iters, |i| angles[i % angles.len()].sin_cos_fast());
+    Ran::calls(iters)
+}
+
+/// `Arm3::fk_jacobian` of preset `which` (index into `seeded::arms`).
 fn fk_jacobian<T: Real>(which: usize, iters: usize) -> Ran {
     let (_, arm) = arms::<T>()[which];
     let pool: Vec<Vector3<T>> = joint_pool(&arm, 0xA5 + which as u64);
@@ -120,7 +133,57 @@ fn impedance_step<T: Real>(iters: usize) -> Ran {
     Ran::calls(iters)
 }
 
-/// A named workload and its default iteration count.
+/// The firmware's loop, built and primed, with its results checked once
+/// (outside the counted calls): live, and `f32` within 1e-3 of `f64`.
+fn bench<T: Real>() -> Bench<T> {
+    let b = hitl_workloads::setup::<T>().expect("set-up of the measured loop");
+    let out = hitl_workloads::tick(&b, &mut b.state.clone());
+    assert!(hitl_workloads::tick_is_live(&out), "the tick is not live");
+    let r = hitl_workloads::setup::<f64>().expect("f64 set-up");
+    let want = hitl_workloads::tick(&r, &mut r.state.clone());
+    let err = hitl_workloads::tick_max_diff(&out, &want);
+    assert!(err <= 1e-3, "tick vs f64: {err:e}");
+    b
+}
+
+/// `Hitl::tick_into`, as on the Cortex-M4: every call from the same primed
+/// state, restored outside the counted call.
+fn tick<T: Real>(iters: usize) -> Ran {
+    let b = bench::<T>();
+    let mut state = b.state.clone();
+    let mut out = hitl_workloads::tick(&b, &mut b.state.clone());
+    for _ in 0..iters {
+        state.clone_from(&b.state);
+        measure(1, |_| hitl_workloads::tick_into(&b, &mut state, &mut out));
+    }
+    Ran::calls(iters)
+}
+
+/// The firmware's pieces of the tick, on the measured tick's data.
+fn piece<T: Real>(which: &str, iters: usize) -> Ran {
+    let b = bench::<T>();
+    match which {
+        "fk_j_elbow" => measure(iters, |_| hitl_workloads::fk_jacobian_elbow(black_box(&b))),
+        "fk_j_arm" => measure(iters, |_| hitl_workloads::fk_jacobian_arm(black_box(&b))),
+        "resolved_rate" => measure(iters, |_| hitl_workloads::resolved_rate(black_box(&b))),
+        "law_inputs" => {
+            let mut st = b.law_state.clone();
+            for _ in 0..iters {
+                st.clone_from(&b.law_state);
+                measure(1, |_| hitl_workloads::law_inputs(&b, &mut st));
+            }
+        }
+        _ => {
+            for _ in 0..iters {
+                let mut st = b.imp_state;
+                measure(1, |_| hitl_workloads::impedance_step(&b, &mut st));
+            }
+        }
+    }
+    Ran::calls(iters)
+}
+
+/// A named workload and its default call count.
 type Workload = (&'static str, usize, fn(usize) -> Ran);
 
 /// A formation-law workload: `law!(name, iters, T, D, n, kind)` with
@@ -131,13 +194,16 @@ macro_rules! law {
     };
 }
 
-/// Every workload, in the order the script prints them. Preset indices
-/// follow `common::arms`: elbow, scara, spherical, cylindrical, cartesian,
+/// Every workload, in the order the xtask prints them. Preset indices
+/// follow `seeded::arms`: elbow, scara, spherical, cylindrical, cartesian,
 /// dh (the elbow by the general DH product). Law kinds: `law6` gradient,
 /// `law9f` modified with filtered rates, `law9m` with measured velocities.
+/// `tick/*` and `fw/*` are the firmware's regions on the host.
 #[rustfmt::skip]
 const WORKLOADS: &[Workload] = &[
     ("harness", 10_000, harness),
+    ("sin_cos/f32", 10_000, sin_cos::<f32>),
+    ("sin_cos/f64", 10_000, sin_cos::<f64>),
     ("fkj/elbow/f64", 10_000, |n| fk_jacobian::<f64>(0, n)),
     ("fkj/elbow/f32", 10_000, |n| fk_jacobian::<f32>(0, n)),
     ("fkj/scara/f64", 10_000, |n| fk_jacobian::<f64>(1, n)),
@@ -162,13 +228,20 @@ const WORKLOADS: &[Workload] = &[
     ("impedance/step/f64", 10_000, impedance_step::<f64>),
     ("impedance/update/f32", 10_000, impedance_update::<f32>),
     ("impedance/step/f32", 10_000, impedance_step::<f32>),
+    ("fw/fk_j_elbow/f64", 1_000, |n| piece::<f64>("fk_j_elbow", n)),
+    ("fw/fk_j_arm/f64", 1_000, |n| piece::<f64>("fk_j_arm", n)),
+    ("fw/law_inputs/f64", 1_000, |n| piece::<f64>("law_inputs", n)),
+    ("fw/impedance_step/f64", 1_000, |n| piece::<f64>("impedance_step", n)),
+    ("fw/resolved_rate/f64", 1_000, |n| piece::<f64>("resolved_rate", n)),
+    ("tick/f32", 1_000, tick::<f32>),
+    ("tick/f64", 1_000, tick::<f64>),
 ];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         None | Some("--help" | "-h") => {
-            eprintln!("usage: count_lib --list | count_lib WORKLOAD [ITERS]");
+            eprintln!("usage: count-host --list | count-host WORKLOAD [ITERS]");
             ExitCode::FAILURE
         }
         Some("--list") => {
@@ -179,14 +252,14 @@ fn main() -> ExitCode {
         }
         Some(name) => {
             let Some(&(name, default, run)) = WORKLOADS.iter().find(|w| w.0 == name) else {
-                eprintln!("count_lib: unknown workload {name:?} (see --list)");
+                eprintln!("count-host: unknown workload {name:?} (see --list)");
                 return ExitCode::FAILURE;
             };
             let iters = match args.get(1).map(|s| s.parse::<usize>()) {
                 None => default,
                 Some(Ok(n)) if n > 0 => n,
                 Some(_) => {
-                    eprintln!("count_lib: ITERS must be a positive integer");
+                    eprintln!("count-host: ITERS must be a positive integer");
                     return ExitCode::FAILURE;
                 }
             };
