@@ -7,7 +7,7 @@
 //! semihosting and exits with success or failure.
 //!
 //! Adding a workload to the instruction count: one `region!` line in
-//! [`run`]. `scripts/count-m4.sh` finds every `mark_<name>_begin` /
+//! [`run`]. `cargo xtask count-m4` finds every `mark_<name>_begin` /
 //! `mark_<name>_end` pair in the ELF by itself.
 //!
 //! Output goes through a tiny formatter of our own rather than `core::fmt`,
@@ -40,7 +40,7 @@ static MARK: AtomicU32 = AtomicU32::new(0);
 
 /// Runs `$body` once between `mark_<name>_begin()` and `mark_<name>_end()`,
 /// two `#[inline(never)]`, unmangled, otherwise empty functions whose
-/// addresses `scripts/count-m4.sh` reads from the ELF. `$id` must be unique.
+/// addresses `cargo xtask count-m4` reads from the ELF. `$id` must be unique.
 macro_rules! region {
     ($name:ident, $id:expr, $body:expr) => {{
         paste_markers!($name, $id);
