@@ -39,7 +39,7 @@ fn limit(b: &Budget) -> String {
     if b.limit.fract() == 0.0 {
         format!("≤ {}", thousands(b.limit as u64))
     } else {
-        format!("≤ {:.1}", b.limit)
+        format!("≤ {:.2}", b.limit)
     }
 }
 
@@ -111,11 +111,12 @@ pub fn m4_tables(c: &M4Counts) -> String {
     for (what, v, b) in rows {
         s.push_str(&format!("| {what} | {v} | {b} |\n"));
     }
+    s.push_str(&format!("\nMeasured with {}.\n", c.tools));
     s
 }
 
 /// The host table.
-pub fn host_table(counts: &[Count]) -> String {
+pub fn host_table(counts: &[Count], tools: &str) -> String {
     let mut s = String::from(
         "| workload | calls | per call | per unit | budget |\n|---|---|---|---|---|\n",
     );
@@ -138,6 +139,7 @@ pub fn host_table(counts: &[Count]) -> String {
             gate
         ));
     }
+    s.push_str(&format!("\nMeasured with {tools}.\n"));
     s
 }
 
@@ -167,7 +169,7 @@ mod tests {
             units: 30_000,
             unit: "edge".into(),
         };
-        let t = host_table(&[c]);
-        assert!(t.contains("| `law6/3d/10000/f64` | 10 | 1441500.0 | 48.05 / edge | ≤ 52.9 |"));
+        let t = host_table(&[c], "valgrind-3.19.0, rustc 1.95.0");
+        assert!(t.contains("| `law6/3d/10000/f64` | 10 | 1441500.0 | 48.05 / edge | ≤ 52.86 |"));
     }
 }

@@ -146,6 +146,8 @@ pub fn print_footprint(elf: &Path) -> Result {
 
 /// What `count-m4` measured.
 pub struct M4Counts {
+    /// The tools that measured: QEMU and rustc versions.
+    pub tools: String,
     pub regions: Vec<Region>,
     pub stack: u64,
     pub flash: u64,
@@ -156,15 +158,15 @@ pub struct M4Counts {
 }
 
 /// The QEMU flag for one instruction per translated block.
-fn one_insn_per_block() -> Result<Vec<&'static str>> {
+fn one_insn_per_block() -> Result<(Vec<&'static str>, String)> {
     let v = util::output(Command::new("qemu-system-arm").arg("--version"))?;
     let (major, minor) = qemu_version(&v).ok_or("qemu-system-arm: unknown version")?;
-    println!("QEMU {major}.{minor}");
-    Ok(if (major, minor) >= (8, 1) {
+    let flags = if (major, minor) >= (8, 1) {
         vec!["-accel", "tcg,one-insn-per-tb=on"]
     } else {
         vec!["-singlestep"]
-    })
+    };
+    Ok((flags, format!("QEMU {major}.{minor}")))
 }
 
 /// `(major, minor)` from `QEMU emulator version 7.2.22 (...)`.
@@ -186,7 +188,7 @@ pub fn firmware_value(output: &str, key: &str) -> Option<u64> {
 pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Counts> {
     step(&format!("build (opt-level {})", opt_shown(o)));
     let elf = build(o, &[])?;
-    let flags = one_insn_per_block()?;
+    let (flags, qemu) = one_insn_per_block()?;
     let log = TempFile::new("m4-log");
     let out = TempFile::new("m4-out");
     step(&format!(
@@ -224,6 +226,7 @@ pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Coun
     let control = footprint::print_control_path(&small, list)?;
     build(o, &[])?;
     Ok(M4Counts {
+        tools: format!("{qemu}, {}", util::rustc_version()),
         regions,
         stack,
         flash: sections.flash(),

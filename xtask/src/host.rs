@@ -201,6 +201,13 @@ fn print_count(c: &Count) {
     );
 }
 
+/// `valgrind-3.19.0, rustc 1.95.0 (...)`, for the record of what measured.
+pub fn tools() -> String {
+    let valgrind = util::output(Command::new("valgrind").arg("--version"))
+        .map_or_else(|_| "valgrind ?".into(), |v| v.trim().to_string());
+    format!("{valgrind}, {}", util::rustc_version())
+}
+
 /// The host gates on the counts; a gated workload that was not counted
 /// fails.
 pub fn gates(counts: &[Count]) -> Vec<(Budget, f64)> {

@@ -203,7 +203,7 @@ fn count_host(a: &Args) -> Result {
     let gate = !a.has("--no-gate") && o.iters.is_none();
     let counts = host::count(&o, gate)?;
     if a.has("--write-docs") {
-        docs::write("count-host", &docs::host_table(&counts))?;
+        docs::write("count-host", &docs::host_table(&counts, &host::tools()))?;
     }
     if gate {
         step("gates (host)");

@@ -170,6 +170,18 @@ pub fn executable_from_json(stdout: &str) -> Option<PathBuf> {
         .next_back()
 }
 
+/// `rustc 1.95.0 (...)`, for the record of what measured; `rustc ?` when
+/// it cannot be run.
+pub fn rustc_version() -> String {
+    Command::new("rustc")
+        .arg("--version")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "rustc ?".into())
+}
+
 /// A temporary file path unique to this process, removed on drop.
 pub struct TempFile(pub PathBuf);
 
