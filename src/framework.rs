@@ -1,4 +1,5 @@
-//! Frameworks `(G, x)` and their rigidity (paper §II, DESIGN §3).
+//! Frameworks `(G, x)` and their rigidity (paper §II;
+//! `docs/design.md#graphs-and-frameworks`).
 //!
 //! A framework is a graph `G` with a position `x_i ∈ R^D` for every agent
 //! (`D` = 2 or 3; any `D ≥ 1` works). For an edge `k = (i, j)`:

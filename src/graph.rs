@@ -14,7 +14,8 @@ use heapless::Vec;
 
 /// An undirected edge `k = (i, j)` with `i < j`.
 ///
-/// The edge vector of the edge is `z_k = x_i − x_j` (DESIGN §3).
+/// The edge vector of the edge is `z_k = x_i − x_j`
+/// (`docs/design.md#conventions`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Edge {
     /// The lower-numbered endpoint.

@@ -1,5 +1,5 @@
 //! The human-in-the-loop controller of the paper's Figs. 2–3 (§III,
-//! DESIGN §7): one tick of the whole system.
+//! `docs/design.md#the-hitl-coupling`): one tick of the whole system.
 //!
 //! Agent 0 of the formation is the **leader**: the end-effector of a passive
 //! 3-DOF master robot that a person moves, at `x_h = FK(q_master)`. Agents

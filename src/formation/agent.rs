@@ -126,7 +126,8 @@ struct Slot<T> {
     eta: T,
 }
 
-/// The formation law as one robot runs it (laws (6) and (9), DESIGN §4):
+/// The formation law as one robot runs it (laws (6) and (9),
+/// `docs/design.md#formation-laws`):
 ///
 /// ```text
 /// u_i = − Σ_{j ∈ N_i} (δ_k e_k + η_k ė_k) z_ij = Σ_j (δ_k e_k + η_k ė_k) p_j

@@ -100,7 +100,7 @@ impl<T> LawReport<T> {
 /// the leader — what the law would command it, evaluated at the position
 /// given for it — which the caller does not apply to the leader (its motion
 /// is given from outside) but may feed back, e.g. as the `u_0` of the
-/// master reference `ẋ_m = ẋ_h + u_0` (DESIGN §7).
+/// master reference `ẋ_m = ẋ_h + u_0` (`docs/design.md#the-hitl-coupling`).
 ///
 /// **Never panics.** Wrong lengths or non-finite inputs return an error and
 /// leave `u[..n]` zeroed (when `u` is long enough); a successful call never
@@ -146,7 +146,7 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// state.
     ///
     /// The HITL loop needs only the leader's output at the master reference
-    /// `x_m` (DESIGN §7); this is that evaluation without the rest of the
+    /// `x_m` (`docs/design.md#the-hitl-coupling`); this is that evaluation without the rest of the
     /// formation. The provided implementation runs [`compute`](Self::compute)
     /// into `scratch` (at least `n` long) and returns its entry `agent`.
     /// [`GradientLaw`](crate::formation::GradientLaw) and

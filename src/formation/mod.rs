@@ -1,5 +1,5 @@
 //! Formations: the prescribed shape and the distance-based laws that hold it
-//! (paper §II, eqs. 6–9; DESIGN §4).
+//! (paper §II, eqs. 6–9; `docs/design.md#formation-laws`).
 //!
 //! A [`Formation`] is a sensing graph with a prescribed distance `d_k > 0`
 //! per edge. Its errors, potential and gradient (eqs. 7–8) are the inputs of
