@@ -1,9 +1,15 @@
-#![doc = include_str!("../README.md")]
+#![doc = include_str!("../docs/crate.md")]
 #![no_std]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 #[cfg(feature = "std")]
 extern crate std;
+
+/// The README's examples, compiled and run as doc tests (the README itself
+/// is not the crate's front page: its images do not render there).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!(
