@@ -120,6 +120,24 @@ fn check_len(buffer: &'static str, needed: usize, got: usize) -> Result<(), Fram
 
 /// A framework `(G, x)`: a borrowed graph and one position per agent in
 /// `R^D`, checked finite at construction.
+///
+/// The square with one diagonal is rigid in the plane; at collinear
+/// positions the same graph is not (its margin, the rigidity eigenvalue in
+/// m², falls to zero):
+///
+/// ```
+/// use hitl_formation::{Framework, Graph};
+/// use hitl_formation::nalgebra::Vector2;
+/// let g = Graph::<4, 5>::square_with_diagonal()?;
+/// let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(Vector2::from);
+/// let mut workspace = [0.0; 64]; // (D n)² scalars
+/// let r = Framework::try_new(&g, &square)?.rigidity(1e-9, &mut workspace)?;
+/// assert!(r.infinitesimally_rigid && r.minimally_rigid && r.margin > 0.1);
+/// let line = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]].map(Vector2::from);
+/// let r = Framework::try_new(&g, &line)?.rigidity(1e-9, &mut workspace)?;
+/// assert!(!r.infinitesimally_rigid);
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Framework<'a, T: Real, const D: usize, const N: usize, const E: usize> {
     graph: &'a Graph<N, E>,

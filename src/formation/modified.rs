@@ -290,6 +290,26 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// exact source is one pass for the right-hand side plus one per CG
 /// iteration (at most `D·n` in exact arithmetic), and one more when there
 /// are leaders.
+///
+/// ```
+/// use hitl_formation::formation::{DifferenceFilter, RateSource};
+/// use hitl_formation::nalgebra::Vector2;
+/// use hitl_formation::{Formation, FormationLaw, Graph, LawInput, ModifiedLaw};
+/// // A unit triangle, agent 0 the leader; ė filtered at 20 rad/s, 100 Hz.
+/// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from);
+/// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
+/// let rate = RateSource::Filtered(DifferenceFilter::try_new(0.01, 20.0)?);
+/// let law = ModifiedLaw::uniform(shape, 1.0, 0.5, rate)?.with_leaders(&[0])?;
+/// let (mut state, mut x, mut u) = (law.new_state(), x_ref, [Vector2::zeros(); 3]);
+/// x[1].x += 0.2; // follower 1 starts 20 cm out
+/// for _ in 0..2_000 {
+///     law.compute(&mut state, LawInput::positions(&x), &mut u)?;
+///     x[1] += 0.01 * u[1]; // single integrators (5), Euler at the filter's period
+///     x[2] += 0.01 * u[2];
+/// }
+/// assert!(law.formation().potential(&x)? < 1e-12); // back on the shape (m⁴)
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
     gradient: GradientLaw<T, N, E>,
