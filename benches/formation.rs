@@ -20,7 +20,7 @@ use core::hint::black_box;
 use common::{FormationCase, exact, filtered};
 use criterion::{BenchmarkId, Criterion, Throughput};
 use hitl_formation::Real;
-use hitl_formation::formation::{LawInput, RateSource};
+use hitl_formation::formation::{FormationLaw, LawInput, RateSource};
 
 /// Benches laws (6), (9)-measured and (9)-filtered at one size.
 fn laws<T: Real, const D: usize, const N: usize, const E: usize>(c: &mut Criterion, ty: &str) {
@@ -37,7 +37,7 @@ fn laws<T: Real, const D: usize, const N: usize, const E: usize>(c: &mut Criteri
         b.iter(|| {
             i ^= 1;
             gradient
-                .inputs(black_box(&case.x[i]), &mut u)
+                .compute(&mut (), LawInput::positions(black_box(&case.x[i])), &mut u)
                 .expect("law (6)")
         })
     });
@@ -57,7 +57,7 @@ fn laws<T: Real, const D: usize, const N: usize, const E: usize>(c: &mut Criteri
             b.iter(|| {
                 i ^= 1;
                 let input = LawInput::with_velocities(black_box(&case.x[i]), &case.v);
-                law.inputs(&mut state, input, &mut u).expect("law (9)")
+                law.compute(&mut state, input, &mut u).expect("law (9)")
             })
         });
         g.finish();
@@ -71,7 +71,7 @@ fn exact_law<T: Real, const D: usize, const N: usize, const E: usize>(c: &mut Cr
     let mut state = case.state();
     let mut u = case.output();
     let report = law
-        .inputs(&mut state, LawInput::positions(&case.x[0]), &mut u)
+        .compute(&mut state, LawInput::positions(&case.x[0]), &mut u)
         .expect("law (9) exact");
     let solver = report.solver.expect("solver report");
     eprintln!(
@@ -85,7 +85,7 @@ fn exact_law<T: Real, const D: usize, const N: usize, const E: usize>(c: &mut Cr
         b.iter(|| {
             i ^= 1;
             let input = LawInput::positions(black_box(&case.x[i]));
-            law.inputs(&mut state, input, &mut u)
+            law.compute(&mut state, input, &mut u)
                 .expect("law (9) exact")
         })
     });

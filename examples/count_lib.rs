@@ -22,7 +22,7 @@ use core::hint::black_box;
 use std::process::ExitCode;
 
 use common::{FormationCase, POOL, arms, filtered, impedance, impedance_inputs, joint_pool};
-use hitl_formation::formation::{LawInput, RateSource};
+use hitl_formation::formation::{FormationLaw, LawInput, RateSource};
 use hitl_formation::{ImpedanceState, Real};
 use nalgebra::{Matrix3, Vector3};
 
@@ -80,7 +80,10 @@ fn law<T: Real, const D: usize, const N: usize, const E: usize>(kind: &str, iter
     match kind {
         "gradient" => {
             let law = case.gradient();
-            measure(iters, |i| law.inputs(&case.x[i & 1], &mut u).is_ok());
+            measure(iters, |i| {
+                law.compute(&mut (), LawInput::positions(&case.x[i & 1]), &mut u)
+                    .is_ok()
+            });
         }
         _ => {
             let rate = if kind == "filtered" {
@@ -92,7 +95,7 @@ fn law<T: Real, const D: usize, const N: usize, const E: usize>(kind: &str, iter
             let mut state = case.state();
             measure(iters, |i| {
                 let input = LawInput::with_velocities(&case.x[i & 1], &case.v);
-                law.inputs(&mut state, input, &mut u).is_ok()
+                law.compute(&mut state, input, &mut u).is_ok()
             });
         }
     }

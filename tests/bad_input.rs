@@ -9,8 +9,8 @@ use hitl_formation::arm::{
     JointLimits, Kinematics, LinkMass, RateOptions, SphericalDims, singular_values,
 };
 use hitl_formation::formation::{
-    AgentController, AgentRate, AgentState, ExactSolver, GradientLaw, LawError, LawInput,
-    ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
+    AgentController, AgentRate, AgentState, ExactSolver, FormationLaw, GradientLaw, LawError,
+    LawInput, ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
     VelocityLimit,
 };
 use hitl_formation::impedance::{Fault, Impedance, ImpedanceError, ImpedanceState};
@@ -154,7 +154,8 @@ fn fuzz_exact_solver_large_rhs<T: Real>() {
     ];
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     let mut u6 = [Vector2::zeros(); 3];
-    g6.inputs(&x, &mut u6).unwrap();
+    g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+        .unwrap();
     assert!(u6.iter().all(|p| p.iter().all(|c| c.finite())));
     // η = 0: the exact loop is law (6) itself.
     let law =
@@ -162,7 +163,7 @@ fn fuzz_exact_solver_large_rhs<T: Real>() {
     let mut st = ModifiedState::<T, 2, 3, 3>::new();
     let mut u = [Vector2::zeros(); 3];
     let rep = law
-        .inputs(&mut st, LawInput::positions(&x), &mut u)
+        .compute(&mut st, LawInput::positions(&x), &mut u)
         .unwrap();
     let sol = rep.solver.unwrap();
     assert!(sol.converged && sol.relative_residual.finite(), "{sol:?}");
@@ -191,7 +192,7 @@ fn exact_solver_report_finite<T: Real>() {
         .unwrap();
         let mut st = ModifiedState::<T, 2, 3, 3>::new();
         let mut u = [Vector2::zeros(); 3];
-        if let Ok(rep) = law.inputs(&mut st, LawInput::positions(&x), &mut u) {
+        if let Ok(rep) = law.compute(&mut st, LawInput::positions(&x), &mut u) {
             let s = rep.solver.unwrap();
             assert!(s.relative_residual.finite(), "{s:?}");
             assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));

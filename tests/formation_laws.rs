@@ -44,7 +44,8 @@ fn check_fd<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
     let law = gradient::<T, D>(c);
     let x = points::<T, D>(&c.x, c.n);
     let mut u = zeros::<T, D>(c.n);
-    law.inputs(&x, &mut u).unwrap();
+    law.compute(&mut (), LawInput::positions(&x), &mut u)
+        .unwrap();
     let g = law.formation().graph();
     let d2: Vec<f64> = law
         .formation()
@@ -101,9 +102,9 @@ fn check_sums<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
     let mut st = State::<T, D>::new();
     for pass in 0..2 {
         if pass == 0 {
-            g.inputs(&x, &mut u).unwrap();
+            g.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
         } else {
-            m.inputs(&mut st, LawInput::with_velocities(&x, &v), &mut u)
+            m.compute(&mut st, LawInput::with_velocities(&x, &v), &mut u)
                 .unwrap();
         }
         let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
@@ -139,12 +140,14 @@ fn check_equivariance<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
     let tl = tol::<T>() * (1.0 + 10.0 * c.trans.iter().fold(0.0f64, |a, b| a.max(b.abs())));
     for pass in 0..2 {
         if pass == 0 {
-            g.inputs(&xt, &mut u).unwrap();
-            g.inputs(&xq, &mut uq).unwrap();
-        } else {
-            m.inputs(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
+            g.compute(&mut (), LawInput::positions(&xt), &mut u)
                 .unwrap();
-            m.inputs(&mut st, LawInput::with_velocities(&xq, &vq), &mut uq)
+            g.compute(&mut (), LawInput::positions(&xq), &mut uq)
+                .unwrap();
+        } else {
+            m.compute(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
+                .unwrap();
+            m.compute(&mut st, LawInput::with_velocities(&xq, &vq), &mut uq)
                 .unwrap();
         }
         for (a, b) in u.iter().zip(&uq) {
@@ -171,7 +174,7 @@ fn check_zero_on_shape<T: Real, const D: usize>(c: &Case) -> Result<(), TestCase
     let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
     let tl = tol::<T>() * 100.0;
     let mut u = zeros::<T, D>(c.n);
-    let rep = g.inputs(&x, &mut u).unwrap();
+    let rep = g.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
     prop_assert!(rep.is_clean());
     prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc));
     for rate in [
@@ -182,7 +185,7 @@ fn check_zero_on_shape<T: Real, const D: usize>(c: &Case) -> Result<(), TestCase
         let m = modified::<T, D>(c, 1.0, rate);
         let mut st = State::<T, D>::new();
         for _ in 0..2 {
-            m.inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
+            m.compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
                 .unwrap();
             prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc), "{u:?}");
         }
@@ -210,8 +213,9 @@ fn check_eta_zero<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError
         let m = modified::<T, D>(c, 0.0, rate);
         let mut st = State::<T, D>::new();
         for xs in [&x, &x2] {
-            g.inputs(xs, &mut u6).unwrap();
-            m.inputs(&mut st, LawInput::with_velocities(xs, &v), &mut u9)
+            g.compute(&mut (), LawInput::positions(xs), &mut u6)
+                .unwrap();
+            m.compute(&mut st, LawInput::with_velocities(xs, &v), &mut u9)
                 .unwrap();
             prop_assert!(max_diff(&u6, &u9) <= 10.0 * tol::<T>() * sc);
         }
@@ -251,9 +255,9 @@ fn check_descent<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError>
             let xf: Vec<SVector<f64, D>> = x.iter().map(f64v).collect();
             let h = T::of_f64(safe_step(&f64f, d0, &xf));
             if pass == 0 {
-                g.inputs(&x, &mut u).unwrap();
+                g.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
             } else {
-                let rep = m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
+                let rep = m.compute(&mut st, LawInput::positions(&x), &mut u).unwrap();
                 prop_assert!(rep.solver.unwrap().converged);
             }
             for (p, q) in x.iter_mut().zip(&u) {
@@ -287,7 +291,7 @@ fn check_exact<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
         let mut st = State::<T, D>::new();
         let mut u = zeros::<T, D>(c.n);
         let rep = ex
-            .inputs(&mut st, LawInput::with_velocities(&x, &v), &mut u)
+            .compute(&mut st, LawInput::with_velocities(&x, &v), &mut u)
             .unwrap();
         let s = rep.solver.unwrap();
         prop_assert!(s.converged, "{s:?}");
@@ -295,10 +299,11 @@ fn check_exact<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
             .map(|i| if leaders.contains(&i) { v[i] } else { u[i] })
             .collect();
         let mut u2 = zeros::<T, D>(c.n);
-        me.inputs(&mut st, LawInput::with_velocities(&x, &w), &mut u2)
+        me.compute(&mut st, LawInput::with_velocities(&x, &w), &mut u2)
             .unwrap();
         let mut ug = zeros::<T, D>(c.n);
-        g.inputs(&x, &mut ug).unwrap();
+        g.compute(&mut (), LawInput::positions(&x), &mut ug)
+            .unwrap();
         let bnorm: f64 = ug
             .iter()
             .map(|p| f64v(p).norm_squared())
@@ -362,9 +367,11 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
             let xt: Vec<SVector<T, D>> = xs.iter().map(tv).collect();
             let vt: Vec<SVector<T, D>> = vel.iter().map(tv).collect();
             match mode {
-                0 => g.inputs(&xt, &mut u).map(|_| ()),
+                0 => g
+                    .compute(&mut (), LawInput::positions(&xt), &mut u)
+                    .map(|_| ()),
                 _ => m
-                    .inputs(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
+                    .compute(&mut st, LawInput::with_velocities(&xt, &vt), &mut u)
                     .map(|_| ()),
             }
             .unwrap();

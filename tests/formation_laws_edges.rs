@@ -73,7 +73,10 @@ fn euler_run<T: Real, const D: usize, const N: usize, const E: usize>(
     let v0 = f.potential(&y).unwrap().as_f64();
     let mut u = vec![SVector::zeros(); y.len()];
     for _ in 0..steps {
-        if law.inputs(&y, &mut u).is_err() {
+        if law
+            .compute(&mut (), LawInput::positions(&y), &mut u)
+            .is_err()
+        {
             return (v0, f64::INFINITY);
         }
         for (p, q) in y.iter_mut().zip(&u) {
@@ -205,8 +208,9 @@ fn filter_behaviour<T: Real>() {
             // |z|² = 2 + 0.5 t: ė = 0.5 m²/s.
             let len = (2.0 + 0.5 * n as f64 * period).sqrt();
             let x = [v2::<T>(0.0, 0.0), v2(len, 0.0)];
-            m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
-            g6.inputs(&x, &mut u6).unwrap();
+            m.compute(&mut st, LawInput::positions(&x), &mut u).unwrap();
+            g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+                .unwrap();
             if n == 0 {
                 assert_eq!(u, u6, "derivative kick on the first call");
                 assert_eq!(st.filtered_rates()[0], T::zero());
@@ -226,8 +230,9 @@ fn filter_behaviour<T: Real>() {
         // After reset, the next call primes again.
         st.reset();
         let x = [v2::<T>(0.0, 0.0), v2(3.0, 0.0)];
-        m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
-        g6.inputs(&x, &mut u6).unwrap();
+        m.compute(&mut st, LawInput::positions(&x), &mut u).unwrap();
+        g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+            .unwrap();
         assert_eq!(u, u6);
     }
     assert!(filter_alpha_ok::<T>());
@@ -308,8 +313,9 @@ fn leaders<T: Real>() {
     assert!(gl.leaders().eq([0]));
     assert!(FormationLaw::<T, 2>::is_leader(&gl, 0) && !FormationLaw::<T, 2>::is_leader(&gl, 1));
     let (mut u, mut ul) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
-    g.inputs(&y, &mut u).unwrap();
-    gl.inputs(&y, &mut ul).unwrap();
+    g.compute(&mut (), LawInput::positions(&y), &mut u).unwrap();
+    gl.compute(&mut (), LawInput::positions(&y), &mut ul)
+        .unwrap();
     assert_eq!(u, ul);
     assert!(u[0].norm() > T::zero());
     // Exact (9) with a leader moving at v_L: followers react to the
@@ -322,10 +328,10 @@ fn leaders<T: Real>() {
     let v_still = [Vector2::zeros(); 3];
     let v_move = [v2(1.0, 0.0), v2(9.0, 9.0), v2(-9.0, 9.0)];
     let (mut a, mut b) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
-    ex.inputs(&mut st, LawInput::with_velocities(&x, &v_still), &mut a)
+    ex.compute(&mut st, LawInput::with_velocities(&x, &v_still), &mut a)
         .unwrap();
     let rep = ex
-        .inputs(&mut st, LawInput::with_velocities(&x, &v_move), &mut b)
+        .compute(&mut st, LawInput::with_velocities(&x, &v_move), &mut b)
         .unwrap();
     assert!(rep.solver.unwrap().converged);
     assert!(a.iter().all(|p| p.norm().as_f64() < 1e-4));
@@ -334,13 +340,13 @@ fn leaders<T: Real>() {
     // v_move are not read).
     assert!(b[1].x > T::zero());
     assert_eq!(
-        ex.inputs(&mut st, LawInput::positions(&x), &mut b),
+        ex.compute(&mut st, LawInput::positions(&x), &mut b),
         Err(LawError::MissingVelocities)
     );
     assert!(b.iter().all(|p| *p == Vector2::zeros()));
     let bad_v = [v2(f64::NAN, 0.0), v2(0.0, 0.0), v2(0.0, 0.0)];
     assert_eq!(
-        ex.inputs(&mut st, LawInput::with_velocities(&x, &bad_v), &mut b),
+        ex.compute(&mut st, LawInput::with_velocities(&x, &bad_v), &mut b),
         Err(LawError::NonFiniteVelocity { agent: 0 })
     );
     // Leader validation.
@@ -503,13 +509,13 @@ fn bad_positions<T: Real>() {
             x[agent].y = t(bad);
             let want = Err(LawError::NonFinitePosition { agent });
             let mut u = [v2::<T>(7.0, 7.0); 4];
-            assert_eq!(g6.inputs(&x, &mut u), want);
+            assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
             for law in &laws {
                 let mut st = ModifiedState::<T, 2, 4, 3>::new();
                 let mut u = [v2::<T>(7.0, 7.0); 4];
                 assert_eq!(
-                    law.inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u),
+                    law.compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u),
                     want,
                     "{:?}",
                     law.rate()
@@ -522,21 +528,21 @@ fn bad_positions<T: Real>() {
         let mut st = ModifiedState::<T, 2, 4, 3>::new();
         let mut u = [Vector2::zeros(); 4];
         assert_eq!(
-            laws[0].inputs(&mut st, LawInput::with_velocities(&good, &v), &mut u),
+            laws[0].compute(&mut st, LawInput::with_velocities(&good, &v), &mut u),
             Err(LawError::NonFiniteVelocity { agent })
         );
     }
     // Counts and buffers.
     let mut u = [Vector2::zeros(); 4];
     assert_eq!(
-        g6.inputs(&good[..3], &mut u),
+        g6.compute(&mut (), LawInput::positions(&good[..3]), &mut u),
         Err(LawError::PositionCount {
             expected: 4,
             got: 3
         })
     );
     assert!(matches!(
-        g6.inputs(&good, &mut u[..3]),
+        g6.compute(&mut (), LawInput::positions(&good), &mut u[..3]),
         Err(LawError::BufferTooSmall {
             needed: 4,
             got: 3,
@@ -545,11 +551,11 @@ fn bad_positions<T: Real>() {
     ));
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     assert_eq!(
-        laws[0].inputs(&mut st, LawInput::positions(&good), &mut u),
+        laws[0].compute(&mut st, LawInput::positions(&good), &mut u),
         Err(LawError::MissingVelocities)
     );
     assert_eq!(
-        laws[0].inputs(&mut st, LawInput::with_velocities(&good, &vel[..2]), &mut u),
+        laws[0].compute(&mut st, LawInput::with_velocities(&good, &vel[..2]), &mut u),
         Err(LawError::VelocityCount {
             expected: 4,
             got: 2
@@ -562,7 +568,7 @@ fn bad_positions<T: Real>() {
         v2(0.0, -1e200),
         v2(0.0, 0.0),
     ];
-    match g6.inputs(&huge, &mut u) {
+    match g6.compute(&mut (), LawInput::positions(&huge), &mut u) {
         Ok(_) => assert!(u.iter().all(|p| p.iter().all(|c| c.finite()))),
         Err(e) => {
             assert!(matches!(
@@ -576,20 +582,21 @@ fn bad_positions<T: Real>() {
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     let far = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 2.0), v2(5.0, 5.0)];
     laws[1]
-        .inputs(&mut st, LawInput::positions(&good), &mut u)
+        .compute(&mut st, LawInput::positions(&good), &mut u)
         .unwrap();
     let mut x = good;
     x[1].x = t(f64::NAN);
     assert!(
         laws[1]
-            .inputs(&mut st, LawInput::positions(&x), &mut u)
+            .compute(&mut st, LawInput::positions(&x), &mut u)
             .is_err()
     );
     laws[1]
-        .inputs(&mut st, LawInput::positions(&far), &mut u)
+        .compute(&mut st, LawInput::positions(&far), &mut u)
         .unwrap();
     let mut u6 = [Vector2::zeros(); 4];
-    g6.inputs(&far, &mut u6).unwrap();
+    g6.compute(&mut (), LawInput::positions(&far), &mut u6)
+        .unwrap();
     assert_eq!(u, u6);
 }
 
@@ -618,24 +625,24 @@ fn bad_inputs_every_agent_linked<T: Real>() {
                         x[agent][axis] = t(bad);
                         let want = Err(LawError::NonFinitePosition { agent });
                         let mut u = [v2::<T>(7.0, 7.0); 4];
-                        assert_eq!(g6.inputs(&x, &mut u), want);
+                        assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
                         assert!(u.iter().all(|p| *p == Vector2::zeros()));
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
                         let input = LawInput::with_velocities(&x, &vel);
-                        assert_eq!(m.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        assert_eq!(m.compute(&mut st, input, &mut u), want, "eta {eta}");
                         // Filtered, unprimed and primed.
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
-                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
-                        mf.inputs(&mut st, LawInput::positions(&base), &mut u)
+                        assert_eq!(mf.compute(&mut st, input, &mut u), want, "eta {eta}");
+                        mf.compute(&mut st, LawInput::positions(&base), &mut u)
                             .unwrap();
-                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        assert_eq!(mf.compute(&mut st, input, &mut u), want, "eta {eta}");
                         // A non-finite velocity reaches the measured law's output.
                         let mut v = vel;
                         v[agent][axis] = t(bad);
                         let input = LawInput::with_velocities(&base, &v);
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
                         assert_eq!(
-                            m.inputs(&mut st, input, &mut u),
+                            m.compute(&mut st, input, &mut u),
                             Err(LawError::NonFiniteVelocity { agent }),
                             "eta {eta}, agent {agent}, axis {axis}, {bad}"
                         );
@@ -673,7 +680,9 @@ fn coincident<T: Real>() {
     let x = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.0)]; // 1 and 2 coincide: edge 2
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     let mut u = [Vector2::zeros(); 3];
-    let rep = g6.inputs(&x, &mut u).unwrap();
+    let rep = g6
+        .compute(&mut (), LawInput::positions(&x), &mut u)
+        .unwrap();
     assert_eq!((rep.collapsed_edges, rep.first_collapsed), (1, Some(2)));
     assert!(!rep.is_clean());
     assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
@@ -686,7 +695,7 @@ fn coincident<T: Real>() {
         let mut st = ModifiedState::<T, 2, 3, 3>::new();
         let vel = [Vector2::zeros(); 3];
         let rep = m
-            .inputs(&mut st, LawInput::with_velocities(&x_all, &vel), &mut u)
+            .compute(&mut st, LawInput::with_velocities(&x_all, &vel), &mut u)
             .unwrap();
         assert_eq!((rep.collapsed_edges, rep.first_collapsed), (3, Some(0)));
         assert!(u.iter().all(|p| *p == Vector2::zeros()));
@@ -894,7 +903,9 @@ fn collapse_threshold<T: Real>() {
         let want = if counted { (1, Some(2)) } else { (0, None) };
         let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
         let mut u = [Vector2::zeros(); 3];
-        let rep = g6.inputs(&x, &mut u).unwrap();
+        let rep = g6
+            .compute(&mut (), LawInput::positions(&x), &mut u)
+            .unwrap();
         assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
         assert_eq!(rep.is_clean(), !counted);
         let filter = DifferenceFilter::try_new(t(1e-3), t(50.0)).unwrap();
@@ -902,7 +913,7 @@ fn collapse_threshold<T: Real>() {
             let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap();
             let mut st = ModifiedState::<T, 2, 3, 3>::new();
             let rep = m
-                .inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
+                .compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
                 .unwrap();
             assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
         }

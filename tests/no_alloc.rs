@@ -21,8 +21,8 @@ use hitl_formation::arm::{
     LinkMass, RateOptions, ScaraDims, SphericalDims,
 };
 use hitl_formation::formation::{
-    AgentController, AgentState, DifferenceFilter, ExactSolver, GradientLaw, LawInput, ModifiedLaw,
-    ModifiedState, NeighbourReading, RateSource, StepBound, VelocityLimit,
+    AgentController, AgentState, DifferenceFilter, ExactSolver, FormationLaw, GradientLaw,
+    LawInput, ModifiedLaw, ModifiedState, NeighbourReading, RateSource, StepBound, VelocityLimit,
 };
 use hitl_formation::impedance::{Impedance, ImpedanceState};
 use hitl_formation::{
@@ -277,21 +277,24 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
 
     // ---- formation laws (6), (9) with all rate sources, saturation
     let u = &mut fx.u;
-    let _ = black_box(fx.gradient.inputs(black_box(&x), u));
-    let _ = black_box(fx.measured.inputs(
+    let _ = black_box(
+        fx.gradient
+            .compute(&mut (), LawInput::positions(black_box(&x)), u),
+    );
+    let _ = black_box(fx.measured.compute(
         &mut fx.st_measured,
         LawInput::with_velocities(&x, &v),
         u,
     ));
     let _ = black_box(
         fx.filtered
-            .inputs(&mut fx.st_filtered, LawInput::positions(&x), u),
+            .compute(&mut fx.st_filtered, LawInput::positions(&x), u),
     );
     let _ = black_box(
         fx.exact
-            .inputs(&mut fx.st_exact, LawInput::positions(&x), u),
+            .compute(&mut fx.st_exact, LawInput::positions(&x), u),
     );
-    let _ = black_box(fx.exact_led.inputs(
+    let _ = black_box(fx.exact_led.compute(
         &mut fx.st_exact_led,
         LawInput::with_velocities(&x, &v),
         u,
@@ -299,7 +302,7 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
     // Missing velocities: an error, still no allocation.
     let _ = black_box(
         fx.measured
-            .inputs(&mut fx.st_measured, LawInput::positions(&x), u),
+            .compute(&mut fx.st_measured, LawInput::positions(&x), u),
     );
     let mut flags = [false; AGENTS];
     let _ = black_box(fx.limit.apply(u, Some(&mut flags)));

@@ -265,7 +265,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         }
         // The stand-alone pieces see what the tick saw.
         let mut u = [Vector3::zeros(); 3];
-        law.inputs(&mut law_state, LawInput::positions(&out.positions), &mut u)
+        law.compute(&mut law_state, LawInput::positions(&out.positions), &mut u)
             .ok()?;
         let e = match &last {
             Some(prev) => prev.reference - out.positions[0],
@@ -296,7 +296,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         j2 * last.follower_rates[2],
     ];
     let mut u = [Vector3::zeros(); 3];
-    law.inputs(
+    law.compute(
         &mut law_state.clone(),
         LawInput::positions(&positions),
         &mut u,
@@ -377,7 +377,7 @@ pub fn fk_jacobian_arm<T: Real>(b: &Bench<T>) -> (Vector3<T>, Matrix3<T>) {
 #[inline(never)]
 pub fn law_inputs<T: Real>(b: &Bench<T>, state: &mut LawState<T>) -> [Vector3<T>; 3] {
     let mut u = [Vector3::zeros(); 3];
-    let r = b.law.inputs(
+    let r = b.law.compute(
         state,
         LawInput::with_velocities(&b.positions, &b.velocities),
         &mut u,

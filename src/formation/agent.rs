@@ -142,8 +142,9 @@ struct Slot<T> {
 /// it contributes nothing, is flagged in [`AgentOutput::dropped`], and its
 /// derivative filter restarts when it comes back (no derivative kick).
 /// With every reading valid and fresh, the output equals the agent's entry
-/// of the whole-formation call ([`GradientLaw::inputs`],
-/// [`ModifiedLaw::inputs`] with measured or filtered rates), rotated into
+/// of the whole-formation call ([`FormationLaw::compute`](crate::formation::FormationLaw::compute) of
+/// [`GradientLaw`], or of [`ModifiedLaw`] with measured or filtered rates),
+/// rotated into
 /// the agent's frame. The exact closed loop is a centralised solve and has
 /// no per-robot form.
 ///

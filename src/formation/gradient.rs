@@ -33,13 +33,13 @@ use crate::math::Real;
 ///
 /// ```
 /// use hitl_formation::{Formation, Graph};
-/// use hitl_formation::formation::GradientLaw;
+/// use hitl_formation::formation::{FormationLaw, GradientLaw, LawInput};
 /// use nalgebra::Vector2;
 /// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
 /// let law = GradientLaw::uniform(f, 2.0).unwrap();
 /// let x = [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.0), Vector2::new(1.0, 1.0)];
 /// let mut u = [Vector2::zeros(); 3];
-/// law.inputs(&x, &mut u).unwrap();
+/// law.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
 /// // Every edge is too long: the formation contracts, and Σ u_i = 0.
 /// assert!(u[0].x > 0.0 && u[1].x < 0.0);
 /// assert!((u[0] + u[1] + u[2]).norm() < 1e-12);
@@ -136,27 +136,6 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     pub(crate) fn linked(&self) -> bool {
         self.linked
     }
-
-    /// Computes (6) into `u[..n]` (m/s) from positions `x` (m). See
-    /// [`FormationLaw`] for the output layout and error behaviour.
-    ///
-    /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::NonFiniteOutput`].
-    pub fn inputs<const D: usize>(
-        &self,
-        x: &[SVector<T, D>],
-        u: &mut [SVector<T, D>],
-    ) -> Result<LawReport<T>, LawError> {
-        let n = self.formation.graph().agent_count();
-        let u = prepare::<T, D, N>(n, x, u)?;
-        let edges = self.formation.graph().edges();
-        let d2 = self.formation.distances_squared();
-        let ones = core::iter::repeat(());
-        let collapsed = edge_pass(&self.terms, ones, x, u, |t, (), _, _, e| t.delta * e);
-        finish(x, None, u, self.linked)?;
-        reported(collapsed, edges, d2, x)
-    }
 }
 
 impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
@@ -174,13 +153,28 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         self.leaders.contains(agent)
     }
 
+    /// Computes (6) into `u[..n]` (m/s) from the positions (m) of
+    /// `input` (velocities are not read). See [`FormationLaw`] for the
+    /// output layout and error behaviour.
+    ///
+    /// # Errors
+    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
+    /// [`LawError::NonFinitePosition`], [`LawError::NonFiniteOutput`].
     fn compute(
         &self,
         _state: &mut (),
         input: LawInput<'_, T, D>,
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError> {
-        self.inputs(input.positions, u)
+        let x = input.positions;
+        let n = self.formation.graph().agent_count();
+        let u = prepare::<T, D, N>(n, x, u)?;
+        let edges = self.formation.graph().edges();
+        let d2 = self.formation.distances_squared();
+        let ones = core::iter::repeat(());
+        let collapsed = edge_pass(&self.terms, ones, x, u, |t, (), _, _, e| t.delta * e);
+        finish(x, None, u, self.linked)?;
+        reported(collapsed, edges, d2, x)
     }
 
     fn compute_agent(

@@ -402,33 +402,6 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         state.prev.iter_mut().zip(state.rate.iter_mut())
     }
 
-    /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output
-    /// layout and error behaviour; on error the filter memory is reset.
-    ///
-    /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::MissingVelocities`],
-    /// [`LawError::VelocityCount`], [`LawError::NonFiniteVelocity`],
-    /// [`LawError::NonFiniteOutput`].
-    pub fn inputs<const D: usize>(
-        &self,
-        state: &mut ModifiedState<T, D, N, E>,
-        input: LawInput<'_, T, D>,
-        u: &mut [SVector<T, D>],
-    ) -> Result<LawReport<T>, LawError> {
-        match self.rate {
-            RateSource::Measured => self.measured(input, u),
-            RateSource::Filtered(f) => {
-                let r = self.filtered(&f, state, input.positions, u);
-                if r.is_err() {
-                    state.reset();
-                }
-                r
-            }
-            RateSource::Exact(s) => self.exact(&s, state, input, u),
-        }
-    }
-
     fn measured<const D: usize>(
         &self,
         input: LawInput<'_, T, D>,
@@ -817,13 +790,31 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
         }
     }
 
+    /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output
+    /// layout and error behaviour; on error the filter memory is reset.
+    ///
+    /// # Errors
+    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
+    /// [`LawError::NonFinitePosition`], [`LawError::MissingVelocities`],
+    /// [`LawError::VelocityCount`], [`LawError::NonFiniteVelocity`],
+    /// [`LawError::NonFiniteOutput`].
     fn compute(
         &self,
         state: &mut Self::State,
         input: LawInput<'_, T, D>,
         u: &mut [SVector<T, D>],
     ) -> Result<LawReport<T>, LawError> {
-        self.inputs(state, input, u)
+        match self.rate {
+            RateSource::Measured => self.measured(input, u),
+            RateSource::Filtered(f) => {
+                let r = self.filtered(&f, state, input.positions, u);
+                if r.is_err() {
+                    state.reset();
+                }
+                r
+            }
+            RateSource::Exact(s) => self.exact(&s, state, input, u),
+        }
     }
 
     fn compute_agent(
