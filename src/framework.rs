@@ -54,7 +54,7 @@ pub enum FrameworkError {
     },
     /// An output buffer or workspace is too short.
     BufferTooSmall {
-        /// Which buffer.
+        /// The buffer's parameter name.
         buffer: &'static str,
         /// Length needed.
         needed: usize,
@@ -70,13 +70,13 @@ impl fmt::Display for FrameworkError {
                 write!(f, "{got} positions given for {expected} agents")
             }
             Self::NonFinitePosition { agent } => {
-                write!(f, "position of agent {agent} is not finite")
+                write!(f, "position of agent {agent} must be finite")
             }
             Self::BufferTooSmall {
                 buffer,
                 needed,
                 got,
-            } => write!(f, "{buffer} has length {got}, {needed} needed"),
+            } => write!(f, "buffer `{buffer}` has length {got}, {needed} needed"),
         }
     }
 }
@@ -192,7 +192,7 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
     /// # Errors
     /// [`FrameworkError::BufferTooSmall`] when `out.len() < |E|`.
     pub fn edge_function(&self, out: &mut [T]) -> Result<(), FrameworkError> {
-        check_len("edge function output", self.graph.edge_count(), out.len())?;
+        check_len("out", self.graph.edge_count(), out.len())?;
         for (o, z) in out.iter_mut().zip(self.edge_vectors()) {
             *o = z.norm_squared();
         }
@@ -208,7 +208,7 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
     pub fn rigidity_matrix(&self, out: &mut [T]) -> Result<(), FrameworkError> {
         let cols = D * self.graph.agent_count();
         let len = cols * self.graph.edge_count();
-        check_len("rigidity matrix output", len, out.len())?;
+        check_len("out", len, out.len())?;
         let out = &mut out[..len];
         out.fill(T::zero());
         for (row, (e, z)) in out
@@ -230,7 +230,7 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
     /// # Errors
     /// [`FrameworkError::BufferTooSmall`].
     pub fn rigidity_gram(&self, out: &mut [T]) -> Result<(), FrameworkError> {
-        gram_into(self.graph, |a| self.x[a], out)
+        gram_into(self.graph, |a| self.x[a], "out", out)
     }
 
     /// Tests infinitesimal rigidity at tolerance `tol` (relative, on the
@@ -248,7 +248,7 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
         tol: T,
         workspace: &mut [T],
     ) -> Result<RigidityReport<T>, FrameworkError> {
-        self.rigidity_gram(workspace)?;
+        gram_into(self.graph, |a| self.x[a], "workspace", workspace)?;
         Ok(report_from_gram(
             self.graph.agent_count(),
             D,
@@ -279,14 +279,16 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
     }
 }
 
-/// Builds `RᵀR` for positions given by `pos(agent)` into `out`.
+/// Builds `RᵀR` for positions given by `pos(agent)` into `out` (the
+/// caller's parameter `buffer`, named if it is too short).
 fn gram_into<T: Real, const D: usize, const N: usize, const E: usize>(
     graph: &Graph<N, E>,
     pos: impl Fn(usize) -> SVector<T, D>,
+    buffer: &'static str,
     out: &mut [T],
 ) -> Result<(), FrameworkError> {
     let m = D * graph.agent_count();
-    check_len("rigidity workspace", m * m, out.len())?;
+    check_len(buffer, m * m, out.len())?;
     let a = &mut out[..m * m];
     a.fill(T::zero());
     for e in graph.edges() {
@@ -578,7 +580,7 @@ pub fn generic_rigidity<const D: usize, const N: usize, const E: usize>(
         let s = seed ^ k.wrapping_mul(0xD1B5_4A32_D192_ED03);
         let pos =
             |a: usize| SVector::<f64, D>::from_fn(|r, _| random_coordinate(s, (a * D + r) as u64));
-        gram_into(graph, pos, workspace)?;
+        gram_into(graph, pos, "workspace", workspace)?;
         Ok(report_from_gram(n, D, m, tol, workspace))
     };
     let mut best = draw(0)?;
@@ -644,7 +646,7 @@ mod tests {
         assert_eq!(
             f.rigidity_matrix(&mut short),
             Err(FrameworkError::BufferTooSmall {
-                buffer: "rigidity matrix output",
+                buffer: "out",
                 needed: 4,
                 got: 3
             })

@@ -90,7 +90,7 @@ pub enum GraphError {
     },
     /// A shape constructor was asked for too few agents.
     TooFewAgents {
-        /// The constructor.
+        /// The constructor's name.
         shape: &'static str,
         /// The number of agents asked for.
         requested: usize,
@@ -123,7 +123,7 @@ impl fmt::Display for GraphError {
                 minimum,
             } => write!(
                 f,
-                "{shape} needs at least {minimum} agents, {requested} asked for"
+                "`{shape}` needs at least {minimum} agents, {requested} asked for"
             ),
         }
     }
@@ -261,7 +261,7 @@ impl<const N: usize, const E: usize> Graph<N, E> {
     /// # Errors
     /// [`GraphError::TooFewAgents`] when `n < 2`, or a capacity error.
     pub fn triangulated_strip(n: usize) -> Result<Self, GraphError> {
-        Self::trilateration_chain(n, 2, "triangulated strip")
+        Self::trilateration_chain(n, 2, "triangulated_strip")
     }
 
     /// A tetrahedral strip of `n` agents: each agent `i ≥ 1` is joined to the
@@ -271,7 +271,7 @@ impl<const N: usize, const E: usize> Graph<N, E> {
     /// # Errors
     /// [`GraphError::TooFewAgents`] when `n < 2`, or a capacity error.
     pub fn tetrahedral_strip(n: usize) -> Result<Self, GraphError> {
-        Self::trilateration_chain(n, 3, "tetrahedral strip")
+        Self::trilateration_chain(n, 3, "tetrahedral_strip")
     }
 
     fn trilateration_chain(n: usize, d: usize, shape: &'static str) -> Result<Self, GraphError> {

@@ -25,7 +25,7 @@ macro_rules! with_math {
 
 with_math! {
     pub mod arm;
-    mod error;
+    pub mod error;
     pub mod formation;
     pub mod framework;
     pub mod graph;

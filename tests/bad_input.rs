@@ -8,6 +8,7 @@ use hitl_formation::arm::{
     Arm3, ArmError, CartesianDims, CylindricalDims, DlsOptions, ElbowDims, GravityModel,
     JointLimits, Kinematics, LinkMass, RateOptions, SphericalDims, singular_values,
 };
+use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::{
     AgentController, AgentRate, AgentState, ExactSolver, FormationLaw, GradientLaw, LawError,
     LawInput, ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
@@ -65,7 +66,10 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     for bad in [sq_overflow::<T>(), sq_underflow::<T>()] {
         assert_eq!(
             Formation::from_distances(g.clone(), &[t(1.0), bad, t(1.0)]),
-            Err(FormationError::DistanceOutOfRange { edge: 1 })
+            Err(FormationError::DistanceOutOfRange {
+                edge: 1,
+                value: Value::of(bad)
+            })
         );
         let nb = NeighbourGains {
             agent: 1,
@@ -77,7 +81,8 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
         assert_eq!(
             AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)),
             Err(LawError::Formation(FormationError::DistanceOutOfRange {
-                edge: 0
+                edge: 0,
+                value: Value::of(bad)
             }))
         );
     }
@@ -90,7 +95,10 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     ];
     assert_eq!(
         Formation::<T, 3, 3>::from_reference(g.clone(), &far),
-        Err(FormationError::DistanceOutOfRange { edge: 0 })
+        Err(FormationError::DistanceOutOfRange {
+            edge: 0,
+            value: Value::new(f64::INFINITY)
+        })
     );
     let close = [
         Vector2::new(t::<T>(0.0), t(0.0)),
@@ -100,7 +108,10 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     if close[1].x > T::zero() {
         assert_eq!(
             Formation::<T, 3, 3>::from_reference(g.clone(), &close),
-            Err(FormationError::DistanceOutOfRange { edge: 0 })
+            Err(FormationError::DistanceOutOfRange {
+                edge: 0,
+                value: Value::new(0.0)
+            })
         );
     }
     let same = [close[0], close[0], far[2]];
@@ -115,8 +126,20 @@ both!(fuzz_distance_square_out_of_range);
 fn distances_zero_negative_nonfinite<T: Real>() {
     let g = triangle();
     for (bad, want) in [
-        (0.0, FormationError::NonPositiveDistance { edge: 2 }),
-        (-1.0, FormationError::NonPositiveDistance { edge: 2 }),
+        (
+            0.0,
+            FormationError::NonPositiveDistance {
+                edge: 2,
+                value: Value::new(0.0),
+            },
+        ),
+        (
+            -1.0,
+            FormationError::NonPositiveDistance {
+                edge: 2,
+                value: Value::new(-1.0),
+            },
+        ),
         (f64::NAN, FormationError::NonFiniteDistance { edge: 2 }),
         (f64::INFINITY, FormationError::NonFiniteDistance { edge: 2 }),
     ] {
@@ -207,9 +230,17 @@ both!(exact_solver_report_finite);
 /// finite vector whose `|u|²` overflowed was zeroed instead of scaled.
 fn fuzz_velocity_limit_range<T: Real>() {
     for bad in [sq_overflow::<T>(), sq_underflow::<T>()] {
-        assert_eq!(
-            VelocityLimit::try_new(bad),
-            Err(LawError::InvalidParameter { parameter: "v_max" })
+        let e = VelocityLimit::try_new(bad);
+        assert!(
+            matches!(
+                e,
+                Err(LawError::InvalidParameter {
+                    parameter: "v_max",
+                    value,
+                    limit: Limit::Range { min, max },
+                }) if value == Value::of(bad) && min.get() > 0.0 && max.get() < f64::INFINITY
+            ),
+            "{e:?}"
         );
     }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {

@@ -2,6 +2,7 @@
 //! bad input for the formation laws (issue 3). Each test runs for f32 and
 //! f64.
 
+use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
 use hitl_formation::{Formation, Graph, Real};
 use nalgebra::{SVector, Vector2, Vector3};
@@ -288,7 +289,11 @@ fn saturation<T: Real>() {
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(
             VelocityLimit::try_new(t::<T>(bad)),
-            Err(LawError::InvalidParameter { parameter: "v_max" })
+            Err(LawError::InvalidParameter {
+                parameter: "v_max",
+                value: Value::of(t::<T>(bad)),
+                limit: Limit::Positive,
+            })
         );
     }
 }
@@ -382,24 +387,15 @@ fn bad_gains_and_parameters<T: Real>() {
             got: 2
         })
     );
-    for (bad, err) in [
-        (
-            f64::NAN,
-            LawError::NonFiniteGain {
-                gain: "delta",
-                edge: 1,
-            },
-        ),
-        (
-            f64::INFINITY,
-            LawError::NonFiniteGain {
-                gain: "delta",
-                edge: 1,
-            },
-        ),
-        (0.0, LawError::NonPositiveDelta { edge: 1 }),
-        (-1.0, LawError::NonPositiveDelta { edge: 1 }),
-    ] {
+    for (bad, err) in [f64::NAN, f64::INFINITY, 0.0, -1.0].map(|bad| {
+        let err = LawError::InvalidGain {
+            gain: "delta",
+            edge: 1,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::Positive,
+        };
+        (bad, err)
+    }) {
         let d = [t(1.0), t(bad), t(1.0)];
         assert_eq!(GradientLaw::try_new(f.clone(), &d).map(|_| ()), Err(err));
         assert_eq!(
@@ -407,16 +403,15 @@ fn bad_gains_and_parameters<T: Real>() {
             Err(err)
         );
     }
-    for (bad, err) in [
-        (
-            f64::NAN,
-            LawError::NonFiniteGain {
-                gain: "eta",
-                edge: 2,
-            },
-        ),
-        (-0.1, LawError::NegativeEta { edge: 2 }),
-    ] {
+    for (bad, err) in [f64::NAN, -0.1].map(|bad| {
+        let err = LawError::InvalidGain {
+            gain: "eta",
+            edge: 2,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::NonNegative,
+        };
+        (bad, err)
+    }) {
         let e = [t(1.0), t(1.0), t(bad)];
         assert_eq!(
             ModifiedLaw::try_new(f.clone(), &ok, &e, m).map(|_| ()),
@@ -427,13 +422,20 @@ fn bad_gains_and_parameters<T: Real>() {
     assert!(ModifiedLaw::uniform(f.clone(), t(1.0), t(0.0), m).is_ok());
     assert_eq!(
         ModifiedLaw::uniform(f.clone(), t(1.0), t(-1.0), m).map(|_| ()),
-        Err(LawError::NegativeEta { edge: 0 })
+        Err(LawError::InvalidGain {
+            gain: "eta",
+            edge: 0,
+            value: Value::new(-1.0),
+            limit: Limit::NonNegative,
+        })
     );
     assert_eq!(
         GradientLaw::uniform(f, t(f64::NAN)).map(|_| ()),
-        Err(LawError::NonFiniteGain {
+        Err(LawError::InvalidGain {
             gain: "delta",
-            edge: 0
+            edge: 0,
+            value: Value::of(t::<T>(f64::NAN)),
+            limit: Limit::Positive,
         })
     );
     // A subnormal period: its reciprocal overflows (every rate would be NaN).
@@ -442,37 +444,43 @@ fn bad_gains_and_parameters<T: Real>() {
         DifferenceFilter::raw(tiny),
         DifferenceFilter::try_new(tiny, t(50.0)),
     ] {
-        assert_eq!(
-            filter,
-            Err(LawError::InvalidParameter {
-                parameter: "period"
-            })
+        assert!(
+            matches!(
+                filter,
+                Err(LawError::InvalidParameter {
+                    parameter: "period",
+                    value,
+                    limit: Limit::Range { min, .. },
+                }) if value == Value::of(tiny) && min.get() > tiny.as_f64()
+            ),
+            "{filter:?}"
         );
     }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert_eq!(
-            DifferenceFilter::raw(t::<T>(bad)),
-            Err(LawError::InvalidParameter {
-                parameter: "period"
-            })
-        );
+        let invalid = |parameter| LawError::InvalidParameter {
+            parameter,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::Positive,
+        };
+        assert_eq!(DifferenceFilter::raw(t::<T>(bad)), Err(invalid("period")));
         assert_eq!(
             DifferenceFilter::try_new(t::<T>(0.01), t(bad)),
-            Err(LawError::InvalidParameter {
-                parameter: "cutoff"
-            })
+            Err(invalid("cutoff"))
         );
         assert_eq!(
             ExactSolver::try_new(t::<T>(bad), 10),
-            Err(LawError::InvalidParameter {
-                parameter: "rel_tol"
-            })
+            Err(invalid("rel_tol"))
         );
     }
     assert_eq!(
         ExactSolver::try_new(t::<T>(1e-6), 0),
         Err(LawError::InvalidParameter {
-            parameter: "max_iterations"
+            parameter: "max_iterations",
+            value: Value::new(0.0),
+            limit: Limit::Range {
+                min: Value::new(1.0),
+                max: Value::new(usize::MAX as f64),
+            },
         })
     );
 }
@@ -817,7 +825,7 @@ fn per_robot_faults<T: Real>() {
     .unwrap();
     assert_eq!(
         AgentController::<T, 4>::from_modified(&ex, 0, t(0.1)).map(|_| ()),
-        Err(LawError::InvalidParameter { parameter: "rate" })
+        Err(LawError::CentralisedRate)
     );
     assert_eq!(
         AgentController::<T, 4>::from_modified(&m, 3, t(0.1)).map(|_| ()),
@@ -833,7 +841,12 @@ fn per_robot_faults<T: Real>() {
     assert_eq!(
         AgentController::<T, 4>::from_modified(&m, 0, t(f64::NAN)).map(|_| ()),
         Err(LawError::InvalidParameter {
-            parameter: "max_age"
+            parameter: "max_age",
+            value: Value::of(t::<T>(f64::NAN)),
+            limit: Limit::Range {
+                min: Value::new(0.0),
+                max: Value::new(f64::INFINITY),
+            },
         })
     );
     let nb = NeighbourGains {
@@ -845,7 +858,12 @@ fn per_robot_faults<T: Real>() {
     };
     assert_eq!(
         AgentController::<T, 4>::try_new(&[nb], AgentRate::Measured, t(0.1)).map(|_| ()),
-        Err(LawError::NegativeEta { edge: 0 })
+        Err(LawError::InvalidGain {
+            gain: "eta",
+            edge: 0,
+            value: Value::new(-1.0),
+            limit: Limit::NonNegative,
+        })
     );
     let nb0 = NeighbourGains {
         distance: t(0.0),
@@ -856,7 +874,8 @@ fn per_robot_faults<T: Real>() {
         AgentController::<T, 4>::try_new(&[nb0], AgentRate::Proportional, t(f64::INFINITY))
             .map(|_| ()),
         Err(LawError::Formation(FormationError::NonPositiveDistance {
-            edge: 0
+            edge: 0,
+            value: Value::new(0.0),
         }))
     );
 }
@@ -874,13 +893,20 @@ fn per_robot_faults_f32() {
 #[test]
 fn errors_display_and_are_errors() {
     fn is_error<E: core::error::Error + Copy>(_: E) {}
-    let e = LawError::NonPositiveDelta { edge: 4 };
+    let e = LawError::InvalidGain {
+        gain: "delta",
+        edge: 4,
+        value: Value::new(0.0),
+        limit: Limit::Positive,
+    };
     is_error(e);
     assert!(e.to_string().contains("edge 4"));
     assert!(
-        LawError::NonFiniteGain {
+        LawError::InvalidGain {
             gain: "eta",
-            edge: 2
+            edge: 2,
+            value: Value::new(f64::NAN),
+            limit: Limit::NonNegative,
         }
         .to_string()
         .contains("eta")

@@ -192,7 +192,7 @@ fn workspace_errors() {
     assert_eq!(
         f.rigidity(1e-9, &mut ws),
         Err(FrameworkError::BufferTooSmall {
-            buffer: "rigidity workspace",
+            buffer: "workspace",
             needed: 36,
             got: 35
         })
@@ -200,7 +200,7 @@ fn workspace_errors() {
     assert_eq!(
         generic_rigidity::<2, 3, 3>(&g, 1, 1e-9, &mut ws),
         Err(FrameworkError::BufferTooSmall {
-            buffer: "rigidity workspace",
+            buffer: "workspace",
             needed: 36,
             got: 35
         })

@@ -162,7 +162,7 @@ fn formation<T: Real, const D: usize>(b: &mut Bytes, g: Graph<N, E>) {
                     // earlier edge).
                     match r {
                         Err(FormationError::ZeroLengthEdge { edge })
-                        | Err(FormationError::DistanceOutOfRange { edge })
+                        | Err(FormationError::DistanceOutOfRange { edge, .. })
                         | Err(FormationError::NonFiniteDistance { edge }) => assert!(edge <= k),
                         ref other => panic!("coincident edge {k} accepted: {other:?}"),
                     }
@@ -239,11 +239,11 @@ fn check_distances<T: Real>(d: &[T], m: usize, r: &Result<Formation<T, N, E>, Fo
             assert_eq!(*edge, k);
             assert!(!d[k].finite());
         }
-        (Some(k), Err(FormationError::NonPositiveDistance { edge })) => {
+        (Some(k), Err(FormationError::NonPositiveDistance { edge, .. })) => {
             assert_eq!(*edge, k);
             assert!(d[k] <= T::zero());
         }
-        (Some(k), Err(FormationError::DistanceOutOfRange { edge })) => {
+        (Some(k), Err(FormationError::DistanceOutOfRange { edge, .. })) => {
             assert_eq!(*edge, k);
         }
         (fb, r) => panic!("distances {d:?}: first bad {fb:?}, got {r:?}"),

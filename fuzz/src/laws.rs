@@ -348,6 +348,7 @@ fn agents<T: Real, const D: usize>(
                     LawError::AgentOutOfRange { .. }
                         | LawError::NeighbourCapacity { .. }
                         | LawError::InvalidParameter { .. }
+                        | LawError::CentralisedRate
                 );
                 assert!(ok, "{e:?}");
                 if agent < n && max_age.finite() && max_age >= T::zero() {

@@ -3,7 +3,8 @@
 use heapless::Vec;
 use nalgebra::SVector;
 
-use crate::formation::law::{COLLAPSED_LENGTH_RATIO, check_gain};
+use crate::error::{Limit, Value};
+use crate::formation::law::{COLLAPSED_LENGTH_RATIO, check_gain, check_parameter};
 use crate::formation::shape::check_square;
 use crate::formation::{
     DifferenceFilter, FormationError, GradientLaw, LawError, ModifiedLaw, RateSource,
@@ -180,8 +181,7 @@ impl<T: Real, const K: usize> AgentController<T, K> {
     /// (`"max_age"`); per slot `s` (as the `edge` of the error):
     /// [`FormationError::NonFiniteDistance`],
     /// [`FormationError::NonPositiveDistance`],
-    /// [`FormationError::DistanceOutOfRange`], [`LawError::NonFiniteGain`],
-    /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`].
+    /// [`FormationError::DistanceOutOfRange`], [`LawError::InvalidGain`].
     pub fn try_new(
         neighbours: &[NeighbourGains<T>],
         rate: AgentRate<T>,
@@ -194,25 +194,26 @@ impl<T: Real, const K: usize> AgentController<T, K> {
                 capacity: K,
             });
         }
-        if !matches!(
-            max_age.partial_cmp(&T::zero()),
-            Some(core::cmp::Ordering::Greater | core::cmp::Ordering::Equal)
-        ) {
-            return Err(LawError::InvalidParameter {
-                parameter: "max_age",
-            });
-        }
+        let ages = Limit::Range {
+            min: Value::new(0.0),
+            max: Value::new(f64::INFINITY),
+        };
+        check_parameter("max_age", max_age, ages)?;
         let mut slots = Vec::new();
         for (s, nb) in neighbours.iter().enumerate() {
             if !nb.distance.finite() {
                 return Err(FormationError::NonFiniteDistance { edge: s }.into());
             }
             if nb.distance <= T::zero() {
-                return Err(FormationError::NonPositiveDistance { edge: s }.into());
+                return Err(FormationError::NonPositiveDistance {
+                    edge: s,
+                    value: Value::of(nb.distance),
+                }
+                .into());
             }
             check_square(nb.distance, s)?;
-            check_gain("delta", nb.delta, s, true)?;
-            check_gain("eta", nb.eta, s, false)?;
+            check_gain("delta", nb.delta, s, Limit::Positive)?;
+            check_gain("eta", nb.eta, s, Limit::NonNegative)?;
             let _ = slots.push(Slot {
                 agent: nb.agent,
                 edge: nb.edge,
@@ -247,8 +248,8 @@ impl<T: Real, const K: usize> AgentController<T, K> {
     ///
     /// # Errors
     /// As [`AgentController::from_gradient`], and
-    /// [`LawError::InvalidParameter`] (`"rate"`) for
-    /// [`RateSource::Exact`], which has no per-robot form.
+    /// [`LawError::CentralisedRate`] for [`RateSource::Exact`], which has no
+    /// per-robot form.
     pub fn from_modified<const N: usize, const E: usize>(
         law: &ModifiedLaw<T, N, E>,
         agent: usize,
@@ -257,7 +258,7 @@ impl<T: Real, const K: usize> AgentController<T, K> {
         let rate = match law.rate() {
             RateSource::Measured => AgentRate::Measured,
             RateSource::Filtered(f) => AgentRate::Filtered(f),
-            RateSource::Exact(_) => return Err(LawError::InvalidParameter { parameter: "rate" }),
+            RateSource::Exact(_) => return Err(LawError::CentralisedRate),
         };
         Self::from_parts(law.gradient(), Some(law.eta()), rate, agent, max_age)
     }

@@ -3,6 +3,7 @@
 
 use core::fmt;
 
+use crate::error::{Limit, Value};
 use crate::formation::FormationError;
 
 /// What is wrong with a law's configuration or with the data passed to it.
@@ -22,30 +23,33 @@ pub enum LawError {
         /// Gains given.
         got: usize,
     },
-    /// A gain is NaN or infinite.
-    NonFiniteGain {
+    /// A gain is outside its [`Limit`]: `δ_k` must be finite and `> 0`,
+    /// `η_k` finite and `≥ 0`.
+    InvalidGain {
         /// Which gain (`"delta"` or `"eta"`).
         gain: &'static str,
         /// The edge label `k` (for the per-robot controller: the neighbour
         /// slot).
         edge: usize,
+        /// The gain given.
+        value: Value,
+        /// What it must satisfy.
+        limit: Limit,
     },
-    /// A proportional gain `δ_k` is zero or negative (it must be `> 0`).
-    NonPositiveDelta {
-        /// The edge label `k` (or neighbour slot).
-        edge: usize,
-    },
-    /// A derivative gain `η_k` is negative (it must be `≥ 0`).
-    NegativeEta {
-        /// The edge label `k` (or neighbour slot).
-        edge: usize,
-    },
-    /// A scalar parameter is out of its documented range (e.g. a sample
-    /// period that is not finite and positive).
+    /// A scalar parameter is outside its [`Limit`] (a sample period, a
+    /// cutoff, a tolerance, a speed or age limit).
     InvalidParameter {
-        /// The parameter's name.
+        /// The parameter's name, as in the constructor's signature.
         parameter: &'static str,
+        /// The value given.
+        value: Value,
+        /// What it must satisfy.
+        limit: Limit,
     },
+    /// The per-robot controller was asked for the exact closed loop
+    /// ([`RateSource::Exact`](crate::formation::RateSource::Exact)), a
+    /// centralised solve that has no per-robot form.
+    CentralisedRate,
     /// A leader index names no agent.
     LeaderOutOfRange {
         /// The index given.
@@ -72,7 +76,7 @@ pub enum LawError {
     },
     /// An output buffer or workspace is too short.
     BufferTooSmall {
-        /// Which buffer.
+        /// The buffer's parameter name.
         buffer: &'static str,
         /// Length needed.
         needed: usize,
@@ -122,7 +126,7 @@ pub enum LawError {
         /// The capacity `K`.
         capacity: usize,
     },
-    /// A formation error (positions, distances, buffers).
+    /// A formation error (positions, distances, buffers), shown as it is.
     Formation(FormationError),
 }
 
@@ -134,16 +138,21 @@ impl fmt::Display for LawError {
                 expected,
                 got,
             } => write!(f, "{got} values of {gain} given for {expected} edges"),
-            Self::NonFiniteGain { gain, edge } => {
-                write!(f, "gain {gain} of edge {edge} is not finite")
-            }
-            Self::NonPositiveDelta { edge } => {
-                write!(f, "gain delta of edge {edge} is not positive")
-            }
-            Self::NegativeEta { edge } => write!(f, "gain eta of edge {edge} is negative"),
-            Self::InvalidParameter { parameter } => {
-                write!(f, "parameter {parameter} is out of range")
-            }
+            Self::InvalidGain {
+                gain,
+                edge,
+                value,
+                limit,
+            } => write!(f, "gain `{gain}` of edge {edge} = {value} must be {limit}"),
+            Self::InvalidParameter {
+                parameter,
+                value,
+                limit,
+            } => write!(f, "parameter `{parameter}` = {value} must be {limit}"),
+            Self::CentralisedRate => write!(
+                f,
+                "the exact rate source is a centralised solve and has no per-robot form"
+            ),
             Self::LeaderOutOfRange { agent, n } => {
                 write!(
                     f,
@@ -155,19 +164,19 @@ impl fmt::Display for LawError {
                 write!(f, "{got} positions given for {expected} agents")
             }
             Self::NonFinitePosition { agent } => {
-                write!(f, "position of agent {agent} is not finite")
+                write!(f, "position of agent {agent} must be finite")
             }
             Self::BufferTooSmall {
                 buffer,
                 needed,
                 got,
-            } => write!(f, "{buffer} has length {got}, {needed} needed"),
+            } => write!(f, "buffer `{buffer}` has length {got}, {needed} needed"),
             Self::MissingVelocities => write!(f, "this law needs velocities and none were given"),
             Self::VelocityCount { expected, got } => {
                 write!(f, "{got} velocities given for {expected} agents")
             }
             Self::NonFiniteVelocity { agent } => {
-                write!(f, "velocity of agent {agent} is not finite")
+                write!(f, "velocity of agent {agent} must be finite")
             }
             Self::NonFiniteOutput { agent } => write!(
                 f,
@@ -189,7 +198,7 @@ impl fmt::Display for LawError {
                 f,
                 "{requested} neighbours asked for, the controller holds at most {capacity}"
             ),
-            Self::Formation(e) => write!(f, "formation: {e}"),
+            Self::Formation(e) => fmt::Display::fmt(&e, f),
         }
     }
 }

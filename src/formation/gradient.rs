@@ -7,6 +7,7 @@ use crate::formation::law::{
     EdgeTerm, Leaders, agent_pass, check_gain, check_gains, edge_pass, edge_terms,
     every_agent_linked, finish, prepare, reported,
 };
+use crate::error::Limit;
 use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
 use crate::math::Real;
 
@@ -61,10 +62,10 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     /// order.
     ///
     /// # Errors
-    /// [`LawError::GainCount`], [`LawError::NonFiniteGain`] or
-    /// [`LawError::NonPositiveDelta`] naming the first bad edge.
+    /// [`LawError::GainCount`], or [`LawError::InvalidGain`] naming the
+    /// first edge whose gain is not finite and `> 0`.
     pub fn try_new(formation: Formation<T, N, E>, delta: &[T]) -> Result<Self, LawError> {
-        check_gains("delta", delta, formation.graph().edge_count(), true)?;
+        check_gains("delta", delta, formation.graph().edge_count(), Limit::Positive)?;
         let mut d = Vec::new();
         for &v in delta {
             // Length checked against the edge count, which is at most E.
@@ -84,7 +85,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     /// # Errors
     /// As [`GradientLaw::try_new`] (edge 0 is named).
     pub fn uniform(formation: Formation<T, N, E>, delta: T) -> Result<Self, LawError> {
-        check_gain("delta", delta, 0, true)?;
+        check_gain("delta", delta, 0, Limit::Positive)?;
         let mut d = Vec::new();
         for _ in 0..formation.graph().edge_count() {
             let _ = d.push(delta);

@@ -3,6 +3,7 @@
 
 use nalgebra::SVector;
 
+use crate::error::{Limit, Value};
 use crate::formation::{Formation, LawError};
 use crate::graph::{Edge, Graph};
 use crate::math::{Real, all_finite, c};
@@ -202,13 +203,12 @@ pub(crate) fn agent_of_whole<T: Real, const D: usize, L: FormationLaw<T, D> + ?S
         .ok_or(LawError::AgentOutOfRange { agent, n })
 }
 
-/// Validates a gain vector: one finite value per edge, `> 0` (`positive`)
-/// or `≥ 0`.
+/// Validates a gain vector: one value per edge, each within `limit`.
 pub(crate) fn check_gains<T: Real>(
     gain: &'static str,
     values: &[T],
     edges: usize,
-    positive: bool,
+    limit: Limit,
 ) -> Result<(), LawError> {
     if values.len() != edges {
         return Err(LawError::GainCount {
@@ -218,7 +218,7 @@ pub(crate) fn check_gains<T: Real>(
         });
     }
     for (edge, &v) in values.iter().enumerate() {
-        check_gain(gain, v, edge, positive)?;
+        check_gain(gain, v, edge, limit)?;
     }
     Ok(())
 }
@@ -228,26 +228,34 @@ pub(crate) fn check_gain<T: Real>(
     gain: &'static str,
     v: T,
     edge: usize,
-    positive: bool,
+    limit: Limit,
 ) -> Result<(), LawError> {
-    if !v.finite() {
-        return Err(LawError::NonFiniteGain { gain, edge });
-    }
-    if positive && v <= T::zero() {
-        return Err(LawError::NonPositiveDelta { edge });
-    }
-    if !positive && v < T::zero() {
-        return Err(LawError::NegativeEta { edge });
-    }
-    Ok(())
-}
-
-/// Validates a scalar parameter: finite and `> 0`.
-pub(crate) fn check_positive<T: Real>(parameter: &'static str, v: T) -> Result<(), LawError> {
-    if v.finite() && v > T::zero() {
+    if limit.admits(v) {
         Ok(())
     } else {
-        Err(LawError::InvalidParameter { parameter })
+        Err(LawError::InvalidGain {
+            gain,
+            edge,
+            value: Value::of(v),
+            limit,
+        })
+    }
+}
+
+/// Validates a scalar parameter against `limit`.
+pub(crate) fn check_parameter<T: Real>(
+    parameter: &'static str,
+    v: T,
+    limit: Limit,
+) -> Result<(), LawError> {
+    if limit.admits(v) {
+        Ok(())
+    } else {
+        Err(LawError::InvalidParameter {
+            parameter,
+            value: Value::of(v),
+            limit,
+        })
     }
 }
 
@@ -314,7 +322,7 @@ pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
 ) -> Result<&'u mut [SVector<T, D>], LawError> {
     if u.len() < n {
         return Err(LawError::BufferTooSmall {
-            buffer: "law output",
+            buffer: "u",
             needed: n,
             got: u.len(),
         });

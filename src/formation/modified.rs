@@ -5,9 +5,10 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::formation::law::{
-    EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive,
+    EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_parameter,
     check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
 };
+use crate::error::{Limit, Value};
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
@@ -43,10 +44,23 @@ pub struct DifferenceFilter<T> {
 }
 
 /// A positive, finite period whose reciprocal (the filter's `1/T`) is
-/// finite too: a subnormal period would make every filtered rate NaN.
+/// finite too: a subnormal period would make every filtered rate NaN. The
+/// refusal of a positive period too small for its reciprocal reports the
+/// range `[1/MAX, MAX]` (`MAX` the type's largest finite value).
 fn check_period<T: Real>(period: T) -> Result<(), LawError> {
-    check_positive("period", period)?;
-    check_positive("period", T::one() / period)
+    check_parameter("period", period, Limit::Positive)?;
+    if (T::one() / period).finite() {
+        return Ok(());
+    }
+    let max = T::max_value().unwrap_or(T::one());
+    Err(LawError::InvalidParameter {
+        parameter: "period",
+        value: Value::of(period),
+        limit: Limit::Range {
+            min: Value::of(T::one() / max),
+            max: Value::of(max),
+        },
+    })
 }
 
 impl<T: Real> DifferenceFilter<T> {
@@ -57,7 +71,7 @@ impl<T: Real> DifferenceFilter<T> {
     /// are finite and positive, and `1/period` finite.
     pub fn try_new(period: T, cutoff: T) -> Result<Self, LawError> {
         check_period(period)?;
-        check_positive("cutoff", cutoff)?;
+        check_parameter("cutoff", cutoff, Limit::Positive)?;
         let wt = cutoff * period;
         let alpha = wt / (T::one() + wt);
         Ok(Self {
@@ -151,10 +165,15 @@ impl<T: Real> ExactSolver<T> {
     /// [`LawError::InvalidParameter`]: `"rel_tol"` unless finite and
     /// positive, `"max_iterations"` when zero.
     pub fn try_new(rel_tol: T, max_iterations: usize) -> Result<Self, LawError> {
-        check_positive("rel_tol", rel_tol)?;
+        check_parameter("rel_tol", rel_tol, Limit::Positive)?;
         if max_iterations == 0 {
             return Err(LawError::InvalidParameter {
                 parameter: "max_iterations",
+                value: Value::new(0.0),
+                limit: Limit::Range {
+                    min: Value::new(1.0),
+                    max: Value::new(usize::MAX as f64),
+                },
             });
         }
         Ok(Self {
@@ -305,9 +324,9 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// (1/m²), in edge-label order, and edge rates from `rate`.
     ///
     /// # Errors
-    /// [`LawError::GainCount`], [`LawError::NonFiniteGain`],
-    /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`] naming the
-    /// first bad edge.
+    /// [`LawError::GainCount`], or [`LawError::InvalidGain`] naming the
+    /// first bad edge (`δ_k` must be finite and `> 0`, `η_k` finite and
+    /// `≥ 0`).
     pub fn try_new(
         formation: Formation<T, N, E>,
         delta: &[T],
@@ -315,7 +334,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         rate: RateSource<T>,
     ) -> Result<Self, LawError> {
         let m = formation.graph().edge_count();
-        check_gains("eta", eta, m, false)?;
+        check_gains("eta", eta, m, Limit::NonNegative)?;
         let gradient = GradientLaw::try_new(formation, delta)?;
         let mut e = Vec::new();
         for &v in eta {
@@ -335,7 +354,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         eta: T,
         rate: RateSource<T>,
     ) -> Result<Self, LawError> {
-        check_gain("eta", eta, 0, false)?;
+        check_gain("eta", eta, 0, Limit::NonNegative)?;
         let gradient = GradientLaw::uniform(formation, delta)?;
         let mut e = Vec::new();
         for _ in 0..gradient.formation().graph().edge_count() {

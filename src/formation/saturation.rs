@@ -2,8 +2,9 @@
 
 use nalgebra::SVector;
 
+use crate::error::{Limit, Value};
 use crate::formation::LawError;
-use crate::formation::law::check_positive;
+use crate::formation::law::check_parameter;
 use crate::math::Real;
 
 /// A speed limit `|u_i| ≤ v_max` (m/s) applied by scaling: an input over
@@ -83,15 +84,23 @@ impl<T: Real> VelocityLimit<T> {
     ///
     /// # Errors
     /// [`LawError::InvalidParameter`] (`"v_max"`) unless finite and positive
-    /// with a square `v_max²` that is finite and a normal number (roughly
+    /// with a square `v_max²` that is finite and a normal number (the range
+    /// `[√MIN_POSITIVE, √MAX]` of the type, roughly
     /// `10⁻¹⁹ ≤ v_max ≤ 10¹⁹` for `f32`, `10⁻¹⁵⁴ ≤ v_max ≤ 10¹⁵⁴` for
     /// `f64`), so that the comparison `|u|² ≤ v_max²` is exact in range.
     pub fn try_new(v_max: T) -> Result<Self, LawError> {
-        check_positive("v_max", v_max)?;
+        check_parameter("v_max", v_max, Limit::Positive)?;
         let v_max2 = v_max * v_max;
         let min = T::MIN_POSITIVE;
         if !(v_max2.finite() && v_max2 >= min) {
-            return Err(LawError::InvalidParameter { parameter: "v_max" });
+            return Err(LawError::InvalidParameter {
+                parameter: "v_max",
+                value: Value::of(v_max),
+                limit: Limit::Range {
+                    min: Value::of(min.sqrt_fast()),
+                    max: Value::of(T::max_value().unwrap_or(T::one()).sqrt_fast()),
+                },
+            });
         }
         Ok(Self { v_max, v_max2 })
     }
@@ -148,7 +157,7 @@ impl<T: Real> VelocityLimit<T> {
             && f.len() < u.len()
         {
             return Err(LawError::BufferTooSmall {
-                buffer: "saturation flags",
+                buffer: "flags",
                 needed: u.len(),
                 got: f.len(),
             });

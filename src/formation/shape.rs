@@ -5,6 +5,7 @@ use core::fmt;
 use heapless::Vec;
 use nalgebra::SVector;
 
+use crate::error::Value;
 use crate::framework::{FrameworkError, check_positions};
 use crate::graph::{Graph, GraphError};
 use crate::math::{Real, c};
@@ -20,10 +21,12 @@ pub enum FormationError {
         /// Distances given.
         got: usize,
     },
-    /// A prescribed distance is zero or negative.
+    /// A prescribed distance is zero or negative (it must be `> 0`).
     NonPositiveDistance {
         /// The edge label `k`.
         edge: usize,
+        /// The distance given (m).
+        value: Value,
     },
     /// A prescribed distance is NaN or infinite.
     NonFiniteDistance {
@@ -37,6 +40,8 @@ pub enum FormationError {
     DistanceOutOfRange {
         /// The edge label `k`.
         edge: usize,
+        /// The distance given or measured (m).
+        value: Value,
     },
     /// The reference configuration puts both ends of an edge at the same
     /// point, so it prescribes a zero distance.
@@ -44,9 +49,9 @@ pub enum FormationError {
         /// The edge label `k`.
         edge: usize,
     },
-    /// A graph error.
+    /// A graph error, shown as it is.
     Graph(GraphError),
-    /// A position or buffer error.
+    /// A position or buffer error, shown as it is.
     Framework(FrameworkError),
 }
 
@@ -56,22 +61,22 @@ impl fmt::Display for FormationError {
             Self::DistanceCount { expected, got } => {
                 write!(f, "{got} distances given for {expected} edges")
             }
-            Self::NonPositiveDistance { edge } => {
-                write!(f, "prescribed distance of edge {edge} is not positive")
+            Self::NonPositiveDistance { edge, value } => {
+                write!(f, "distance of edge {edge} = {value} m must be > 0")
             }
             Self::NonFiniteDistance { edge } => {
-                write!(f, "prescribed distance of edge {edge} is not finite")
+                write!(f, "distance of edge {edge} must be finite")
             }
-            Self::DistanceOutOfRange { edge } => write!(
+            Self::DistanceOutOfRange { edge, value } => write!(
                 f,
-                "prescribed distance of edge {edge} is out of range (its square overflows or underflows)"
+                "distance of edge {edge} = {value} m is out of range (its square overflows or underflows)"
             ),
             Self::ZeroLengthEdge { edge } => write!(
                 f,
                 "reference configuration gives edge {edge} zero length (coincident agents)"
             ),
-            Self::Graph(e) => write!(f, "graph: {e}"),
-            Self::Framework(e) => write!(f, "framework: {e}"),
+            Self::Graph(e) => fmt::Display::fmt(&e, f),
+            Self::Framework(e) => fmt::Display::fmt(&e, f),
         }
     }
 }
@@ -96,7 +101,10 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
     if d2.finite() && d2 > T::zero() {
         Ok(())
     } else {
-        Err(FormationError::DistanceOutOfRange { edge })
+        Err(FormationError::DistanceOutOfRange {
+            edge,
+            value: Value::of(dk),
+        })
     }
 }
 
@@ -146,7 +154,10 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
                 return Err(FormationError::NonFiniteDistance { edge });
             }
             if dk <= T::zero() {
-                return Err(FormationError::NonPositiveDistance { edge });
+                return Err(FormationError::NonPositiveDistance {
+                    edge,
+                    value: Value::of(dk),
+                });
             }
             check_square(dk, edge)?;
             // Lengths match the edge count, which is at most E.
@@ -177,7 +188,10 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             }
             let dk = z.norm_squared().sqrt_fast();
             if !dk.finite() || dk <= T::zero() {
-                return Err(FormationError::DistanceOutOfRange { edge });
+                return Err(FormationError::DistanceOutOfRange {
+                    edge,
+                    value: Value::of(dk),
+                });
             }
             let _ = d.push(dk);
         }
@@ -217,7 +231,7 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
         let m = self.graph.edge_count();
         if out.len() < m {
             return Err(FrameworkError::BufferTooSmall {
-                buffer: "error output",
+                buffer: "out",
                 needed: m,
                 got: out.len(),
             }
@@ -260,7 +274,7 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
         check_positions(n, x)?;
         if out.len() < n {
             return Err(FrameworkError::BufferTooSmall {
-                buffer: "gradient output",
+                buffer: "out",
                 needed: n,
                 got: out.len(),
             }
@@ -294,11 +308,17 @@ mod tests {
         );
         assert_eq!(
             Formation::from_distances(g.clone(), &[1.0f64, 0.0, 1.0]),
-            Err(FormationError::NonPositiveDistance { edge: 1 })
+            Err(FormationError::NonPositiveDistance {
+                edge: 1,
+                value: Value::new(0.0)
+            })
         );
         assert_eq!(
             Formation::from_distances(g.clone(), &[1.0f64, 1.0, -2.0]),
-            Err(FormationError::NonPositiveDistance { edge: 2 })
+            Err(FormationError::NonPositiveDistance {
+                edge: 2,
+                value: Value::new(-2.0)
+            })
         );
         assert_eq!(
             Formation::from_distances(g.clone(), &[f64::NAN, 1.0, 1.0]),

@@ -93,7 +93,7 @@ impl<T: Real> StepBound<T> {
         let m = D * n;
         if workspace.len() < m * m {
             return Err(LawError::BufferTooSmall {
-                buffer: "step bound workspace",
+                buffer: "workspace",
                 needed: m * m,
                 got: workspace.len(),
             });
@@ -144,7 +144,7 @@ impl<T: Real> StepBound<T> {
         check(n, x_star)?;
         if workspace.len() < n {
             return Err(LawError::BufferTooSmall {
-                buffer: "step bound workspace",
+                buffer: "workspace",
                 needed: n,
                 got: workspace.len(),
             });
