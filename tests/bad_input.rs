@@ -71,15 +71,8 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
                 value: Value::of(bad)
             })
         );
-        let nb = NeighbourGains {
-            agent: 1,
-            edge: 0,
-            distance: bad,
-            delta: t(1.0),
-            eta: t(0.0),
-        };
         assert_eq!(
-            AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)),
+            NeighbourGains::try_new(1, 0, bad, t(1.0), t(0.0)),
             Err(LawError::Formation(FormationError::DistanceOutOfRange {
                 edge: 0,
                 value: Value::of(bad)
@@ -263,13 +256,7 @@ both!(fuzz_velocity_limit_range);
 /// Per-robot controller: stale (old, negative or NaN age), missing and
 /// non-finite readings are dropped, and the output stays finite.
 fn agent_stale_and_bad_readings<T: Real>() {
-    let nb = |agent| NeighbourGains {
-        agent,
-        edge: agent,
-        distance: t(1.0),
-        delta: t(1.0),
-        eta: t(0.5),
-    };
+    let nb = |agent| NeighbourGains::try_new(agent, agent, t(1.0), t(1.0), t(0.5)).unwrap();
     let ctl = AgentController::<T, 4>::try_new(
         &[nb(0), nb(1), nb(2), nb(3)],
         AgentRate::Measured,
@@ -699,13 +686,7 @@ fn no_closed_form_and_collapsed_neighbour<T: Real>() {
         dh.ik(&Vector3::new(t(0.3), t(0.0), t(0.5))),
         Err(ArmError::NoClosedForm)
     );
-    let nb = NeighbourGains {
-        agent: 1,
-        edge: 0,
-        distance: t(1.0),
-        delta: t(1.0),
-        eta: t(0.0),
-    };
+    let nb = NeighbourGains::try_new(1, 0, t(1.0), t(1.0), t(0.0)).unwrap();
     let ctl = AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)).unwrap();
     let r = NeighbourReading {
         offset: Vector2::new(T::zero(), T::zero()),

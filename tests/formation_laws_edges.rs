@@ -100,11 +100,11 @@ fn check_bound_on<T: Real, const D: usize, const N: usize, const E: usize>(
     let n = x.len();
     let mut ws = vec![T::zero(); (D * n) * (D * n)];
     let b = StepBound::try_new(&law, x, &mut ws).unwrap();
-    assert!(!b.conservative && b.lambda_max > T::zero());
-    assert!(b.shape_residual.as_f64() < 1e-5);
+    assert!(!b.conservative() && b.lambda_max() > T::zero());
+    assert!(b.shape_residual().as_f64() < 1e-5);
     // The Gershgorin estimate is an upper bound.
     let est = StepBound::estimate(&law, x, &mut ws).unwrap();
-    assert!(est.conservative && est.lambda_max >= b.lambda_max);
+    assert!(est.conservative() && est.lambda_max() >= b.lambda_max());
     // Uniform gains: (δT)_max = 1/λ_max(RᵀR) = δ · T_max.
     let dt = StepBound::max_delta_period(&law, x, &mut ws)
         .unwrap()
@@ -154,9 +154,9 @@ fn gain_check_answers<T: Real>() {
     let b = StepBound::try_new(&law, &x, &mut ws).unwrap();
     // Equilateral unit triangle: λ_max(RᵀR) = 3, so λ_max = 2·5·3 = 30 /s.
     assert!(
-        (b.lambda_max.as_f64() - 30.0).abs() < 1e-4,
+        (b.lambda_max().as_f64() - 30.0).abs() < 1e-4,
         "{}",
-        b.lambda_max
+        b.lambda_max()
     );
     assert!(b.check(t(1e-3)).stable);
     assert!((b.check(t(1e-3)).gain_headroom.as_f64() - 2.0 / 0.03).abs() < 1e-2);
@@ -849,15 +849,8 @@ fn per_robot_faults<T: Real>() {
             },
         })
     );
-    let nb = NeighbourGains {
-        agent: 1,
-        edge: 0,
-        distance: t::<T>(1.0),
-        delta: t(1.0),
-        eta: t(-1.0),
-    };
     assert_eq!(
-        AgentController::<T, 4>::try_new(&[nb], AgentRate::Measured, t(0.1)).map(|_| ()),
+        NeighbourGains::try_new(1, 0, t::<T>(1.0), t(1.0), t(-1.0)).map(|_| ()),
         Err(LawError::InvalidGain {
             gain: "eta",
             edge: 0,
@@ -865,14 +858,8 @@ fn per_robot_faults<T: Real>() {
             limit: Limit::NonNegative,
         })
     );
-    let nb0 = NeighbourGains {
-        distance: t(0.0),
-        eta: t(0.0),
-        ..nb
-    };
     assert_eq!(
-        AgentController::<T, 4>::try_new(&[nb0], AgentRate::Proportional, t(f64::INFINITY))
-            .map(|_| ()),
+        NeighbourGains::try_new(1, 0, t::<T>(0.0), t(1.0), t(0.0)).map(|_| ()),
         Err(LawError::Formation(FormationError::NonPositiveDistance {
             edge: 0,
             value: Value::new(0.0),

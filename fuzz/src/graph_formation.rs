@@ -208,7 +208,7 @@ fn formation<T: Real, const D: usize>(b: &mut Bytes, g: Graph<N, E>) {
             if let Ok(sb) = StepBound::try_new(&law, &x, &mut ws) {
                 let tol = if is_f32::<T>() { 1e30 } else { 1e300 };
                 if x.iter().all(|p| p.iter().all(|v| v.as_f64().abs() < 1e3)) {
-                    assert!(sb.lambda_max.finite() && sb.lambda_max.as_f64() < tol);
+                    assert!(sb.lambda_max().finite() && sb.lambda_max().as_f64() < tol);
                 }
                 let period: T = b.real();
                 let _ = sb.check(period);

@@ -362,16 +362,30 @@ fn agents<T: Real, const D: usize>(
         };
         tick_agent::<T, D>(b, &ctl);
     }
-    // A controller from raw, arbitrary slot parameters.
-    let slots: Vec<NeighbourGains<T>> = (0..b.below(K + 2))
-        .map(|s| NeighbourGains {
-            agent: s,
-            edge: s,
-            distance: b.real(),
-            delta: b.real(),
-            eta: b.real(),
-        })
+    // A controller from raw, arbitrary slot parameters: a slot is accepted
+    // only with a finite positive distance and valid gains.
+    let raw: Vec<(T, T, T)> = (0..b.below(K + 2))
+        .map(|_| (b.real(), b.real(), b.real()))
         .collect();
+    let mut slots: Vec<NeighbourGains<T>> = Vec::new();
+    for (s, &(distance, delta, eta)) in raw.iter().enumerate() {
+        let d2 = distance * distance;
+        let valid = distance.finite()
+            && distance > T::zero()
+            && d2.finite()
+            && d2 > T::zero()
+            && delta.finite()
+            && delta > T::zero()
+            && eta.finite()
+            && eta >= T::zero();
+        match NeighbourGains::try_new(s, s, distance, delta, eta) {
+            Ok(nb) => {
+                assert!(valid, "slot {s} accepted: {distance:?} {delta:?} {eta:?}");
+                slots.push(nb);
+            }
+            Err(e) => assert!(!valid, "slot {s} refused: {e:?}"),
+        }
+    }
     let rate = match b.below(3) {
         0 => AgentRate::Proportional,
         1 => AgentRate::Measured,
@@ -383,9 +397,9 @@ fn agents<T: Real, const D: usize>(
     match AgentController::<T, K>::try_new(&slots, rate, max_age) {
         Ok(ctl) => {
             for s in &slots {
-                assert!(s.distance.finite() && s.distance > T::zero());
-                assert!(s.delta.finite() && s.delta > T::zero());
-                assert!(s.eta.finite() && s.eta >= T::zero());
+                assert!(s.distance().finite() && s.distance() > T::zero());
+                assert!(s.delta().finite() && s.delta() > T::zero());
+                assert!(s.eta().finite() && s.eta() >= T::zero());
             }
             tick_agent::<T, D>(b, &ctl);
         }

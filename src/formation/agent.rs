@@ -11,21 +11,93 @@ use crate::formation::{
 };
 use crate::math::{Real, c};
 
-/// The configuration of one neighbour slot of an [`AgentController`].
+/// The configuration of one neighbour slot of an [`AgentController`]:
+/// which neighbour, over which edge, and the distance and gains of that
+/// edge, validated once here.
+///
+/// ```
+/// use hitl_formation::formation::NeighbourGains;
+/// // Neighbour 2 over edge 1: d = 0.3 m, δ = 4 1/(m²·s), η = 0.5 1/m².
+/// let nb = NeighbourGains::try_new(2, 1, 0.3, 4.0, 0.5).unwrap();
+/// assert_eq!((nb.agent(), nb.edge(), nb.distance()), (2, 1, 0.3));
+/// assert!(NeighbourGains::try_new(2, 1, 0.3, 0.0, 0.5).is_err()); // δ must be > 0
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeighbourGains<T> {
-    /// The neighbour's agent number `j` (a label for the caller; the law
-    /// does not use it).
-    pub agent: usize,
-    /// The edge label `k` of `{i, j}` (a label too).
-    pub edge: usize,
-    /// The prescribed distance `d_k` (m), `> 0`.
-    pub distance: T,
-    /// The proportional gain `δ_k` (1/(m²·s)), `> 0`.
-    pub delta: T,
-    /// The derivative gain `η_k` (1/m²), `≥ 0` (ignored by
+    agent: usize,
+    edge: usize,
+    distance: T,
+    delta: T,
+    eta: T,
+}
+
+impl<T: Real> NeighbourGains<T> {
+    /// The slot of neighbour `agent` (its agent number `j`) over edge
+    /// `edge` (the label `k` of `{i, j}`), both labels for the caller that
+    /// the law does not use; the prescribed distance `distance` (`d_k`, m,
+    /// `> 0`), the proportional gain `delta` (`δ_k`, 1/(m²·s), `> 0`) and
+    /// the derivative gain `eta` (`η_k`, 1/m², `≥ 0`; ignored by
     /// [`AgentRate::Proportional`]).
-    pub eta: T,
+    ///
+    /// # Errors
+    /// With `edge` as the edge of the error:
+    /// [`FormationError::NonFiniteDistance`],
+    /// [`FormationError::NonPositiveDistance`],
+    /// [`FormationError::DistanceOutOfRange`] (as [`LawError::Formation`]),
+    /// [`LawError::InvalidGain`].
+    pub fn try_new(
+        agent: usize,
+        edge: usize,
+        distance: T,
+        delta: T,
+        eta: T,
+    ) -> Result<Self, LawError> {
+        if !distance.finite() {
+            return Err(FormationError::NonFiniteDistance { edge }.into());
+        }
+        if distance <= T::zero() {
+            return Err(FormationError::NonPositiveDistance {
+                edge,
+                value: Value::of(distance),
+            }
+            .into());
+        }
+        check_square(distance, edge)?;
+        check_gain("delta", delta, edge, Limit::Positive)?;
+        check_gain("eta", eta, edge, Limit::NonNegative)?;
+        Ok(Self {
+            agent,
+            edge,
+            distance,
+            delta,
+            eta,
+        })
+    }
+
+    /// The neighbour's agent number `j`.
+    pub fn agent(&self) -> usize {
+        self.agent
+    }
+
+    /// The edge label `k` of `{i, j}`.
+    pub fn edge(&self) -> usize {
+        self.edge
+    }
+
+    /// The prescribed distance `d_k` (m).
+    pub fn distance(&self) -> T {
+        self.distance
+    }
+
+    /// The proportional gain `δ_k` (1/(m²·s)).
+    pub fn delta(&self) -> T {
+        self.delta
+    }
+
+    /// The derivative gain `η_k` (1/m²).
+    pub fn eta(&self) -> T {
+        self.eta
+    }
 }
 
 /// Where a per-robot controller gets `ė_k`.
@@ -178,10 +250,7 @@ impl<T: Real, const K: usize> AgentController<T, K> {
     ///
     /// # Errors
     /// [`LawError::NeighbourCapacity`]; [`LawError::InvalidParameter`]
-    /// (`"max_age"`); per slot `s` (as the `edge` of the error):
-    /// [`FormationError::NonFiniteDistance`],
-    /// [`FormationError::NonPositiveDistance`],
-    /// [`FormationError::DistanceOutOfRange`], [`LawError::InvalidGain`].
+    /// (`"max_age"`).
     pub fn try_new(
         neighbours: &[NeighbourGains<T>],
         rate: AgentRate<T>,
@@ -200,20 +269,8 @@ impl<T: Real, const K: usize> AgentController<T, K> {
         };
         check_parameter("max_age", max_age, ages)?;
         let mut slots = Vec::new();
-        for (s, nb) in neighbours.iter().enumerate() {
-            if !nb.distance.finite() {
-                return Err(FormationError::NonFiniteDistance { edge: s }.into());
-            }
-            if nb.distance <= T::zero() {
-                return Err(FormationError::NonPositiveDistance {
-                    edge: s,
-                    value: Value::of(nb.distance),
-                }
-                .into());
-            }
-            check_square(nb.distance, s)?;
-            check_gain("delta", nb.delta, s, Limit::Positive)?;
-            check_gain("eta", nb.eta, s, Limit::NonNegative)?;
+        for nb in neighbours {
+            // At most K entries, checked above.
             let _ = slots.push(Slot {
                 agent: nb.agent,
                 edge: nb.edge,
@@ -278,13 +335,13 @@ impl<T: Real, const K: usize> AgentController<T, K> {
         let mut nbs: Vec<NeighbourGains<T>, K> = Vec::new();
         for nb in f.graph().neighbours(agent) {
             let k = nb.edge;
-            let g = NeighbourGains {
-                agent: nb.agent,
-                edge: k,
-                distance: f.distances().get(k).copied().unwrap_or(T::one()),
-                delta: law.delta().get(k).copied().unwrap_or(T::one()),
-                eta: eta.and_then(|e| e.get(k).copied()).unwrap_or(T::zero()),
-            };
+            let g = NeighbourGains::try_new(
+                nb.agent,
+                k,
+                f.distances().get(k).copied().unwrap_or(T::one()),
+                law.delta().get(k).copied().unwrap_or(T::one()),
+                eta.and_then(|e| e.get(k).copied()).unwrap_or(T::zero()),
+            )?;
             if nbs.push(g).is_err() {
                 return Err(LawError::NeighbourCapacity {
                     requested: f.graph().degree(agent),
@@ -327,8 +384,6 @@ impl<T: Real, const K: usize> AgentController<T, K> {
                 got: readings.len(),
             });
         }
-        let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
-        let two: T = c(2.0);
         let mut out = AgentOutput {
             u: SVector::zeros(),
             used: 0,
@@ -342,56 +397,20 @@ impl<T: Real, const K: usize> AgentController<T, K> {
         let mem = state.prev.iter_mut().zip(state.rate.iter_mut());
         for (s, ((slot, reading), (prev, rate))) in slots.zip(mem).enumerate() {
             let bit = 1u64 << s;
-            let fresh = match reading {
-                Some(r) if r.age >= T::zero() && r.age <= self.max_age => Some(r),
-                _ => None,
+            let filter = FilterMemory {
+                prev,
+                rate,
+                primed: state.primed & bit != 0,
             };
-            let Some(r) = fresh else {
-                out.dropped |= bit;
-                state.primed &= !bit;
-                continue;
-            };
-            let p = r.offset;
-            let n2 = p.norm_squared();
-            if !n2.finite() {
-                out.dropped |= bit;
-                out.rejected |= bit;
-                state.primed &= !bit;
-                continue;
+            match self.contribution(slot, reading.as_ref(), filter, bit, &mut out) {
+                Some(g) => {
+                    state.primed |= bit;
+                    out.u += g;
+                    out.used += 1;
+                }
+                // A dropped neighbour's filter restarts when it comes back.
+                None => state.primed &= !bit,
             }
-            let e = n2 - slot.d2;
-            let edot = match self.rate {
-                AgentRate::Proportional => T::zero(),
-                AgentRate::Measured => match r.velocity {
-                    Some(w) => {
-                        let d = two * p.dot(&w);
-                        if d.finite() {
-                            d
-                        } else {
-                            out.rate_missing |= bit;
-                            T::zero()
-                        }
-                    }
-                    None => {
-                        out.rate_missing |= bit;
-                        T::zero()
-                    }
-                },
-                AgentRate::Filtered(f) => f.step(prev, rate, state.primed & bit != 0, e),
-            };
-            let g = p * (slot.delta * e + slot.eta * edot);
-            if g.iter().any(|v| !v.finite()) {
-                out.dropped |= bit;
-                out.rejected |= bit;
-                state.primed &= !bit;
-                continue;
-            }
-            if n2 < rho2 * slot.d2 {
-                out.collapsed |= bit;
-            }
-            state.primed |= bit;
-            out.u += g;
-            out.used += 1;
         }
         if out.u.iter().any(|v| !v.finite()) {
             out.u = SVector::zeros();
@@ -399,4 +418,71 @@ impl<T: Real, const K: usize> AgentController<T, K> {
         }
         Ok(out)
     }
+
+    /// The term `(δ_k e_k + η_k ė_k) p_j` (m/s) of slot `slot` (bit `bit`
+    /// of the masks), or `None` when its reading is dropped: missing or
+    /// stale (flagged in `out.dropped`), or non-finite (also in
+    /// `out.rejected`). Flags a missing rate and a collapsed edge.
+    #[inline]
+    fn contribution<const D: usize>(
+        &self,
+        slot: &Slot<T>,
+        reading: Option<&NeighbourReading<T, D>>,
+        filter: FilterMemory<'_, T>,
+        bit: u64,
+        out: &mut AgentOutput<T, D>,
+    ) -> Option<SVector<T, D>> {
+        let rho2: T = c(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO);
+        let fresh = reading.filter(|r| r.age >= T::zero() && r.age <= self.max_age);
+        let Some(r) = fresh else {
+            out.dropped |= bit;
+            return None;
+        };
+        let p = r.offset;
+        let n2 = p.norm_squared();
+        if !n2.finite() {
+            out.dropped |= bit;
+            out.rejected |= bit;
+            return None;
+        }
+        let e = n2 - slot.d2;
+        let edot = match self.rate {
+            AgentRate::Proportional => T::zero(),
+            AgentRate::Measured => measured_rate(&p, r.velocity.as_ref()).unwrap_or_else(|| {
+                out.rate_missing |= bit;
+                T::zero()
+            }),
+            AgentRate::Filtered(f) => f.step(filter.prev, filter.rate, filter.primed, e),
+        };
+        let g = p * (slot.delta * e + slot.eta * edot);
+        if g.iter().any(|v| !v.finite()) {
+            out.dropped |= bit;
+            out.rejected |= bit;
+            return None;
+        }
+        if n2 < rho2 * slot.d2 {
+            out.collapsed |= bit;
+        }
+        Some(g)
+    }
+}
+
+/// One slot's derivative-filter memory `(e_{n−1}, r_{n−1})` and whether it
+/// is primed.
+struct FilterMemory<'a, T> {
+    prev: &'a mut T,
+    rate: &'a mut T,
+    primed: bool,
+}
+
+/// The edge rate `ė_k = 2 pᵀw` (m²/s) from the offset `p` and the relative
+/// velocity `w`, or `None` when `w` is missing or the rate is not finite.
+#[inline]
+fn measured_rate<T: Real, const D: usize>(
+    p: &SVector<T, D>,
+    w: Option<&SVector<T, D>>,
+) -> Option<T> {
+    let two: T = c(2.0);
+    let d = two * p.dot(w?);
+    d.finite().then_some(d)
 }

@@ -48,15 +48,9 @@ use crate::math::{Real, c};
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepBound<T> {
-    /// The largest eigenvalue of `2RᵀΔR` at `x*` (1/s), or an upper bound on
-    /// it when [`StepBound::conservative`].
-    pub lambda_max: T,
-    /// `true` for the Gershgorin-type upper bound of
-    /// [`StepBound::estimate`]: the period it allows is safe but may be
-    /// smaller than the true bound.
-    pub conservative: bool,
-    /// `max_k |e_k(x*)| / d_k²`: zero when `x*` realises the shape exactly.
-    pub shape_residual: T,
+    lambda_max: T,
+    conservative: bool,
+    shape_residual: T,
 }
 
 /// The answer to "is my gain too high for my loop rate?".
@@ -178,6 +172,24 @@ impl<T: Real> StepBound<T> {
         let unit = GradientLaw::uniform(law.formation().clone(), T::one())?;
         let b = Self::try_new(&unit, x_star, workspace)?;
         Ok(b.max_period())
+    }
+
+    /// The largest eigenvalue `λ_max` of `2RᵀΔR` at `x*` (1/s), or an upper
+    /// bound on it when [`StepBound::conservative`].
+    pub fn lambda_max(&self) -> T {
+        self.lambda_max
+    }
+
+    /// `true` for the Gershgorin-type upper bound of
+    /// [`StepBound::estimate`]: the period it allows is safe but may be
+    /// smaller than the true bound.
+    pub fn conservative(&self) -> bool {
+        self.conservative
+    }
+
+    /// `max_k |e_k(x*)| / d_k²`: zero when `x*` realises the shape exactly.
+    pub fn shape_residual(&self) -> T {
+        self.shape_residual
     }
 
     /// The largest stable period `2 / λ_max` (s); `∞` (or the type's
