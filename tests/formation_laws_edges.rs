@@ -2,6 +2,7 @@
 //! bad input for the formation laws (issue 3). Each test runs for f32 and
 //! f64.
 
+use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
 use hitl_formation::{Formation, Graph, Real};
 use nalgebra::{SVector, Vector2, Vector3};
@@ -73,7 +74,10 @@ fn euler_run<T: Real, const D: usize, const N: usize, const E: usize>(
     let v0 = f.potential(&y).unwrap().as_f64();
     let mut u = vec![SVector::zeros(); y.len()];
     for _ in 0..steps {
-        if law.inputs(&y, &mut u).is_err() {
+        if law
+            .compute(&mut (), LawInput::positions(&y), &mut u)
+            .is_err()
+        {
             return (v0, f64::INFINITY);
         }
         for (p, q) in y.iter_mut().zip(&u) {
@@ -96,11 +100,11 @@ fn check_bound_on<T: Real, const D: usize, const N: usize, const E: usize>(
     let n = x.len();
     let mut ws = vec![T::zero(); (D * n) * (D * n)];
     let b = StepBound::try_new(&law, x, &mut ws).unwrap();
-    assert!(!b.conservative && b.lambda_max > T::zero());
-    assert!(b.shape_residual.as_f64() < 1e-5);
+    assert!(!b.conservative() && b.lambda_max() > T::zero());
+    assert!(b.shape_residual().as_f64() < 1e-5);
     // The Gershgorin estimate is an upper bound.
     let est = StepBound::estimate(&law, x, &mut ws).unwrap();
-    assert!(est.conservative && est.lambda_max >= b.lambda_max);
+    assert!(est.conservative() && est.lambda_max() >= b.lambda_max());
     // Uniform gains: (δT)_max = 1/λ_max(RᵀR) = δ · T_max.
     let dt = StepBound::max_delta_period(&law, x, &mut ws)
         .unwrap()
@@ -150,9 +154,9 @@ fn gain_check_answers<T: Real>() {
     let b = StepBound::try_new(&law, &x, &mut ws).unwrap();
     // Equilateral unit triangle: λ_max(RᵀR) = 3, so λ_max = 2·5·3 = 30 /s.
     assert!(
-        (b.lambda_max.as_f64() - 30.0).abs() < 1e-4,
+        (b.lambda_max().as_f64() - 30.0).abs() < 1e-4,
         "{}",
-        b.lambda_max
+        b.lambda_max()
     );
     assert!(b.check(t(1e-3)).stable);
     assert!((b.check(t(1e-3)).gain_headroom.as_f64() - 2.0 / 0.03).abs() < 1e-2);
@@ -205,8 +209,9 @@ fn filter_behaviour<T: Real>() {
             // |z|² = 2 + 0.5 t: ė = 0.5 m²/s.
             let len = (2.0 + 0.5 * n as f64 * period).sqrt();
             let x = [v2::<T>(0.0, 0.0), v2(len, 0.0)];
-            m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
-            g6.inputs(&x, &mut u6).unwrap();
+            m.compute(&mut st, LawInput::positions(&x), &mut u).unwrap();
+            g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+                .unwrap();
             if n == 0 {
                 assert_eq!(u, u6, "derivative kick on the first call");
                 assert_eq!(st.filtered_rates()[0], T::zero());
@@ -226,8 +231,9 @@ fn filter_behaviour<T: Real>() {
         // After reset, the next call primes again.
         st.reset();
         let x = [v2::<T>(0.0, 0.0), v2(3.0, 0.0)];
-        m.inputs(&mut st, LawInput::positions(&x), &mut u).unwrap();
-        g6.inputs(&x, &mut u6).unwrap();
+        m.compute(&mut st, LawInput::positions(&x), &mut u).unwrap();
+        g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+            .unwrap();
         assert_eq!(u, u6);
     }
     assert!(filter_alpha_ok::<T>());
@@ -283,7 +289,11 @@ fn saturation<T: Real>() {
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(
             VelocityLimit::try_new(t::<T>(bad)),
-            Err(LawError::InvalidParameter { parameter: "v_max" })
+            Err(LawError::InvalidParameter {
+                parameter: "v_max",
+                value: Value::of(t::<T>(bad)),
+                limit: Limit::Positive,
+            })
         );
     }
 }
@@ -308,8 +318,9 @@ fn leaders<T: Real>() {
     assert!(gl.leaders().eq([0]));
     assert!(FormationLaw::<T, 2>::is_leader(&gl, 0) && !FormationLaw::<T, 2>::is_leader(&gl, 1));
     let (mut u, mut ul) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
-    g.inputs(&y, &mut u).unwrap();
-    gl.inputs(&y, &mut ul).unwrap();
+    g.compute(&mut (), LawInput::positions(&y), &mut u).unwrap();
+    gl.compute(&mut (), LawInput::positions(&y), &mut ul)
+        .unwrap();
     assert_eq!(u, ul);
     assert!(u[0].norm() > T::zero());
     // Exact (9) with a leader moving at v_L: followers react to the
@@ -322,10 +333,10 @@ fn leaders<T: Real>() {
     let v_still = [Vector2::zeros(); 3];
     let v_move = [v2(1.0, 0.0), v2(9.0, 9.0), v2(-9.0, 9.0)];
     let (mut a, mut b) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
-    ex.inputs(&mut st, LawInput::with_velocities(&x, &v_still), &mut a)
+    ex.compute(&mut st, LawInput::with_velocities(&x, &v_still), &mut a)
         .unwrap();
     let rep = ex
-        .inputs(&mut st, LawInput::with_velocities(&x, &v_move), &mut b)
+        .compute(&mut st, LawInput::with_velocities(&x, &v_move), &mut b)
         .unwrap();
     assert!(rep.solver.unwrap().converged);
     assert!(a.iter().all(|p| p.norm().as_f64() < 1e-4));
@@ -334,13 +345,13 @@ fn leaders<T: Real>() {
     // v_move are not read).
     assert!(b[1].x > T::zero());
     assert_eq!(
-        ex.inputs(&mut st, LawInput::positions(&x), &mut b),
+        ex.compute(&mut st, LawInput::positions(&x), &mut b),
         Err(LawError::MissingVelocities)
     );
     assert!(b.iter().all(|p| *p == Vector2::zeros()));
     let bad_v = [v2(f64::NAN, 0.0), v2(0.0, 0.0), v2(0.0, 0.0)];
     assert_eq!(
-        ex.inputs(&mut st, LawInput::with_velocities(&x, &bad_v), &mut b),
+        ex.compute(&mut st, LawInput::with_velocities(&x, &bad_v), &mut b),
         Err(LawError::NonFiniteVelocity { agent: 0 })
     );
     // Leader validation.
@@ -376,24 +387,15 @@ fn bad_gains_and_parameters<T: Real>() {
             got: 2
         })
     );
-    for (bad, err) in [
-        (
-            f64::NAN,
-            LawError::NonFiniteGain {
-                gain: "delta",
-                edge: 1,
-            },
-        ),
-        (
-            f64::INFINITY,
-            LawError::NonFiniteGain {
-                gain: "delta",
-                edge: 1,
-            },
-        ),
-        (0.0, LawError::NonPositiveDelta { edge: 1 }),
-        (-1.0, LawError::NonPositiveDelta { edge: 1 }),
-    ] {
+    for (bad, err) in [f64::NAN, f64::INFINITY, 0.0, -1.0].map(|bad| {
+        let err = LawError::InvalidGain {
+            gain: "delta",
+            edge: 1,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::Positive,
+        };
+        (bad, err)
+    }) {
         let d = [t(1.0), t(bad), t(1.0)];
         assert_eq!(GradientLaw::try_new(f.clone(), &d).map(|_| ()), Err(err));
         assert_eq!(
@@ -401,16 +403,15 @@ fn bad_gains_and_parameters<T: Real>() {
             Err(err)
         );
     }
-    for (bad, err) in [
-        (
-            f64::NAN,
-            LawError::NonFiniteGain {
-                gain: "eta",
-                edge: 2,
-            },
-        ),
-        (-0.1, LawError::NegativeEta { edge: 2 }),
-    ] {
+    for (bad, err) in [f64::NAN, -0.1].map(|bad| {
+        let err = LawError::InvalidGain {
+            gain: "eta",
+            edge: 2,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::NonNegative,
+        };
+        (bad, err)
+    }) {
         let e = [t(1.0), t(1.0), t(bad)];
         assert_eq!(
             ModifiedLaw::try_new(f.clone(), &ok, &e, m).map(|_| ()),
@@ -421,13 +422,20 @@ fn bad_gains_and_parameters<T: Real>() {
     assert!(ModifiedLaw::uniform(f.clone(), t(1.0), t(0.0), m).is_ok());
     assert_eq!(
         ModifiedLaw::uniform(f.clone(), t(1.0), t(-1.0), m).map(|_| ()),
-        Err(LawError::NegativeEta { edge: 0 })
+        Err(LawError::InvalidGain {
+            gain: "eta",
+            edge: 0,
+            value: Value::new(-1.0),
+            limit: Limit::NonNegative,
+        })
     );
     assert_eq!(
         GradientLaw::uniform(f, t(f64::NAN)).map(|_| ()),
-        Err(LawError::NonFiniteGain {
+        Err(LawError::InvalidGain {
             gain: "delta",
-            edge: 0
+            edge: 0,
+            value: Value::of(t::<T>(f64::NAN)),
+            limit: Limit::Positive,
         })
     );
     // A subnormal period: its reciprocal overflows (every rate would be NaN).
@@ -436,37 +444,43 @@ fn bad_gains_and_parameters<T: Real>() {
         DifferenceFilter::raw(tiny),
         DifferenceFilter::try_new(tiny, t(50.0)),
     ] {
-        assert_eq!(
-            filter,
-            Err(LawError::InvalidParameter {
-                parameter: "period"
-            })
+        assert!(
+            matches!(
+                filter,
+                Err(LawError::InvalidParameter {
+                    parameter: "period",
+                    value,
+                    limit: Limit::Range { min, .. },
+                }) if value == Value::of(tiny) && min.get() > tiny.as_f64()
+            ),
+            "{filter:?}"
         );
     }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert_eq!(
-            DifferenceFilter::raw(t::<T>(bad)),
-            Err(LawError::InvalidParameter {
-                parameter: "period"
-            })
-        );
+        let invalid = |parameter| LawError::InvalidParameter {
+            parameter,
+            value: Value::of(t::<T>(bad)),
+            limit: Limit::Positive,
+        };
+        assert_eq!(DifferenceFilter::raw(t::<T>(bad)), Err(invalid("period")));
         assert_eq!(
             DifferenceFilter::try_new(t::<T>(0.01), t(bad)),
-            Err(LawError::InvalidParameter {
-                parameter: "cutoff"
-            })
+            Err(invalid("cutoff"))
         );
         assert_eq!(
             ExactSolver::try_new(t::<T>(bad), 10),
-            Err(LawError::InvalidParameter {
-                parameter: "rel_tol"
-            })
+            Err(invalid("rel_tol"))
         );
     }
     assert_eq!(
         ExactSolver::try_new(t::<T>(1e-6), 0),
         Err(LawError::InvalidParameter {
-            parameter: "max_iterations"
+            parameter: "max_iterations",
+            value: Value::new(0.0),
+            limit: Limit::Range {
+                min: Value::new(1.0),
+                max: Value::new(usize::MAX as f64),
+            },
         })
     );
 }
@@ -503,13 +517,13 @@ fn bad_positions<T: Real>() {
             x[agent].y = t(bad);
             let want = Err(LawError::NonFinitePosition { agent });
             let mut u = [v2::<T>(7.0, 7.0); 4];
-            assert_eq!(g6.inputs(&x, &mut u), want);
+            assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
             for law in &laws {
                 let mut st = ModifiedState::<T, 2, 4, 3>::new();
                 let mut u = [v2::<T>(7.0, 7.0); 4];
                 assert_eq!(
-                    law.inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u),
+                    law.compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u),
                     want,
                     "{:?}",
                     law.rate()
@@ -522,21 +536,21 @@ fn bad_positions<T: Real>() {
         let mut st = ModifiedState::<T, 2, 4, 3>::new();
         let mut u = [Vector2::zeros(); 4];
         assert_eq!(
-            laws[0].inputs(&mut st, LawInput::with_velocities(&good, &v), &mut u),
+            laws[0].compute(&mut st, LawInput::with_velocities(&good, &v), &mut u),
             Err(LawError::NonFiniteVelocity { agent })
         );
     }
     // Counts and buffers.
     let mut u = [Vector2::zeros(); 4];
     assert_eq!(
-        g6.inputs(&good[..3], &mut u),
+        g6.compute(&mut (), LawInput::positions(&good[..3]), &mut u),
         Err(LawError::PositionCount {
             expected: 4,
             got: 3
         })
     );
     assert!(matches!(
-        g6.inputs(&good, &mut u[..3]),
+        g6.compute(&mut (), LawInput::positions(&good), &mut u[..3]),
         Err(LawError::BufferTooSmall {
             needed: 4,
             got: 3,
@@ -545,11 +559,11 @@ fn bad_positions<T: Real>() {
     ));
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     assert_eq!(
-        laws[0].inputs(&mut st, LawInput::positions(&good), &mut u),
+        laws[0].compute(&mut st, LawInput::positions(&good), &mut u),
         Err(LawError::MissingVelocities)
     );
     assert_eq!(
-        laws[0].inputs(&mut st, LawInput::with_velocities(&good, &vel[..2]), &mut u),
+        laws[0].compute(&mut st, LawInput::with_velocities(&good, &vel[..2]), &mut u),
         Err(LawError::VelocityCount {
             expected: 4,
             got: 2
@@ -562,7 +576,7 @@ fn bad_positions<T: Real>() {
         v2(0.0, -1e200),
         v2(0.0, 0.0),
     ];
-    match g6.inputs(&huge, &mut u) {
+    match g6.compute(&mut (), LawInput::positions(&huge), &mut u) {
         Ok(_) => assert!(u.iter().all(|p| p.iter().all(|c| c.finite()))),
         Err(e) => {
             assert!(matches!(
@@ -576,20 +590,21 @@ fn bad_positions<T: Real>() {
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     let far = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 2.0), v2(5.0, 5.0)];
     laws[1]
-        .inputs(&mut st, LawInput::positions(&good), &mut u)
+        .compute(&mut st, LawInput::positions(&good), &mut u)
         .unwrap();
     let mut x = good;
     x[1].x = t(f64::NAN);
     assert!(
         laws[1]
-            .inputs(&mut st, LawInput::positions(&x), &mut u)
+            .compute(&mut st, LawInput::positions(&x), &mut u)
             .is_err()
     );
     laws[1]
-        .inputs(&mut st, LawInput::positions(&far), &mut u)
+        .compute(&mut st, LawInput::positions(&far), &mut u)
         .unwrap();
     let mut u6 = [Vector2::zeros(); 4];
-    g6.inputs(&far, &mut u6).unwrap();
+    g6.compute(&mut (), LawInput::positions(&far), &mut u6)
+        .unwrap();
     assert_eq!(u, u6);
 }
 
@@ -618,24 +633,24 @@ fn bad_inputs_every_agent_linked<T: Real>() {
                         x[agent][axis] = t(bad);
                         let want = Err(LawError::NonFinitePosition { agent });
                         let mut u = [v2::<T>(7.0, 7.0); 4];
-                        assert_eq!(g6.inputs(&x, &mut u), want);
+                        assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
                         assert!(u.iter().all(|p| *p == Vector2::zeros()));
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
                         let input = LawInput::with_velocities(&x, &vel);
-                        assert_eq!(m.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        assert_eq!(m.compute(&mut st, input, &mut u), want, "eta {eta}");
                         // Filtered, unprimed and primed.
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
-                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
-                        mf.inputs(&mut st, LawInput::positions(&base), &mut u)
+                        assert_eq!(mf.compute(&mut st, input, &mut u), want, "eta {eta}");
+                        mf.compute(&mut st, LawInput::positions(&base), &mut u)
                             .unwrap();
-                        assert_eq!(mf.inputs(&mut st, input, &mut u), want, "eta {eta}");
+                        assert_eq!(mf.compute(&mut st, input, &mut u), want, "eta {eta}");
                         // A non-finite velocity reaches the measured law's output.
                         let mut v = vel;
                         v[agent][axis] = t(bad);
                         let input = LawInput::with_velocities(&base, &v);
                         let mut st = ModifiedState::<T, 2, 4, 4>::new();
                         assert_eq!(
-                            m.inputs(&mut st, input, &mut u),
+                            m.compute(&mut st, input, &mut u),
                             Err(LawError::NonFiniteVelocity { agent }),
                             "eta {eta}, agent {agent}, axis {axis}, {bad}"
                         );
@@ -673,7 +688,9 @@ fn coincident<T: Real>() {
     let x = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.0)]; // 1 and 2 coincide: edge 2
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     let mut u = [Vector2::zeros(); 3];
-    let rep = g6.inputs(&x, &mut u).unwrap();
+    let rep = g6
+        .compute(&mut (), LawInput::positions(&x), &mut u)
+        .unwrap();
     assert_eq!((rep.collapsed_edges, rep.first_collapsed), (1, Some(2)));
     assert!(!rep.is_clean());
     assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
@@ -686,7 +703,7 @@ fn coincident<T: Real>() {
         let mut st = ModifiedState::<T, 2, 3, 3>::new();
         let vel = [Vector2::zeros(); 3];
         let rep = m
-            .inputs(&mut st, LawInput::with_velocities(&x_all, &vel), &mut u)
+            .compute(&mut st, LawInput::with_velocities(&x_all, &vel), &mut u)
             .unwrap();
         assert_eq!((rep.collapsed_edges, rep.first_collapsed), (3, Some(0)));
         assert!(u.iter().all(|p| *p == Vector2::zeros()));
@@ -808,7 +825,7 @@ fn per_robot_faults<T: Real>() {
     .unwrap();
     assert_eq!(
         AgentController::<T, 4>::from_modified(&ex, 0, t(0.1)).map(|_| ()),
-        Err(LawError::InvalidParameter { parameter: "rate" })
+        Err(LawError::CentralisedRate)
     );
     assert_eq!(
         AgentController::<T, 4>::from_modified(&m, 3, t(0.1)).map(|_| ()),
@@ -824,30 +841,28 @@ fn per_robot_faults<T: Real>() {
     assert_eq!(
         AgentController::<T, 4>::from_modified(&m, 0, t(f64::NAN)).map(|_| ()),
         Err(LawError::InvalidParameter {
-            parameter: "max_age"
+            parameter: "max_age",
+            value: Value::of(t::<T>(f64::NAN)),
+            limit: Limit::Range {
+                min: Value::new(0.0),
+                max: Value::new(f64::INFINITY),
+            },
         })
     );
-    let nb = NeighbourGains {
-        agent: 1,
-        edge: 0,
-        distance: t::<T>(1.0),
-        delta: t(1.0),
-        eta: t(-1.0),
-    };
     assert_eq!(
-        AgentController::<T, 4>::try_new(&[nb], AgentRate::Measured, t(0.1)).map(|_| ()),
-        Err(LawError::NegativeEta { edge: 0 })
+        NeighbourGains::try_new(1, 0, t::<T>(1.0), t(1.0), t(-1.0)).map(|_| ()),
+        Err(LawError::InvalidGain {
+            gain: "eta",
+            edge: 0,
+            value: Value::new(-1.0),
+            limit: Limit::NonNegative,
+        })
     );
-    let nb0 = NeighbourGains {
-        distance: t(0.0),
-        eta: t(0.0),
-        ..nb
-    };
     assert_eq!(
-        AgentController::<T, 4>::try_new(&[nb0], AgentRate::Proportional, t(f64::INFINITY))
-            .map(|_| ()),
+        NeighbourGains::try_new(1, 0, t::<T>(0.0), t(1.0), t(0.0)).map(|_| ()),
         Err(LawError::Formation(FormationError::NonPositiveDistance {
-            edge: 0
+            edge: 0,
+            value: Value::new(0.0),
         }))
     );
 }
@@ -865,13 +880,20 @@ fn per_robot_faults_f32() {
 #[test]
 fn errors_display_and_are_errors() {
     fn is_error<E: core::error::Error + Copy>(_: E) {}
-    let e = LawError::NonPositiveDelta { edge: 4 };
+    let e = LawError::InvalidGain {
+        gain: "delta",
+        edge: 4,
+        value: Value::new(0.0),
+        limit: Limit::Positive,
+    };
     is_error(e);
     assert!(e.to_string().contains("edge 4"));
     assert!(
-        LawError::NonFiniteGain {
+        LawError::InvalidGain {
             gain: "eta",
-            edge: 2
+            edge: 2,
+            value: Value::new(f64::NAN),
+            limit: Limit::NonNegative,
         }
         .to_string()
         .contains("eta")
@@ -894,7 +916,9 @@ fn collapse_threshold<T: Real>() {
         let want = if counted { (1, Some(2)) } else { (0, None) };
         let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
         let mut u = [Vector2::zeros(); 3];
-        let rep = g6.inputs(&x, &mut u).unwrap();
+        let rep = g6
+            .compute(&mut (), LawInput::positions(&x), &mut u)
+            .unwrap();
         assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
         assert_eq!(rep.is_clean(), !counted);
         let filter = DifferenceFilter::try_new(t(1e-3), t(50.0)).unwrap();
@@ -902,7 +926,7 @@ fn collapse_threshold<T: Real>() {
             let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap();
             let mut st = ModifiedState::<T, 2, 3, 3>::new();
             let rep = m
-                .inputs(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
+                .compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
                 .unwrap();
             assert_eq!((rep.collapsed_edges, rep.first_collapsed), want, "s = {s}");
         }
