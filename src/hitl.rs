@@ -579,7 +579,8 @@ fn read_follower<T: Real>(
     }
     // Straight into the slots (no copy of the result): a fault (`None`)
     // gives the safe output, which overwrites them.
-    let sum = arm.fk_jacobian_sum_into(if fresh { &r.q } else { &m.last_q }, x, j);
+    arm.fk_jacobian_into(if fresh { &r.q } else { &m.last_q }, x, j);
+    let sum = sum_of(x.as_slice()) + sum_of(j.as_slice());
     if !(sum.finite() || (all_finite(x.as_slice()) && all_finite(j.as_slice())))
     {
         return Ok(None);
@@ -851,10 +852,9 @@ where
         let (q_m, qd_m) = (&input.q_master, &input.qd_master);
         // Into its slots (no copy): `x_h` is agent 0's position, `J_m` the
         // work space's entry 0 (until the impedance stage reads it).
-        // The sum of `x_h` and `J_m` comes with them (from registers).
-        let fk_sum =
-            self.master
-                .fk_jacobian_sum_into(q_m, &mut out.positions[0], &mut s.work.jac[0]);
+        self.master
+            .fk_jacobian_into(q_m, &mut out.positions[0], &mut s.work.jac[0]);
+        let fk_sum = sum_of(out.positions[0].as_slice()) + sum_of(s.work.jac[0].as_slice());
         let x_h = out.positions[0];
         let xd_h = s.work.jac[0] * *qd_m;
         if !(sum_of(q_m.as_slice()) + sum_of(qd_m.as_slice()) + fk_sum + sum_of(xd_h.as_slice()))

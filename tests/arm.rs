@@ -9,8 +9,8 @@ use core::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 use hitl_formation::Real;
 use hitl_formation::arm::{
-    Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhJoint, DlsOptions, ElbowDims,
-    GravityModel, JointKind, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims,
+    Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions,
+    ElbowDims, GravityModel, JointKind, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims,
     Singularity, SphericalDims, singular_values,
 };
 use nalgebra::{Isometry3, Matrix3, Vector3};
@@ -79,16 +79,69 @@ fn presets<T: Real>() -> [Arm3<T>; 5] {
     kinematics::<T>().map(|k| Arm3::try_new(k, base(), JointLimits::unbounded()).unwrap())
 }
 
-/// A general chain mixing conventions and joint kinds, with a tool point.
+/// A general chain in modified DH mixing joint kinds, with a tool point.
+///
+/// It is the chain of a standard-DH first joint `(a, α, d, θ) = (0.1, 0.9,
+/// 0.2, q1 + 0.3)` followed by two modified-DH joints `(0.05, −0.6, q2 +
+/// 0.3, 0.4)` (prismatic) and `(0.3, 0.2, −0.1, q3 − 0.5)`: `Tx` and `Rx`
+/// commute, so the first joint's `Tx(a) Rx(α)` merges into the second's
+/// `Rx(α) Tx(a)` (`a = 0.15`, `α = 0.3`).
 fn mixed_chain<T: Real>() -> Arm3<T> {
-    let chain = DhChain {
-        joints: [
-            DhJoint::revolute(r(0.1), r(0.9), r(0.2), r(0.3)),
-            DhJoint::prismatic(r(0.05), r(-0.6), r(0.3), r(0.4)).modified(),
-            DhJoint::revolute(r(0.3), r(0.2), r(-0.1), r(-0.5)).modified(),
+    let chain = DhChain::try_new(
+        DhConvention::Modified,
+        [
+            DhJoint::Revolute {
+                a: r(0.0),
+                alpha: r(0.0),
+                d: r(0.2),
+                offset: r(0.3),
+            },
+            DhJoint::Prismatic {
+                a: r(0.15),
+                alpha: r(0.3),
+                theta: r(0.4),
+                offset: r(0.3),
+            },
+            DhJoint::Revolute {
+                a: r(0.3),
+                alpha: r(0.2),
+                d: r(-0.1),
+                offset: r(-0.5),
+            },
         ],
-        tool: v([0.05, -0.02, 0.1]),
-    };
+        v([0.05, -0.02, 0.1]),
+    )
+    .unwrap();
+    Arm3::try_new(Kinematics::Dh(chain), base(), JointLimits::unbounded()).unwrap()
+}
+
+/// A general chain in standard DH mixing joint kinds, with a tool point.
+fn standard_chain<T: Real>() -> Arm3<T> {
+    let chain = DhChain::try_new(
+        DhConvention::Standard,
+        [
+            DhJoint::Revolute {
+                a: r(0.1),
+                alpha: r(0.9),
+                d: r(0.2),
+                offset: r(0.3),
+            },
+            DhJoint::Prismatic {
+                a: r(0.05),
+                alpha: r(-0.6),
+                theta: r(0.4),
+                offset: r(0.3),
+            },
+            DhJoint::Revolute {
+                a: r(0.3),
+                alpha: r(0.2),
+                d: r(-0.1),
+                offset: r(-0.5),
+            },
+        ],
+        v([0.05, -0.02, 0.1]),
+    )
+    .unwrap();
     Arm3::try_new(Kinematics::Dh(chain), base(), JointLimits::unbounded()).unwrap()
 }
 
@@ -260,9 +313,9 @@ prop_both!(
 
 // ------------------------------------------------ J vs finite differences
 
-fn all_arms<T: Real>() -> [Arm3<T>; 7] {
+fn all_arms<T: Real>() -> [Arm3<T>; 8] {
     let [a, b, c, d, e] = presets::<T>();
-    [a.as_dh(), a, b, c, d, e, mixed_chain()]
+    [a.as_dh(), a, b, c, d, e, mixed_chain(), standard_chain()]
 }
 
 fn check_jacobian_fd<T: Real>(u: [f64; 3]) -> Result<(), String> {
@@ -333,14 +386,31 @@ prop_both!(jdot_qdot_matches_differences_of_j, 128, (u in unit3_singular(), w in
 /// + a3 s23)` (the book has `d1 = 0`). Values below by hand for
 /// `d1 = 0.3`, `a2 = 0.5`, `a3 = 0.4`.
 fn textbook_anthropomorphic<T: Real>() {
-    let chain = DhChain::<T> {
-        joints: [
-            DhJoint::revolute(r(0.0), r(FRAC_PI_2), r(0.3), r(0.0)),
-            DhJoint::revolute(r(0.5), r(0.0), r(0.0), r(0.0)),
-            DhJoint::revolute(r(0.4), r(0.0), r(0.0), r(0.0)),
+    let chain = DhChain::<T>::try_new(
+        DhConvention::Standard,
+        [
+            DhJoint::Revolute {
+                a: r(0.0),
+                alpha: r(FRAC_PI_2),
+                d: r(0.3),
+                offset: r(0.0),
+            },
+            DhJoint::Revolute {
+                a: r(0.5),
+                alpha: r(0.0),
+                d: r(0.0),
+                offset: r(0.0),
+            },
+            DhJoint::Revolute {
+                a: r(0.4),
+                alpha: r(0.0),
+                d: r(0.0),
+                offset: r(0.0),
+            },
         ],
-        tool: Vector3::zeros(),
-    };
+        Vector3::zeros(),
+    )
+    .unwrap();
     let dh = Arm3::try_new(
         Kinematics::Dh(chain),
         Isometry3::identity(),
@@ -378,14 +448,31 @@ fn textbook_anthropomorphic<T: Real>() {
     }
     // The same arm in modified DH (Craig): (α_{i-1}, a_{i-1}, d_i, θ_i) =
     // (0, 0, d1, θ1), (π/2, 0, 0, θ2), (0, a2, 0, θ3), tool (a3, 0, 0).
-    let craig = DhChain::<T> {
-        joints: [
-            DhJoint::revolute(r(0.0), r(0.0), r(0.3), r(0.0)).modified(),
-            DhJoint::revolute(r(0.0), r(FRAC_PI_2), r(0.0), r(0.0)).modified(),
-            DhJoint::revolute(r(0.5), r(0.0), r(0.0), r(0.0)).modified(),
+    let craig = DhChain::<T>::try_new(
+        DhConvention::Modified,
+        [
+            DhJoint::Revolute {
+                a: r(0.0),
+                alpha: r(0.0),
+                d: r(0.3),
+                offset: r(0.0),
+            },
+            DhJoint::Revolute {
+                a: r(0.0),
+                alpha: r(FRAC_PI_2),
+                d: r(0.0),
+                offset: r(0.0),
+            },
+            DhJoint::Revolute {
+                a: r(0.5),
+                alpha: r(0.0),
+                d: r(0.0),
+                offset: r(0.0),
+            },
         ],
-        tool: v([0.4, 0.0, 0.0]),
-    };
+        v([0.4, 0.0, 0.0]),
+    )
+    .unwrap();
     let craig = Arm3::try_new(
         Kinematics::Dh(craig),
         Isometry3::identity(),
@@ -679,7 +766,7 @@ fn dls_reports_unreachable<T: Real>() {
     };
     assert!(matches!(
         arm.ik_dls(&o, &Vector3::zeros(), &bad),
-        Err(ArmError::InvalidParameter(_))
+        Err(ArmError::InvalidParameter { .. })
     ));
 }
 both!(dls_reports_unreachable);
@@ -1056,30 +1143,48 @@ fn constructors_name_the_bad_parameter<T: Real>() {
     );
     assert_eq!(
         elbow(0.3, 0.4, 0.0).unwrap_err(),
-        ArmError::InvalidParameter("a3 must be > 0")
+        ArmError::InvalidParameter {
+            name: "a3",
+            limit: "> 0"
+        }
     );
-    let mut chain = presets::<T>()[0].kinematics().to_dh();
-    chain.joints[1].alpha = r(f64::NAN);
+    let chain = presets::<T>()[0].kinematics().to_dh();
+    let mut joints = *chain.joints();
+    joints[1] = DhJoint::Revolute {
+        a: joints[1].a(),
+        alpha: r(f64::NAN),
+        d: r(0.0),
+        offset: r(0.0),
+    };
     assert_eq!(
-        Arm3::try_new(Kinematics::Dh(chain), id(), lim()).unwrap_err(),
-        ArmError::NonFinite("DH alpha")
+        DhChain::try_new(chain.convention(), joints, *chain.tool()).unwrap_err(),
+        ArmError::NonFinite("joints[1].alpha")
     );
     let one = Vector3::repeat(r::<T>(1.0));
     assert_eq!(
         JointLimits::try_new(v([0.0, 1.0, 0.0]), v([1.0, 0.5, 1.0]), one).unwrap_err(),
-        ArmError::InvalidLimits("lo[1] must be <= hi[1], < +inf")
+        ArmError::InvalidLimits {
+            name: "lo[1]",
+            limit: "<= hi[1] and < +inf"
+        }
     );
     assert!(matches!(
         JointLimits::try_new(v([0.0, f64::NAN, 0.0]), one, one),
-        Err(ArmError::InvalidLimits(_))
+        Err(ArmError::InvalidLimits { .. })
     ));
     assert_eq!(
         JointLimits::try_new(-one, one, v([1.0, 1.0, 0.0])).unwrap_err(),
-        ArmError::InvalidLimits("rate[2] must be > 0")
+        ArmError::InvalidLimits {
+            name: "rate[2]",
+            limit: "> 0"
+        }
     );
     assert_eq!(
         JointLimits::rates(v::<T>([1.0, 1.0, 0.0])).unwrap_err(),
-        ArmError::InvalidLimits("rate[2] must be > 0")
+        ArmError::InvalidLimits {
+            name: "rate[2]",
+            limit: "> 0"
+        }
     );
     let rates = JointLimits::rates(v::<T>([1.0, 2.0, 3.0])).unwrap();
     assert_eq!(rates.rate, v([1.0, 2.0, 3.0]));
@@ -1093,7 +1198,10 @@ fn constructors_name_the_bad_parameter<T: Real>() {
     ));
     assert_eq!(
         presets::<T>()[0].with_base(b).unwrap_err(),
-        ArmError::InvalidParameter("base rotation must be a unit quaternion")
+        ArmError::InvalidParameter {
+            name: "base rotation",
+            limit: "a unit quaternion"
+        }
     );
     b.translation.vector.x = r(f64::NAN);
     assert_eq!(
@@ -1108,7 +1216,10 @@ fn constructors_name_the_bad_parameter<T: Real>() {
             }; 3]
         )
         .unwrap_err(),
-        ArmError::InvalidParameter("link mass must be >= 0")
+        ArmError::InvalidParameter {
+            name: "links[0].mass",
+            limit: ">= 0"
+        }
     );
     assert!(RateOptions::<T>::try_new(r(0.0), r(0.1)).is_err());
     // Errors display a message naming the culprit.

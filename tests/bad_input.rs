@@ -541,7 +541,7 @@ fn ik_bad_targets<T: Real>() {
     for o in [zero_tol, neg_step] {
         assert!(matches!(
             arm.ik_dls(&target, &Vector3::zeros(), &o),
-            Err(ArmError::InvalidParameter(_))
+            Err(ArmError::InvalidParameter { .. })
         ));
     }
 }

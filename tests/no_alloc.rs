@@ -17,8 +17,8 @@ use core::hint::black_box;
 use std::alloc::System;
 
 use hitl_formation::arm::{
-    CartesianDims, CylindricalDims, DhChain, DhJoint, DlsOptions, ElbowDims, GravityModel,
-    LinkMass, RateOptions, ScaraDims, SphericalDims,
+    CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions, ElbowDims,
+    GravityModel, LinkMass, RateOptions, ScaraDims, SphericalDims,
 };
 use hitl_formation::formation::{
     AgentController, AgentState, DifferenceFilter, ExactSolver, GradientLaw, LawInput, ModifiedLaw,
@@ -150,14 +150,33 @@ impl<T: Real> Fixture<T> {
             Kinematics::Cartesian(CartesianDims {
                 offset: Vector3::repeat(t(0.1)),
             }),
-            Kinematics::Dh(DhChain {
-                joints: [
-                    DhJoint::revolute(t(0.0), t(core::f64::consts::FRAC_PI_2), t(0.3), t(0.0)),
-                    DhJoint::revolute(t(0.4), t(0.0), t(0.0), t(0.0)),
-                    DhJoint::prismatic(t(0.0), t(0.0), t(0.1), t(0.0)),
-                ],
-                tool: Vector3::new(t(0.05), t(0.0), t(0.0)),
-            }),
+            Kinematics::Dh(
+                DhChain::try_new(
+                    DhConvention::Standard,
+                    [
+                        DhJoint::Revolute {
+                            a: t(0.0),
+                            alpha: t(core::f64::consts::FRAC_PI_2),
+                            d: t(0.3),
+                            offset: t(0.0),
+                        },
+                        DhJoint::Revolute {
+                            a: t(0.4),
+                            alpha: t(0.0),
+                            d: t(0.0),
+                            offset: t(0.0),
+                        },
+                        DhJoint::Prismatic {
+                            a: t(0.0),
+                            alpha: t(0.0),
+                            theta: t(0.0),
+                            offset: t(0.1),
+                        },
+                    ],
+                    Vector3::new(t(0.05), t(0.0), t(0.0)),
+                )
+                .unwrap(),
+            ),
         ];
         let arms = core::array::from_fn(|i| {
             Arm3::try_new(kins[i], base, if i % 2 == 0 { unb } else { lim }).unwrap()

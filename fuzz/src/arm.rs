@@ -9,7 +9,8 @@
 
 use hitl_formation::Real;
 use hitl_formation::arm::{
-    Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhJoint, DlsOptions, ElbowDims,
+    Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions,
+    ElbowDims,
     GravityModel, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims, SphericalDims,
     singular_values,
 };
@@ -57,18 +58,44 @@ pub(crate) fn kinematics<T: Real>(b: &mut Bytes) -> Kinematics<T> {
         }),
         _ => {
             let joint = |b: &mut Bytes| {
-                let j = if b.bool() {
-                    DhJoint::revolute(dim(b), b.mostly_moderate(), dim(b), b.mostly_moderate())
+                if b.bool() {
+                    DhJoint::Revolute {
+                        a: dim(b),
+                        alpha: b.mostly_moderate(),
+                        d: dim(b),
+                        offset: b.mostly_moderate(),
+                    }
                 } else {
-                    DhJoint::prismatic(dim(b), b.mostly_moderate(), dim(b), b.mostly_moderate())
-                };
-                if b.bool() { j.modified() } else { j }
+                    DhJoint::Prismatic {
+                        a: dim(b),
+                        alpha: b.mostly_moderate(),
+                        theta: b.mostly_moderate(),
+                        offset: dim(b),
+                    }
+                }
+            };
+            let convention = if b.bool() {
+                DhConvention::Modified
+            } else {
+                DhConvention::Standard
             };
             let joints = [joint(b), joint(b), joint(b)];
-            Kinematics::Dh(DhChain {
-                joints,
-                tool: Vector3::new(dim(b), dim(b), dim(b)),
-            })
+            let tool = Vector3::new(dim(b), dim(b), dim(b));
+            match DhChain::try_new(convention, joints, tool) {
+                Ok(chain) => Kinematics::Dh(chain),
+                Err(e) => {
+                    // Named at construction; explore with a valid chain.
+                    assert!(matches!(e, ArmError::NonFinite(_)), "{e:?}");
+                    Kinematics::Dh(
+                        ElbowDims {
+                            d1: T::of_f64(0.3),
+                            a2: T::of_f64(0.4),
+                            a3: T::of_f64(0.35),
+                        }
+                        .dh(),
+                    )
+                }
+            }
         }
     }
 }
@@ -114,7 +141,7 @@ fn run_typed<T: Real>(b: &mut Bytes) {
         Err(e) => {
             assert!(matches!(
                 e,
-                ArmError::NonFinite(_) | ArmError::InvalidParameter(_) | ArmError::InvalidLimits(_)
+                ArmError::NonFinite(_) | ArmError::InvalidParameter { .. } | ArmError::InvalidLimits { .. }
             ));
             // Keep exploring the calls with a valid arm of the same kind.
             let k = match kin {
@@ -251,7 +278,7 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
                 matches!(
                     e,
                     ArmError::NonFinite(_)
-                        | ArmError::InvalidParameter(_)
+                        | ArmError::InvalidParameter { .. }
                         | ArmError::Unreachable
                         | ArmError::LocalMinimum { .. }
                         | ArmError::NoConvergence { .. }
@@ -300,7 +327,7 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
             }
             Err(e) => {
                 assert!(
-                    matches!(e, ArmError::NonFinite(_) | ArmError::InvalidParameter(_)),
+                    matches!(e, ArmError::NonFinite(_) | ArmError::InvalidParameter { .. }),
                     "{e:?}"
                 );
                 // Invalid options are named first, as `try_new` names them

@@ -2,6 +2,9 @@
 //!
 //! # Conventions
 //!
+//! A chain follows one convention for all its joints, chosen when it is
+//! built ([`DhChain::try_new`]).
+//!
 //! *Standard* (distal) DH, the joint-`i` link transform is
 //!
 //! ```text
@@ -16,23 +19,46 @@
 //! A_i = Rx(α_i) · Tx(a_i) · Rz(θ_i) · Tz(d_i)
 //! ```
 //!
-//! (here `a_i`, `α_i` are the parameters of the link *before* joint `i`) and
-//! joint `i` moves about / along the `z` axis of frame `i`.
+//! (here `a_i`, `α_i` are the parameters of the link *before* joint `i`,
+//! Craig's `a_{i-1}`, `α_{i-1}`) and joint `i` moves about / along the `z`
+//! axis of frame `i`.
 //!
-//! For a revolute joint `θ_i = q_i + theta` (the stored `theta` is the joint
-//! offset) and `d_i = d`; for a prismatic joint `d_i = q_i + d` (the stored
-//! `d` is the offset) and `θ_i = theta`. Lengths in m, angles in rad, joint
-//! values in rad (revolute) or m (prismatic). Rotations are right-handed,
-//! positive counter-clockwise about the axis.
+//! Each joint names its constant parameters and an `offset` added to the
+//! joint value `q_i`, as the Robotics Toolbox does: a revolute joint has
+//! `θ_i = q_i + offset` and a constant `d`; a prismatic joint has
+//! `d_i = q_i + offset` and a constant `theta`. Lengths in m, angles in rad,
+//! joint values in rad (revolute) or m (prismatic). Rotations are
+//! right-handed, positive counter-clockwise about the axis.
 //!
 //! The end-effector point is the tool point `t` expressed in the last frame:
 //! `p = o_3 + R_3 t`, with `(R_3, o_3)` the pose of frame 3 in the base
 //! frame `0`.
+//!
+//! ```
+//! use core::f64::consts::FRAC_PI_2;
+//! use hitl_formation::arm::{DhChain, DhConvention, DhJoint};
+//! use hitl_formation::nalgebra::Vector3;
+//!
+//! // The elbow arm of the presets, in standard DH, tool 5 cm past the wrist.
+//! let chain = DhChain::try_new(
+//!     DhConvention::Standard,
+//!     [
+//!         DhJoint::Revolute { a: 0.0, alpha: FRAC_PI_2, d: 0.3, offset: 0.0 },
+//!         DhJoint::Revolute { a: 0.4, alpha: 0.0, d: 0.0, offset: 0.0 },
+//!         DhJoint::Revolute { a: 0.35, alpha: 0.0, d: 0.0, offset: 0.0 },
+//!     ],
+//!     Vector3::new(0.05, 0.0, 0.0),
+//! )
+//! .unwrap();
+//! let (p, _j) = chain.fk_jacobian(&Vector3::zeros());
+//! assert!((p - Vector3::new(0.8, 0.0, 0.3)).norm() < 1e-12);
+//! ```
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::{ArmError, col};
 use crate::Real;
+use crate::math::FiniteCheck;
 
 /// Whether a joint rotates (`q` in rad) or slides (`q` in m).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,7 +69,7 @@ pub enum JointKind {
     Prismatic,
 }
 
-/// Which DH convention a joint's parameters follow (see the module docs).
+/// Which DH convention a chain's parameters follow (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DhConvention {
     /// Standard (distal) DH: `A = Rz(θ) Tz(d) Tx(a) Rx(α)`.
@@ -52,84 +78,113 @@ pub enum DhConvention {
     Modified,
 }
 
-/// One joint of a DH chain.
-///
-/// `a` and `d` in m, `alpha` and `theta` in rad. For a revolute joint
-/// `theta` is the joint offset (`θ = q + theta`); for a prismatic joint `d`
-/// is the offset (`d = q + d`).
+/// One joint of a DH chain: its kind, its constant parameters and the
+/// offset added to its joint value (the module docs give the transform).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DhJoint<T> {
-    /// Revolute or prismatic.
-    pub kind: JointKind,
-    /// Standard or modified DH.
-    pub convention: DhConvention,
-    /// Link length `a` along `x` (m).
-    pub a: T,
-    /// Link twist `α` about `x` (rad).
-    pub alpha: T,
-    /// Offset `d` along `z` (m); the joint offset for a prismatic joint.
-    pub d: T,
-    /// Angle `θ` about `z` (rad); the joint offset for a revolute joint.
-    pub theta: T,
+pub enum DhJoint<T> {
+    /// A revolute joint: `θ = q + offset`.
+    Revolute {
+        /// Link length `a` along `x` (m).
+        a: T,
+        /// Link twist `α` about `x` (rad).
+        alpha: T,
+        /// Link offset `d` along `z` (m).
+        d: T,
+        /// Joint-angle offset (rad): `θ = q + offset`.
+        offset: T,
+    },
+    /// A prismatic joint: `d = q + offset`.
+    Prismatic {
+        /// Link length `a` along `x` (m).
+        a: T,
+        /// Link twist `α` about `x` (rad).
+        alpha: T,
+        /// Joint angle `θ` about `z` (rad).
+        theta: T,
+        /// Joint-travel offset (m): `d = q + offset`.
+        offset: T,
+    },
 }
 
 impl<T: Real> DhJoint<T> {
-    /// A standard-DH revolute joint: `θ = q + theta_offset`.
-    pub fn revolute(a: T, alpha: T, d: T, theta_offset: T) -> Self {
-        Self {
-            kind: JointKind::Revolute,
-            convention: DhConvention::Standard,
-            a,
-            alpha,
-            d,
-            theta: theta_offset,
+    /// Revolute or prismatic.
+    pub fn kind(&self) -> JointKind {
+        match self {
+            Self::Revolute { .. } => JointKind::Revolute,
+            Self::Prismatic { .. } => JointKind::Prismatic,
         }
     }
 
-    /// A standard-DH prismatic joint: `d = q + d_offset`.
-    pub fn prismatic(a: T, alpha: T, d_offset: T, theta: T) -> Self {
-        Self {
-            kind: JointKind::Prismatic,
-            convention: DhConvention::Standard,
-            a,
-            alpha,
-            d: d_offset,
-            theta,
+    /// The link length `a` (m).
+    pub fn a(&self) -> T {
+        match *self {
+            Self::Revolute { a, .. } | Self::Prismatic { a, .. } => a,
         }
     }
 
-    /// The same parameters read in the modified (Craig) convention.
-    pub fn modified(self) -> Self {
-        Self {
-            convention: DhConvention::Modified,
-            ..self
+    /// The link twist `α` (rad).
+    pub fn alpha(&self) -> T {
+        match *self {
+            Self::Revolute { alpha, .. } | Self::Prismatic { alpha, .. } => alpha,
         }
     }
 
-    fn validate(&self) -> Result<(), ArmError> {
-        if !self.a.finite() {
-            return Err(ArmError::NonFinite("DH a"));
+    /// `(θ, d)` at joint value `q` (rad, m).
+    #[inline(always)]
+    pub fn theta_d(&self, q: T) -> (T, T) {
+        match *self {
+            Self::Revolute { d, offset, .. } => (q + offset, d),
+            Self::Prismatic { theta, offset, .. } => (theta, q + offset),
         }
-        if !self.alpha.finite() {
-            return Err(ArmError::NonFinite("DH alpha"));
-        }
-        if !self.d.finite() {
-            return Err(ArmError::NonFinite("DH d"));
-        }
-        if !self.theta.finite() {
-            return Err(ArmError::NonFinite("DH theta"));
-        }
-        Ok(())
+    }
+
+    /// The name of the first non-finite parameter of joint `i`, if any.
+    fn non_finite(&self, i: usize) -> Option<&'static str> {
+        const NAMES: [[&str; 5]; 3] = [
+            [
+                "joints[0].a",
+                "joints[0].alpha",
+                "joints[0].d",
+                "joints[0].theta",
+                "joints[0].offset",
+            ],
+            [
+                "joints[1].a",
+                "joints[1].alpha",
+                "joints[1].d",
+                "joints[1].theta",
+                "joints[1].offset",
+            ],
+            [
+                "joints[2].a",
+                "joints[2].alpha",
+                "joints[2].d",
+                "joints[2].theta",
+                "joints[2].offset",
+            ],
+        ];
+        let names = NAMES.get(i)?;
+        let (third, k) = match *self {
+            Self::Revolute { d, .. } => (d, 2),
+            Self::Prismatic { theta, .. } => (theta, 3),
+        };
+        let offset = match *self {
+            Self::Revolute { offset, .. } | Self::Prismatic { offset, .. } => offset,
+        };
+        [(self.a(), 0), (self.alpha(), 1), (third, k), (offset, 4)]
+            .into_iter()
+            .find(|(x, _)| !x.finite())
+            .and_then(|(_, k)| names.get(k).copied())
     }
 }
 
-/// A three-joint DH chain with a tool point in the last frame.
+/// A three-joint DH chain in one convention, with a tool point in the last
+/// frame. Built by [`DhChain::try_new`], which checks every parameter once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhChain<T> {
-    /// Joints 1, 2, 3 from the base outwards.
-    pub joints: [DhJoint<T>; 3],
-    /// Tool point `t` in frame 3 (m): `p = o_3 + R_3 t`.
-    pub tool: Vector3<T>,
+    convention: DhConvention,
+    joints: [DhJoint<T>; 3],
+    tool: Vector3<T>,
 }
 
 /// Poses along a chain, all in one reference frame (the frame the chain was
@@ -167,30 +222,75 @@ fn post_rx<T: Real>(r: &Matrix3<T>, s: T, c: T) -> Matrix3<T> {
 }
 
 impl<T: Real> DhChain<T> {
+    /// A chain of `joints` (base outwards) in `convention`, with the tool
+    /// point `tool` in frame 3 (m).
+    ///
+    /// # Errors
+    /// [`ArmError::NonFinite`] naming the first non-finite parameter
+    /// (`"joints[1].alpha"`, `"joints[2].offset"`, `"tool"`).
+    pub fn try_new(
+        convention: DhConvention,
+        joints: [DhJoint<T>; 3],
+        tool: Vector3<T>,
+    ) -> Result<Self, ArmError> {
+        let chain = Self::new_unchecked(convention, joints, tool);
+        chain.validate()?;
+        Ok(chain)
+    }
+
+    /// A chain whose parameters the caller checks (the presets' tables,
+    /// validated with their dimensions).
+    pub(crate) fn new_unchecked(
+        convention: DhConvention,
+        joints: [DhJoint<T>; 3],
+        tool: Vector3<T>,
+    ) -> Self {
+        Self {
+            convention,
+            joints,
+            tool,
+        }
+    }
+
     /// Checks every parameter is finite; the payload names the first that is
     /// not.
-    pub fn validate(&self) -> Result<(), ArmError> {
-        for j in &self.joints {
-            j.validate()?;
+    pub(crate) fn validate(&self) -> Result<(), ArmError> {
+        for (i, j) in self.joints.iter().enumerate() {
+            if let Some(name) = j.non_finite(i) {
+                return Err(ArmError::NonFinite(name));
+            }
         }
-        if !(self.tool.x.finite() && self.tool.y.finite() && self.tool.z.finite()) {
+        let mut check = FiniteCheck::new();
+        check.add_all(&self.tool);
+        if !check.all_finite() {
             return Err(ArmError::NonFinite("tool"));
         }
         Ok(())
     }
 
+    /// The DH convention of every joint.
+    pub fn convention(&self) -> DhConvention {
+        self.convention
+    }
+
+    /// Joints 1, 2, 3 from the base outwards.
+    pub fn joints(&self) -> &[DhJoint<T>; 3] {
+        &self.joints
+    }
+
+    /// The tool point `t` in frame 3 (m): `p = o_3 + R_3 t`.
+    pub fn tool(&self) -> &Vector3<T> {
+        &self.tool
+    }
+
     /// Joint kinds, base outwards.
     pub fn kinds(&self) -> [JointKind; 3] {
-        [
-            self.joints[0].kind,
-            self.joints[1].kind,
-            self.joints[2].kind,
-        ]
+        self.joints.map(|j| j.kind())
     }
 
     /// All frames of the chain at `q`, starting from pose `(r0, o0)` of
-    /// frame 0. Straight product of the DH transforms (one `sin_cos_fast` per
-    /// joint angle and per twist).
+    /// frame 0. Straight product of the DH transforms (one sine-cosine pair
+    /// per joint angle and per twist).
     pub(crate) fn frames(&self, q: &Vector3<T>, r0: &Matrix3<T>, o0: &Vector3<T>) -> Frames<T> {
         let zero = Vector3::zeros();
         let mut f = Frames {
@@ -204,22 +304,20 @@ impl<T: Real> DhChain<T> {
         let mut o = *o0;
         let qs = [q.x, q.y, q.z];
         for (i, (j, &qi)) in self.joints.iter().zip(qs.iter()).enumerate() {
-            let (theta, d) = match j.kind {
-                JointKind::Revolute => (qi + j.theta, j.d),
-                JointKind::Prismatic => (j.theta, qi + j.d),
-            };
+            let (theta, d) = j.theta_d(qi);
             let (st, ct) = theta.sin_cos_fast();
-            let (sa, ca) = j.alpha.sin_cos_fast();
-            match j.convention {
+            let (sa, ca) = j.alpha().sin_cos_fast();
+            let a = j.a();
+            match self.convention {
                 DhConvention::Standard => {
                     f.axis[i] = col::<T, 2>(&r);
                     f.axis_origin[i] = o;
                     r = post_rz(&r, st, ct);
-                    o += col::<T, 2>(&r) * d + col::<T, 0>(&r) * j.a;
+                    o += col::<T, 2>(&r) * d + col::<T, 0>(&r) * a;
                     r = post_rx(&r, sa, ca);
                 }
                 DhConvention::Modified => {
-                    o += col::<T, 0>(&r) * j.a;
+                    o += col::<T, 0>(&r) * a;
                     r = post_rx(&r, sa, ca);
                     f.axis[i] = col::<T, 2>(&r);
                     f.axis_origin[i] = o;
@@ -248,11 +346,6 @@ impl<T: Real> DhChain<T> {
             JointKind::Prismatic => f.axis[i],
         };
         (p, Matrix3::from_columns(&[col(0), col(1), col(2)]))
-    }
-
-    /// Position `p(q)` of the tool point in frame 0 (m).
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.frames(q, &Matrix3::identity(), &Vector3::zeros()).tip
     }
 
     /// `J̇(q, q̇) q̇` in frame 0 (m/s²): the velocity-product part of the
@@ -307,25 +400,68 @@ mod tests {
     use super::*;
     use crate::math::c;
 
+    fn rev<T: Real>(a: T, alpha: T, d: T, offset: T) -> DhJoint<T> {
+        DhJoint::Revolute {
+            a,
+            alpha,
+            d,
+            offset,
+        }
+    }
+
     /// One link `(a, α, d, θ)` places the next origin at
     /// `(a cθ, a sθ, d)` in standard DH and at `(a, −d sα, d cα)` in
     /// modified DH (translation along the new `z` after `Rx(α)`).
     fn single_link<T: Real>() {
         let (a, al, d, th) = (c::<T>(0.3), c::<T>(0.5), c::<T>(0.2), c::<T>(0.7));
-        let z = DhJoint::revolute(T::zero(), T::zero(), T::zero(), T::zero());
-        let std_chain = DhChain {
-            joints: [DhJoint::revolute(a, al, d, th), z, z],
-            tool: Vector3::zeros(),
-        };
-        let p = std_chain.fk(&Vector3::zeros());
+        let z = T::zero();
+        let joints = [rev(a, al, d, th), rev(z, z, z, z), rev(z, z, z, z)];
+        let std_chain = DhChain::try_new(DhConvention::Standard, joints, Vector3::zeros()).unwrap();
+        let p = std_chain.fk_jacobian(&Vector3::zeros()).0;
         let tol = c::<T>(1e-6);
         assert!((p - Vector3::new(a * th.cos(), a * th.sin(), d)).amax() < tol);
-        let mod_chain = DhChain {
-            joints: [DhJoint::revolute(a, al, d, th).modified(), z, z],
-            ..std_chain
-        };
-        let p = mod_chain.fk(&Vector3::zeros());
+        let mod_chain = DhChain::try_new(DhConvention::Modified, joints, Vector3::zeros()).unwrap();
+        let p = mod_chain.fk_jacobian(&Vector3::zeros()).0;
         assert!((p - Vector3::new(a, -d * al.sin(), d * al.cos())).amax() < tol);
+    }
+
+    /// The offset is added to the joint value for both kinds, and a bad
+    /// parameter is named with its joint.
+    fn offsets_and_names<T: Real>() {
+        let z = T::zero();
+        let o = c::<T>(0.25);
+        let slide = DhJoint::Prismatic {
+            a: z,
+            alpha: z,
+            theta: z,
+            offset: o,
+        };
+        assert_eq!(slide.theta_d(c(0.5)), (z, c(0.75)));
+        assert_eq!(rev(z, z, c(0.1), o).theta_d(c(0.5)), (c(0.75), c(0.1)));
+        let nan = c::<T>(f64::NAN);
+        let joints = [rev(z, z, z, z), slide, rev(z, z, z, z)];
+        let mut bad = joints;
+        bad[1] = DhJoint::Prismatic {
+            a: z,
+            alpha: z,
+            theta: nan,
+            offset: o,
+        };
+        let std = DhConvention::Standard;
+        assert_eq!(
+            DhChain::try_new(std, bad, Vector3::zeros()),
+            Err(ArmError::NonFinite("joints[1].theta"))
+        );
+        let mut bad = joints;
+        bad[2] = rev(z, z, z, nan);
+        assert_eq!(
+            DhChain::try_new(std, bad, Vector3::zeros()),
+            Err(ArmError::NonFinite("joints[2].offset"))
+        );
+        assert_eq!(
+            DhChain::try_new(std, joints, Vector3::new(z, nan, z)),
+            Err(ArmError::NonFinite("tool"))
+        );
     }
 
     #[test]
@@ -336,5 +472,15 @@ mod tests {
     #[test]
     fn single_link_f64() {
         single_link::<f64>();
+    }
+
+    #[test]
+    fn offsets_and_names_f32() {
+        offsets_and_names::<f32>();
+    }
+
+    #[test]
+    fn offsets_and_names_f64() {
+        offsets_and_names::<f64>();
     }
 }

@@ -5,8 +5,9 @@ use core::fmt;
 /// What went wrong in an arm construction or an arm computation.
 ///
 /// Small and `Copy`, so it can be returned from the control path. Payloads
-/// name the offending parameter or input (`"a2"`, `"q"`, `"target"`), never
-/// a value of a fixed float type.
+/// name the offending parameter or input (`"a2"`, `"q"`, `"target"`) and,
+/// where there is one, the limit it broke (`"> 0"`), never a value of a
+/// fixed float type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ArmError {
@@ -14,11 +15,21 @@ pub enum ArmError {
     /// required. The payload names it.
     NonFinite(&'static str),
     /// A parameter is finite but outside its admissible range (for example a
-    /// link length that must be positive). The payload names it and the rule.
-    InvalidParameter(&'static str),
-    /// A joint limit pair has `lo > hi` (or a rate limit is not positive).
-    /// The payload names the joint limit.
-    InvalidLimits(&'static str),
+    /// link length that must be positive).
+    InvalidParameter {
+        /// The parameter (`"a2"`, `"tol"`, `"base rotation"`).
+        name: &'static str,
+        /// What it must be (`"> 0"`).
+        limit: &'static str,
+    },
+    /// A joint limit is not admissible: `lo_i > hi_i`, a position limit on
+    /// the wrong side of infinity, or a rate limit that is not positive.
+    InvalidLimits {
+        /// The limit (`"lo[1]"`, `"rate[0]"`).
+        name: &'static str,
+        /// What it must be (`"<= hi[1] and < +inf"`).
+        limit: &'static str,
+    },
     /// The target position is outside the workspace of the arm: no joint
     /// vector reaches it, whatever the joint limits.
     Unreachable,
@@ -47,23 +58,25 @@ pub enum ArmError {
 impl fmt::Display for ArmError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::NonFinite(what) => write!(f, "arm: `{what}` is not finite"),
-            Self::InvalidParameter(what) => write!(f, "arm: invalid parameter: {what}"),
-            Self::InvalidLimits(what) => write!(f, "arm: invalid joint limits: {what}"),
-            Self::Unreachable => f.write_str("arm: target outside the workspace"),
+            Self::NonFinite(name) => write!(f, "`{name}` must be finite"),
+            Self::InvalidParameter { name, limit } => write!(f, "`{name}` must be {limit}"),
+            Self::InvalidLimits { name, limit } => {
+                write!(f, "joint limit `{name}` must be {limit}")
+            }
+            Self::Unreachable => f.write_str("target outside the workspace"),
             Self::OutOfLimits => {
-                f.write_str("arm: target reachable only outside the joint position limits")
+                f.write_str("target reachable only outside the joint position limits")
             }
             Self::NoClosedForm => {
-                f.write_str("arm: no closed-form inverse kinematics for a general DH chain")
+                f.write_str("no closed-form inverse kinematics for a general DH chain")
             }
             Self::LocalMinimum { iterations } => write!(
                 f,
-                "arm: damped least squares stalled away from the target after {iterations} iterations"
+                "damped least squares stalled away from the target after {iterations} iterations"
             ),
             Self::NoConvergence { iterations } => write!(
                 f,
-                "arm: damped least squares did not converge in {iterations} iterations"
+                "damped least squares did not converge in {iterations} iterations"
             ),
         }
     }

@@ -31,14 +31,17 @@ impl<T: Real> GravityModel<T> {
     /// Validated model: masses finite and `≥ 0`, COMs and `g` finite. `g` is
     /// the gravity acceleration in the world frame (m/s²).
     pub fn try_new(links: [LinkMass<T>; 3], g: Vector3<T>) -> Result<Self, ArmError> {
-        const M: [&str; 3] = ["mass[0]", "mass[1]", "mass[2]"];
-        const C: [&str; 3] = ["com[0]", "com[1]", "com[2]"];
+        const M: [&str; 3] = ["links[0].mass", "links[1].mass", "links[2].mass"];
+        const C: [&str; 3] = ["links[0].com", "links[1].com", "links[2].com"];
         for ((l, m), cn) in links.iter().zip(M).zip(C) {
             if !l.mass.finite() {
                 return Err(ArmError::NonFinite(m));
             }
             if l.mass < T::zero() {
-                return Err(ArmError::InvalidParameter("link mass must be >= 0"));
+                return Err(ArmError::InvalidParameter {
+                    name: m,
+                    limit: ">= 0",
+                });
             }
             if !l.com.iter().all(|x| x.finite()) {
                 return Err(ArmError::NonFinite(cn));

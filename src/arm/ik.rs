@@ -115,15 +115,22 @@ impl<T: Real> Default for DlsOptions<T> {
 impl<T: Real> DlsOptions<T> {
     fn validate(&self) -> Result<(), ArmError> {
         if !(self.tol.finite() && self.tol > T::zero()) {
-            return Err(ArmError::InvalidParameter("tol must be finite and > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "tol",
+                limit: "finite and > 0",
+            });
         }
         if self.max_iter == 0 {
-            return Err(ArmError::InvalidParameter("max_iter must be >= 1"));
+            return Err(ArmError::InvalidParameter {
+                name: "max_iter",
+                limit: ">= 1",
+            });
         }
         if !(self.max_step.finite() && self.max_step > T::zero()) {
-            return Err(ArmError::InvalidParameter(
-                "max_step must be finite and > 0",
-            ));
+            return Err(ArmError::InvalidParameter {
+                name: "max_step",
+                limit: "finite and > 0",
+            });
         }
         self.damping.validate()
     }

@@ -2,12 +2,18 @@
 //! kinematics, resolved rate, singularity measures and gravity torques.
 //!
 //! An [`Arm3`] is a kinematic model ([`Kinematics`]: a closed-form preset or
-//! a general [`DhChain`]), a base isometry (the pose of the arm's base frame
-//! `0` in the world) and joint limits. Every output is in the world frame:
+//! a general [`DhChain`]), a base pose (the pose of the arm's base frame `0`
+//! in the world, from an isometry or a homogeneous matrix) and joint limits.
+//! Every output is in the world frame:
 //!
 //! ```text
 //! p_w(q) = R_b p(q) + t_b,   J_w(q) = R_b J(q),   (J̇q̇)_w = R_b J̇q̇
 //! ```
+//!
+//! Each kind of kinematics evaluates `(p, J)` once, in one function;
+//! [`Arm3::fk`], [`Arm3::jacobian`], [`Arm3::fk_jacobian`] and
+//! [`Arm3::fk_jacobian_into`] all derive from it, and [`Arm3::jdot_qdot`]
+//! from each kind's `J̇q̇`.
 //!
 //! Units: m, rad, s, N, N·m. Joint values are rad (revolute) or m
 //! (prismatic). All calls are allocation-free and never panic:
@@ -36,6 +42,7 @@
 //! assert!(arm.singularity(&j).manipulability > 0.0);
 //! ```
 
+mod base;
 mod dh;
 mod error;
 mod gravity;
@@ -44,6 +51,7 @@ mod presets;
 mod rate;
 mod singular;
 
+pub use base::{BASE_ORTHONORMAL_TOL, isometry_from_homogeneous};
 pub use dh::{DhChain, DhConvention, DhJoint, JointKind};
 pub use error::ArmError;
 pub use gravity::{GravityModel, LinkMass};
@@ -55,14 +63,15 @@ pub use singular::{Singularity, singular_values};
 
 use core::cmp::Ordering;
 
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix4, Vector3};
 
+use self::base::Base;
 use crate::Real;
-use crate::math::norm;
+use crate::math::{all_finite, norm};
 
-/// Column `K` of `m`, by its entries: a column view's arithmetic goes
-/// through nalgebra's iterator constructor, whose length check LLVM does
-/// not always remove (a panic path), depending on what it inlined where.
+/// Column `K` of `m`, by its entries: arithmetic on nalgebra's column views
+/// goes through an iterator constructor with a length check, a panic path
+/// the control path must not have.
 #[inline(always)]
 pub(crate) fn col<T: Real, const K: usize>(m: &Matrix3<T>) -> Vector3<T> {
     Vector3::new(m[(0, K)], m[(1, K)], m[(2, K)])
@@ -123,30 +132,23 @@ impl<T: Real> Kinematics<T> {
         }
     }
 
+    /// `(p(q), J(q))` in the world for the base `base`: the one evaluation
+    /// of FK+J. Each kind computes it in its base frame and the base pose is
+    /// applied after, except the elbow, which folds the base rotation into
+    /// its own trigonometry (see [`ElbowDims::fk_jacobian`]).
     #[inline]
-    fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
+    fn fk_jacobian_world(&self, q: &Vector3<T>, base: &Base<T>) -> (Vector3<T>, Matrix3<T>) {
         match self {
-            Self::Elbow(k) => k.fk(q),
-            Self::Scara(k) => k.fk(q),
-            Self::Spherical(k) => k.fk(q),
-            Self::Cylindrical(k) => k.fk(q),
-            Self::Cartesian(k) => k.fk(q),
-            Self::Dh(k) => k.fk(q),
+            Self::Elbow(k) => k.fk_jacobian_world(q, base),
+            Self::Scara(k) => base.apply(k.fk_jacobian(q)),
+            Self::Spherical(k) => base.apply(k.fk_jacobian(q)),
+            Self::Cylindrical(k) => base.apply(k.fk_jacobian(q)),
+            Self::Cartesian(k) => base.apply(k.fk_jacobian(q)),
+            Self::Dh(k) => base.apply(k.fk_jacobian(q)),
         }
     }
 
-    #[inline]
-    fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        match self {
-            Self::Elbow(k) => k.fk_jacobian(q),
-            Self::Scara(k) => k.fk_jacobian(q),
-            Self::Spherical(k) => k.fk_jacobian(q),
-            Self::Cylindrical(k) => k.fk_jacobian(q),
-            Self::Cartesian(k) => k.fk_jacobian(q),
-            Self::Dh(k) => k.fk_jacobian(q),
-        }
-    }
-
+    /// `J̇(q, q̇) q̇` in the base frame (m/s²).
     #[inline]
     fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
         match self {
@@ -154,7 +156,7 @@ impl<T: Real> Kinematics<T> {
             Self::Scara(k) => k.jdot_qdot(q, qd),
             Self::Spherical(k) => k.jdot_qdot(q, qd),
             Self::Cylindrical(k) => k.jdot_qdot(q, qd),
-            Self::Cartesian(_) => Vector3::zeros(),
+            Self::Cartesian(k) => k.jdot_qdot(q, qd),
             Self::Dh(k) => k.jdot_qdot(q, qd),
         }
     }
@@ -202,34 +204,36 @@ impl<T: Real> JointLimits<T> {
     }
 
     fn validate(&self) -> Result<(), ArmError> {
-        const LO: [&str; 3] = [
-            "lo[0] must be <= hi[0], < +inf",
-            "lo[1] must be <= hi[1], < +inf",
-            "lo[2] must be <= hi[2], < +inf",
+        const LO: [&str; 3] = ["lo[0]", "lo[1]", "lo[2]"];
+        const HI: [&str; 3] = ["hi[0]", "hi[1]", "hi[2]"];
+        const LO_LIMIT: [&str; 3] = [
+            "<= hi[0] and < +inf",
+            "<= hi[1] and < +inf",
+            "<= hi[2] and < +inf",
         ];
-        const HI: [&str; 3] = [
-            "hi[0] must be > -inf",
-            "hi[1] must be > -inf",
-            "hi[2] must be > -inf",
-        ];
-        const RATE: [&str; 3] = [
-            "rate[0] must be > 0",
-            "rate[1] must be > 0",
-            "rate[2] must be > 0",
-        ];
+        const RATE: [&str; 3] = ["rate[0]", "rate[1]", "rate[2]"];
         let inf = T::one() / T::zero();
         for i in 0..3 {
             let (lo, hi, r) = (self.lo[i], self.hi[i], self.rate[i]);
             // `!(a <= b)` also rejects NaN.
             let ordered = matches!(lo.partial_cmp(&hi), Some(Ordering::Less | Ordering::Equal));
             if !ordered || lo == inf {
-                return Err(ArmError::InvalidLimits(LO[i]));
+                return Err(ArmError::InvalidLimits {
+                    name: LO[i],
+                    limit: LO_LIMIT[i],
+                });
             }
             if hi == -inf {
-                return Err(ArmError::InvalidLimits(HI[i]));
+                return Err(ArmError::InvalidLimits {
+                    name: HI[i],
+                    limit: "> -inf",
+                });
             }
             if r.partial_cmp(&T::zero()) != Some(Ordering::Greater) {
-                return Err(ArmError::InvalidLimits(RATE[i]));
+                return Err(ArmError::InvalidLimits {
+                    name: RATE[i],
+                    limit: "> 0",
+                });
             }
         }
         Ok(())
@@ -270,113 +274,40 @@ impl<T: Real> JointLimits<T> {
 /// Immutable once built; one `Arm3` serves every tick of a control loop.
 ///
 /// The base rotation `R_b` is classified once, at construction, so that the
-/// world-frame outputs cost little more than the base-frame ones:
+/// world-frame outputs cost little more than the base-frame ones: a base
+/// that is a pure translation adds `t_b` only, a base turned about `z_0`
+/// turns two rows (the elbow folds that turn into its `(cos q1, sin q1)`),
+/// any other base takes the full product by `R_b`. The three give the same
+/// results up to rounding.
 ///
-/// - `R_b = I` (every entry within `4ε` of the identity's, `ε` the machine
-///   epsilon): only `t_b` is added;
-/// - `R_b = R_z(θ)`, a rotation about `z_0` (the off-diagonal blocks exactly
-///   zero, `R_zz` within `4ε` of 1): the `x`, `y` rows turn by `θ` (four
-///   products per vector); the elbow's [`Arm3::fk_jacobian`] folds the turn
-///   into its `(cos q1, sin q1)` instead (four products in all);
-/// - any other rotation: the full product by `R_b`.
+/// ```
+/// use hitl_formation::arm::{Arm3, JointLimits, Kinematics, ScaraDims};
+/// use hitl_formation::nalgebra::{Matrix4, Vector3};
 ///
-/// The three give the same results up to rounding (a few ulps: the
-/// classes drop multiplications by entries that are 0, or 1 to within
-/// `4ε`).
+/// // A SCARA mounted 0.8 m up, turned a quarter turn about the vertical.
+/// #[rustfmt::skip]
+/// let base = Matrix4::new(
+///     0.0, -1.0, 0.0, 0.0,
+///     1.0,  0.0, 0.0, 0.0,
+///     0.0,  0.0, 1.0, 0.8,
+///     0.0,  0.0, 0.0, 1.0,
+/// );
+/// let scara = ScaraDims { d1: 0.0, a1: 0.3, a2: 0.2 };
+/// let arm = Arm3::try_from_homogeneous(
+///     Kinematics::Scara(scara),
+///     &base,
+///     JointLimits::unbounded(),
+/// )
+/// .unwrap();
+/// let p = arm.fk(&Vector3::new(0.0, 0.0, 0.1));
+/// assert!((p - Vector3::new(0.0, 0.5, 0.7)).norm() < 1e-12);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,
-    base: Isometry3<T>,
-    rot: Matrix3<T>,
-    class: BaseClass<T>,
+    base: Base<T>,
     limits: JointLimits<T>,
     reach: T,
-}
-
-/// The class of an arm's base rotation (see [`Arm3`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum BaseClass<T> {
-    /// `R_b = I`.
-    Identity,
-    /// `R_b = R_z(θ)`, `(c, s) = (cos θ, sin θ)`.
-    AboutZ {
-        /// `cos θ`.
-        c: T,
-        /// `sin θ`.
-        s: T,
-    },
-    /// Any other rotation.
-    General,
-}
-
-impl<T: Real> BaseClass<T> {
-    fn of(r: &Matrix3<T>) -> Self {
-        let z = T::zero();
-        let tol = T::EPSILON * crate::math::c(4.0);
-        let near_one = |x: T| (x - T::one()).abs() <= tol;
-        let about_z = r[(0, 2)] == z
-            && r[(1, 2)] == z
-            && r[(2, 0)] == z
-            && r[(2, 1)] == z
-            && near_one(r[(2, 2)])
-            && r[(1, 1)] == r[(0, 0)]
-            && r[(0, 1)] == -r[(1, 0)];
-        if !about_z {
-            Self::General
-        } else if r[(1, 0)] == z && near_one(r[(0, 0)]) {
-            Self::Identity
-        } else {
-            Self::AboutZ {
-                c: r[(0, 0)],
-                s: r[(1, 0)],
-            }
-        }
-    }
-
-    /// `R_b v`.
-    #[inline(always)]
-    fn rotate(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-        match *self {
-            Self::Identity => *v,
-            Self::AboutZ { c, s } => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
-            Self::General => rot * v,
-        }
-    }
-
-    /// `R_b M`.
-    #[inline(always)]
-    fn rotate_mat(&self, rot: &Matrix3<T>, m: &Matrix3<T>) -> Matrix3<T> {
-        match *self {
-            Self::Identity => *m,
-            Self::AboutZ { c, s } => {
-                let r = |x: T, y: T| (c * x - s * y, s * x + c * y);
-                let (a11, a21) = r(m.m11, m.m21);
-                let (a12, a22) = r(m.m12, m.m22);
-                let (a13, a23) = r(m.m13, m.m23);
-                #[rustfmt::skip]
-                let out = Matrix3::new(
-                    a11, a12, a13,
-                    a21, a22, a23,
-                    m.m31, m.m32, m.m33,
-                );
-                out
-            }
-            Self::General => rot * m,
-        }
-    }
-
-    /// `R_bᵀ v`.
-    #[inline(always)]
-    fn rotate_back(&self, rot: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
-        match self {
-            Self::Identity => *v,
-            _ => rot.transpose() * v,
-        }
-    }
-}
-
-fn vec_finite<T: Real>(v: &Vector3<T>) -> bool {
-    v.x.finite() && v.y.finite() && v.z.finite()
 }
 
 impl<T: Real> Arm3<T> {
@@ -390,26 +321,24 @@ impl<T: Real> Arm3<T> {
     ) -> Result<Self, ArmError> {
         kin.validate()?;
         limits.validate()?;
-        let qv = base.rotation.quaternion().coords;
-        if !(vec_finite(&base.translation.vector) && qv.iter().all(|x| x.finite())) {
-            return Err(ArmError::NonFinite("base"));
-        }
-        let tol = T::EPSILON.sqrt_fast() * crate::math::c(16.0);
-        if (qv.norm_squared().sqrt_fast() - T::one()).abs() > tol {
-            return Err(ArmError::InvalidParameter(
-                "base rotation must be a unit quaternion",
-            ));
-        }
+        let base = Base::try_new(base)?;
         let reach = reach_bound(&kin.to_dh(), &limits);
-        let rot = base.rotation.to_rotation_matrix().into_inner();
         Ok(Self {
             kin,
             base,
-            rot,
-            class: BaseClass::of(&rot),
             limits,
             reach,
         })
+    }
+
+    /// [`Arm3::try_new`] with the base pose given as a homogeneous 4×4
+    /// matrix (translation in m), validated by [`isometry_from_homogeneous`].
+    pub fn try_from_homogeneous(
+        kin: Kinematics<T>,
+        base: &Matrix4<T>,
+        limits: JointLimits<T>,
+    ) -> Result<Self, ArmError> {
+        Self::try_new(kin, isometry_from_homogeneous(base)?, limits)
     }
 
     /// The same arm with another base pose.
@@ -419,7 +348,7 @@ impl<T: Real> Arm3<T> {
 
     /// The same arm with other joint limits.
     pub fn with_limits(self, limits: JointLimits<T>) -> Result<Self, ArmError> {
-        Self::try_new(self.kin, self.base, limits)
+        Self::try_new(self.kin, self.base.iso, limits)
     }
 
     /// The same arm evaluated by the general DH product instead of its
@@ -438,12 +367,12 @@ impl<T: Real> Arm3<T> {
 
     /// The base pose in the world.
     pub fn base(&self) -> &Isometry3<T> {
-        &self.base
+        &self.base.iso
     }
 
     /// The base rotation as a matrix `R_b`.
     pub fn base_rotation(&self) -> &Matrix3<T> {
-        &self.rot
+        &self.base.rot
     }
 
     /// The joint limits.
@@ -461,114 +390,39 @@ impl<T: Real> Arm3<T> {
     /// Tool-point position `p(q)` in the world (m). Total: NaN in, NaN out.
     #[inline]
     pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.class.rotate(&self.rot, &self.kin.fk(q)) + self.base.translation.vector
+        self.fk_jacobian(q).0
     }
 
     /// Position Jacobian `J(q) = ∂p/∂q` in the world (m/rad or m/m).
     #[inline]
     pub fn jacobian(&self, q: &Vector3<T>) -> Matrix3<T> {
-        self.class.rotate_mat(&self.rot, &self.kin.fk_jacobian(q).1)
+        self.fk_jacobian(q).1
     }
 
-    /// `(p(q), J(q))` in the world, sharing the trigonometry: the
-    /// kinematics of a control tick. [`fk_jacobian_into`](Self::fk_jacobian_into)
-    /// writes the same into caller-owned storage (the HITL tick uses it).
+    /// `(p(q), J(q))` in the world (m; m/rad or m/m), sharing the
+    /// trigonometry: the kinematics of a control tick.
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        self.fk_jacobian_world(q)
+        self.kin.fk_jacobian_world(q, &self.base)
     }
 
     /// [`Arm3::fk_jacobian`] written into `p` (m) and `j` (m/rad or m/m),
-    /// for a loop that keeps them in its own state or output: the results
-    /// are stored where they go, not returned and copied (on a Cortex-M4F
-    /// the copy costs about a tenth of the kinematics). The same bits.
+    /// for a loop that keeps them in its own state or output (the HITL tick
+    /// does). The same bits.
     #[inline]
     pub fn fk_jacobian_into(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) {
-        self.fk_jacobian_sum_into(q, p, j);
-    }
-
-    /// [`Arm3::fk_jacobian_into`], returning the sum of the entries of `p`
-    /// and `j` (in some order): finite if they all are, and NaN or ±∞ if
-    /// one is not (or if the sum overflowed). For the HITL tick's
-    /// finiteness tests, summed from registers rather than reloaded.
-    #[inline(never)]
-    pub(crate) fn fk_jacobian_sum_into(
-        &self,
-        q: &Vector3<T>,
-        p: &mut Vector3<T>,
-        j: &mut Matrix3<T>,
-    ) -> T {
-        let sum = |p: &Vector3<T>, j: &Matrix3<T>| {
-            crate::math::sum_of(p.as_slice()) + crate::math::sum_of(j.as_slice())
-        };
-        // The elbow inline, the other kinematics behind a tail call: the
-        // elbow's path needs no stack frame of theirs.
-        if let Kinematics::Elbow(k) = &self.kin {
-            let (pw, jw) = k.fk_jacobian_world(q, &self.class, &self.rot, &self.base.translation.vector);
-            (*p, *j) = (pw, jw);
-            return sum(&pw, &jw);
-        }
-        self.fk_jacobian_sum_other(q, p, j)
-    }
-
-    /// [`Arm3::fk_jacobian_sum_into`] for the kinematics other than the
-    /// elbow.
-    #[inline(never)]
-    fn fk_jacobian_sum_other(&self, q: &Vector3<T>, p: &mut Vector3<T>, j: &mut Matrix3<T>) -> T {
-        let (pw, jw) = self.fk_jacobian_other(q);
-        (*p, *j) = (pw, jw);
-        crate::math::sum_of(pw.as_slice()) + crate::math::sum_of(jw.as_slice())
-    }
-
-    /// The body of [`Arm3::fk_jacobian`] and
-    /// [`Arm3::fk_jacobian_into`], inlined into each.
-    #[inline(always)]
-    fn fk_jacobian_world(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let t = &self.base.translation.vector;
-        // The elbow first, by its own test: the cheapest dispatch for the
-        // per-tick preset (one compare; a six-way jump table costs more,
-        // on x86-64 too).
-        if let Kinematics::Elbow(k) = &self.kin {
-            return k.fk_jacobian_world(q, &self.class, &self.rot, t);
-        }
-        self.fk_jacobian_other(q)
-    }
-
-    /// [`Arm3::fk_jacobian_world`] for the kinematics other than the elbow.
-    #[inline(always)]
-    fn fk_jacobian_other(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        let t = &self.base.translation.vector;
-        let (p, j) = match &self.kin {
-            // Never taken (returned above). Not `k.fk_jacobian(q)`: LLVM
-            // cannot prove this arm dead through the niche-encoded tag, and
-            // would keep a second, base-frame copy of the elbow's
-            // kinematics (0.9 KiB on a Cortex-M4) on the control path. NaN,
-            // as for any undefined result; no panic path.
-            Kinematics::Elbow(_) => {
-                let nan = T::zero() / T::zero();
-                return (Vector3::repeat(nan), Matrix3::repeat(nan));
-            }
-            Kinematics::Scara(k) => k.fk_jacobian(q),
-            Kinematics::Spherical(k) => k.fk_jacobian(q),
-            Kinematics::Cylindrical(k) => k.fk_jacobian(q),
-            Kinematics::Cartesian(k) => k.fk_jacobian(q),
-            Kinematics::Dh(k) => k.fk_jacobian(q),
-        };
-        (
-            self.class.rotate(&self.rot, &p) + t,
-            self.class.rotate_mat(&self.rot, &j),
-        )
+        (*p, *j) = self.fk_jacobian(q);
     }
 
     /// [`Arm3::fk_jacobian`] with its input and output checked:
     /// `Err(NonFinite("q"))` for a non-finite `q`,
     /// `Err(NonFinite("fk output"))` if the result overflowed.
     pub fn try_fk_jacobian(&self, q: &Vector3<T>) -> Result<(Vector3<T>, Matrix3<T>), ArmError> {
-        if !vec_finite(q) {
+        if !all_finite(q.as_slice()) {
             return Err(ArmError::NonFinite("q"));
         }
         let (p, j) = self.fk_jacobian(q);
-        if !(vec_finite(&p) && j.iter().all(|x| x.finite())) {
+        if !(all_finite(p.as_slice()) && all_finite(j.as_slice())) {
             return Err(ArmError::NonFinite("fk output"));
         }
         Ok((p, j))
@@ -578,7 +432,7 @@ impl<T: Real> Arm3<T> {
     /// tool acceleration `p̈ = J q̈ + J̇ q̇`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        self.class.rotate(&self.rot, &self.kin.jdot_qdot(q, qd))
+        self.base.rotate(&self.kin.jdot_qdot(q, qd))
     }
 
     /// Singularity measures of a Jacobian (see [`Singularity`]).
@@ -589,24 +443,23 @@ impl<T: Real> Arm3<T> {
     /// A world point expressed in the base frame: `R_bᵀ (x − t_b)`.
     #[inline]
     pub(crate) fn world_to_base(&self, x: &Vector3<T>) -> Vector3<T> {
-        self.class
-            .rotate_back(&self.rot, &(x - self.base.translation.vector))
+        self.base.world_to_base(x)
     }
 }
 
 fn reach_bound<T: Real>(chain: &DhChain<T>, limits: &JointLimits<T>) -> T {
     // Scaled norms: link lengths whose squares underflow still count.
-    let mut r = norm(&chain.tool);
-    for (i, j) in chain.joints.iter().enumerate() {
-        let d = match j.kind {
-            JointKind::Revolute => j.d.abs(),
-            JointKind::Prismatic => {
-                let a = (limits.lo[i] + j.d).abs();
-                let b = (limits.hi[i] + j.d).abs();
+    let mut r = norm(chain.tool());
+    for (i, j) in chain.joints().iter().enumerate() {
+        let d = match *j {
+            DhJoint::Revolute { d, .. } => d.abs(),
+            DhJoint::Prismatic { offset, .. } => {
+                let a = (limits.lo[i] + offset).abs();
+                let b = (limits.hi[i] + offset).abs();
                 if a > b { a } else { b }
             }
         };
-        r += norm(&nalgebra::Vector2::new(j.a, d));
+        r += norm(&nalgebra::Vector2::new(j.a(), d));
     }
     r
 }
@@ -641,49 +494,6 @@ mod tests {
         assert!((arm.reach() - c(0.9)).abs() < c(1e-6));
         let unb = arm.with_limits(JointLimits::unbounded()).unwrap();
         assert!(!unb.reach().finite());
-    }
-
-    /// The bases the benches and the firmware use land in the cheap
-    /// classes; the rest stays general.
-    fn base_classes<T: Real>() {
-        use nalgebra::{Translation3, UnitQuaternion};
-        let class = |axis: [f64; 3], a: f64| {
-            let axis = Vector3::new(c::<T>(axis[0]), c(axis[1]), c(axis[2]));
-            let iso = Isometry3::new(Vector3::new(c(1.0), c(0.5), c(0.0)), axis * c::<T>(a));
-            BaseClass::of(&iso.rotation.to_rotation_matrix().into_inner())
-        };
-        let ident = Isometry3::<T>::from_parts(
-            Translation3::new(c(0.45), c(-0.25), c(0.0)),
-            UnitQuaternion::identity(),
-        );
-        let r = ident.rotation.to_rotation_matrix().into_inner();
-        assert_eq!(BaseClass::of(&r), BaseClass::Identity);
-        assert_eq!(class([0.0, 0.0, 1.0], 0.0), BaseClass::Identity);
-        for a in [0.3, -0.3, 1.0, 2.5, core::f64::consts::PI, -3.0] {
-            for axis in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]] {
-                match class(axis, a) {
-                    BaseClass::AboutZ { c: ct, s: st } => {
-                        let sign = axis[2];
-                        assert!((ct.as_f64() - a.cos()).abs() < 1e-6, "{a}");
-                        assert!((st.as_f64() - sign * a.sin()).abs() < 1e-6, "{a}");
-                    }
-                    other => panic!("angle {a} about {axis:?}: {other:?}"),
-                }
-            }
-        }
-        assert_eq!(class([1.0, 0.0, 0.0], 0.3), BaseClass::General);
-        assert_eq!(class([0.0, 1.0, 0.0], 1e-3), BaseClass::General);
-        assert_eq!(class([0.3, -0.5, 0.8], 0.7), BaseClass::General);
-    }
-
-    #[test]
-    fn base_classes_f32() {
-        base_classes::<f32>();
-    }
-
-    #[test]
-    fn base_classes_f64() {
-        base_classes::<f64>();
     }
 
     #[test]

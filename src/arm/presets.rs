@@ -11,10 +11,31 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::dh::{DhChain, DhJoint};
+use super::base::{Base, BaseClass};
+use super::dh::{DhChain, DhConvention, DhJoint};
 use super::{ArmError, col};
 use crate::Real;
 use crate::math::c;
+
+/// A revolute standard-DH joint without offset.
+fn rev<T: Real>(a: T, alpha: T, d: T) -> DhJoint<T> {
+    DhJoint::Revolute {
+        a,
+        alpha,
+        d,
+        offset: T::zero(),
+    }
+}
+
+/// A prismatic standard-DH joint.
+fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
+    DhJoint::Prismatic {
+        a,
+        alpha,
+        theta,
+        offset,
+    }
+}
 
 fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
     if x.finite() {
@@ -137,10 +158,16 @@ impl<T: Real> ElbowDims<T> {
         finite(self.a2, "a2")?;
         finite(self.a3, "a3")?;
         if self.a2 <= T::zero() {
-            return Err(ArmError::InvalidParameter("a2 must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "a2",
+                limit: "> 0",
+            });
         }
         if self.a3 <= T::zero() {
-            return Err(ArmError::InvalidParameter("a3 must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "a3",
+                limit: "> 0",
+            });
         }
         Ok(())
     }
@@ -148,24 +175,15 @@ impl<T: Real> ElbowDims<T> {
     /// The equivalent standard DH chain (tool at the origin of frame 3).
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain {
-            joints: [
-                DhJoint::revolute(z, T::frac_pi_2(), self.d1, z),
-                DhJoint::revolute(self.a2, z, z, z),
-                DhJoint::revolute(self.a3, z, z, z),
+        DhChain::new_unchecked(
+            DhConvention::Standard,
+            [
+                rev(z, T::frac_pi_2(), self.d1),
+                rev(self.a2, z, z),
+                rev(self.a3, z, z),
             ],
-            tool: Vector3::zeros(),
-        }
-    }
-
-    /// `p(q)` in the base frame (m).
-    #[inline]
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        let (s1, c1) = q.x.sin_cos_fast();
-        let (s2, c2) = q.y.sin_cos_fast();
-        let (s23, c23) = (q.y + q.z).sin_cos_fast();
-        let r = self.a2 * c2 + self.a3 * c23;
-        Vector3::new(c1 * r, s1 * r, self.d1 + self.a2 * s2 + self.a3 * s23)
+            Vector3::zeros(),
+        )
     }
 
     /// `(p, J)` in the base frame, sharing the trigonometry:
@@ -204,18 +222,17 @@ impl<T: Real> ElbowDims<T> {
     pub(crate) fn fk_jacobian_world(
         &self,
         q: &Vector3<T>,
-        class: &super::BaseClass<T>,
-        rb: &Matrix3<T>,
-        tb: &Vector3<T>,
+        base: &Base<T>,
     ) -> (Vector3<T>, Matrix3<T>) {
         let [s1, c1, s2, c2, s23, c23] = Self::trig(q);
         let rest = [s2, c2, s23, c23];
-        match *class {
-            super::BaseClass::Identity => self.assemble(s1, c1, rest, Some(tb)),
-            super::BaseClass::AboutZ { c, s } => {
+        let tb = base.t();
+        match base.class {
+            BaseClass::Identity => self.assemble(s1, c1, rest, Some(tb)),
+            BaseClass::AboutZ { c, s } => {
                 self.assemble(s * c1 + c * s1, c * c1 - s * s1, rest, Some(tb))
             }
-            super::BaseClass::General => self.assemble_general(s1, c1, rest, rb, tb),
+            BaseClass::General => self.assemble_general(s1, c1, rest, &base.rot, tb),
         }
     }
 
@@ -294,10 +311,16 @@ impl<T: Real> ScaraDims<T> {
         finite(self.a1, "a1")?;
         finite(self.a2, "a2")?;
         if self.a1 <= T::zero() {
-            return Err(ArmError::InvalidParameter("a1 must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "a1",
+                limit: "> 0",
+            });
         }
         if self.a2 <= T::zero() {
-            return Err(ArmError::InvalidParameter("a2 must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "a2",
+                limit: "> 0",
+            });
         }
         Ok(())
     }
@@ -305,20 +328,15 @@ impl<T: Real> ScaraDims<T> {
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain {
-            joints: [
-                DhJoint::revolute(self.a1, z, self.d1, z),
-                DhJoint::revolute(self.a2, T::pi(), z, z),
-                DhJoint::prismatic(z, z, z, z),
+        DhChain::new_unchecked(
+            DhConvention::Standard,
+            [
+                rev(self.a1, z, self.d1),
+                rev(self.a2, T::pi(), z),
+                pri(z, z, z, z),
             ],
-            tool: Vector3::zeros(),
-        }
-    }
-
-    /// `p(q)` in the base frame (m).
-    #[inline]
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.fk_jacobian(q).0
+            Vector3::zeros(),
+        )
     }
 
     /// `(p, J)` in the base frame:
@@ -376,20 +394,15 @@ impl<T: Real> SphericalDims<T> {
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain {
-            joints: [
-                DhJoint::revolute(z, -T::frac_pi_2(), self.d1, z),
-                DhJoint::revolute(z, T::frac_pi_2(), self.d2, z),
-                DhJoint::prismatic(z, z, z, z),
+        DhChain::new_unchecked(
+            DhConvention::Standard,
+            [
+                rev(z, -T::frac_pi_2(), self.d1),
+                rev(z, T::frac_pi_2(), self.d2),
+                pri(z, z, z, z),
             ],
-            tool: Vector3::zeros(),
-        }
-    }
-
-    /// `p(q)` in the base frame (m).
-    #[inline]
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.fk_jacobian(q).0
+            Vector3::zeros(),
+        )
     }
 
     /// `(p, J)` in the base frame, `ρ = s2 q3`:
@@ -449,20 +462,15 @@ impl<T: Real> CylindricalDims<T> {
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain {
-            joints: [
-                DhJoint::revolute(z, z, self.d1, z),
-                DhJoint::prismatic(z, -T::frac_pi_2(), z, z),
-                DhJoint::prismatic(z, z, z, z),
+        DhChain::new_unchecked(
+            DhConvention::Standard,
+            [
+                rev(z, z, self.d1),
+                pri(z, -T::frac_pi_2(), z, z),
+                pri(z, z, z, z),
             ],
-            tool: Vector3::zeros(),
-        }
-    }
-
-    /// `p(q)` in the base frame (m).
-    #[inline]
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.fk_jacobian(q).0
+            Vector3::zeros(),
+        )
     }
 
     /// `(p, J)` in the base frame:
@@ -513,20 +521,15 @@ impl<T: Real> CartesianDims<T> {
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
         let h = T::frac_pi_2();
-        DhChain {
-            joints: [
-                DhJoint::prismatic(z, -h, self.offset.z, z),
-                DhJoint::prismatic(z, -h, self.offset.y, -h),
-                DhJoint::prismatic(z, z, self.offset.x, z),
+        DhChain::new_unchecked(
+            DhConvention::Standard,
+            [
+                pri(z, -h, z, self.offset.z),
+                pri(z, -h, -h, self.offset.y),
+                pri(z, z, z, self.offset.x),
             ],
-            tool: Vector3::zeros(),
-        }
-    }
-
-    /// `p(q)` in the base frame (m).
-    #[inline]
-    pub fn fk(&self, q: &Vector3<T>) -> Vector3<T> {
-        self.offset + Vector3::new(q.z, q.y, q.x)
+            Vector3::zeros(),
+        )
     }
 
     /// `(p, J)`, `J` the constant permutation `[[0,0,1],[0,1,0],[1,0,0]]`.
@@ -539,6 +542,12 @@ impl<T: Real> CartesianDims<T> {
             z, o, z,
             o, z, z,
         );
-        (self.fk(q), j)
+        (self.offset + Vector3::new(q.z, q.y, q.x), j)
+    }
+
+    /// `J̇ q̇ = 0`: the Jacobian is constant.
+    #[inline]
+    pub fn jdot_qdot(&self, _q: &Vector3<T>, _qd: &Vector3<T>) -> Vector3<T> {
+        Vector3::zeros()
     }
 }

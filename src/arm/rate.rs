@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::math::{all_finite, c};
+use crate::math::{FiniteCheck, all_finite, c};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///
@@ -43,7 +43,10 @@ impl<T: Real> RateOptions<T> {
     fn invalid(&self) -> ArmError {
         match self.validate() {
             Err(e) => e,
-            Ok(()) => ArmError::InvalidParameter("invalid RateOptions"),
+            Ok(()) => ArmError::InvalidParameter {
+                name: "RateOptions",
+                limit: "valid",
+            },
         }
     }
 
@@ -55,10 +58,16 @@ impl<T: Real> RateOptions<T> {
             return Err(ArmError::NonFinite("lambda_max"));
         }
         if self.sigma0 <= T::zero() {
-            return Err(ArmError::InvalidParameter("sigma0 must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "sigma0",
+                limit: "> 0",
+            });
         }
         if self.lambda_max <= T::zero() {
-            return Err(ArmError::InvalidParameter("lambda_max must be > 0"));
+            return Err(ArmError::InvalidParameter {
+                name: "lambda_max",
+                limit: "> 0",
+            });
         }
         Ok(())
     }
@@ -277,12 +286,13 @@ fn underflowed<T: Real>(x: T, y: T, z: T, r: &Vector3<T>) -> Vector3<T> {
     (qd / qd[i].abs()) * r[i]
 }
 
-/// `true` when every entry is finite: one sum first (NaN and ±∞ survive
-/// it), the entries one by one only when it is not finite (finite entries
-/// can overflow it).
+/// `true` when every entry is finite: one [`FiniteCheck`], the entries one
+/// by one only when it fails (finite entries can overflow its sum).
 #[inline(always)]
 fn finite3<T: Real>(v: &Vector3<T>) -> bool {
-    (v.x + v.y + v.z).finite() || all_finite(v.as_slice())
+    let mut check = FiniteCheck::new();
+    check.add_all(v);
+    check.all_finite() || all_finite(v.as_slice())
 }
 
 /// `±lim` with the sign of `y`, for a `|y| > lim` (the rounding guard of
