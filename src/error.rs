@@ -124,7 +124,7 @@ mod tests {
             (LawError::MissingVelocities.into(), "formation law: "),
             (ArmError::Unreachable.into(), "arm: "),
             (ImpedanceError::NonFinite("mass").into(), "impedance: "),
-            (HitlError::TooManyAgents.into(), "HITL loop: "),
+            (HitlError::NonFinite("leak").into(), "HITL loop: "),
             (SimError::NonFinite("t").into(), "simulation: "),
         ];
         for (e, prefix) in cases {

@@ -47,8 +47,8 @@ with_math! {
     };
     pub use graph::{Edge, Graph, GraphError, Neighbour};
     pub use hitl::{
-        FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
-        HitlState, HitlStateOf,
+        FollowerReading, Hitl, HitlBuilder, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput,
+        HitlParams, HitlState, HitlStateOf,
     };
     pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
     pub use math::Real;

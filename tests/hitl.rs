@@ -6,7 +6,7 @@ use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
     Arm3, FollowerReading, Formation, GradientLaw, Graph, Hitl, HitlError, HitlFault, HitlFlags,
-    HitlInput, HitlParams, Impedance, JointLimits, Kinematics, Real,
+    HitlInput, Impedance, JointLimits, Kinematics, Real,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -79,9 +79,11 @@ fn rig<T: Real>() -> Rig<T> {
         .force_limit(f(10.0))
         .build()
         .unwrap();
-    let mut params = HitlParams::new(period);
-    params.leak = f(0.5);
-    let hitl = Hitl::try_new(law, master, &followers, imp, None, params).unwrap();
+    let hitl = Hitl::builder(law, master, &followers, imp)
+        .period(period)
+        .leak(f(0.5))
+        .build()
+        .unwrap();
     Rig { hitl, q0 }
 }
 
@@ -423,8 +425,9 @@ fn construction_errors() {
     let fol = r.hitl.followers();
     let imp = *r.hitl.impedance();
     let p = *r.hitl.params();
+    let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     assert_eq!(
-        Hitl::<f64, _, 3, 3>::try_new(law.clone(), master, &fol[..1], imp, None, p).err(),
+        build(law.clone(), &fol[..1]).build().err(),
         Some(HitlError::FollowerCount {
             expected: 2,
             got: 1
@@ -432,7 +435,10 @@ fn construction_errors() {
     );
     let no_leader = GradientLaw::uniform(law.formation().clone(), 1.0).unwrap();
     assert_eq!(
-        Hitl::<f64, _, 3, 3>::try_new(no_leader, master, fol, imp, None, p).err(),
+        Hitl::<f64, _, 3, 3>::builder(no_leader, master, fol, imp)
+            .params(&p)
+            .build()
+            .err(),
         Some(HitlError::Leaders(0))
     );
     let two = GradientLaw::uniform(law.formation().clone(), 1.0)
@@ -440,69 +446,47 @@ fn construction_errors() {
         .with_leaders(&[0, 2])
         .unwrap();
     assert_eq!(
-        Hitl::<f64, _, 3, 3>::try_new(two, master, fol, imp, None, p).err(),
+        Hitl::<f64, _, 3, 3>::builder(two, master, fol, imp)
+            .params(&p)
+            .build()
+            .err(),
         Some(HitlError::Leaders(2))
     );
-    for (name, q) in [
-        ("period", HitlParams { period: 0.0, ..p }),
-        ("leak", HitlParams { leak: -1.0, ..p }),
-        (
-            "max_master_step",
-            HitlParams {
-                max_master_step: f64::NAN,
-                ..p
-            },
-        ),
-        (
-            "speed_limit",
-            HitlParams {
-                speed_limit: Some(0.0),
-                ..p
-            },
-        ),
-        (
-            "max_follower_step",
-            HitlParams {
-                max_follower_step: 0.0,
-                ..p
-            },
-        ),
-        (
-            "rate.sigma0",
-            HitlParams {
-                rate: RateOptions {
-                    sigma0: -1.0,
-                    lambda_max: 1.0,
-                },
-                ..p
-            },
-        ),
-        (
-            "rate.lambda_max",
-            HitlParams {
-                rate: RateOptions {
-                    sigma0: 0.02,
-                    lambda_max: f64::INFINITY,
-                },
-                ..p
-            },
-        ),
-    ] {
-        assert_eq!(
-            Hitl::<f64, _, 3, 3>::try_new(law.clone(), master, fol, imp, None, q).err(),
-            Some(HitlError::InvalidParameter(name))
-        );
+    type Builder<'a> = hitl_formation::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
+    type Set = fn(Builder<'_>) -> Builder<'_>;
+    let cases: [(HitlError, Set); 8] = [
+        (HitlError::NotPositive("period"), |b| b.period(0.0)),
+        (HitlError::Negative("leak"), |b| b.leak(-1.0)),
+        (HitlError::NonFinite("max_master_step"), |b| {
+            b.max_master_step(f64::NAN)
+        }),
+        (HitlError::NotPositive("speed_limit"), |b| {
+            b.speed_limit(0.0)
+        }),
+        (HitlError::NotPositive("max_follower_step"), |b| {
+            b.max_follower_step(0.0)
+        }),
+        (HitlError::NotPositive("rate.sigma0"), |b| {
+            b.rate(RateOptions {
+                sigma0: -1.0,
+                lambda_max: 1.0,
+            })
+        }),
+        (HitlError::NonFinite("rate.lambda_max"), |b| {
+            b.rate(RateOptions {
+                sigma0: 0.02,
+                lambda_max: f64::INFINITY,
+            })
+        }),
+        (HitlError::OutOfRange("max_master_step"), |b| {
+            b.max_master_step(1e200)
+        }),
+    ];
+    for (want, set) in cases {
+        assert_eq!(set(build(law.clone(), fol)).build().err(), Some(want));
     }
     assert_eq!(
-        Hitl::<f64, _, 3, 3>::try_new(
-            law.clone(),
-            master,
-            fol,
-            imp,
-            None,
-            HitlParams { period: 2e-3, ..p }
-        )
-        .err(),
+        build(law.clone(), fol).period(2e-3).build().err(),
         Some(HitlError::PeriodMismatch("impedance"))
     );
     // The law's derivative filter at 10 ms in a 1 ms loop: its rates would
@@ -517,7 +501,10 @@ fn construction_errors() {
     .with_leaders(&[0])
     .unwrap();
     assert_eq!(
-        Hitl::<f64, _, 3, 3>::try_new(slow_filter, master, fol, imp, None, p).err(),
+        Hitl::<f64, _, 3, 3>::builder(slow_filter, master, fol, imp)
+            .params(&p)
+            .build()
+            .err(),
         Some(HitlError::PeriodMismatch("law"))
     );
     // The messages say what to do.
@@ -535,7 +522,12 @@ fn construction_errors() {
     .unwrap()
     .with_leaders(&[0])
     .unwrap();
-    assert!(Hitl::<f64, _, 3, 3>::try_new(small, master, fol, imp, None, p).is_ok());
+    assert!(
+        Hitl::<f64, _, 3, 3>::builder(small, master, fol, imp)
+            .params(&p)
+            .build()
+            .is_ok()
+    );
 }
 
 fn is_f32<T: Real>() -> bool {
@@ -572,15 +564,10 @@ fn finite_or_safe<T: Real>(out: &hitl_formation::HitlOutput<T, 3, 3>) {
 /// The rig's law, followers, impedance and parameters with another master.
 fn with_master<T: Real>(r: &Rig<T>, master: Arm3<T>) -> Hitl<T, Law<T>, 3, 3> {
     let h = &r.hitl;
-    Hitl::try_new(
-        h.law().clone(),
-        master,
-        h.followers(),
-        *h.impedance(),
-        None,
-        *h.params(),
-    )
-    .unwrap()
+    Hitl::builder(h.law().clone(), master, h.followers(), *h.impedance())
+        .params(h.params())
+        .build()
+        .unwrap()
 }
 
 /// Fuzz regression (`fuzz/src/hitl.rs`): a master far from the followers
@@ -636,9 +623,10 @@ fn reference_overflow_faults<T: Real>() {
         .force_limit(f(10.0))
         .build()
         .unwrap();
-    let mut p = HitlParams::new(period);
-    p.leak = f(if is_f32::<T>() { 1e36 } else { 1e306 });
-    let hitl = Hitl::<T, _, 3, 3>::try_new(law, *r.hitl.master(), r.hitl.followers(), imp, None, p)
+    let hitl = Hitl::<T, _, 3, 3>::builder(law, *r.hitl.master(), r.hitl.followers(), imp)
+        .period(period)
+        .leak(f(if is_f32::<T>() { 1e36 } else { 1e306 }))
+        .build()
         .unwrap();
     let mut s = hitl.new_state();
     let fol = [
@@ -846,15 +834,11 @@ fn huge_joints<T: Real>() {
     // The same overflow in a follower's forward kinematics.
     let followers = [gantry, r.hitl.followers()[1]];
     let h = &r.hitl;
-    let hitl = Hitl::<T, _, 3, 3>::try_new(
-        h.law().clone(),
-        *h.master(),
-        &followers,
-        *h.impedance(),
-        None,
-        *h.params(),
-    )
-    .unwrap();
+    let hitl =
+        Hitl::<T, _, 3, 3>::builder(h.law().clone(), *h.master(), &followers, *h.impedance())
+            .params(h.params())
+            .build()
+            .unwrap();
     let mut s = hitl.new_state();
     let bad = [FollowerReading::fresh(Vector3::repeat(huge)), fol[1]];
     let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &bad));
@@ -890,19 +874,12 @@ fn singular_and_zero<T: Real>() {
     finite_or_safe(&out);
 
     let h = &r.hitl;
-    let p = HitlParams {
-        freeze_ticks: 0,
-        ..*h.params()
-    };
-    let hitl = Hitl::<T, _, 3, 3>::try_new(
-        h.law().clone(),
-        *h.master(),
-        h.followers(),
-        *h.impedance(),
-        None,
-        p,
-    )
-    .unwrap();
+    let hitl =
+        Hitl::<T, _, 3, 3>::builder(h.law().clone(), *h.master(), h.followers(), *h.impedance())
+            .params(h.params())
+            .freeze_ticks(0)
+            .build()
+            .unwrap();
     let mut s = hitl.new_state();
     let fol = [
         FollowerReading::fresh(r.q0[1]),
@@ -1058,16 +1035,14 @@ fn too_many_agents() {
         .unwrap();
     let followers = vec![r.hitl.followers()[0]; 64];
     assert_eq!(
-        Hitl::<f64, _, 65, 127>::try_new(
-            law,
-            *r.hitl.master(),
-            &followers,
-            *r.hitl.impedance(),
-            None,
-            *r.hitl.params()
-        )
-        .err(),
-        Some(HitlError::TooManyAgents)
+        Hitl::<f64, _, 65, 127>::builder(law, *r.hitl.master(), &followers, *r.hitl.impedance())
+            .params(r.hitl.params())
+            .build()
+            .err(),
+        Some(HitlError::TooManyAgents {
+            agents: 65,
+            capacity: 64
+        })
     );
 }
 

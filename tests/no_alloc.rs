@@ -26,8 +26,8 @@ use hitl_formation::formation::{
 };
 use hitl_formation::impedance::{Impedance, ImpedanceState};
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, Graph, Hitl, HitlFault, HitlInput, HitlOutput, HitlParams,
-    HitlState, JointLimits, Kinematics, Real,
+    Arm3, FollowerReading, Formation, Graph, Hitl, HitlFault, HitlInput, HitlOutput, HitlState,
+    JointLimits, Kinematics, Real,
 };
 use nalgebra::{Isometry3, Vector2, Vector3};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -252,11 +252,14 @@ fn hitl_fixture<T: Real>(
     .unwrap();
     let gravity =
         GravityModel::try_with_standard_gravity([link(0.3), link(0.2), link(0.1)]).unwrap();
-    let mut params = HitlParams::new(t(1e-3));
-    params.leak = t(0.5);
-    params.speed_limit = Some(t(0.05));
-    params.freeze_ticks = 3;
-    let hitl = Hitl::try_new(law, master, &followers, *imp, Some(gravity), params).unwrap();
+    let hitl = Hitl::builder(law, master, &followers, *imp)
+        .period(t(1e-3))
+        .gravity(gravity)
+        .leak(t(0.5))
+        .speed_limit(t(0.05))
+        .freeze_ticks(3)
+        .build()
+        .unwrap();
     (hitl, q0)
 }
 

@@ -28,8 +28,8 @@ use hitl_formation::formation::{
 use hitl_formation::hitl::{HitlOutput, HitlState};
 use hitl_formation::impedance::ImpedanceOutput;
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlParams, Impedance,
-    ImpedanceState, JointLimits, Kinematics, Real,
+    Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, Impedance, ImpedanceState,
+    JointLimits, Kinematics, Real,
 };
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
@@ -189,7 +189,7 @@ pub struct Parts<T: Real> {
 
 /// The paper's loop built by the library's constructors, as a firmware
 /// would at start-up: the arms, the formation and law (9), the impedance,
-/// the parameters, `Hitl::try_new` and a fresh state. Only this (not the
+/// the parameters, the `Hitl` builder and a fresh state. Only this (not the
 /// priming in [`setup`], the harness's test drive) is the construction
 /// that `scripts/count-m4.sh` counts beside the tick. `None` if a
 /// constructor refuses.
@@ -208,10 +208,12 @@ pub fn build<T: Real>() -> Option<(Parts<T>, LoopState<T>, LawState<T>)> {
         .force_limit(f(10.0))
         .build()
         .ok()?;
-    let mut params = HitlParams::new(f(DT));
-    params.leak = f(0.5);
-    params.max_master_step = f(0.05);
-    let hitl = Loop::<T>::try_new(law()?, master, &followers, impedance, None, params).ok()?;
+    let hitl = Loop::<T>::builder(law()?, master, &followers, impedance)
+        .period(f(DT))
+        .leak(f(0.5))
+        .max_master_step(f(0.05))
+        .build()
+        .ok()?;
     let law = law::<T>()?;
     let state = hitl.new_state();
     let law_state = law.new_state();
@@ -237,7 +239,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         impedance,
         law,
     } = parts;
-    let rate = hitl.params().rate;
+    let rate = hitl.params().rate();
     let mut imp_state = ImpedanceState::new();
 
     let mut q_f = [

@@ -1,4 +1,4 @@
-//! The full HITL tick (`src/hitl.rs`): a [`Hitl`] built from arbitrary
+//! The full HITL tick (`src/hitl/`): a [`Hitl`] built from arbitrary
 //! arms (kinematics, bases, limits), formations, laws, gains, impedance and
 //! parameters, then several ticks on arbitrary readings (NaN, ±∞,
 //! subnormal and huge joints and rates, arbitrary ages, wrong follower
@@ -25,13 +25,62 @@ use hitl_formation::formation::{
 };
 use hitl_formation::impedance::Impedance;
 use hitl_formation::{
-    FollowerReading, Formation, Graph, Hitl, HitlError, HitlFault, HitlInput, HitlOutput,
-    HitlParams, Real,
+    FollowerReading, Formation, Graph, Hitl, HitlBuilder, HitlError, HitlFault, HitlInput,
+    HitlOutput, Real,
 };
 use nalgebra::{Isometry3, Vector3};
 
 use crate::arm::{base, kinematics, limits};
 use crate::bytes::{Bytes, all_finite, norm64};
+
+/// The loop's parameters as the harness draws them, before the builder
+/// validates them.
+#[derive(Clone, Copy, Debug)]
+struct Params<T> {
+    period: T,
+    leak: T,
+    speed_limit: Option<T>,
+    rate: RateOptions<T>,
+    max_age: u32,
+    max_master_step: T,
+    max_follower_step: T,
+    freeze_ticks: u32,
+}
+
+impl<T: Real> Params<T> {
+    /// The builder's defaults at `period`.
+    fn new(period: T) -> Self {
+        Self {
+            period,
+            leak: T::zero(),
+            speed_limit: None,
+            rate: RateOptions::default(),
+            max_age: 10,
+            max_master_step: period * T::of_f64(5.0),
+            max_follower_step: period * T::of_f64(5.0),
+            freeze_ticks: 50,
+        }
+    }
+
+    /// Every parameter set on the builder.
+    fn set<'a, L>(&self, b: HitlBuilder<'a, T, L, N, E>) -> HitlBuilder<'a, T, L, N, E>
+    where
+        L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
+    {
+        let b = b
+            .period(self.period)
+            .leak(self.leak)
+            .rate(self.rate)
+            .max_age(self.max_age)
+            .max_master_step(self.max_master_step)
+            .max_follower_step(self.max_follower_step)
+            .freeze_ticks(self.freeze_ticks);
+        match self.speed_limit {
+            Some(v) => b.speed_limit(v),
+            None => b,
+        }
+    }
+}
 
 /// Agent capacity (master + up to 3 followers).
 const N: usize = 4;
@@ -128,7 +177,7 @@ fn run_typed<T: Real>(b: &mut Bytes) {
     };
 
     let period: T = scalar(b, 0.01);
-    let mut params = HitlParams::new(period);
+    let mut params = Params::new(period);
     params.leak = if b.bool() { scalar(b, 5.0) } else { T::zero() };
     params.speed_limit = match b.below(3) {
         0 => None,
@@ -230,16 +279,23 @@ fn run_typed<T: Real>(b: &mut Bytes) {
     }
 }
 
-/// The error `Hitl::try_new` must give, by its documented order of checks.
+/// The error `HitlBuilder::build` must give, by its documented order of
+/// checks.
 fn expected_error<T: Real, L: FormationLaw<T, 3>>(
     law: &L,
     fol: &[Arm3<T>],
     imp: &Impedance<T>,
-    p: &HitlParams<T>,
+    p: &Params<T>,
 ) -> Option<HitlError> {
     let n = law.agent_count();
-    if n > N || n == 0 {
-        return Some(HitlError::TooManyAgents);
+    if n > N.min(64) {
+        return Some(HitlError::TooManyAgents {
+            agents: n,
+            capacity: N.min(64),
+        });
+    }
+    if n == 0 {
+        return Some(HitlError::Leaders(0));
     }
     if fol.len() + 1 != n {
         return Some(HitlError::FollowerCount {
@@ -253,29 +309,38 @@ fn expected_error<T: Real, L: FormationLaw<T, 3>>(
     if let Some(a) = (1..n).find(|&a| law.is_leader(a)) {
         return Some(HitlError::Leaders(a));
     }
-    let bad = |v: T, strict: bool| !v.finite() || v < T::zero() || (strict && v == T::zero());
-    if bad(p.period, true) {
-        return Some(HitlError::InvalidParameter("period"));
-    }
-    if bad(p.leak, false) {
-        return Some(HitlError::InvalidParameter("leak"));
-    }
-    if bad(p.max_master_step, true) {
-        return Some(HitlError::InvalidParameter("max_master_step"));
-    }
-    if bad(p.max_follower_step, true) || !(p.max_follower_step * p.max_follower_step).finite() {
-        return Some(HitlError::InvalidParameter("max_follower_step"));
-    }
-    if bad(p.rate.sigma0, true) {
-        return Some(HitlError::InvalidParameter("rate.sigma0"));
-    }
-    if bad(p.rate.lambda_max, true) {
-        return Some(HitlError::InvalidParameter("rate.lambda_max"));
-    }
-    if p.speed_limit
-        .is_some_and(|v| VelocityLimit::try_new(v).is_err())
-    {
-        return Some(HitlError::InvalidParameter("speed_limit"));
+    // `None` when `v` passes: finite, `≥ 0`, and `> 0` when `strict`, with
+    // a finite square when `squared`.
+    let bad = |name, v: T, strict: bool, squared: bool| {
+        if !v.finite() {
+            Some(HitlError::NonFinite(name))
+        } else if v < T::zero() || (strict && v == T::zero()) {
+            Some(if strict {
+                HitlError::NotPositive(name)
+            } else {
+                HitlError::Negative(name)
+            })
+        } else if squared && !(v * v).finite() {
+            Some(HitlError::OutOfRange(name))
+        } else {
+            None
+        }
+    };
+    let checks = [
+        bad("period", p.period, true, false),
+        bad("leak", p.leak, false, false),
+        bad("max_master_step", p.max_master_step, true, true),
+        bad("max_follower_step", p.max_follower_step, true, true),
+        bad("rate.sigma0", p.rate.sigma0, true, false),
+        bad("rate.lambda_max", p.rate.lambda_max, true, false),
+        p.speed_limit.and_then(|v| {
+            bad("speed_limit", v, true, true).or(VelocityLimit::try_new(v)
+                .is_err()
+                .then_some(HitlError::OutOfRange("speed_limit")))
+        }),
+    ];
+    if let Some(e) = checks.into_iter().flatten().next() {
+        return Some(e);
     }
     let differs = |t: T| (t - p.period).abs() > p.period * T::of_f64(1e-6);
     if differs(imp.period()) {
@@ -295,14 +360,19 @@ fn build_and_drive<T, L>(
     fol: &[Arm3<T>],
     imp: Impedance<T>,
     gravity: Option<GravityModel<T>>,
-    params: HitlParams<T>,
+    params: Params<T>,
     q0: &[Vector3<T>],
 ) where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
     let expected = expected_error(&law, fol, &imp, &params);
-    let hitl = match Hitl::<T, L, N, E>::try_new(law, master, fol, imp, gravity, params) {
+    let builder = params.set(Hitl::<T, L, N, E>::builder(law, master, fol, imp));
+    let built = match gravity {
+        Some(g) => builder.gravity(g).build(),
+        None => builder.build(),
+    };
+    let hitl = match built {
         Ok(h) => {
             assert_eq!(expected, None, "accepted, but expected {expected:?}");
             h
@@ -334,7 +404,7 @@ fn build_and_drive<T, L>(
     for _ in 0..1 + b.below(24) {
         // Master: mostly a smooth motion; sometimes frozen, jumping, or an
         // arbitrary reading.
-        let mut qd_m = dq / p.period;
+        let mut qd_m = dq / p.period();
         match b.below(8) {
             0 => {
                 q_m = b.vec3();
@@ -369,7 +439,7 @@ fn build_and_drive<T, L>(
             };
             let age = match b.below(8) {
                 0 => u32::from(b.u8()) << (b.below(4) * 8),
-                1 => p.max_age.saturating_add(1),
+                1 => p.max_age().saturating_add(1),
                 _ => 0,
             };
             readings.push(FollowerReading { q: r, qd, age });
@@ -461,7 +531,7 @@ fn check<T, L>(
         })
     } else if !(finite3(&input.q_master) && finite3(&input.qd_master)) {
         Some(HitlFault::NonFiniteMaster)
-    } else if input.master_age > p.max_age {
+    } else if input.master_age > p.max_age() {
         Some(HitlFault::MasterStale)
     } else {
         None
@@ -473,9 +543,9 @@ fn check<T, L>(
     // The jump reference: a fresh reading moves it whenever the tick got
     // past the followers; a master-stage fault stops before them; others
     // may stop among them.
-    let fresh = |r: &FollowerReading<T>| finite3(&r.q) && r.age <= p.max_age;
+    let fresh = |r: &FollowerReading<T>| finite3(&r.q) && r.age <= p.max_age();
     let fk = |a: usize, r: &FollowerReading<T>| hitl.followers()[a].fk_jacobian(&r.q).0;
-    let max2 = p.max_follower_step * p.max_follower_step;
+    let max2 = p.max_follower_step() * p.max_follower_step();
     let expected_jumps: Vec<Option<bool>> = input
         .followers
         .iter()
@@ -547,7 +617,7 @@ fn check<T, L>(
         let a = i + 1;
         let stale = out.flags.stale & (1 << a) != 0;
         let jumped = out.flags.jumped & (1 << a) != 0;
-        let bad = !finite3(&r.q) || r.age > p.max_age;
+        let bad = !finite3(&r.q) || r.age > p.max_age();
         assert_eq!(
             stale,
             bad || jumped,

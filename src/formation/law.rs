@@ -123,7 +123,7 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// ([`RateSource::Filtered`](crate::formation::RateSource)). `None`
     /// (the provided default) for laws without one. A loop that calls the
     /// law at another period gets wrong rates, so
-    /// [`Hitl::try_new`](crate::Hitl::try_new) refuses it.
+    /// [`HitlBuilder::build`](crate::hitl::HitlBuilder::build) refuses it.
     fn sample_period(&self) -> Option<T> {
         None
     }

@@ -3,7 +3,7 @@
 //!
 //! Both runs share the leader: the hand moves with the intention (no haptic
 //! feedback, so the leader's path is the same in both). In the
-//! **centralised** run, [`Hitl::tick`] computes the followers' commands from
+//! **centralised** run, [`Hitl::tick`](crate::Hitl::tick) computes the followers' commands from
 //! all end-effector positions in the world frame. In the **decentralised**
 //! run each follower `i` runs an [`AgentController`] that only sees its
 //! neighbours' offsets `p_j = R_iᵀ (x_j − x_i)` in its own body frame
@@ -24,7 +24,7 @@ use super::scenario::{elbow_up, err};
 use super::{HumanHand, HumanHandState, JointRatePlant, JointState, PaperScenario, Sinusoid};
 use super::{SimError, WindowedStats};
 use crate::formation::{AgentController, AgentState, NeighbourReading};
-use crate::hitl::{FollowerReading, Hitl, HitlInput};
+use crate::hitl::{FollowerReading, HitlInput};
 use crate::math::Real;
 
 /// A decentralised run: the scenario plus the measurement imperfections.
@@ -83,16 +83,8 @@ impl<T: Real> DecentralizedScenario<T> {
                 .map_err(err("agent 2"))?,
         ];
         let mut agent_state = [AgentState::new(), AgentState::new()];
-        let params = sc.hitl_params();
-        let hitl = Hitl::<T, _, 3, 3>::try_new(
-            law,
-            rig.master,
-            &rig.followers,
-            sc.impedance_law()?,
-            None,
-            params,
-        )
-        .map_err(err("hitl"))?;
+        let hitl = sc.hitl(law, rig.master, &rig.followers, sc.impedance_law()?)?;
+        let rate = hitl.params().rate();
         let mut hitl_state = hitl.new_state();
         let frames = [
             Rotation3::from_axis_angle(&Vector3::z_axis(), T::of_f64(0.7)),
@@ -204,7 +196,7 @@ impl<T: Real> DecentralizedScenario<T> {
                 let u_world = frames[i] * o.u;
                 let j = rig.followers[i].jacobian(&decentral[i].q);
                 let (qd, _) = rig.followers[i]
-                    .resolved_rate_with_jacobian(&j, &u_world, &params.rate)
+                    .resolved_rate_with_jacobian(&j, &u_world, &rate)
                     .map_err(err("resolved rate"))?;
                 qd_dec[i] = qd;
             }

@@ -34,7 +34,7 @@ use crate::formation::{
     DifferenceFilter, Formation, FormationLaw, GradientLaw, ModifiedLaw, RateSource,
 };
 use crate::graph::Graph;
-use crate::hitl::{FollowerReading, Hitl, HitlFlags, HitlInput, HitlParams};
+use crate::hitl::{FollowerReading, Hitl, HitlFlags, HitlInput};
 use crate::impedance::Impedance;
 use crate::math::Real;
 
@@ -333,13 +333,24 @@ impl<T: Real> PaperScenario<T> {
             .map_err(err("impedance"))
     }
 
-    /// The HITL parameters of the scenario.
-    pub(crate) fn hitl_params(&self) -> HitlParams<T> {
-        let mut params = HitlParams::new(self.dt);
-        params.leak = self.leak;
-        // The simulated hand can move fast; keep the jump check generous.
-        params.max_master_step = T::of_f64(0.05);
-        params
+    /// The HITL loop of the scenario.
+    pub(crate) fn hitl<L>(
+        &self,
+        law: L,
+        master: Arm3<T>,
+        followers: &[Arm3<T>],
+        impedance: Impedance<T>,
+    ) -> Result<Hitl<T, L, 3, 3>, SimError>
+    where
+        L: FormationLaw<T, 3> + AsRef<Formation<T, 3, 3>>,
+    {
+        Hitl::builder(law, master, followers, impedance)
+            .period(self.dt)
+            .leak(self.leak)
+            // The simulated hand can move fast; keep the jump check generous.
+            .max_master_step(T::of_f64(0.05))
+            .build()
+            .map_err(err("hitl"))
     }
 
     fn run_with<L>(
@@ -355,9 +366,7 @@ impl<T: Real> PaperScenario<T> {
     {
         let f = T::of_f64;
         let impedance = self.impedance_law()?;
-        let params = self.hitl_params();
-        let hitl = Hitl::<T, L, 3, 3>::try_new(law, master, &followers, impedance, None, params)
-            .map_err(err("hitl"))?;
+        let hitl = self.hitl(law, master, &followers, impedance)?;
         let mut state = hitl.new_state();
 
         let intention =
