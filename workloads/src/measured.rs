@@ -171,7 +171,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         impedance,
         law,
     } = parts;
-    let rate = hitl.params().rate;
+    let rate = hitl.params().rate();
     let mut imp_state = ImpedanceState::new();
 
     let mut q_f = [

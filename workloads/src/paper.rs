@@ -7,7 +7,7 @@
 use hitl_formation::arm::ElbowDims;
 use hitl_formation::formation::{DifferenceFilter, RateSource};
 use hitl_formation::{
-    Arm3, Error, Formation, FormationLaw, GradientLaw, Graph, Hitl, HitlParams, Impedance,
+    Arm3, Error, Formation, FormationLaw, GradientLaw, Graph, Hitl, Impedance,
     JointLimits, Kinematics, ModifiedLaw, Real,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -247,19 +247,11 @@ impl<T: Real> PaperConfig<T> {
             .build()?)
     }
 
-    /// The HITL parameters: the period, the leak and the master jump bound;
-    /// the library's defaults otherwise.
-    pub fn hitl_params(&self) -> HitlParams<T> {
-        let mut params = HitlParams::new(self.period);
-        params.leak = self.leak;
-        params.max_master_step = self.max_master_step;
-        params
-    }
-
     /// The HITL loop of the paper around `law`: the [`master`](PaperConfig::master),
     /// the [`followers`](PaperConfig::followers), the
-    /// [`impedance`](PaperConfig::impedance) and the
-    /// [`hitl_params`](PaperConfig::hitl_params), no gravity compensation.
+    /// [`impedance`](PaperConfig::impedance), the period, the leak and the
+    /// master jump bound (the library's defaults otherwise), no gravity
+    /// compensation.
     ///
     /// # Errors
     /// As the builders above, and [`Error::Hitl`] if the loop refuses them.
@@ -268,13 +260,12 @@ impl<T: Real> PaperConfig<T> {
         L: FormationLaw<T, 3> + AsRef<Formation<T, 3, 3>>,
     {
         let followers = self.followers()?;
-        Ok(Hitl::try_new(
-            law,
-            self.master()?,
-            &followers,
-            self.impedance()?,
-            None,
-            self.hitl_params(),
-        )?)
+        Ok(
+            Hitl::builder(law, self.master()?, &followers, self.impedance()?)
+                .period(self.period)
+                .leak(self.leak)
+                .max_master_step(self.max_master_step)
+                .build()?,
+        )
     }
 }
