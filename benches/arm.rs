@@ -16,7 +16,7 @@ use core::hint::black_box;
 
 use common::{POOL, arms, elbow, joint_pool};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use hitl_formation::{Arm3, Real};
+use hitl_formation::{Real, arm::Arm3};
 use nalgebra::Vector3;
 
 /// Times `f` over the joint pool, one vector per iteration.

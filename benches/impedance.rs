@@ -14,7 +14,7 @@ use core::hint::black_box;
 
 use common::{POOL, impedance, impedance_inputs};
 use criterion::{Criterion, criterion_group, criterion_main};
-use hitl_formation::{ImpedanceState, Real};
+use hitl_formation::{Real, impedance::ImpedanceState};
 
 fn laws<T: Real>(c: &mut Criterion, ty: &str) {
     let imp = impedance::<T>();

@@ -19,7 +19,9 @@
 use std::process::ExitCode;
 
 use hitl_formation::framework::{full_rank, generic_rigidity_report};
-use hitl_formation::{Formation, Framework, Graph, pebble_game_2d};
+use hitl_formation::{
+    formation::Formation, framework::Framework, framework::pebble_game_2d, graph::Graph,
+};
 use nalgebra::SVector;
 
 const MAX_AGENTS: usize = 256;

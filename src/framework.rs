@@ -126,7 +126,7 @@ fn check_len(buffer: &'static str, needed: usize, got: usize) -> Result<(), Fram
 /// m², falls to zero):
 ///
 /// ```
-/// use hitl_formation::{Framework, Graph};
+/// use hitl_formation::{framework::Framework, graph::Graph};
 /// use hitl_formation::nalgebra::Vector2;
 /// let g = Graph::<4, 5>::square_with_diagonal()?;
 /// let square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]].map(Vector2::from);

@@ -135,7 +135,7 @@ impl core::error::Error for GraphError {}
 /// An undirected graph of at most `N` agents and `E` edges, in fixed storage.
 ///
 /// ```
-/// use hitl_formation::Graph;
+/// use hitl_formation::graph::Graph;
 /// let g = Graph::<4, 6>::square_with_diagonal().unwrap();
 /// assert_eq!((g.agent_count(), g.edge_count()), (4, 5));
 /// assert_eq!(g.neighbours(0).count(), 3);

@@ -40,23 +40,9 @@ with_math! {
     pub mod math;
     pub mod sim;
 
-    pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
+    pub mod prelude;
+
     pub use error::Error;
-    pub use formation::{
-        AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
-        FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
-        ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
-        SolverReport, StepBound, VelocityLimit,
-    };
-    pub use framework::{
-        Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
-    };
-    pub use graph::{Edge, Graph, GraphError, Neighbour};
-    pub use hitl::{
-        FollowerReading, Hitl, HitlBuilder, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput,
-        HitlParams, HitlState, HitlStateOf,
-    };
-    pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
     pub use math::Real;
 
     /// The `nalgebra` this crate is built on (its vectors and matrices are in

@@ -15,7 +15,7 @@ use hitl_formation::formation::{
     VelocityLimit,
 };
 use hitl_formation::impedance::{Fault, Impedance, ImpedanceError, ImpedanceState};
-use hitl_formation::{Formation, FormationError, Graph, Real};
+use hitl_formation::{Real, formation::Formation, formation::FormationError, graph::Graph};
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
 
 fn t<T: Real>(x: f64) -> T {

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use hitl_formation::formation::*;
-use hitl_formation::{Formation, Real};
+use hitl_formation::{Real, formation::Formation};
 use nalgebra::SVector;
 use proptest::prelude::*;
 

@@ -4,7 +4,7 @@
 
 use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
-use hitl_formation::{Formation, Graph, Real};
+use hitl_formation::{Real, formation::Formation, graph::Graph};
 use nalgebra::{SVector, Vector2, Vector3};
 
 fn t<T: Real>(x: f64) -> T {

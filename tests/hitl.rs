@@ -5,8 +5,9 @@ use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, GradientLaw, Graph, Hitl, HitlError, HitlFault, HitlFlags,
-    HitlInput, Impedance, JointLimits, Kinematics, Real,
+    Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
+    formation::GradientLaw, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlError,
+    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -183,7 +184,7 @@ fn faults<T: Real>() {
         FollowerReading::fresh(r.q0[2]),
     ];
     let nan = T::of_f64(f64::NAN);
-    let safe = |out: &hitl_formation::HitlOutput<T, 3, 3>| {
+    let safe = |out: &hitl_formation::hitl::HitlOutput<T, 3, 3>| {
         assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
         assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
     };
@@ -452,7 +453,7 @@ fn construction_errors() {
             .err(),
         Some(HitlError::Leaders(2))
     );
-    type Builder<'a> = hitl_formation::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
+    type Builder<'a> = hitl_formation::hitl::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
     type Set = fn(Builder<'_>) -> Builder<'_>;
     let cases: [(HitlError, Set); 8] = [
         (HitlError::NotPositive("period"), |b| b.period(0.0)),
@@ -535,7 +536,7 @@ fn is_f32<T: Real>() -> bool {
 }
 
 /// Every output of a tick is finite; a fault gives the safe output.
-fn finite_or_safe<T: Real>(out: &hitl_formation::HitlOutput<T, 3, 3>) {
+fn finite_or_safe<T: Real>(out: &hitl_formation::hitl::HitlOutput<T, 3, 3>) {
     let fin = |v: &Vector3<T>| v.iter().all(|x| x.finite());
     assert!(out.follower_rates.iter().all(fin), "{out:?}");
     assert!(out.positions.iter().all(fin), "{out:?}");

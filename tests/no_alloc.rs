@@ -26,8 +26,9 @@ use hitl_formation::formation::{
 };
 use hitl_formation::impedance::{Impedance, ImpedanceState};
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, Graph, Hitl, HitlFault, HitlInput, HitlOutput, HitlState,
-    JointLimits, Kinematics, Real,
+    Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation, graph::Graph,
+    hitl::FollowerReading, hitl::Hitl, hitl::HitlFault, hitl::HitlInput, hitl::HitlOutput,
+    hitl::HitlState,
 };
 use nalgebra::{Isometry3, Vector2, Vector3};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};

@@ -2,7 +2,10 @@
 //! numeric rank, invariances, and the gradient of the potential.
 
 use hitl_formation::framework::{FrameworkError, full_rank, generic_rigidity_report};
-use hitl_formation::{Formation, Framework, Graph, Real, generic_rigidity, pebble_game_2d};
+use hitl_formation::{
+    Real, formation::Formation, framework::Framework, framework::generic_rigidity,
+    framework::pebble_game_2d, graph::Graph,
+};
 use nalgebra::{Rotation2, Rotation3, SVector, Vector2, Vector3};
 use proptest::prelude::*;
 
@@ -34,7 +37,7 @@ fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
 fn report<T: Real, const D: usize, const N: usize, const E: usize>(
     g: &Graph<N, E>,
     x: &[SVector<T, D>],
-) -> hitl_formation::RigidityReport<T> {
+) -> hitl_formation::framework::RigidityReport<T> {
     Framework::try_new(g, x)
         .unwrap()
         .rigidity_report(T::RANK_TOL)
@@ -42,7 +45,7 @@ fn report<T: Real, const D: usize, const N: usize, const E: usize>(
 
 fn generic<const D: usize, const N: usize, const E: usize>(
     g: &Graph<N, E>,
-) -> hitl_formation::RigidityReport<f64> {
+) -> hitl_formation::framework::RigidityReport<f64> {
     let m = D * g.agent_count();
     let mut ws = vec![0.0; m * m];
     generic_rigidity::<D, N, E>(g, 42, 1e-9, &mut ws).unwrap()

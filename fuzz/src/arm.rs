@@ -10,9 +10,8 @@
 use hitl_formation::Real;
 use hitl_formation::arm::{
     Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions,
-    ElbowDims,
-    GravityModel, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims, SphericalDims,
-    singular_values,
+    ElbowDims, GravityModel, JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims,
+    SphericalDims, singular_values,
 };
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
@@ -141,7 +140,9 @@ fn run_typed<T: Real>(b: &mut Bytes) {
         Err(e) => {
             assert!(matches!(
                 e,
-                ArmError::NonFinite(_) | ArmError::InvalidParameter { .. } | ArmError::InvalidLimits { .. }
+                ArmError::NonFinite(_)
+                    | ArmError::InvalidParameter { .. }
+                    | ArmError::InvalidLimits { .. }
             ));
             // Keep exploring the calls with a valid arm of the same kind.
             let k = match kin {
@@ -327,7 +328,10 @@ fn calls<T: Real>(b: &mut Bytes, arm: &Arm3<T>) {
             }
             Err(e) => {
                 assert!(
-                    matches!(e, ArmError::NonFinite(_) | ArmError::InvalidParameter { .. }),
+                    matches!(
+                        e,
+                        ArmError::NonFinite(_) | ArmError::InvalidParameter { .. }
+                    ),
                     "{e:?}"
                 );
                 // Invalid options are named first, as `try_new` names them

@@ -10,7 +10,8 @@
 use hitl_formation::formation::{FormationError, GradientLaw, StepBound};
 use hitl_formation::framework::full_rank;
 use hitl_formation::{
-    Formation, Framework, Graph, GraphError, Real, generic_rigidity, pebble_game_2d,
+    Real, formation::Formation, framework::Framework, framework::generic_rigidity,
+    framework::pebble_game_2d, graph::Graph, graph::GraphError,
 };
 use nalgebra::SVector;
 

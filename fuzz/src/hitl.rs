@@ -25,8 +25,8 @@ use hitl_formation::formation::{
 };
 use hitl_formation::impedance::Impedance;
 use hitl_formation::{
-    FollowerReading, Formation, Graph, Hitl, HitlBuilder, HitlError, HitlFault, HitlInput,
-    HitlOutput, Real,
+    Real, formation::Formation, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlBuilder,
+    hitl::HitlError, hitl::HitlFault, hitl::HitlInput, hitl::HitlOutput,
 };
 use nalgebra::{Isometry3, Vector3};
 

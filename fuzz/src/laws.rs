@@ -12,7 +12,7 @@ use hitl_formation::formation::{
     GradientLaw, LawError, LawInput, LawReport, ModifiedLaw, ModifiedState, NeighbourGains,
     NeighbourReading, RateSource, VelocityLimit,
 };
-use hitl_formation::{Formation, Graph, Real};
+use hitl_formation::{Real, formation::Formation, graph::Graph};
 use nalgebra::SVector;
 
 use crate::bytes::{Bytes, is_f32, norm64};

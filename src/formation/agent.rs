@@ -223,7 +223,7 @@ struct Slot<T> {
 /// no per-robot form.
 ///
 /// ```
-/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{AgentController, AgentState, GradientLaw, NeighbourReading};
 /// use nalgebra::Vector2;
 /// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
@@ -288,7 +288,7 @@ impl<T: Real, const K: usize> AgentController<T, K> {
     }
 
     /// The controller of `agent` under the gradient law `law`: slots in the
-    /// order of [`Graph::neighbours`](crate::Graph::neighbours).
+    /// order of [`Graph::neighbours`](crate::graph::Graph::neighbours).
     ///
     /// # Errors
     /// [`LawError::AgentOutOfRange`], [`LawError::NeighbourCapacity`],

@@ -33,7 +33,7 @@ use crate::math::Real;
 /// output and check finiteness once.
 ///
 /// ```
-/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{FormationLaw, GradientLaw, LawInput};
 /// use nalgebra::Vector2;
 /// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();

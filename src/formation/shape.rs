@@ -117,7 +117,7 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 /// it down.
 ///
 /// ```
-/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::{formation::Formation, graph::Graph};
 /// use nalgebra::Vector2;
 /// let g = Graph::<3, 3>::triangle().unwrap();
 /// let f = Formation::from_distances(g, &[1.0, 1.0, 1.0]).unwrap();

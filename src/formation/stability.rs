@@ -34,7 +34,7 @@ use crate::math::{Real, c};
 /// [`StepBound::shape_residual`] says how far `x*` is from one.
 ///
 /// ```
-/// use hitl_formation::{Formation, Graph};
+/// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{GradientLaw, StepBound};
 /// use nalgebra::Vector2;
 /// let x = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.8)];

@@ -88,8 +88,8 @@
 //! use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 //! use hitl_formation::nalgebra::{Isometry3, Vector3};
 //! use hitl_formation::{
-//!     Arm3, FollowerReading, Formation, Graph, Hitl, HitlInput, HitlOutput, HitlStateOf,
-//!     Impedance, JointLimits, Kinematics,
+//!     arm::Arm3, hitl::FollowerReading, formation::Formation, graph::Graph, hitl::Hitl, hitl::HitlInput, hitl::HitlOutput, hitl::HitlStateOf,
+//!     impedance::Impedance, arm::JointLimits, arm::Kinematics,
 //! };
 //!
 //! # fn main() -> Result<(), hitl_formation::Error> {

@@ -45,7 +45,7 @@ impl<T: Real, const N: usize, const E: usize> HitlOutput<T, N, E> {
     /// field.
     ///
     /// ```
-    /// use hitl_formation::HitlOutput;
+    /// use hitl_formation::hitl::HitlOutput;
     ///
     /// let out = HitlOutput::<f32, 3, 3>::new();
     /// assert_eq!(out, HitlOutput::default());

@@ -3,7 +3,7 @@
 //!
 //! Both runs share the leader: the hand moves with the intention (no haptic
 //! feedback, so the leader's path is the same in both). In the
-//! **centralised** run, [`Hitl::tick`](crate::Hitl::tick) computes the followers' commands from
+//! **centralised** run, [`Hitl::tick`](crate::hitl::Hitl::tick) computes the followers' commands from
 //! all end-effector positions in the world frame. In the **decentralised**
 //! run each follower `i` runs an [`AgentController`] that only sees its
 //! neighbours' offsets `p_j = R_iᵀ (x_j − x_i)` in its own body frame

@@ -1,7 +1,7 @@
 //! Shared helpers and strategies for the formation-law tests.
 #![allow(dead_code)]
 
-use hitl_formation::{Formation, Graph, Real};
+use hitl_formation::{Real, formation::Formation, graph::Graph};
 use nalgebra::{Rotation3, SMatrix, SVector, Vector3};
 use proptest::prelude::*;
 

@@ -18,7 +18,10 @@ use hitl_formation::arm::{ElbowDims, RateOptions};
 use hitl_formation::formation::{FormationLaw, LawInput, ModifiedLaw, ModifiedState};
 use hitl_formation::hitl::{HitlOutput, HitlState};
 use hitl_formation::impedance::ImpedanceOutput;
-use hitl_formation::{Arm3, FollowerReading, Hitl, HitlInput, Impedance, ImpedanceState, Real};
+use hitl_formation::{
+    Real, arm::Arm3, hitl::FollowerReading, hitl::Hitl, hitl::HitlInput, impedance::Impedance,
+    impedance::ImpedanceState,
+};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::paper::{PERIOD, PaperConfig};

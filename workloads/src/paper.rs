@@ -7,8 +7,9 @@
 use hitl_formation::arm::ElbowDims;
 use hitl_formation::formation::{DifferenceFilter, RateSource};
 use hitl_formation::{
-    Arm3, Error, Formation, FormationLaw, GradientLaw, Graph, Hitl, Impedance,
-    JointLimits, Kinematics, ModifiedLaw, Real,
+    Error, Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
+    formation::FormationLaw, formation::GradientLaw, formation::ModifiedLaw, graph::Graph,
+    hitl::Hitl, impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 

@@ -7,7 +7,7 @@
 
 use hitl_formation::arm::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
 use hitl_formation::formation::{DifferenceFilter, ExactSolver, RateSource};
-use hitl_formation::{Arm3, Impedance, JointLimits, Kinematics, Real};
+use hitl_formation::{Real, arm::Arm3, arm::JointLimits, arm::Kinematics, impedance::Impedance};
 use nalgebra::{Isometry3, Vector3};
 
 #[cfg(feature = "std")]
@@ -17,7 +17,7 @@ use hitl_formation::arm::JointKind;
 #[cfg(feature = "std")]
 use hitl_formation::formation::{GradientLaw, ModifiedLaw, ModifiedState};
 #[cfg(feature = "std")]
-use hitl_formation::{Formation, Graph};
+use hitl_formation::{formation::Formation, graph::Graph};
 #[cfg(feature = "std")]
 use nalgebra::{Matrix3, SVector};
 

@@ -23,7 +23,7 @@ use core::hint::black_box;
 use std::process::ExitCode;
 
 use hitl_formation::formation::{FormationLaw, LawInput, RateSource};
-use hitl_formation::{ImpedanceState, Real};
+use hitl_formation::{Real, impedance::ImpedanceState};
 use hitl_workloads::seeded::{
     FormationCase, POOL, arms, elbow, filtered, impedance, impedance_inputs, joint_pool, t,
 };
