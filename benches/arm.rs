@@ -10,13 +10,13 @@
 //! vectors (revolute joints over a full turn), so branchy trigonometry is
 //! not timed on one lucky input.
 
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 
 use common::{POOL, arms, elbow, joint_pool};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use hitl_formation::{Arm3, Real};
+use hitl_formation::{Real, arm::Arm3};
 use nalgebra::Vector3;
 
 /// Times `f` over the joint pool, one vector per iteration.

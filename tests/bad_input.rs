@@ -8,13 +8,14 @@ use hitl_formation::arm::{
     Arm3, ArmError, CartesianDims, CylindricalDims, DlsOptions, ElbowDims, GravityModel,
     JointLimits, Kinematics, LinkMass, RateOptions, SphericalDims, singular_values,
 };
+use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::{
-    AgentController, AgentRate, AgentState, ExactSolver, GradientLaw, LawError, LawInput,
-    ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
+    AgentController, AgentRate, AgentState, ExactSolver, FormationLaw, GradientLaw, LawError,
+    LawInput, ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
     VelocityLimit,
 };
 use hitl_formation::impedance::{Fault, Impedance, ImpedanceError, ImpedanceState};
-use hitl_formation::{Formation, FormationError, Graph, Real};
+use hitl_formation::{Real, formation::Formation, formation::FormationError, graph::Graph};
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
 
 fn t<T: Real>(x: f64) -> T {
@@ -65,19 +66,16 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     for bad in [sq_overflow::<T>(), sq_underflow::<T>()] {
         assert_eq!(
             Formation::from_distances(g.clone(), &[t(1.0), bad, t(1.0)]),
-            Err(FormationError::DistanceOutOfRange { edge: 1 })
+            Err(FormationError::DistanceOutOfRange {
+                edge: 1,
+                value: Value::of(bad)
+            })
         );
-        let nb = NeighbourGains {
-            agent: 1,
-            edge: 0,
-            distance: bad,
-            delta: t(1.0),
-            eta: t(0.0),
-        };
         assert_eq!(
-            AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)),
+            NeighbourGains::try_new(1, 0, bad, t(1.0), t(0.0)),
             Err(LawError::Formation(FormationError::DistanceOutOfRange {
-                edge: 0
+                edge: 0,
+                value: Value::of(bad)
             }))
         );
     }
@@ -90,7 +88,10 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     ];
     assert_eq!(
         Formation::<T, 3, 3>::from_reference(g.clone(), &far),
-        Err(FormationError::DistanceOutOfRange { edge: 0 })
+        Err(FormationError::DistanceOutOfRange {
+            edge: 0,
+            value: Value::new(f64::INFINITY)
+        })
     );
     let close = [
         Vector2::new(t::<T>(0.0), t(0.0)),
@@ -100,7 +101,10 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
     if close[1].x > T::zero() {
         assert_eq!(
             Formation::<T, 3, 3>::from_reference(g.clone(), &close),
-            Err(FormationError::DistanceOutOfRange { edge: 0 })
+            Err(FormationError::DistanceOutOfRange {
+                edge: 0,
+                value: Value::new(0.0)
+            })
         );
     }
     let same = [close[0], close[0], far[2]];
@@ -115,8 +119,20 @@ both!(fuzz_distance_square_out_of_range);
 fn distances_zero_negative_nonfinite<T: Real>() {
     let g = triangle();
     for (bad, want) in [
-        (0.0, FormationError::NonPositiveDistance { edge: 2 }),
-        (-1.0, FormationError::NonPositiveDistance { edge: 2 }),
+        (
+            0.0,
+            FormationError::NonPositiveDistance {
+                edge: 2,
+                value: Value::new(0.0),
+            },
+        ),
+        (
+            -1.0,
+            FormationError::NonPositiveDistance {
+                edge: 2,
+                value: Value::new(-1.0),
+            },
+        ),
         (f64::NAN, FormationError::NonFiniteDistance { edge: 2 }),
         (f64::INFINITY, FormationError::NonFiniteDistance { edge: 2 }),
     ] {
@@ -154,7 +170,8 @@ fn fuzz_exact_solver_large_rhs<T: Real>() {
     ];
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     let mut u6 = [Vector2::zeros(); 3];
-    g6.inputs(&x, &mut u6).unwrap();
+    g6.compute(&mut (), LawInput::positions(&x), &mut u6)
+        .unwrap();
     assert!(u6.iter().all(|p| p.iter().all(|c| c.finite())));
     // η = 0: the exact loop is law (6) itself.
     let law =
@@ -162,7 +179,7 @@ fn fuzz_exact_solver_large_rhs<T: Real>() {
     let mut st = ModifiedState::<T, 2, 3, 3>::new();
     let mut u = [Vector2::zeros(); 3];
     let rep = law
-        .inputs(&mut st, LawInput::positions(&x), &mut u)
+        .compute(&mut st, LawInput::positions(&x), &mut u)
         .unwrap();
     let sol = rep.solver.unwrap();
     assert!(sol.converged && sol.relative_residual.finite(), "{sol:?}");
@@ -191,7 +208,7 @@ fn exact_solver_report_finite<T: Real>() {
         .unwrap();
         let mut st = ModifiedState::<T, 2, 3, 3>::new();
         let mut u = [Vector2::zeros(); 3];
-        if let Ok(rep) = law.inputs(&mut st, LawInput::positions(&x), &mut u) {
+        if let Ok(rep) = law.compute(&mut st, LawInput::positions(&x), &mut u) {
             let s = rep.solver.unwrap();
             assert!(s.relative_residual.finite(), "{s:?}");
             assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
@@ -206,9 +223,17 @@ both!(exact_solver_report_finite);
 /// finite vector whose `|u|²` overflowed was zeroed instead of scaled.
 fn fuzz_velocity_limit_range<T: Real>() {
     for bad in [sq_overflow::<T>(), sq_underflow::<T>()] {
-        assert_eq!(
-            VelocityLimit::try_new(bad),
-            Err(LawError::InvalidParameter { parameter: "v_max" })
+        let e = VelocityLimit::try_new(bad);
+        assert!(
+            matches!(
+                e,
+                Err(LawError::InvalidParameter {
+                    parameter: "v_max",
+                    value,
+                    limit: Limit::Range { min, max },
+                }) if value == Value::of(bad) && min.get() > 0.0 && max.get() < f64::INFINITY
+            ),
+            "{e:?}"
         );
     }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
@@ -231,13 +256,7 @@ both!(fuzz_velocity_limit_range);
 /// Per-robot controller: stale (old, negative or NaN age), missing and
 /// non-finite readings are dropped, and the output stays finite.
 fn agent_stale_and_bad_readings<T: Real>() {
-    let nb = |agent| NeighbourGains {
-        agent,
-        edge: agent,
-        distance: t(1.0),
-        delta: t(1.0),
-        eta: t(0.5),
-    };
+    let nb = |agent| NeighbourGains::try_new(agent, agent, t(1.0), t(1.0), t(0.5)).unwrap();
     let ctl = AgentController::<T, 4>::try_new(
         &[nb(0), nb(1), nb(2), nb(3)],
         AgentRate::Measured,
@@ -541,7 +560,7 @@ fn ik_bad_targets<T: Real>() {
     for o in [zero_tol, neg_step] {
         assert!(matches!(
             arm.ik_dls(&target, &Vector3::zeros(), &o),
-            Err(ArmError::InvalidParameter(_))
+            Err(ArmError::InvalidParameter { .. })
         ));
     }
 }
@@ -667,13 +686,7 @@ fn no_closed_form_and_collapsed_neighbour<T: Real>() {
         dh.ik(&Vector3::new(t(0.3), t(0.0), t(0.5))),
         Err(ArmError::NoClosedForm)
     );
-    let nb = NeighbourGains {
-        agent: 1,
-        edge: 0,
-        distance: t(1.0),
-        delta: t(1.0),
-        eta: t(0.0),
-    };
+    let nb = NeighbourGains::try_new(1, 0, t(1.0), t(1.0), t(0.0)).unwrap();
     let ctl = AgentController::<T, 2>::try_new(&[nb], AgentRate::Proportional, t(0.1)).unwrap();
     let r = NeighbourReading {
         offset: Vector2::new(T::zero(), T::zero()),

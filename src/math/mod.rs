@@ -38,12 +38,3 @@ pub use real::Real;
 pub use sqrt::sqrt;
 pub use trig::{SIN_COS_F32_REDUCTION_MAX, sin_cos, sin_cos3};
 
-/// The sum of `xs` from its first entry (`x_0 + x_1 + …`; zero when
-/// empty), for the finiteness checks of the modules that have not moved to
-/// [`FiniteCheck`] yet (NaN and ±∞ survive a sum).
-#[inline(always)]
-pub(crate) fn sum_of<T: Real>(xs: &[T]) -> T {
-    let mut it = xs.iter().copied();
-    let first = it.next().unwrap_or_else(T::zero);
-    it.fold(first, |a, b| a + b)
-}
