@@ -498,6 +498,60 @@ impl<T: Real> Arm3<T> {
         seed: &Vector3<T>,
         opts: &DlsOptions<T>,
     ) -> Result<DlsSolution<T>, ArmError> {
+        self.check_dls(target, seed, opts)?;
+        let lim = self.limits();
+        let mut it = self.iterate_at(lim.clamp(seed), target)?;
+        let mut boost = T::zero();
+        let mut rejected = 0u32;
+        let mut slow = 0u32;
+        let mut escapes = 0u32;
+        for k in 0..opts.max_iter {
+            if it.n <= opts.tol {
+                return Ok(it.solution(k));
+            }
+            if rejected >= REJECTS || slow >= STALL_ITERS {
+                // A stationary point above tol: escape, or report it.
+                if escapes >= ESCAPES {
+                    return Err(ArmError::LocalMinimum { iterations: k });
+                }
+                let (dir, size) = escape(&it.j, escapes);
+                escapes += 1;
+                (rejected, slow, boost) = (0, 0, T::zero());
+                it = self.iterate_at(lim.clamp(&(it.q + dir * (opts.max_step * size))), target)?;
+                continue;
+            }
+            let (dq, lambda, sigma_max) = dls_step(&it, boost, opts);
+            let next = self.trial_at(lim.clamp(&(it.q + dq)), target);
+            boost = next_boost(&it, &next, boost, lambda, sigma_max, opts);
+            // Accept any decrease (false for NaN).
+            if next.n < it.n {
+                if next.n > it.n * (T::one() - c(1e-6)) {
+                    slow += 1;
+                } else {
+                    slow = 0;
+                }
+                rejected = 0;
+                it = next;
+            } else {
+                rejected += 1;
+            }
+        }
+        if it.n <= opts.tol {
+            return Ok(it.solution(opts.max_iter));
+        }
+        Err(ArmError::NoConvergence {
+            iterations: opts.max_iter,
+        })
+    }
+
+    /// The checks of [`Arm3::ik_dls`] before it iterates, in its documented
+    /// order: options, target, seed, reach.
+    fn check_dls(
+        &self,
+        target: &Vector3<T>,
+        seed: &Vector3<T>,
+        opts: &DlsOptions<T>,
+    ) -> Result<(), ArmError> {
         opts.validate()?;
         if !target.iter().all(|x| x.finite()) {
             return Err(ArmError::NonFinite("target"));
@@ -512,117 +566,122 @@ impl<T: Real> Arm3<T> {
         if dist > self.reach() * (T::one() + slack::<T>()) + opts.tol {
             return Err(ArmError::Unreachable);
         }
-        let lim = self.limits();
-        let lambda_max = opts.damping.lambda_max;
-        let mut q = lim.clamp(seed);
-        let (p, mut j) = self.fk_jacobian(&q);
-        let mut e = target - p;
-        let mut n = norm(&e);
-        if !n.finite() {
+        Ok(())
+    }
+
+    /// The iterate at `q` (clamped by the caller): its Jacobian and
+    /// residual. `Err(NonFinite("iteration"))` when the residual is not
+    /// finite.
+    fn iterate_at(&self, q: Vector3<T>, target: &Vector3<T>) -> Result<Iterate<T>, ArmError> {
+        let it = self.trial_at(q, target);
+        if !it.n.finite() {
             return Err(ArmError::NonFinite("iteration"));
         }
-        let mut boost = T::zero();
-        let mut rejected = 0u32;
-        let mut slow = 0u32;
-        let mut escapes = 0u32;
-        for k in 0..opts.max_iter {
-            if n <= opts.tol {
-                return Ok(DlsSolution {
-                    q,
-                    iterations: k,
-                    residual: n,
-                });
-            }
-            if rejected >= REJECTS || slow >= STALL_ITERS {
-                // A stationary point above tol: escape, or report it.
-                if escapes >= ESCAPES {
-                    return Err(ArmError::LocalMinimum { iterations: k });
-                }
-                let (dir, size) = escape(&j, escapes);
-                escapes += 1;
-                (rejected, slow, boost) = (0, 0, T::zero());
-                q = lim.clamp(&(q + dir * (opts.max_step * size)));
-                let (p, jn) = self.fk_jacobian(&q);
-                (j, e) = (jn, target - p);
-                n = norm(&e);
-                if !n.finite() {
-                    return Err(ArmError::NonFinite("iteration"));
-                }
-                continue;
-            }
-            let sv = singular_values(&j);
-            let law = opts.damping.damping(sv.z);
-            let mut lambda = if n < law { n } else { law };
-            if lambda < boost {
-                lambda = boost;
-            }
-            let mut dq = if lambda == T::zero() {
-                solve_scaled(&j, &e)
-            } else {
-                None
-            }
-            .unwrap_or_else(|| {
-                let l = if lambda > T::zero() {
-                    lambda
-                } else {
-                    lambda_max
-                };
-                dls_solve(&j, &e, l)
-            });
-            let m = dq.amax();
-            if m > opts.max_step {
-                dq *= opts.max_step / m;
-            }
-            let q_try = lim.clamp(&(q + dq));
-            let (p_try, j_try) = self.fk_jacobian(&q_try);
-            let e_try = target - p_try;
-            let n_try = norm(&e_try);
-            // Gain ratio: actual decrease of |e|² over the decrease the
-            // linear model predicts for the step taken (after the clamp).
-            let jdq = j * (q_try - q);
-            let predicted = jdq.dot(&(e * c::<T>(2.0) - jdq));
-            let actual = (n - n_try) * (n + n_try);
-            let good = actual > predicted * c(0.25);
-            if !good {
-                // Poor or no decrease: more damping next time.
-                let mut b = lambda * c(4.0);
-                if b < lambda_max {
-                    b = lambda_max;
-                }
-                let floor = sv.x * c(1.0 / 16.0);
-                if b < floor {
-                    b = floor;
-                }
-                boost = b;
-            } else if actual > predicted * c(0.75) {
-                boost /= c(4.0);
-                if boost < lambda_max * c(1.0 / 64.0) {
-                    boost = T::zero();
-                }
-            }
-            // Accept any decrease (false for NaN).
-            if n_try < n {
-                if n_try > n * (T::one() - c(1e-6)) {
-                    slow += 1;
-                } else {
-                    slow = 0;
-                }
-                rejected = 0;
-                (q, j, e, n) = (q_try, j_try, e_try, n_try);
-            } else {
-                rejected += 1;
-            }
+        Ok(it)
+    }
+
+    /// The iterate at `q`, whatever its residual (a trial step).
+    fn trial_at(&self, q: Vector3<T>, target: &Vector3<T>) -> Iterate<T> {
+        let (p, j) = self.fk_jacobian(&q);
+        let e = target - p;
+        Iterate {
+            q,
+            j,
+            e,
+            n: norm(&e),
         }
-        if n <= opts.tol {
-            return Ok(DlsSolution {
-                q,
-                iterations: opts.max_iter,
-                residual: n,
-            });
+    }
+}
+
+/// A point of the damped-least-squares iteration: joint values `q`, the
+/// Jacobian there, the residual `e = target − p(q)` and its norm.
+struct Iterate<T: Real> {
+    q: Vector3<T>,
+    j: Matrix3<T>,
+    e: Vector3<T>,
+    n: T,
+}
+
+impl<T: Real> Iterate<T> {
+    fn solution(&self, iterations: u32) -> DlsSolution<T> {
+        DlsSolution {
+            q: self.q,
+            iterations,
+            residual: self.n,
         }
-        Err(ArmError::NoConvergence {
-            iterations: opts.max_iter,
-        })
+    }
+}
+
+/// The step from `it`: `(Δq, λ, σ_max)`, undamped when the damping law and
+/// the boost give `λ = 0` and `J` is invertible, damped least squares
+/// otherwise, capped to `max |Δq_i| ≤ max_step`. `λ` is the smaller of the
+/// residual and the damping law, raised to the boost.
+fn dls_step<T: Real>(it: &Iterate<T>, boost: T, opts: &DlsOptions<T>) -> (Vector3<T>, T, T) {
+    let sv = singular_values(&it.j);
+    let law = opts.damping.damping(sv.z);
+    let mut lambda = if it.n < law { it.n } else { law };
+    if lambda < boost {
+        lambda = boost;
+    }
+    let mut dq = if lambda == T::zero() {
+        solve_scaled(&it.j, &it.e)
+    } else {
+        None
+    }
+    .unwrap_or_else(|| {
+        let l = if lambda > T::zero() {
+            lambda
+        } else {
+            opts.damping.lambda_max
+        };
+        dls_solve(&it.j, &it.e, l)
+    });
+    let m = dq.amax();
+    if m > opts.max_step {
+        dq *= opts.max_step / m;
+    }
+    (dq, lambda, sv.x)
+}
+
+/// The boost of the damping after a trial step from `it` to `next`: raised
+/// (to at least `4λ`, `λ_max` and `σ_max / 16`) when the step decreased
+/// `|e|²` by less than a quarter of what the linear model predicts, lowered
+/// fourfold (to zero below `λ_max / 64`) when by more than three quarters.
+fn next_boost<T: Real>(
+    it: &Iterate<T>,
+    next: &Iterate<T>,
+    boost: T,
+    lambda: T,
+    sigma_max: T,
+    opts: &DlsOptions<T>,
+) -> T {
+    let lambda_max = opts.damping.lambda_max;
+    // Gain ratio: actual decrease of |e|² over the decrease the linear
+    // model predicts for the step taken (after the clamp).
+    let jdq = it.j * (next.q - it.q);
+    let predicted = jdq.dot(&(it.e * c::<T>(2.0) - jdq));
+    let actual = (it.n - next.n) * (it.n + next.n);
+    let good = actual > predicted * c(0.25);
+    if !good {
+        // Poor or no decrease: more damping next time.
+        let mut b = lambda * c(4.0);
+        if b < lambda_max {
+            b = lambda_max;
+        }
+        let floor = sigma_max * c(1.0 / 16.0);
+        if b < floor {
+            b = floor;
+        }
+        b
+    } else if actual > predicted * c(0.75) {
+        let b = boost / c(4.0);
+        if b < lambda_max * c(1.0 / 64.0) {
+            T::zero()
+        } else {
+            b
+        }
+    } else {
+        boost
     }
 }
 
