@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::math::{FiniteCheck, adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
+use crate::math::{adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///
@@ -209,7 +209,7 @@ impl<T: Real> Arm3<T> {
         fast: Option<(Vector3<T>, T)>,
     ) -> Result<(Vector3<T>, RateReport<T>), ArmError> {
         opts.validate()?;
-        let fast = fast.filter(|(qd, _)| finite3(qd));
+        let fast = fast.filter(|(qd, _)| all_finite(qd.as_slice()));
         let (qd, sigma_min_bound, lambda) = match fast {
             Some((qd, b)) => (qd, b, T::zero()),
             None => {
@@ -217,7 +217,7 @@ impl<T: Real> Arm3<T> {
                 slow_solve(j, xd, opts)
             }
         };
-        if !finite3(&qd) {
+        if !all_finite(qd.as_slice()) {
             return Err(ArmError::NonFinite("qd"));
         }
         Ok(self.limit_rates(qd, sigma_min_bound, lambda))
@@ -284,15 +284,6 @@ fn underflowed<T: Real>(x: T, y: T, z: T, r: &Vector3<T>) -> Vector3<T> {
         i += 1;
     }
     (qd / qd[i].abs()) * r[i]
-}
-
-/// `true` when every entry is finite: one [`FiniteCheck`], the entries one
-/// by one only when it fails (finite entries can overflow its sum).
-#[inline(always)]
-fn finite3<T: Real>(v: &Vector3<T>) -> bool {
-    let mut check = FiniteCheck::new();
-    check.add_all(v);
-    check.all_finite() || all_finite(v.as_slice())
 }
 
 /// `±lim` with the sign of `y`, for a `|y| > lim` (the rounding guard of

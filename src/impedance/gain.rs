@@ -6,14 +6,6 @@ use super::ImpedanceError;
 use crate::Real;
 use crate::math::{all_finite, c, cholesky3};
 
-/// Largest absolute entry of `a` (0 for the zero matrix).
-pub(crate) fn max_abs<T: Real>(a: &Matrix3<T>) -> T {
-    a.iter().fold(T::zero(), |m, x| {
-        let ax = x.abs();
-        if ax > m { ax } else { m }
-    })
-}
-
 /// Validates a gain matrix and returns its symmetrised copy.
 ///
 /// Checks, in order, naming `name` in the error:
@@ -40,7 +32,7 @@ pub(crate) fn validate_psd<T: Real>(
     if !all_finite(a.as_slice()) {
         return Err(ImpedanceError::NonFinite(name));
     }
-    let scale = max_abs(a);
+    let scale = a.amax();
     let tol = T::RANK_TOL * scale;
     for (i, j) in [(0usize, 1usize), (0, 2), (1, 2)] {
         if (a[(i, j)] - a[(j, i)]).abs() > tol {
@@ -68,20 +60,10 @@ mod tests {
     use super::*;
     use nalgebra::Vector3;
 
-    /// The indefinite matrix of the eigenvalue tests (eigenvalues −1, 3, 5)
-    /// is refused.
+    /// An indefinite symmetric matrix (eigenvalues −1, 3, 5) is refused.
     fn refuses_indefinite<T: Real>() {
-        let b = Matrix3::new(
-            c::<T>(1.0),
-            c::<T>(2.0),
-            c::<T>(0.0),
-            c::<T>(2.0),
-            c::<T>(1.0),
-            c::<T>(0.0),
-            c::<T>(0.0),
-            c::<T>(0.0),
-            c::<T>(5.0),
-        );
+        let sym = |a: f64, b: f64, d: f64| Matrix3::new(a, b, 0.0, b, a, 0.0, 0.0, 0.0, d);
+        let b = sym(1.0, 2.0, 5.0).map(c::<T>);
         assert_eq!(
             validate_psd(&b, "stiffness"),
             Err(ImpedanceError::NotPositiveSemidefinite("stiffness"))

@@ -445,8 +445,6 @@ fn force_fault<T: Real>(
 
 /// `|x_i| ≤ lim_i`, recording clamped joints.
 fn clamp<T: Real>(x: Vector3<T>, lim: Vector3<T>, hit: &mut [bool; 3]) -> Vector3<T> {
-    // On arrays, not nalgebra's strided iterators, which LLVM does not
-    // unroll into straight code.
     let (x, l): ([T; 3], [T; 3]) = (x.into(), lim.into());
     let mut out = x;
     for i in 0..3 {

@@ -70,10 +70,19 @@ impl<T: Real> FiniteCheck<T> {
     }
 }
 
-/// `true` when every value is finite, checked one by one. For the cold
-/// paths that must name the culprit after a [`FiniteCheck`] failed.
+/// `true` when every value is finite: exact, whatever the magnitudes.
+///
+/// One [`FiniteCheck`] of the values decides when their sum is finite (see
+/// the [module docs](self)); only when it is not are the values tested one
+/// by one, which tells an overflowing sum of finite values from a
+/// non-finite value. The cold paths that must name the culprit after a
+/// failed check call it on each candidate.
 pub fn all_finite<T: Real>(xs: &[T]) -> bool {
-    xs.iter().all(|x| x.finite())
+    let mut check = FiniteCheck::new();
+    for &x in xs {
+        check.add(x);
+    }
+    check.all_finite() || xs.iter().all(|x| x.finite())
 }
 
 #[cfg(test)]

@@ -92,9 +92,10 @@ pub(super) fn sin_cos_f64(x: f64) -> (f64, f64) {
 }
 
 /// [`sin_cos_f64`] of three angles in four lanes (the last one repeated),
-/// written lane-wise so that LLVM evaluates it on packed doubles: the same
-/// operations in the same order per lane, so the same bits. Any lane outside
-/// `TINY ≤ |x| ≤ MAX` (or NaN) sends all three to the scalar function.
+/// written lane by lane: the same operations in the same order per lane,
+/// so the same bits, with the lanes independent of each other so that they
+/// can be evaluated side by side. Any lane outside `TINY ≤ |x| ≤ MAX` (or
+/// NaN) sends all three to the scalar function.
 #[inline(always)]
 pub(super) fn sin_cos3_f64(x3: [f64; 3]) -> [(f64, f64); 3] {
     let x = [x3[0], x3[1], x3[2], x3[2]];
@@ -225,27 +226,22 @@ pub(super) fn sin_cos_f32(x: f32) -> (f32, f32) {
 
 /// [`sin_cos_f32`] of three angles, stage by stage (the three reductions,
 /// then the three kernels): the same operations in the same order per
-/// angle, so the same bits, but one basic block, so each constant is
-/// loaded once for the three (on the Cortex-M4F, 18 fewer literal loads).
-/// Any angle outside the Cody–Waite range (or NaN) sends all three to the
-/// scalar function.
+/// angle, so the same bits, with the three evaluations sharing the
+/// reduction and polynomial constants. Any angle outside the Cody–Waite
+/// range (or NaN) sends all three to the scalar function.
 #[inline(always)]
 pub(super) fn sin_cos3_f32(x: [f32; 3]) -> [(f32, f32); 3] {
-    // `|v| ≤ MAX_ARG` by the bits (NaN and ±∞ compare above it): one
-    // integer compare per angle, chained, instead of three FP compares.
+    // `|v| ≤ MAX_ARG` on the bits with the sign shifted out (finite
+    // non-negative floats order as their bits; NaN and ±∞ compare above).
     let lim = SIN_COS_F32_REDUCTION_MAX.to_bits() << 1;
     let out = |v: f32| v.to_bits() << 1 > lim;
     if out(x[0]) | out(x[1]) | out(x[2]) {
-        // Three calls returning in registers (not one returning an array
-        // through the stack: no stack frame for the caller's fast path).
         return [
             sin_cos_f32_once(x[0]),
             sin_cos_f32_once(x[1]),
             sin_cos_f32_once(x[2]),
         ];
     }
-    // Written out, not `map`: an array `map` over a closure is not always
-    // inlined.
     let k = |v: f32| (v * core::f32::consts::FRAC_2_PI + SIN_COS_MAGIC_F32) - SIN_COS_MAGIC_F32;
     let (k0, k1, k2) = (k(x[0]), k(x[1]), k(x[2]));
     let r = |v: f32, k: f32| ((v - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
@@ -270,7 +266,8 @@ const PIO2_2: f32 = 4.837_513e-4; // = 2029 · 2^-22 exactly (bits 0x39fd_a000)
 /// reduction error stays below 1e-11 for `|k| < 2^13`).
 const PIO2_3: f32 = 7.549_79e-8; // bits 0x33a2_2169
 
-/// [`sin_cos_f32`], not inlined.
+/// [`sin_cos_f32`] out of line, for the rare angles outside the
+/// Cody–Waite range.
 #[cold]
 #[inline(never)]
 fn sin_cos_f32_once(x: f32) -> (f32, f32) {

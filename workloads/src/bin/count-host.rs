@@ -71,7 +71,9 @@ fn harness(iters: usize) -> Ran {
 /// One sine-cosine pair per call, over the firmware's test angles.
 fn sin_cos<T: Real>(iters: usize) -> Ran {
     let angles = ANGLES.map(t::<T>);
-    measure(iters, |i| hitl_formation::math::sin_cos(angles[i % angles.len()]));
+    measure(iters, |i| {
+        hitl_formation::math::sin_cos(angles[i % angles.len()])
+    });
     Ran::calls(iters)
 }
 
