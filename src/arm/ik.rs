@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::presets::{CartesianDims, CylindricalDims, ElbowDims, ScaraDims, SphericalDims};
 use super::{Arm3, ArmError, JointKind, Kinematics, RateOptions, singular_values};
 use crate::Real;
-use crate::math::{c, dls_solve, norm, solve_scaled, sqrt};
+use crate::math::{atan2, c, dls_solve, norm, solve_scaled, sqrt};
 
 /// Every analytic inverse-kinematics branch for one target (at most 4).
 ///
@@ -200,8 +200,8 @@ fn planar2<T: Real>(x: T, y: T, a: T, b: T) -> Option<Vec<(T, T), 2>> {
     let s = sqrt(T::one() - cv * cv);
     let mut out = Vec::new();
     for sv in [s, -s] {
-        let elbow = sv.atan2(cv);
-        let first = wrap(y.atan2(x) - (b * sv).atan2(a + b * cv));
+        let elbow = atan2(sv, cv);
+        let first = wrap(atan2(y, x) - atan2(b * sv, a + b * cv));
         let _ = out.push((first, elbow));
         if s == T::zero() {
             break;
@@ -227,7 +227,7 @@ impl<T: Real> ElbowDims<T> {
             let q1 = if free {
                 T::zero()
             } else {
-                (sigma * p.y).atan2(sigma * p.x)
+                atan2(sigma * p.y, sigma * p.x)
             };
             let r = if free { T::zero() } else { sigma * rho };
             for (q2, q3) in planar2(r, h, self.a2, self.a3).ok_or(ArmError::Unreachable)? {
@@ -284,13 +284,13 @@ impl<T: Real> SphericalDims<T> {
             let q1 = if rho_free {
                 T::zero()
             } else {
-                wrap(p.y.atan2(p.x) - self.d2.atan2(rho))
+                wrap(atan2(p.y, p.x) - atan2(self.d2, rho))
             };
             for sl in [T::one(), -T::one()] {
                 let q2 = if len_free {
                     T::zero()
                 } else {
-                    (sl * rho).atan2(sl * h)
+                    atan2(sl * rho, sl * h)
                 };
                 out.push(Vector3::new(q1, q2, sl * len));
                 if len_free {
@@ -315,8 +315,8 @@ impl<T: Real> CylindricalDims<T> {
             out.push(Vector3::new(T::zero(), q2, T::zero()));
             return out;
         }
-        out.push(Vector3::new((-p.x).atan2(p.y), q2, rho));
-        out.push(Vector3::new(p.x.atan2(-p.y), q2, -rho));
+        out.push(Vector3::new(atan2(-p.x, p.y), q2, rho));
+        out.push(Vector3::new(atan2(p.x, -p.y), q2, -rho));
         out
     }
 }

@@ -9,6 +9,7 @@
 //!   whose FPU is single precision) and `f64` (desktop);
 //! - [`sin_cos`]: within `2^-52` (`f64`, `|x| ≤ 2^20`) or `1e-7` (`f32`,
 //!   every finite `x`) of the exact values;
+//! - [`atan2`], off the control path (inverse kinematics);
 //! - [`sqrt`]: correctly rounded (`f64`) or within 1 ulp of it (`f32`);
 //! - [`FiniteCheck`]: the finiteness test of the control path (callers
 //!   add, then check once; the proof is in its docs);
@@ -36,5 +37,5 @@ pub(crate) use norm::{Scaled, norm};
 pub(crate) use real::c;
 pub use real::Real;
 pub use sqrt::sqrt;
-pub use trig::{SIN_COS_F32_REDUCTION_MAX, sin_cos, sin_cos3};
+pub use trig::{SIN_COS_F32_REDUCTION_MAX, atan2, sin_cos, sin_cos3};
 

@@ -40,6 +40,24 @@ pub fn sin_cos3<T: Real>(x: [T; 3]) -> [(T, T); 3] {
     T::sin_cos3_kernel(x)
 }
 
+/// `atan2(y, x)`: the angle (rad) of the point `(x, y)` from the `+x`
+/// axis, in `[−π, π]`, with the signs of `y` and `x` choosing the quadrant.
+///
+/// Off the control path (the closed-form inverse kinematics): it is
+/// nalgebra's `RealField::atan2`, that is `std`'s with the `std` feature
+/// and `libm`'s `atan2`/`atan2f` without it. NaN in, NaN out; never panics.
+///
+/// ```
+/// use hitl_formation::math::atan2;
+///
+/// assert_eq!(atan2(1.0_f64, 0.0), core::f64::consts::FRAC_PI_2);
+/// assert_eq!(atan2(0.0_f32, -1.0), core::f32::consts::PI);
+/// ```
+#[inline]
+pub fn atan2<T: Real>(y: T, x: T) -> T {
+    y.atan2(x)
+}
+
 // f64.
 
 /// `(sin x, cos x)` in `f64`: Cody–Waite reduction by `π/2` (85 bits of
