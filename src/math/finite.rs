@@ -1,24 +1,25 @@
 //! The finiteness check of the control path: add every value, test once.
 //!
-//! # Why one sum decides
-//!
-//! In IEEE-754 arithmetic a NaN operand gives a NaN sum, `+∞ + x` is `+∞`
-//! or NaN for every `x`, and the same holds for `−∞`. So if any added value
-//! is NaN or infinite, the sum is not finite. Read the other way round: a
-//! **finite sum proves every added value finite.**
-//!
-//! The converse does not hold: finite values can overflow to `±∞` when
-//! added (two values near `T::MAX`). A non-finite sum therefore means "some
-//! value was non-finite, *or* the values were too large to add". Callers
-//! treat both alike (as bad input), or, where the difference matters, name
-//! the culprit with [`all_finite`] on the cold path.
+//! The proof is in the docs of [`FiniteCheck`].
 
 use nalgebra::{Matrix, Storage};
 
 use super::Real;
 
-/// Accumulates values so that one test tells whether all were finite
-/// (see the [module docs](self) for the proof and its one caveat).
+/// Accumulates values so that one test tells whether all were finite.
+///
+/// # Why one sum decides
+///
+/// In IEEE-754 arithmetic a NaN operand gives a NaN sum, `+∞ + x` is `+∞`
+/// or NaN for every `x`, and the same holds for `−∞`. So if any added value
+/// is NaN or infinite, the sum is not finite. Read the other way round: a
+/// **finite sum proves every added value finite.**
+///
+/// The converse does not hold: finite values can overflow to `±∞` when
+/// added (two values near `T::MAX`). A non-finite sum therefore means "some
+/// value was non-finite, *or* the values were too large to add". Callers
+/// treat both alike (as bad input), or, where the difference matters, name
+/// the culprit with [`all_finite`] on the cold path.
 ///
 /// ```
 /// use hitl_formation::math::FiniteCheck;
@@ -73,7 +74,7 @@ impl<T: Real> FiniteCheck<T> {
 /// `true` when every value is finite: exact, whatever the magnitudes.
 ///
 /// One [`FiniteCheck`] of the values decides when their sum is finite (see
-/// the [module docs](self)); only when it is not are the values tested one
+/// the proof on [`FiniteCheck`]); only when it is not are the values tested one
 /// by one, which tells an overflowing sum of finite values from a
 /// non-finite value. The cold paths that must name the culprit after a
 /// failed check call it on each candidate.

@@ -7,8 +7,8 @@ use super::Real;
 /// Accuracy: for `f64`, `libm::sqrt` (correctly rounded); for `f32`, within
 /// 1 ulp of the correctly rounded result for every positive `x`,
 /// subnormals included (tested), by a single-precision evaluation without
-/// `libm` (see [`sqrt_f32`]). IEEE 754 results for ±0 (`±0`), `+∞` (`+∞`),
-/// negatives and NaN (NaN). Never panics.
+/// `libm` (Newton steps from a bit-level estimate). IEEE 754 results for
+/// ±0 (`±0`), `+∞` (`+∞`), negatives and NaN (NaN). Never panics.
 ///
 /// ```
 /// use hitl_formation::math::sqrt;

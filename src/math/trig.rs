@@ -15,10 +15,10 @@ use super::Real;
 /// - `f64`: at most `2^-52` (2.2e-16) for `|x| ≤ 2^20` (≈ 1.05e6 rad), and
 ///   2 ulp of the result where `|result| ≥ 2^-10`, or where `|x| ≤ 128` and
 ///   `|result| ≥ 2^-26`; `libm::sincos` beyond `2^20` (see
-///   [`sin_cos_f64`] and `tests/sin_cos_f64.rs`, which checks these bounds
+///   the `f64` kernel in this module and `tests/sin_cos_f64.rs`, which checks these bounds
 ///   against libm on a dense sweep);
 /// - `f32`: at most `1e-7` for every finite `x` (measured `7.9e-8`; see
-///   [`sin_cos_f32`] and the tests of this module).
+///   the `f32` kernel and the tests of this module).
 ///
 /// NaN and ±∞ give `(NaN, NaN)`. Never panics.
 ///
