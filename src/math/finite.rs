@@ -71,19 +71,12 @@ impl<T: Real> FiniteCheck<T> {
     }
 }
 
-/// `true` when every value is finite: exact, whatever the magnitudes.
-///
-/// One [`FiniteCheck`] of the values decides when their sum is finite (see
-/// the proof on [`FiniteCheck`]); only when it is not are the values tested one
-/// by one, which tells an overflowing sum of finite values from a
-/// non-finite value. The cold paths that must name the culprit after a
-/// failed check call it on each candidate.
+/// `true` when every value is finite, tested one by one: exact, whatever
+/// the magnitudes (an overflowing sum of finite values does not count).
+/// For the cold paths that name the culprit after a [`FiniteCheck`]
+/// failed, and for checks of a few values off the hot path.
 pub fn all_finite<T: Real>(xs: &[T]) -> bool {
-    let mut check = FiniteCheck::new();
-    for &x in xs {
-        check.add(x);
-    }
-    check.all_finite() || xs.iter().all(|x| x.finite())
+    xs.iter().all(|x| x.finite())
 }
 
 #[cfg(test)]
