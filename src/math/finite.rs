@@ -32,16 +32,26 @@ use super::Real;
 /// check.add(f64::NAN);
 /// assert!(!check.all_finite());
 /// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FiniteCheck<T> {
     sum: T,
 }
 
+impl<T: Real> Default for FiniteCheck<T> {
+    /// [`FiniteCheck::new`].
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl<T: Real> FiniteCheck<T> {
-    /// An empty check (the sum of nothing, zero: finite).
+    /// An empty check: the sum of nothing, `−0`, finite. `−0` because it is
+    /// the identity of IEEE 754 addition (`−0 + x = x` for every `x`, while
+    /// `+0 + (−0) = +0`), so the sum of the added values is exactly their
+    /// own sum.
     #[inline]
     pub fn new() -> Self {
-        Self { sum: T::zero() }
+        Self { sum: -T::zero() }
     }
 
     /// Adds one value.
