@@ -14,7 +14,8 @@ use heapless::Vec;
 
 /// An undirected edge `k = (i, j)` with `i < j`.
 ///
-/// The edge vector of the edge is `z_k = x_i − x_j` (DESIGN §3).
+/// The edge vector of the edge is `z_k = x_i − x_j`
+/// (`docs/design.md#conventions`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Edge {
     /// The lower-numbered endpoint.
@@ -90,7 +91,7 @@ pub enum GraphError {
     },
     /// A shape constructor was asked for too few agents.
     TooFewAgents {
-        /// The constructor.
+        /// The constructor's name.
         shape: &'static str,
         /// The number of agents asked for.
         requested: usize,
@@ -123,7 +124,7 @@ impl fmt::Display for GraphError {
                 minimum,
             } => write!(
                 f,
-                "{shape} needs at least {minimum} agents, {requested} asked for"
+                "`{shape}` needs at least {minimum} agents, {requested} asked for"
             ),
         }
     }
@@ -134,7 +135,7 @@ impl core::error::Error for GraphError {}
 /// An undirected graph of at most `N` agents and `E` edges, in fixed storage.
 ///
 /// ```
-/// use hitl_formation::Graph;
+/// use hitl_formation::graph::Graph;
 /// let g = Graph::<4, 6>::square_with_diagonal().unwrap();
 /// assert_eq!((g.agent_count(), g.edge_count()), (4, 5));
 /// assert_eq!(g.neighbours(0).count(), 3);
@@ -261,7 +262,7 @@ impl<const N: usize, const E: usize> Graph<N, E> {
     /// # Errors
     /// [`GraphError::TooFewAgents`] when `n < 2`, or a capacity error.
     pub fn triangulated_strip(n: usize) -> Result<Self, GraphError> {
-        Self::trilateration_chain(n, 2, "triangulated strip")
+        Self::trilateration_chain(n, 2, "triangulated_strip")
     }
 
     /// A tetrahedral strip of `n` agents: each agent `i ≥ 1` is joined to the
@@ -271,7 +272,7 @@ impl<const N: usize, const E: usize> Graph<N, E> {
     /// # Errors
     /// [`GraphError::TooFewAgents`] when `n < 2`, or a capacity error.
     pub fn tetrahedral_strip(n: usize) -> Result<Self, GraphError> {
-        Self::trilateration_chain(n, 3, "tetrahedral strip")
+        Self::trilateration_chain(n, 3, "tetrahedral_strip")
     }
 
     fn trilateration_chain(n: usize, d: usize, shape: &'static str) -> Result<Self, GraphError> {

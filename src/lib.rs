@@ -1,9 +1,15 @@
-#![doc = include_str!("../README.md")]
+#![doc = include_str!("../docs/crate.md")]
 #![no_std]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 #[cfg(feature = "std")]
 extern crate std;
+
+/// The README's examples, compiled and run as doc tests (the README itself
+/// is not the crate's front page: its images do not render there).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!(
@@ -25,7 +31,7 @@ macro_rules! with_math {
 
 with_math! {
     pub mod arm;
-    mod error;
+    pub mod error;
     pub mod formation;
     pub mod framework;
     pub mod graph;
@@ -34,23 +40,9 @@ with_math! {
     pub mod math;
     pub mod sim;
 
-    pub use arm::{Arm3, ArmError, JointLimits, Kinematics};
+    pub mod prelude;
+
     pub use error::Error;
-    pub use formation::{
-        AgentController, AgentOutput, AgentRate, AgentState, DifferenceFilter, ExactSolver, Formation,
-        FormationError, FormationLaw, GainCheck, GradientLaw, LawError, LawInput, LawReport,
-        ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, SaturationReport,
-        SolverReport, StepBound, VelocityLimit,
-    };
-    pub use framework::{
-        Framework, FrameworkError, PebbleReport, RigidityReport, generic_rigidity, pebble_game_2d,
-    };
-    pub use graph::{Edge, Graph, GraphError, Neighbour};
-    pub use hitl::{
-        FollowerReading, Hitl, HitlError, HitlFault, HitlFlags, HitlInput, HitlOutput, HitlParams,
-        HitlState, HitlStateOf,
-    };
-    pub use impedance::{Impedance, ImpedanceError, ImpedanceState};
     pub use math::Real;
 
     /// The `nalgebra` this crate is built on (its vectors and matrices are in

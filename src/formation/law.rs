@@ -3,6 +3,7 @@
 
 use nalgebra::SVector;
 
+use crate::error::{Limit, Value};
 use crate::formation::{Formation, LawError};
 use crate::graph::{Edge, Graph};
 use crate::math::{Real, all_finite, c};
@@ -100,7 +101,7 @@ impl<T> LawReport<T> {
 /// the leader — what the law would command it, evaluated at the position
 /// given for it — which the caller does not apply to the leader (its motion
 /// is given from outside) but may feed back, e.g. as the `u_0` of the
-/// master reference `ẋ_m = ẋ_h + u_0` (DESIGN §7).
+/// master reference `ẋ_m = ẋ_h + u_0` (`docs/design.md#the-hitl-coupling`).
 ///
 /// **Never panics.** Wrong lengths or non-finite inputs return an error and
 /// leave `u[..n]` zeroed (when `u` is long enough); a successful call never
@@ -123,7 +124,7 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// ([`RateSource::Filtered`](crate::formation::RateSource)). `None`
     /// (the provided default) for laws without one. A loop that calls the
     /// law at another period gets wrong rates, so
-    /// [`Hitl::try_new`](crate::Hitl::try_new) refuses it.
+    /// [`HitlBuilder::build`](crate::hitl::HitlBuilder::build) refuses it.
     fn sample_period(&self) -> Option<T> {
         None
     }
@@ -146,7 +147,7 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// state.
     ///
     /// The HITL loop needs only the leader's output at the master reference
-    /// `x_m` (DESIGN §7); this is that evaluation without the rest of the
+    /// `x_m` (`docs/design.md#the-hitl-coupling`); this is that evaluation without the rest of the
     /// formation. The provided implementation runs [`compute`](Self::compute)
     /// into `scratch` (at least `n` long) and returns its entry `agent`.
     /// [`GradientLaw`](crate::formation::GradientLaw) and
@@ -202,13 +203,12 @@ pub(crate) fn agent_of_whole<T: Real, const D: usize, L: FormationLaw<T, D> + ?S
         .ok_or(LawError::AgentOutOfRange { agent, n })
 }
 
-/// Validates a gain vector: one finite value per edge, `> 0` (`positive`)
-/// or `≥ 0`.
+/// Validates a gain vector: one value per edge, each within `limit`.
 pub(crate) fn check_gains<T: Real>(
     gain: &'static str,
     values: &[T],
     edges: usize,
-    positive: bool,
+    limit: Limit,
 ) -> Result<(), LawError> {
     if values.len() != edges {
         return Err(LawError::GainCount {
@@ -218,7 +218,7 @@ pub(crate) fn check_gains<T: Real>(
         });
     }
     for (edge, &v) in values.iter().enumerate() {
-        check_gain(gain, v, edge, positive)?;
+        check_gain(gain, v, edge, limit)?;
     }
     Ok(())
 }
@@ -228,26 +228,34 @@ pub(crate) fn check_gain<T: Real>(
     gain: &'static str,
     v: T,
     edge: usize,
-    positive: bool,
+    limit: Limit,
 ) -> Result<(), LawError> {
-    if !v.finite() {
-        return Err(LawError::NonFiniteGain { gain, edge });
-    }
-    if positive && v <= T::zero() {
-        return Err(LawError::NonPositiveDelta { edge });
-    }
-    if !positive && v < T::zero() {
-        return Err(LawError::NegativeEta { edge });
-    }
-    Ok(())
-}
-
-/// Validates a scalar parameter: finite and `> 0`.
-pub(crate) fn check_positive<T: Real>(parameter: &'static str, v: T) -> Result<(), LawError> {
-    if v.finite() && v > T::zero() {
+    if limit.admits(v) {
         Ok(())
     } else {
-        Err(LawError::InvalidParameter { parameter })
+        Err(LawError::InvalidGain {
+            gain,
+            edge,
+            value: Value::of(v),
+            limit,
+        })
+    }
+}
+
+/// Validates a scalar parameter against `limit`.
+pub(crate) fn check_parameter<T: Real>(
+    parameter: &'static str,
+    v: T,
+    limit: Limit,
+) -> Result<(), LawError> {
+    if limit.admits(v) {
+        Ok(())
+    } else {
+        Err(LawError::InvalidParameter {
+            parameter,
+            value: Value::of(v),
+            limit,
+        })
     }
 }
 
@@ -314,7 +322,7 @@ pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
 ) -> Result<&'u mut [SVector<T, D>], LawError> {
     if u.len() < n {
         return Err(LawError::BufferTooSmall {
-            buffer: "law output",
+            buffer: "u",
             needed: n,
             got: u.len(),
         });

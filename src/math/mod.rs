@@ -528,17 +528,6 @@ fn abs_f32(x: f32) -> f32 {
     f32::from_bits(x.to_bits() & 0x7fff_ffff)
 }
 
-/// The sum of `xs` from its first entry (`x_0 + x_1 + …`; zero when
-/// empty). For the finiteness checks, which test one sum (NaN and ±∞
-/// survive it): nalgebra's `sum` starts from `0 + x_0`, an addition (and a
-/// constant load) that IEEE arithmetic does not let the compiler drop.
-#[inline(always)]
-pub(crate) fn sum_of<T: Real>(xs: &[T]) -> T {
-    let mut it = xs.iter().copied();
-    let first = it.next().unwrap_or_else(T::zero);
-    it.fold(first, |a, b| a + b)
-}
-
 /// Euclidean norm `|v|` without underflow or overflow of the squares: the
 /// plain `√(Σ v_i²)` when `Σ v_i²` is normal and finite, else the same of
 /// `v / max|v_i|` times `max|v_i|` (so a vector of `10⁻³⁰`-sized entries in

@@ -18,7 +18,10 @@ use hitl_formation::arm::{ElbowDims, RateOptions};
 use hitl_formation::formation::{FormationLaw, LawInput, ModifiedLaw, ModifiedState};
 use hitl_formation::hitl::{HitlOutput, HitlState};
 use hitl_formation::impedance::ImpedanceOutput;
-use hitl_formation::{Arm3, FollowerReading, Hitl, HitlInput, Impedance, ImpedanceState, Real};
+use hitl_formation::{
+    Real, arm::Arm3, hitl::FollowerReading, hitl::Hitl, hitl::HitlInput, impedance::Impedance,
+    impedance::ImpedanceState,
+};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::paper::{PERIOD, PaperConfig};
@@ -171,7 +174,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         impedance,
         law,
     } = parts;
-    let rate = hitl.params().rate;
+    let rate = hitl.params().rate();
     let mut imp_state = ImpedanceState::new();
 
     let mut q_f = [
@@ -199,7 +202,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         }
         // The stand-alone pieces see what the tick saw.
         let mut u = [Vector3::zeros(); 3];
-        law.inputs(&mut law_state, LawInput::positions(&out.positions), &mut u)
+        law.compute(&mut law_state, LawInput::positions(&out.positions), &mut u)
             .ok()?;
         let e = match &last {
             Some(prev) => prev.reference - out.positions[0],
@@ -230,7 +233,7 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
         j2 * last.follower_rates[2],
     ];
     let mut u = [Vector3::zeros(); 3];
-    law.inputs(
+    law.compute(
         &mut law_state.clone(),
         LawInput::positions(&positions),
         &mut u,
@@ -307,7 +310,7 @@ pub fn fk_jacobian_arm<T: Real>(b: &Bench<T>) -> (Vector3<T>, Matrix3<T>) {
 #[inline(never)]
 pub fn law_inputs<T: Real>(b: &Bench<T>, state: &mut LawState<T>) -> [Vector3<T>; 3] {
     let mut u = [Vector3::zeros(); 3];
-    let r = b.law.inputs(
+    let r = b.law.compute(
         state,
         LawInput::with_velocities(&b.positions, &b.velocities),
         &mut u,
