@@ -9,7 +9,7 @@
 //! With no delay and no dropouts the two runs agree to rounding; with them
 //! the formation still holds, and the table says by how much it degrades.
 
-use hitl_formation::sim::{DecentralizedScenario, LawKind, PaperScenario};
+use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
     let base = PaperScenario::<f64>::paper(LawKind::Modified, false);
@@ -29,12 +29,10 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
             max_age: 0.05,
         }
         .run()?;
-        let pk = |w: &hitl_formation::sim::WindowedStats<f64>| {
-            w.transient.peak().max(w.steady.peak()) * 1e3
-        };
+        let pk = |w: &hitl_sim::WindowedStats<f64>| w.transient.peak().max(w.steady.peak()) * 1e3;
         println!(
             "{:>9} {:>8.2} {:>16.3e} {:>18.2} {:>18.2} {:>9}",
-            delay as f64 * base.dt * 1e3,
+            delay as f64 * base.config.period * 1e3,
             dropout,
             s.max_divergence,
             pk(&s.central_distance),

@@ -17,7 +17,7 @@ mod plot;
 use core::error::Error;
 use std::path::PathBuf;
 
-use hitl_formation::sim::{LawKind, PaperScenario, Sample, Summary};
+use hitl_sim::{LawKind, PaperScenario, Sample, Summary};
 use plotters::prelude::{BLUE, GREEN, RED};
 
 struct Trace {

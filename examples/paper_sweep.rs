@@ -13,9 +13,9 @@
 //! cargo run --release --example paper_sweep
 //! ```
 
-use hitl_formation::sim::{LawKind, PaperScenario, Summary};
+use hitl_sim::{LawKind, PaperScenario, Summary};
 
-fn runs(p: &PaperScenario<f64>) -> Result<[Summary<f64>; 3], hitl_formation::sim::SimError> {
+fn runs(p: &PaperScenario<f64>) -> Result<[Summary<f64>; 3], hitl_sim::SimError> {
     let mut a = *p;
     a.law = LawKind::Gradient;
     a.feedback = false;
@@ -47,7 +47,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
     }
     for r in [0.25, 1.0, 4.0] {
         let mut p = base;
-        p.joint_rate_limit = r;
+        p.config.joint_rate_limit = r;
         points.push((format!("rate limit {r} rad/s"), p));
     }
     for lag in [0.0, 0.05, 0.2] {

@@ -20,7 +20,6 @@ use crate::graph::GraphError;
 use crate::hitl::HitlError;
 use crate::impedance::ImpedanceError;
 use crate::math::Real;
-use crate::sim::SimError;
 
 /// A number in an error's payload: the value that was refused, or a bound
 /// of its [`Limit`].
@@ -162,8 +161,6 @@ pub enum Error {
     Impedance(ImpedanceError),
     /// From the HITL loop's construction.
     Hitl(HitlError),
-    /// From a simulation model's construction.
-    Sim(SimError),
 }
 
 macro_rules! wrap {
@@ -186,7 +183,6 @@ wrap!(
     Arm(ArmError),
     Impedance(ImpedanceError),
     Hitl(HitlError),
-    Sim(SimError),
 );
 
 impl fmt::Display for Error {
@@ -199,7 +195,6 @@ impl fmt::Display for Error {
             Self::Arm(e) => write!(f, "arm: {e}"),
             Self::Impedance(e) => write!(f, "impedance: {e}"),
             Self::Hitl(e) => write!(f, "HITL loop: {e}"),
-            Self::Sim(e) => write!(f, "simulation: {e}"),
         }
     }
 }
@@ -214,7 +209,6 @@ impl core::error::Error for Error {
             Self::Arm(e) => e,
             Self::Impedance(e) => e,
             Self::Hitl(e) => e,
-            Self::Sim(e) => e,
         })
     }
 }
@@ -228,7 +222,7 @@ mod tests {
     /// says where it came from.
     #[test]
     fn every_error_converts_and_keeps_its_source() {
-        let cases: [(Error, &str); 8] = [
+        let cases: [(Error, &str); 7] = [
             (GraphError::SelfLoop { agent: 1 }.into(), "graph: "),
             (
                 FormationError::NonPositiveDistance {
@@ -243,7 +237,6 @@ mod tests {
             (ArmError::Unreachable.into(), "arm: "),
             (ImpedanceError::NonFinite("mass").into(), "impedance: "),
             (HitlError::NonFinite("leak").into(), "HITL loop: "),
-            (SimError::NonFinite("t").into(), "simulation: "),
         ];
         for (e, prefix) in cases {
             let shown = std::format!("{e}");

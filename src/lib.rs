@@ -38,7 +38,6 @@ with_math! {
     pub mod hitl;
     pub mod impedance;
     pub mod math;
-    pub mod sim;
 
     pub mod prelude;
 

@@ -3,12 +3,12 @@
 
 use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
-use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
     Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
     formation::GradientLaw, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlError,
     hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, impedance::Impedance,
 };
+use hitl_sim::{LawKind, PaperScenario, Summary};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn v<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {

@@ -3,11 +3,12 @@
 //!
 //! Both runs share the leader: the hand moves with the intention (no haptic
 //! feedback, so the leader's path is the same in both). In the
-//! **centralised** run, [`Hitl::tick`] computes the followers' commands from
-//! all end-effector positions in the world frame. In the **decentralised**
-//! run each follower `i` runs an [`AgentController`] that only sees its
-//! neighbours' offsets `p_j = R_iᵀ (x_j − x_i)` in its own body frame
-//! (a frame yawed by `i · 40°`, to show that no common frame is needed),
+//! **centralised** run, [`Hitl::tick`](hitl_formation::hitl::Hitl::tick)
+//! computes the followers' commands from all end-effector positions in the
+//! world frame. In the **decentralised** run each follower `i` runs an
+//! [`AgentController`] that only sees its neighbours' offsets
+//! `p_j = R_iᵀ (x_j − x_i)` in its own body frame (a frame yawed by
+//! `i · 0.7` rad, about `i · 40°`, to show that no common frame is needed),
 //! possibly delayed by a number of ticks and possibly missing (dropouts);
 //! it turns `u_i` back into the world frame with its own `R_i` and through
 //! its own resolved rate. When a measurement does not arrive the robot
@@ -18,22 +19,26 @@
 //! With no delay and no dropouts the two runs are the same computation in
 //! a different order, so they agree to rounding.
 
+use hitl_formation::Real;
+use hitl_formation::arm::{Arm3, RateOptions};
+use hitl_formation::formation::{
+    AgentController, AgentState, Formation, ModifiedLaw, NeighbourReading,
+};
+use hitl_formation::hitl::{HitlInput, HitlOutput, HitlStateOf};
+use hitl_workloads::PaperHitl;
 use nalgebra::{Rotation3, Vector3};
 
-use super::scenario::{elbow_up, err};
-use super::{HumanHand, HumanHandState, JointRatePlant, JointState, PaperScenario, Sinusoid};
-use super::{SimError, WindowedStats};
-use crate::formation::{AgentController, AgentState, NeighbourReading};
-use crate::hitl::{FollowerReading, Hitl, HitlInput};
-use crate::math::Real;
+use crate::run::{Bodies, Models, steps};
+use crate::{JointState, PaperScenario, SimError, WindowedStats};
 
 /// A decentralised run: the scenario plus the measurement imperfections.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DecentralizedScenario<T: Real> {
-    /// The scenario (its `law` and `feedback` fields are ignored: law (9)
-    /// with filtered rates, no feedback).
+    /// The scenario (its `law`, `feedback` and `rest_after` fields are
+    /// ignored: law (9) with filtered rates, no feedback, the leader moving
+    /// throughout).
     pub base: PaperScenario<T>,
-    /// Neighbour measurements arrive this many ticks late.
+    /// Neighbour measurements arrive this many ticks late (at most 63).
     pub delay_ticks: usize,
     /// Probability in `[0, 1]` that a neighbour reading is missing at a tick
     /// (a seeded, reproducible draw).
@@ -56,179 +61,334 @@ pub struct DecentralizedSummary<T: Real> {
     pub dropped: u64,
 }
 
+/// Ticks of tip positions the measurement channel remembers; a delay must
+/// be shorter.
 const HISTORY: usize = 64;
 
-/// A held neighbour reading: the offset and the tick it arrived.
+/// The seed of the dropout draws.
+const SEED: u64 = 0x2545_F491_4F6C_DD1D;
+
+/// The yaw of follower `i`'s body frame about the world `z` axis (rad).
+const YAW: [f64; 2] = [0.7, 1.4];
+
+/// A held neighbour reading: the offset (m, robot frame) and the tick it
+/// arrived.
 type Held<T> = Option<(Vector3<T>, u64)>;
+
+/// The decentralised loop's view of one tick.
+struct Tick<T: Real> {
+    /// The tick's index.
+    step: u64,
+    /// The tip positions of this tick, `[leader, follower 1, follower 2]`
+    /// (m, world frame).
+    tips: [Vector3<T>; 3],
+    /// The tip positions as the delayed measurements report them (m).
+    delayed: [Vector3<T>; 3],
+}
+
+/// The measurement channel between the robots: past tip positions and the
+/// seeded dropout draws.
+struct Channel<T: Real> {
+    /// Ring buffer of past tips, `[leader, follower 1, follower 2]` (m).
+    history: [[Vector3<T>; 3]; HISTORY],
+    /// The state of the xorshift64 generator of the dropout draws.
+    rng: u64,
+}
+
+impl<T: Real> Channel<T> {
+    fn new() -> Self {
+        Self {
+            history: [[Vector3::zeros(); 3]; HISTORY],
+            rng: SEED,
+        }
+    }
+
+    /// Records the tips of tick `step` and returns the tick's view: the
+    /// tips `delay` ticks old, or the first tick's before `delay` ticks
+    /// have passed.
+    fn record(&mut self, step: u64, tips: [Vector3<T>; 3], delay: usize) -> Tick<T> {
+        let slot = (step as usize) % HISTORY;
+        self.history[slot] = tips;
+        let back = delay.min(step as usize);
+        Tick {
+            step,
+            tips,
+            delayed: self.history[(slot + HISTORY - back) % HISTORY],
+        }
+    }
+
+    /// One xorshift64 draw, uniform in `[0, 1)` on 53 bits.
+    fn draw(&mut self) -> f64 {
+        self.rng ^= self.rng << 13;
+        self.rng ^= self.rng >> 7;
+        self.rng ^= self.rng << 17;
+        (self.rng >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A follower of the decentralised run: its controller in its own frame,
+/// the controller's memory, its joints and the last reading per slot.
+struct Robot<T: Real> {
+    controller: AgentController<T, 2>,
+    state: AgentState<T, 2>,
+    /// `R_i`: the body frame's orientation in the world frame.
+    frame: Rotation3<T>,
+    joints: JointState<T>,
+    held: [Held<T>; 2],
+}
+
+impl<T: Real> Robot<T> {
+    /// Follower `agent` (1 or 2) of `law`, at rest at `joints`.
+    fn new(
+        law: &ModifiedLaw<T, 3, 3>,
+        agent: usize,
+        max_age: T,
+        joints: JointState<T>,
+    ) -> Result<Self, SimError> {
+        let yaw = T::of_f64(YAW[agent - 1]);
+        Ok(Self {
+            controller: AgentController::from_modified(law, agent, max_age)
+                .map_err(hitl_formation::Error::from)?,
+            state: AgentState::new(),
+            frame: Rotation3::from_axis_angle(&Vector3::z_axis(), yaw),
+            joints,
+            held: [None; 2],
+        })
+    }
+
+    /// The robot's neighbour readings at this tick: per slot, the delayed
+    /// offset `R_iᵀ (x_j − x_i)` unless the draw drops it, else the last
+    /// one held; each aged by the delay plus the ticks since it arrived.
+    fn readings(
+        &mut self,
+        me: usize,
+        tick: &Tick<T>,
+        channel: &mut Channel<T>,
+        dropout: f64,
+        (delay, dt): (T, T),
+    ) -> [Option<NeighbourReading<T, 3>>; 2] {
+        let mut nb = [None; 2];
+        let slots = nb.iter_mut().zip(self.held.iter_mut());
+        for ((reading, held), (agent, _edge)) in slots.zip(self.controller.slots()) {
+            if channel.draw() >= dropout {
+                let offset = self.frame.inverse() * (tick.delayed[agent] - tick.tips[me]);
+                *held = Some((offset, tick.step));
+            }
+            *reading = held.map(|(offset, at)| NeighbourReading {
+                offset,
+                velocity: None,
+                age: delay + T::of_f64((tick.step - at) as f64) * dt,
+            });
+        }
+        nb
+    }
+
+    /// The robot's joint rates from `readings` (rad/s): `u_i` of its
+    /// controller, turned into the world frame by `R_i`, through its own
+    /// resolved rate. Returns them with the number of neighbours dropped.
+    fn rates(
+        &mut self,
+        arm: &Arm3<T>,
+        rate: &RateOptions<T>,
+        readings: &[Option<NeighbourReading<T, 3>>; 2],
+        t: T,
+    ) -> Result<(Vector3<T>, u64), SimError> {
+        let step = |error| SimError::Step {
+            t: t.as_f64(),
+            error,
+        };
+        let o = self
+            .controller
+            .compute(&mut self.state, readings)
+            .map_err(|e| step(e.into()))?;
+        let u_world = self.frame * o.u;
+        let j = arm.jacobian(&self.joints.q);
+        let (qd, _) = arm
+            .resolved_rate_with_jacobian(&j, &u_world, rate)
+            .map_err(|e| step(e.into()))?;
+        Ok((qd, u64::from(o.dropped.count_ones())))
+    }
+}
+
+impl<T: Real> DecentralizedSummary<T> {
+    /// An empty comparison over the scenario's windows.
+    fn new(sc: &PaperScenario<T>) -> Result<Self, SimError> {
+        let w = WindowedStats::try_new(T::zero(), sc.transient_end, sc.duration)?;
+        Ok(Self {
+            max_divergence: T::zero(),
+            central_distance: w,
+            decentral_distance: w,
+            dropped: 0,
+        })
+    }
+
+    /// Adds one tick at time `t` (s): the central loop's output, the
+    /// decentralised tips and the prescribed distances `d_k` (m).
+    fn push(&mut self, t: T, central: &HitlOutput<T, 3, 3>, tips: &[Vector3<T>; 3], d: &[T]) {
+        let de = central.distance_errors;
+        self.central_distance
+            .push(t, &Vector3::new(de[0], de[1], de[2]));
+        let z = |a: usize, b: usize| (tips[a] - tips[b]).norm();
+        self.decentral_distance.push(
+            t,
+            &Vector3::new(z(0, 1) - d[0], z(0, 2) - d[1], z(1, 2) - d[2]),
+        );
+        for i in 1..3 {
+            let gap = (central.positions[i] - tips[i]).norm();
+            self.max_divergence = self.max_divergence.max(gap);
+        }
+    }
+}
+
+/// The two loops side by side, validated and at rest on the shape.
+struct Run<'a, T: Real> {
+    sc: &'a DecentralizedScenario<T>,
+    hitl: PaperHitl<T, ModifiedLaw<T, 3, 3>>,
+    hitl_state: HitlStateOf<T, ModifiedLaw<T, 3, 3>, 3>,
+    models: Models<T>,
+    /// The hand, the master and the centralised followers.
+    bodies: Bodies<T>,
+    robots: [Robot<T>; 2],
+    channel: Channel<T>,
+}
 
 impl<T: Real> DecentralizedScenario<T> {
     /// Runs both loops side by side.
     ///
     /// # Errors
-    /// [`SimError`] for bad parameters, or `delay_ticks ≥ 64`.
+    /// [`SimError`] for bad parameters (`delay_ticks` ≥ 64, `dropout`
+    /// outside `[0, 1]`, the scenario's), or when an arm cannot follow.
     pub fn run(&self) -> Result<DecentralizedSummary<T>, SimError> {
-        let sc = &self.base;
+        let mut run = self.start()?;
+        let mut summary = DecentralizedSummary::new(&self.base)?;
+        for step in 0..=steps(&self.base) {
+            run.step(step, &mut summary)?;
+        }
+        Ok(summary)
+    }
+
+    fn check(&self) -> Result<(), SimError> {
         if self.delay_ticks >= HISTORY {
-            return Err(SimError::NonPositive("history length above the delay"));
+            return Err(SimError::OutOfRange {
+                name: "delay_ticks",
+                value: self.delay_ticks as f64,
+                min: 0.0,
+                max: (HISTORY - 1) as f64,
+            });
         }
         if !(0.0..=1.0).contains(&self.dropout) {
-            return Err(SimError::Negative("dropout probability in [0, 1]"));
+            return Err(SimError::OutOfRange {
+                name: "dropout",
+                value: self.dropout,
+                min: 0.0,
+                max: 1.0,
+            });
         }
-        let rig = sc.rig()?;
-        let law = sc.modified_law(rig.shape.clone())?;
-        let controllers = [
-            AgentController::<T, 2>::from_modified(&law, 1, self.max_age)
-                .map_err(err("agent 1"))?,
-            AgentController::<T, 2>::from_modified(&law, 2, self.max_age)
-                .map_err(err("agent 2"))?,
+        Ok(())
+    }
+
+    /// Both loops at rest on the prescribed shape: the paper's loop with
+    /// law (9), and a controller per follower from the same law.
+    fn start(&self) -> Result<Run<'_, T>, SimError> {
+        self.check()?;
+        let sc = &self.base;
+        let hitl = sc.config.hitl(sc.config.modified_law()?)?;
+        let models = Models::new(sc)?;
+        let bodies = Bodies::at_rest(sc, hitl.master(), hitl.followers())?;
+        let [j1, j2] = bodies.followers;
+        let robots = [
+            Robot::new(hitl.law(), 1, self.max_age, j1)?,
+            Robot::new(hitl.law(), 2, self.max_age, j2)?,
         ];
-        let mut agent_state = [AgentState::new(), AgentState::new()];
-        let params = sc.hitl_params();
-        let hitl = Hitl::<T, _, 3, 3>::try_new(
-            law,
-            rig.master,
-            &rig.followers,
-            sc.impedance_law()?,
-            None,
-            params,
-        )
-        .map_err(err("hitl"))?;
-        let mut hitl_state = hitl.new_state();
-        let frames = [
-            Rotation3::from_axis_angle(&Vector3::z_axis(), T::of_f64(0.7)),
-            Rotation3::from_axis_angle(&Vector3::z_axis(), T::of_f64(1.4)),
-        ];
-
-        let intention = Sinusoid::try_new(sc.offset, sc.amplitude, sc.omega, Vector3::zeros())?;
-        let hand = HumanHand::try_new(sc.hand.0, sc.hand.1, sc.hand.2)?;
-        let plant = JointRatePlant::try_new(Vector3::repeat(sc.joint_rate_limit), sc.actuator_lag)?;
-        let mut central_d = WindowedStats::try_new(T::zero(), sc.transient_end, sc.duration)?;
-        let mut decentral_d = central_d;
-
-        let mut hand_s = HumanHandState {
-            position: sc.offset,
-            velocity: Vector3::zeros(),
-        };
-        let mut q_m = rig
-            .master
-            .ik_nearest(&hand_s.position, &elbow_up())
-            .map_err(err("master start"))?;
-        let mut central = [JointState::default(); 2];
-        for (i, s) in central.iter_mut().enumerate() {
-            s.q = rig.followers[i]
-                .ik_nearest(&rig.x_ref[i + 1], &elbow_up())
-                .map_err(err("follower start"))?;
-        }
-        let mut decentral = central;
-        // Ring buffer of past tip positions [leader, f1, f2] (decentral run).
-        let mut history = [[Vector3::zeros(); 3]; HISTORY];
-        let mut rng = 0x2545_F491_4F6C_DD1Du64;
-        let mut dropped = 0u64;
-        // The last reading each robot received per slot, and when (tick).
-        let mut last: [[Held<T>; 2]; 2] = [[None; 2]; 2];
-        let mut max_div = T::zero();
-
-        let steps = (sc.duration / sc.dt).round().as_f64() as u64;
-        for step in 0..=steps {
-            let t = T::of_f64(step as f64) * sc.dt;
-            let x_des = intention.position(t);
-            let v_des = intention.velocity(t);
-            q_m = rig
-                .master
-                .ik_nearest(&hand_s.position, &q_m)
-                .map_err(err("hand left the master's workspace"))?;
-            let qd_m = rig
-                .master
-                .jacobian(&q_m)
-                .try_inverse()
-                .map(|ji| ji * hand_s.velocity)
-                .unwrap_or_else(Vector3::zeros);
-            let x_h = rig.master.fk(&q_m);
-
-            // Centralised commands.
-            let readings = [
-                FollowerReading::fresh(central[0].q),
-                FollowerReading::fresh(central[1].q),
-            ];
-            let out = hitl.tick(
-                &mut hitl_state,
-                &HitlInput {
-                    q_master: q_m,
-                    qd_master: qd_m,
-                    master_age: 0,
-                    followers: &readings,
-                },
-            );
-            let de = out.distance_errors;
-            central_d.push(t, &Vector3::new(de[0], de[1], de[2]));
-
-            // Decentralised commands, each from the robot's own view.
-            let tips = [
-                x_h,
-                rig.followers[0].fk(&decentral[0].q),
-                rig.followers[1].fk(&decentral[1].q),
-            ];
-            let slot = (step as usize) % HISTORY;
-            history[slot] = tips;
-            let delayed = if (step as usize) >= self.delay_ticks {
-                history[(slot + HISTORY - self.delay_ticks) % HISTORY]
-            } else {
-                history[(slot + HISTORY - step as usize) % HISTORY]
-            };
-            let delay = T::of_f64(self.delay_ticks as f64) * sc.dt;
-            let mut qd_dec = [Vector3::zeros(); 2];
-            for (i, ctl) in controllers.iter().enumerate() {
-                let me = i + 1;
-                let mut nb = [None; 2];
-                for ((slot_reading, held), (agent, _edge)) in
-                    nb.iter_mut().zip(last[i].iter_mut()).zip(ctl.slots())
-                {
-                    rng ^= rng << 13;
-                    rng ^= rng >> 7;
-                    rng ^= rng << 17;
-                    let u = (rng >> 11) as f64 / (1u64 << 53) as f64;
-                    if u >= self.dropout {
-                        let offset = frames[i].inverse() * (delayed[agent] - tips[me]);
-                        *held = Some((offset, step));
-                    }
-                    *slot_reading = held.map(|(offset, at)| NeighbourReading {
-                        offset,
-                        velocity: None,
-                        age: delay + T::of_f64((step - at) as f64) * sc.dt,
-                    });
-                }
-                let o = ctl
-                    .compute(&mut agent_state[i], &nb)
-                    .map_err(err("agent controller"))?;
-                dropped += u64::from(o.dropped.count_ones());
-                let u_world = frames[i] * o.u;
-                let j = rig.followers[i].jacobian(&decentral[i].q);
-                let (qd, _) = rig.followers[i]
-                    .resolved_rate_with_jacobian(&j, &u_world, &params.rate)
-                    .map_err(err("resolved rate"))?;
-                qd_dec[i] = qd;
-            }
-            let z = |a: usize, b: usize| (tips[a] - tips[b]).norm();
-            let dd = rig.shape.distances();
-            decentral_d.push(
-                t,
-                &Vector3::new(z(0, 1) - dd[0], z(0, 2) - dd[1], z(1, 2) - dd[2]),
-            );
-            for i in 0..2 {
-                max_div = max_div.max((out.positions[i + 1] - tips[i + 1]).norm());
-            }
-
-            hand_s = hand.step(&hand_s, sc.dt, &x_des, &v_des, &Vector3::zeros());
-            for i in 0..2 {
-                central[i] = plant.step(&central[i], sc.dt, &out.follower_rates[i + 1])?;
-                decentral[i] = plant.step(&decentral[i], sc.dt, &qd_dec[i])?;
-            }
-        }
-        Ok(DecentralizedSummary {
-            max_divergence: max_div,
-            central_distance: central_d,
-            decentral_distance: decentral_d,
-            dropped,
+        Ok(Run {
+            sc: self,
+            hitl_state: hitl.new_state(),
+            hitl,
+            models,
+            bodies,
+            robots,
+            channel: Channel::new(),
         })
+    }
+}
+
+impl<T: Real> Run<'_, T> {
+    /// Tick `step`: the master follows the hand, both loops compute their
+    /// commands from the same leader, the summary takes the tick, and the
+    /// hand and all four follower plants advance over the period.
+    fn step(&mut self, step: u64, summary: &mut DecentralizedSummary<T>) -> Result<(), SimError> {
+        let dt = self.sc.base.config.period;
+        let t = T::of_f64(step as f64) * dt;
+        let (qd_m, _) = self.bodies.follow_hand(self.hitl.master(), t)?;
+        let central = self.central(qd_m);
+        let x_h = self.hitl.master().fk(&self.bodies.q_master);
+        let followers = self.hitl.followers();
+        let tips = [
+            x_h,
+            followers[0].fk(&self.robots[0].joints.q),
+            followers[1].fk(&self.robots[1].joints.q),
+        ];
+        let tick = self.channel.record(step, tips, self.sc.delay_ticks);
+        let qd = self.decentral(&tick, t)?;
+        summary.dropped += qd[0].1 + qd[1].1;
+        let shape: &Formation<T, 3, 3> = self.hitl.law().as_ref();
+        summary.push(t, &central, &tips, shape.distances());
+        self.advance(t, &central, [qd[0].0, qd[1].0])
+    }
+
+    /// The centralised commands: one tick of the loop, fresh readings.
+    fn central(&mut self, qd_master: Vector3<T>) -> HitlOutput<T, 3, 3> {
+        let readings = self.bodies.readings();
+        self.hitl.tick(
+            &mut self.hitl_state,
+            &HitlInput {
+                q_master: self.bodies.q_master,
+                qd_master,
+                master_age: 0,
+                followers: &readings,
+            },
+        )
+    }
+
+    /// The decentralised commands, each from the robot's own view, with
+    /// the readings dropped per robot.
+    fn decentral(&mut self, tick: &Tick<T>, t: T) -> Result<[(Vector3<T>, u64); 2], SimError> {
+        let dt = self.sc.base.config.period;
+        let delay = T::of_f64(self.sc.delay_ticks as f64) * dt;
+        let rate = self.hitl.params().rate();
+        let mut out = [(Vector3::zeros(), 0); 2];
+        let arms = self.hitl.followers();
+        for (i, (robot, arm)) in self.robots.iter_mut().zip(arms).enumerate() {
+            let nb = robot.readings(i + 1, tick, &mut self.channel, self.sc.dropout, (delay, dt));
+            out[i] = robot.rates(arm, &rate, &nb, t)?;
+        }
+        Ok(out)
+    }
+
+    /// The hand and the plants over one period from time `t` (s): the
+    /// hand towards the intention with no force on it, each follower of
+    /// either run under its command.
+    fn advance(
+        &mut self,
+        t: T,
+        central: &HitlOutput<T, 3, 3>,
+        qd_dec: [Vector3<T>; 2],
+    ) -> Result<(), SimError> {
+        let dt = self.sc.base.config.period;
+        let (x_des, v_des) = (
+            self.models.intention.position(t),
+            self.models.intention.velocity(t),
+        );
+        let b = &mut self.bodies;
+        b.hand = self
+            .models
+            .hand
+            .step(&b.hand, dt, &x_des, &v_des, &Vector3::zeros());
+        let plant = &self.models.plant;
+        for (i, robot) in self.robots.iter_mut().enumerate() {
+            b.followers[i] = plant.step(&b.followers[i], dt, &central.follower_rates[i + 1])?;
+            robot.joints = plant.step(&robot.joints, dt, &qd_dec[i])?;
+        }
+        Ok(())
     }
 }

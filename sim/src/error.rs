@@ -87,7 +87,10 @@ impl fmt::Display for SimError {
                 value,
                 min,
                 max,
-            } => write!(f, "parameter `{name}` must be in [{min}, {max}], got {value}"),
+            } => write!(
+                f,
+                "parameter `{name}` must be in [{min}, {max}], got {value}"
+            ),
             Self::EmptyWindow { name, start, end } => write!(
                 f,
                 "window `{name}` must start before it ends, got [{start}, {end}] s"

@@ -1,4 +1,5 @@
-//! A human hand as a mass–spring–damper toward the intention.
+//! A human hand as a mass–spring–damper toward the intention
+//! (`docs/design.md#the-simulated-human`).
 
 use nalgebra::Vector3;
 

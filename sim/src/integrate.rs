@@ -4,11 +4,6 @@ use core::ops::{Add, Mul};
 
 use hitl_formation::Real;
 
-/// An `f64` constant in `T`.
-fn c<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
-
 /// One classical fourth-order Runge–Kutta step of `ẏ = f(t, y)` from `(t, y)`
 /// over `h` seconds. `S` is any state that adds and scales, e.g. an
 /// `nalgebra::SVector`.
@@ -18,6 +13,7 @@ where
     S: Copy + Add<Output = S> + Mul<T, Output = S>,
     F: Fn(T, S) -> S,
 {
+    let c = T::of_f64;
     let half = h * c(0.5);
     let k1 = f(t, y);
     let k2 = f(t + half, y + k1 * half);

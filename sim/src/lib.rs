@@ -1,9 +1,36 @@
-//! Simulation building blocks for tests, examples and benches (`no_std`
-//! too): the leader's intention, a human hand, integrators and metrics.
+//! The closed-loop simulation of `hitl-formation`: the paper's experiment
+//! (its §IV) with a simulated human at the master.
 //!
-//! Nothing here is on the firmware control path; it exists so that the
-//! library's claims can be checked in closed loop, the way the paper's §IV
-//! does, and so that users can reproduce them.
+//! - [`Sinusoid`]: the leader's intention `x_des(t) = x_offs + A ∘ sin(ω t)`;
+//! - [`HumanHand`]: the hand holding the master's handle, a mass–spring–damper
+//!   pulled towards the intention and pushed by the haptic force;
+//! - [`JointRatePlant`]: a follower's joints, with joint-rate saturation and a
+//!   first-order actuator lag;
+//! - [`rk4_step`], [`semi_implicit_euler_step`]: fixed-step integrators;
+//! - [`ErrorStats`], [`WindowedStats`], [`best_fit_rotation`]: the error
+//!   metrics (RMS and peak over a transient and a steady window, the
+//!   shape's best-fitting rotation);
+//! - [`PaperScenario`]: the paper's experiment as one run, the loop built
+//!   from the paper configuration [`hitl_workloads::PaperConfig`] (defined
+//!   once there, shared with the firmware and the counters);
+//! - [`DecentralizedScenario`]: the same experiment with a per-robot
+//!   controller on each follower, beside the centralised loop.
+//!
+//! A crate of its own rather than a feature of the control crate
+//! (`docs/design.md#the-simulation-crate`): the control crate's API stays the
+//! control path the firmware links, and the models, scenarios and their
+//! host-side dependencies stay out of it.
+//!
+//! ```
+//! use hitl_sim::{LawKind, PaperScenario};
+//!
+//! let mut sc = PaperScenario::<f64>::paper(LawKind::Modified, true);
+//! sc.duration = 1.0; // s
+//! let summary = sc.run(|_| {})?;
+//! assert_eq!(summary.faults, 0);
+//! assert!(summary.transient_rms() < 0.1); // m
+//! # Ok::<(), hitl_sim::SimError>(())
+//! ```
 
 mod decentral;
 mod error;
@@ -12,6 +39,7 @@ mod integrate;
 mod leader;
 mod metrics;
 mod plant;
+mod run;
 mod scenario;
 
 pub use decentral::{DecentralizedScenario, DecentralizedSummary};

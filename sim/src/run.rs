@@ -3,7 +3,9 @@
 //! start at rest on the prescribed shape and the passive master following
 //! the hand.
 
-use hitl_formation::{Arm3, FollowerReading, Real};
+use hitl_formation::Real;
+use hitl_formation::arm::Arm3;
+use hitl_formation::hitl::FollowerReading;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::positive;

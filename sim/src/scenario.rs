@@ -9,8 +9,8 @@
 //! 2. The master is passive and weightless here (no gravity compensation is
 //!    needed): its joints follow the hand by analytic inverse kinematics
 //!    (the branch nearest the last one), `q̇_m = J_m⁻¹ ṗ`.
-//! 3. [`Hitl::tick`](hitl_formation::Hitl::tick) computes the followers' joint-rate commands and the
-//!    master torques `τ`. With feedback on, the force the torques exert on
+//! 3. [`Hitl::tick`](hitl_formation::hitl::Hitl::tick) computes the
+//!    followers' joint-rate commands and the master torques `τ`. With feedback on, the force the torques exert on
 //!    the hand, `F = J_m⁻ᵀ τ`, pushes it; with feedback off the hand feels
 //!    nothing.
 //! 4. Each follower is a [`JointRatePlant`]: joint-rate saturation and a
@@ -22,7 +22,9 @@
 //! law does not fix the orientation), beside the distance errors
 //! `|z_k| − d_k`, which are blind to rotation.
 
-use hitl_formation::{Formation, FormationLaw, HitlFlags, HitlInput, HitlOutput, Real};
+use hitl_formation::Real;
+use hitl_formation::formation::{Formation, FormationLaw};
+use hitl_formation::hitl::{HitlFlags, HitlInput, HitlOutput, HitlStateOf};
 use hitl_workloads::{PaperConfig, PaperHitl};
 use nalgebra::{Matrix3, Vector3};
 
@@ -68,14 +70,12 @@ pub struct PaperScenario<T: Real> {
 }
 
 impl<T: Real> PaperScenario<T> {
-    /// The documented scenario: the paper's configuration
-    /// ([`PaperConfig::paper`]: three elbow arms, the triangle of tips at
-    /// `(0.2, 0, 0.2)` and `(0.3, ∓0.12, 0.2)` m, `δ = 200`, `η = 60`,
-    /// impedance `K = 300 N/m`, `D = 3 N·s/m`, `M = 0`, force limit 10 N,
-    /// leak 0.5 /s, 1 kHz); the leader moves with `A = (50, 50, 30)` mm,
-    /// `ω = (1.5, 1.5, 3)` rad/s for 20 s; joint rates limited to
-    /// 0.5 rad/s with a 100 ms lag (the motion constraints are active);
-    /// hand 1.5 kg, 300 N/m, 10 N·s/m; transient window the first 5 s.
+    /// The documented scenario: the control side is the paper's
+    /// configuration ([`PaperConfig::paper`], which documents its values);
+    /// the leader moves with `A = (50, 50, 30)` mm, `ω = (1.5, 1.5, 3)` rad/s
+    /// for 20 s; the followers' actuators lag by 100 ms behind their
+    /// joint-rate limit (the motion constraints are active); the hand is
+    /// 1.5 kg, 300 N/m, 10 N·s/m; the transient window is the first 5 s.
     pub fn paper(law: LawKind, feedback: bool) -> Self {
         let f = T::of_f64;
         Self {
@@ -310,7 +310,7 @@ impl<T: Real> PaperScenario<T> {
 /// the master's Jacobian.
 fn tick<T: Real, L>(
     hitl: &PaperHitl<T, L>,
-    state: &mut hitl_formation::HitlStateOf<T, L, 3>,
+    state: &mut HitlStateOf<T, L, 3>,
     bodies: &mut Bodies<T>,
     t: T,
 ) -> Result<(HitlOutput<T, 3, 3>, Matrix3<T>), SimError>

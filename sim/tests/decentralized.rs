@@ -1,7 +1,7 @@
 //! The decentralised run (per-robot controllers, relative measurements in
 //! each robot's own frame) against the centralised HITL loop.
 
-use hitl_formation::sim::{DecentralizedScenario, LawKind, PaperScenario};
+use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
 
 fn scenario(delay_ticks: usize, dropout: f64) -> DecentralizedScenario<f64> {
     let mut base = PaperScenario::<f64>::paper(LawKind::Modified, false);
@@ -36,7 +36,7 @@ fn keeps_the_formation_with_delay_and_dropouts() {
     let clean = scenario(0, 0.0).run().unwrap();
     let s = scenario(20, 0.3).run().unwrap();
     assert!(s.dropped > 0);
-    let pk = |w: &hitl_formation::sim::WindowedStats<f64>| w.transient.peak().max(w.steady.peak());
+    let pk = |w: &hitl_sim::WindowedStats<f64>| w.transient.peak().max(w.steady.peak());
     // Degraded, but held: the distance errors stay within twice the
     // centralised ones and below 5 cm.
     let (c, d) = (pk(&clean.central_distance), pk(&s.decentral_distance));
