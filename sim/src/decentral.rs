@@ -233,8 +233,8 @@ impl<T: Real> DecentralizedSummary<T> {
             t,
             &Vector3::new(z(0, 1) - d[0], z(0, 2) - d[1], z(1, 2) - d[2]),
         );
-        for i in 1..3 {
-            let gap = (central.positions[i] - tips[i]).norm();
+        for (x_central, x_decentral) in central.positions[1..].iter().zip(&tips[1..]) {
+            let gap = (x_central - x_decentral).norm();
             self.max_divergence = self.max_divergence.max(gap);
         }
     }
