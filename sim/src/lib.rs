@@ -24,11 +24,17 @@
 //! ```
 //! use hitl_sim::{LawKind, PaperScenario};
 //!
-//! let mut sc = PaperScenario::<f64>::paper(LawKind::Modified, true);
-//! sc.duration = 1.0; // s
-//! let summary = sc.run(|_| {})?;
-//! assert_eq!(summary.faults, 0);
-//! assert!(summary.transient_rms() < 0.1); // m
+//! // Law (9), with and without the haptic force on the hand, for 3 s.
+//! let run = |feedback| {
+//!     let mut sc = PaperScenario::<f64>::paper(LawKind::Modified, feedback);
+//!     sc.duration = 3.0; // s
+//!     sc.transient_end = 2.0; // s
+//!     sc.run(|_| {})
+//! };
+//! let (open, felt) = (run(false)?, run(true)?);
+//! assert_eq!(felt.faults, 0);
+//! // The followers' error against the shape placed at the leader (m).
+//! assert!(felt.transient_rms() < open.transient_rms());
 //! # Ok::<(), hitl_sim::SimError>(())
 //! ```
 
