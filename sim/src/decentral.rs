@@ -24,11 +24,11 @@ use hitl_formation::arm::{Arm3, RateOptions};
 use hitl_formation::formation::{
     AgentController, AgentState, Formation, ModifiedLaw, NeighbourReading,
 };
-use hitl_formation::hitl::{HitlInput, HitlOutput, HitlStateOf};
+use hitl_formation::hitl::{HitlOutput, HitlStateOf};
 use hitl_workloads::PaperHitl;
 use nalgebra::{Rotation3, Vector3};
 
-use crate::run::{Bodies, Models, steps};
+use crate::run::{Bodies, Models, steps, tick};
 use crate::{JointState, PaperScenario, SimError, WindowedStats};
 
 /// A decentralised run: the scenario plus the measurement imperfections.
@@ -319,8 +319,7 @@ impl<T: Real> Run<'_, T> {
     fn step(&mut self, step: u64, summary: &mut DecentralizedSummary<T>) -> Result<(), SimError> {
         let dt = self.sc.base.config.period;
         let t = T::of_f64(step as f64) * dt;
-        let (qd_m, _) = self.bodies.follow_hand(self.hitl.master(), t)?;
-        let central = self.central(qd_m);
+        let (central, _) = tick(&self.hitl, &mut self.hitl_state, &mut self.bodies, t)?;
         let x_h = self.hitl.master().fk(&self.bodies.q_master);
         let followers = self.hitl.followers();
         let tips = [
@@ -334,20 +333,6 @@ impl<T: Real> Run<'_, T> {
         let shape: &Formation<T, 3, 3> = self.hitl.law().as_ref();
         summary.push(t, &central, &tips, shape.distances());
         self.advance(t, &central, [qd[0].0, qd[1].0])
-    }
-
-    /// The centralised commands: one tick of the loop, fresh readings.
-    fn central(&mut self, qd_master: Vector3<T>) -> HitlOutput<T, 3, 3> {
-        let readings = self.bodies.readings();
-        self.hitl.tick(
-            &mut self.hitl_state,
-            &HitlInput {
-                q_master: self.bodies.q_master,
-                qd_master,
-                master_age: 0,
-                followers: &readings,
-            },
-        )
     }
 
     /// The decentralised commands, each from the robot's own view, with

@@ -1,11 +1,13 @@
 //! The pieces of a closed-loop run that the scenarios share: the models of
 //! the leader, the hand and the follower plants, the bodies they move, the
-//! start at rest on the prescribed shape and the passive master following
-//! the hand.
+//! start at rest on the prescribed shape, the passive master following
+//! the hand and one tick of the loop.
 
 use hitl_formation::Real;
 use hitl_formation::arm::Arm3;
-use hitl_formation::hitl::FollowerReading;
+use hitl_formation::formation::{Formation, FormationLaw};
+use hitl_formation::hitl::{FollowerReading, HitlInput, HitlOutput, HitlStateOf};
+use hitl_workloads::PaperHitl;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::positive;
@@ -121,4 +123,30 @@ impl<T: Real> Bodies<T> {
 
 fn unreachable<T: Real>(arm: &'static str, t: T) -> SimError {
     SimError::Unreachable { arm, t: t.as_f64() }
+}
+
+/// One tick of the loop at time `t` (s): the master follows the hand, the
+/// loop reads the master's and the followers' joints. Returns the output and
+/// the master's Jacobian.
+pub(crate) fn tick<T: Real, L>(
+    hitl: &PaperHitl<T, L>,
+    state: &mut HitlStateOf<T, L, 3>,
+    bodies: &mut Bodies<T>,
+    t: T,
+) -> Result<(HitlOutput<T, 3, 3>, Matrix3<T>), SimError>
+where
+    L: FormationLaw<T, 3> + AsRef<Formation<T, 3, 3>>,
+{
+    let (qd_m, j_m) = bodies.follow_hand(hitl.master(), t)?;
+    let readings = bodies.readings();
+    let out = hitl.tick(
+        state,
+        &HitlInput {
+            q_master: bodies.q_master,
+            qd_master: qd_m,
+            master_age: 0,
+            followers: &readings,
+        },
+    );
+    Ok((out, j_m))
 }

@@ -24,11 +24,11 @@
 
 use hitl_formation::Real;
 use hitl_formation::formation::{Formation, FormationLaw};
-use hitl_formation::hitl::{HitlFlags, HitlInput, HitlOutput, HitlStateOf};
-use hitl_workloads::{PaperConfig, PaperHitl};
+use hitl_formation::hitl::{HitlFlags, HitlOutput};
+use hitl_workloads::PaperConfig;
 use nalgebra::{Matrix3, Vector3};
 
-use crate::run::{Bodies, Models, steps};
+use crate::run::{Bodies, Models, steps, tick};
 use crate::{SimError, WindowedStats, best_fit_rotation};
 
 /// Which formation law the followers run.
@@ -303,32 +303,6 @@ impl<T: Real> PaperScenario<T> {
         }
         Ok(summary)
     }
-}
-
-/// One tick of the loop at time `t` (s): the master follows the hand, the
-/// loop reads the master's and the followers' joints. Returns the output and
-/// the master's Jacobian.
-fn tick<T: Real, L>(
-    hitl: &PaperHitl<T, L>,
-    state: &mut HitlStateOf<T, L, 3>,
-    bodies: &mut Bodies<T>,
-    t: T,
-) -> Result<(HitlOutput<T, 3, 3>, Matrix3<T>), SimError>
-where
-    L: FormationLaw<T, 3> + AsRef<Formation<T, 3, 3>>,
-{
-    let (qd_m, j_m) = bodies.follow_hand(hitl.master(), t)?;
-    let readings = bodies.readings();
-    let out = hitl.tick(
-        state,
-        &HitlInput {
-            q_master: bodies.q_master,
-            qd_master: qd_m,
-            master_age: 0,
-            followers: &readings,
-        },
-    );
-    Ok((out, j_m))
 }
 
 /// The Cartesian force the master's joint torques exert on the hand:
