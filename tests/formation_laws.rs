@@ -54,7 +54,7 @@ fn check_fd<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
         .map(|v| v.as_f64())
         .collect();
     let delta: Vec<f64> = law.delta().iter().map(|v| v.as_f64()).collect();
-    let mut xf: Vec<SVector<f64, D>> = x.iter().map(f64v).collect();
+    let mut xf: Vec<SVector<f64, D>> = x.iter().map(to64).collect();
     let h = 1e-5;
     let sc = scale(law.formation(), &delta, &x);
     for i in 0..c.n {
@@ -68,7 +68,7 @@ fn check_fd<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
             let fd = -(vp - vm) / (2.0 * h);
             let got = u[i][r].as_f64();
             prop_assert!(
-                (got - fd).abs() <= 1e-6 * sc + 10.0 * tol::<T>() * sc,
+                (got - fd).abs() <= 1e-6 * sc + 10.0 * rel_tol::<T>() * sc,
                 "agent {i} axis {r}: u = {got}, -dV/dx = {fd}"
             );
         }
@@ -108,13 +108,13 @@ fn check_sums<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
                 .unwrap();
         }
         let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
-        let sum: SVector<f64, D> = u.iter().map(f64v).sum();
-        prop_assert!(sum.amax() <= 20.0 * tol::<T>() * sc, "Σu = {sum}");
-        let xf: Vec<_> = x.iter().map(f64v).collect();
-        let uf: Vec<_> = u.iter().map(f64v).collect();
+        let sum: SVector<f64, D> = u.iter().map(to64).sum();
+        prop_assert!(sum.amax() <= 20.0 * rel_tol::<T>() * sc, "Σu = {sum}");
+        let xf: Vec<_> = x.iter().map(to64).collect();
+        let uf: Vec<_> = u.iter().map(to64).collect();
         let t = torque(&xf, &uf);
         for a in t {
-            prop_assert!(a.abs() <= 100.0 * tol::<T>() * sc, "Σx×u = {t:?}");
+            prop_assert!(a.abs() <= 100.0 * rel_tol::<T>() * sc, "Σx×u = {t:?}");
         }
     }
     Ok(())
@@ -127,17 +127,17 @@ fn check_equivariance<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
     let t = SVector::<f64, D>::from_fn(|r, _| c.trans[r]);
     let x = points::<f64, D>(&c.x, c.n);
     let v = points::<f64, D>(&c.v, c.n);
-    let xt: Vec<SVector<T, D>> = x.iter().map(tv).collect();
-    let vt: Vec<SVector<T, D>> = v.iter().map(tv).collect();
-    let xq: Vec<SVector<T, D>> = x.iter().map(|p| tv(&(q * p + t))).collect();
-    let vq: Vec<SVector<T, D>> = v.iter().map(|p| tv(&(q * p))).collect();
+    let xt: Vec<SVector<T, D>> = x.iter().map(from64).collect();
+    let vt: Vec<SVector<T, D>> = v.iter().map(from64).collect();
+    let xq: Vec<SVector<T, D>> = x.iter().map(|p| from64(&(q * p + t))).collect();
+    let vq: Vec<SVector<T, D>> = v.iter().map(|p| from64(&(q * p))).collect();
     let g = gradient::<T, D>(c);
     let m = modified::<T, D>(c, 1.0, RateSource::Measured);
     let (mut u, mut uq) = (zeros::<T, D>(c.n), zeros::<T, D>(c.n));
     let mut st = State::<T, D>::new();
     let sc = scale(g.formation(), &c.delta, &xt) * (1.0 + 10.0 * c.eta[0]);
     // Translating by up to 5 m in f32 loses ~5·ε per coordinate.
-    let tl = tol::<T>() * (1.0 + 10.0 * c.trans.iter().fold(0.0f64, |a, b| a.max(b.abs())));
+    let tl = rel_tol::<T>() * (1.0 + 10.0 * c.trans.iter().fold(0.0f64, |a, b| a.max(b.abs())));
     for pass in 0..2 {
         if pass == 0 {
             g.compute(&mut (), LawInput::positions(&xt), &mut u)
@@ -151,11 +151,11 @@ fn check_equivariance<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
                 .unwrap();
         }
         for (a, b) in u.iter().zip(&uq) {
-            let want = q * f64v(a);
+            let want = q * to64(a);
             prop_assert!(
-                (want - f64v(b)).amax() <= 100.0 * tl * sc,
+                (want - to64(b)).amax() <= 100.0 * tl * sc,
                 "Q u = {want}, u(Qx+t) = {}",
-                f64v(b)
+                to64(b)
             );
         }
     }
@@ -168,15 +168,15 @@ fn check_zero_on_shape<T: Real, const D: usize>(c: &Case) -> Result<(), TestCase
     let q = rotation::<D>(&c.rot);
     let t = SVector::<f64, D>::from_fn(|r, _| c.trans[r]);
     let xr = points::<f64, D>(&c.xref, c.n);
-    let x: Vec<SVector<T, D>> = xr.iter().map(|p| tv(&(q * p + t))).collect();
+    let x: Vec<SVector<T, D>> = xr.iter().map(|p| from64(&(q * p + t))).collect();
     let vel = zeros::<T, D>(c.n);
     let g = gradient::<T, D>(c);
     let sc = scale(g.formation(), &c.delta, &x) * (1.0 + 10.0 * c.eta[0]);
-    let tl = tol::<T>() * 100.0;
+    let tl = rel_tol::<T>() * 100.0;
     let mut u = zeros::<T, D>(c.n);
     let rep = g.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
     prop_assert!(rep.is_clean());
-    prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc));
+    prop_assert!(u.iter().all(|p| to64(p).amax() <= tl * sc));
     for rate in [
         RateSource::Measured,
         RateSource::Filtered(DifferenceFilter::try_new(T::of_f64(1e-3), T::of_f64(50.0)).unwrap()),
@@ -187,7 +187,7 @@ fn check_zero_on_shape<T: Real, const D: usize>(c: &Case) -> Result<(), TestCase
         for _ in 0..2 {
             m.compute(&mut st, LawInput::with_velocities(&x, &vel), &mut u)
                 .unwrap();
-            prop_assert!(u.iter().all(|p| f64v(p).amax() <= tl * sc), "{u:?}");
+            prop_assert!(u.iter().all(|p| to64(p).amax() <= tl * sc), "{u:?}");
         }
     }
     Ok(())
@@ -217,7 +217,7 @@ fn check_eta_zero<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError
                 .unwrap();
             m.compute(&mut st, LawInput::with_velocities(xs, &v), &mut u9)
                 .unwrap();
-            prop_assert!(max_diff(&u6, &u9) <= 10.0 * tol::<T>() * sc);
+            prop_assert!(max_diff(&u6, &u9) <= 10.0 * rel_tol::<T>() * sc);
         }
     }
     Ok(())
@@ -252,7 +252,7 @@ fn check_descent<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError>
         let v0 = g.formation().potential(&x).unwrap().as_f64();
         let mut v_prev = v0;
         for _ in 0..20 {
-            let xf: Vec<SVector<f64, D>> = x.iter().map(f64v).collect();
+            let xf: Vec<SVector<f64, D>> = x.iter().map(to64).collect();
             let h = T::of_f64(safe_step(&f64f, d0, &xf));
             if pass == 0 {
                 g.compute(&mut (), LawInput::positions(&x), &mut u).unwrap();
@@ -265,7 +265,7 @@ fn check_descent<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError>
             }
             let v = g.formation().potential(&x).unwrap().as_f64();
             prop_assert!(
-                v <= v_prev * (1.0 + 10.0 * tol::<T>()) + 10.0 * tol::<T>() * v0,
+                v <= v_prev * (1.0 + 10.0 * rel_tol::<T>()) + 10.0 * rel_tol::<T>() * v0,
                 "V rose from {v_prev} to {v} (pass {pass})"
             );
             v_prev = v;
@@ -306,13 +306,13 @@ fn check_exact<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
             .unwrap();
         let bnorm: f64 = ug
             .iter()
-            .map(|p| f64v(p).norm_squared())
+            .map(|p| to64(p).norm_squared())
             .sum::<f64>()
             .sqrt();
         let err = max_diff(&u, &u2);
         prop_assert!(
             err <= 10.0 * ExactSolver::<T>::default().rel_tol().as_f64() * bnorm
-                + 1e3 * tol::<T>() * sc,
+                + 1e3 * rel_tol::<T>() * sc,
             "u vs (9)(u): {err}, |b| = {bnorm}, {s:?}"
         );
     }
@@ -364,8 +364,8 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
                 .zip(&vel)
                 .map(|(p, w)| p + w * (tick as f64 * period))
                 .collect();
-            let xt: Vec<SVector<T, D>> = xs.iter().map(tv).collect();
-            let vt: Vec<SVector<T, D>> = vel.iter().map(tv).collect();
+            let xt: Vec<SVector<T, D>> = xs.iter().map(from64).collect();
+            let vt: Vec<SVector<T, D>> = vel.iter().map(from64).collect();
             match mode {
                 0 => g
                     .compute(&mut (), LawInput::positions(&xt), &mut u)
@@ -381,22 +381,22 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
                     .slots()
                     .map(|(j, _)| {
                         Some(NeighbourReading {
-                            offset: tv(&(q.transpose() * (xs[j] - xs[i]))),
-                            velocity: Some(tv(&(q.transpose() * (vel[j] - vel[i])))),
+                            offset: from64(&(q.transpose() * (xs[j] - xs[i]))),
+                            velocity: Some(from64(&(q.transpose() * (vel[j] - vel[i])))),
                             age: T::zero(),
                         })
                     })
                     .collect();
                 let out = ctls[i].compute(&mut agent_states[i], &readings).unwrap();
                 prop_assert_eq!(out.dropped, 0);
-                let mine = q * f64v(&out.u);
+                let mine = q * to64(&out.u);
                 // The filtered rate divides e differences by T: rounding of e
                 // is amplified by 1/T (f32 only matters here).
                 let amp = if mode == 2 { 1.0 / period } else { 1.0 };
                 prop_assert!(
-                    (mine - f64v(&u[i])).amax() <= 100.0 * amp * tol::<T>() * sc,
+                    (mine - to64(&u[i])).amax() <= 100.0 * amp * rel_tol::<T>() * sc,
                     "mode {mode} tick {tick} agent {i}: {mine} vs {}",
-                    f64v(&u[i])
+                    to64(&u[i])
                 );
             }
         }
@@ -458,21 +458,13 @@ fn check_agent_output<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
     Ok(())
 }
 
+/// Runs a property check in 2D and 3D, each for `f32` and `f64`.
 macro_rules! prop_all {
     ($name:ident, $check:ident, $cases:expr) => {
         mod $name {
             use super::*;
-            proptest! {
-                #![proptest_config(ProptestConfig::with_cases($cases))]
-                #[test]
-                fn f64_2d(c in case(2)) { $check::<f64, 2>(&c)?; }
-                #[test]
-                fn f32_2d(c in case(2)) { $check::<f32, 2>(&c)?; }
-                #[test]
-                fn f64_3d(c in case(3)) { $check::<f64, 3>(&c)?; }
-                #[test]
-                fn f32_3d(c in case(3)) { $check::<f32, 3>(&c)?; }
-            }
+            prop_for_both_floats!(d2, $cases, (c in case(2)), $check::<T, 2>(&c));
+            prop_for_both_floats!(d3, $cases, (c in case(3)), $check::<T, 3>(&c));
         }
     };
 }

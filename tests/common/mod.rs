@@ -1,152 +1,139 @@
-//! Shared helpers and strategies for the formation-law tests.
-#![allow(dead_code)]
+//! The shared test support of the integration tests (`tests/*.rs`): scalar
+//! helpers and tolerances, the runners that run one generic test for `f32`
+//! and `f64`, formation cases ([`formations`]) and arm presets ([`arms`]).
+//!
+//! Each test file that needs it declares `mod common;`; what a file does not
+//! use is dead code there, hence the `allow`s.
+#![allow(dead_code, unused_imports, unused_macros)]
 
-use hitl_formation::{Real, formation::Formation, graph::Graph};
-use nalgebra::{Rotation3, SMatrix, SVector, Vector3};
-use proptest::prelude::*;
+pub mod arms;
+pub mod formations;
 
-/// Agent capacity of the test formations.
-pub const NC: usize = 8;
-/// Edge capacity of the test formations.
-pub const EC: usize = 24;
+pub use arms::*;
+pub use formations::*;
 
-/// A random test case: `n` agents, positions, reference positions (the
-/// shape), per-edge gains, a rotation and a translation.
-#[derive(Clone, Debug)]
-pub struct Case {
-    pub n: usize,
-    pub x: Vec<f64>,
-    pub v: Vec<f64>,
-    pub xref: Vec<f64>,
-    pub delta: Vec<f64>,
-    pub eta: Vec<f64>,
-    pub rot: Vec<f64>,
-    pub trans: Vec<f64>,
+use hitl_formation::Real;
+use nalgebra::{SMatrix, SVector, Vector2, Vector3};
+use proptest::test_runner::TestCaseError;
+
+// ------------------------------------------------------------ scalars
+
+/// `x` in the scalar type under test.
+pub fn t<T: Real>(x: f64) -> T {
+    T::of_f64(x)
 }
 
-/// Cases in dimension `d`: 2D triangulated strips of 3..=7 agents, 3D
-/// tetrahedral strips of 4..=7 agents (both rigid).
-pub fn case(d: usize) -> impl Strategy<Value = Case> {
-    let lo = if d == 2 { 3 } else { 4 };
-    (
-        lo..=7usize,
-        prop::collection::vec(-2.0..2.0f64, NC * 3),
-        prop::collection::vec(-1.0..1.0f64, NC * 3),
-        prop::collection::vec(-2.0..2.0f64, NC * 3),
-        prop::collection::vec(0.2..3.0f64, EC),
-        prop::collection::vec(0.0..2.0f64, EC),
-        prop::collection::vec(-3.0..3.0f64, 3),
-        prop::collection::vec(-5.0..5.0f64, 3),
-    )
-        .prop_map(|(n, x, v, xref, delta, eta, rot, trans)| Case {
-            n,
-            x,
-            v,
-            xref,
-            delta,
-            eta,
-            rot,
-            trans,
-        })
+/// A 2-vector in the scalar type under test.
+pub fn v2<T: Real>(x: f64, y: f64) -> Vector2<T> {
+    Vector2::new(t(x), t(y))
 }
 
-/// The rigid test graph of `n` agents in dimension `D`.
-pub fn graph<const D: usize>(n: usize) -> Graph<NC, EC> {
-    if D == 2 {
-        Graph::triangulated_strip(n).unwrap()
-    } else {
-        Graph::tetrahedral_strip(n).unwrap()
-    }
+/// A 3-vector in the scalar type under test.
+pub fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
+    Vector3::new(t(x), t(y), t(z))
 }
 
-/// `n` points of dimension `D` from a flat list.
-pub fn points<T: Real, const D: usize>(flat: &[f64], n: usize) -> Vec<SVector<T, D>> {
-    (0..n)
-        .map(|i| SVector::<T, D>::from_fn(|r, _| T::of_f64(flat[i * 3 + r])))
-        .collect()
-}
-
-/// To f64.
-pub fn f64v<T: Real, const D: usize>(p: &SVector<T, D>) -> SVector<f64, D> {
+/// A vector or matrix in `f64`, for comparisons in the wider type.
+pub fn to64<T: Real, const R: usize, const C: usize>(p: &SMatrix<T, R, C>) -> SMatrix<f64, R, C> {
     p.map(|a| a.as_f64())
 }
 
-/// Casts an f64 vector.
-pub fn tv<T: Real, const D: usize>(p: &SVector<f64, D>) -> SVector<T, D> {
+/// An `f64` vector or matrix cast to the scalar type under test.
+pub fn from64<T: Real, const R: usize, const C: usize>(p: &SMatrix<f64, R, C>) -> SMatrix<T, R, C> {
     p.map(T::of_f64)
 }
 
-/// A rotation of dimension `D` from 3 parameters (angle in 2D, scaled axis
-/// in 3D).
-pub fn rotation<const D: usize>(p: &[f64]) -> SMatrix<f64, D, D> {
-    if D == 2 {
-        let (s, c) = p[0].sin_cos();
-        SMatrix::<f64, D, D>::from_fn(|r, k| match (r, k) {
-            (0, 0) | (1, 1) => c,
-            (0, 1) => -s,
-            _ => s,
-        })
-    } else {
-        let q = Rotation3::new(Vector3::new(p[0], p[1], p[2]));
-        SMatrix::<f64, D, D>::from_fn(|r, k| q[(r, k)])
-    }
+// ------------------------------------------------------------ tolerances
+
+/// Whether the scalar type under test is `f32` (`Real` is sealed to `f32`
+/// and `f64`, so the machine epsilon tells them apart).
+pub fn is_f32<T: Real>() -> bool {
+    T::EPSILON.as_f64() > 1e-10
 }
 
-/// The case's formation: shape from the reference positions.
-pub fn formation<T: Real, const D: usize>(c: &Case) -> Formation<T, NC, EC> {
-    let xr = points::<T, D>(&c.xref, c.n);
-    Formation::from_reference(graph::<D>(c.n), &xr).unwrap()
+/// Picks a tolerance (or any figure) by scalar type.
+pub fn tol<T: Real>(t32: f64, t64: f64) -> f64 {
+    if is_f32::<T>() { t32 } else { t64 }
 }
 
-/// `Σ_k δ_k (|z_k|² + d_k²) |z_k|`, a scale for the rounding error of `u`.
-pub fn scale<T: Real, const D: usize>(
-    f: &Formation<T, NC, EC>,
-    delta: &[f64],
-    x: &[SVector<T, D>],
-) -> f64 {
-    f.graph()
-        .edges()
-        .iter()
-        .enumerate()
-        .map(|(k, e)| {
-            let z = f64v(&x[e.i]) - f64v(&x[e.j]);
-            let d2 = f.distances_squared()[k].as_f64();
-            delta[k] * (z.norm_squared() + d2) * z.norm()
-        })
-        .sum::<f64>()
-        + 1e-30
-}
-
-/// The gain-weighted potential `V_δ = ¼ Σ δ_k e_k²` in f64.
-pub fn potential_f64<const D: usize>(
-    g: &Graph<NC, EC>,
-    d2: &[f64],
-    delta: &[f64],
-    x: &[SVector<f64, D>],
-) -> f64 {
-    g.edges()
-        .iter()
-        .enumerate()
-        .map(|(k, e)| {
-            let ek = (x[e.i] - x[e.j]).norm_squared() - d2[k];
-            0.25 * delta[k] * ek * ek
-        })
-        .sum()
-}
-
-/// The relative tolerance of the scalar type.
-pub fn tol<T: Real>() -> f64 {
-    if T::EPSILON.as_f64() < 1e-10 {
-        1e-11
-    } else {
-        2e-5
-    }
+/// The relative tolerance of the formation-law property tests: the
+/// rounding of sums over a few edges, in units of the case's scale.
+pub fn rel_tol<T: Real>() -> f64 {
+    tol::<T>(2e-5, 1e-11)
 }
 
 /// Largest coordinate difference between two lists (in f64).
 pub fn max_diff<T: Real, const D: usize>(a: &[SVector<T, D>], b: &[SVector<T, D>]) -> f64 {
     a.iter()
         .zip(b)
-        .map(|(p, q)| (f64v(p) - f64v(q)).amax())
+        .map(|(p, q)| (to64(p) - to64(q)).amax())
         .fold(0.0, f64::max)
 }
+
+// ------------------------------------------------------------ runners
+
+/// The outcome of a property check: `Result<(), String>` or
+/// `Result<(), TestCaseError>`, as a proptest case outcome.
+pub trait CheckOutcome {
+    /// The outcome as proptest takes it.
+    fn into_case(self) -> Result<(), TestCaseError>;
+}
+
+impl CheckOutcome for Result<(), String> {
+    fn into_case(self) -> Result<(), TestCaseError> {
+        self.map_err(TestCaseError::fail)
+    }
+}
+
+impl CheckOutcome for Result<(), TestCaseError> {
+    fn into_case(self) -> Result<(), TestCaseError> {
+        self
+    }
+}
+
+/// Runs each generic test `fn name<T: Real>()` for `f32` and `f64`: the
+/// tests are `name::f32` and `name::f64`.
+macro_rules! for_both_floats {
+    ($($name:ident),+ $(,)?) => {
+        $(
+            mod $name {
+                #[test]
+                fn f32() {
+                    super::$name::<f32>();
+                }
+                #[test]
+                fn f64() {
+                    super::$name::<f64>();
+                }
+            }
+        )+
+    };
+}
+pub(crate) use for_both_floats;
+
+/// Runs a property check for `f32` and `f64` as the proptest tests
+/// `name::f32` and `name::f64`, `cases` cases each. The check is an
+/// expression in the type alias `T` (bound to `f32`, then `f64`) and the
+/// drawn arguments, giving a [`CheckOutcome`]:
+/// `prop_for_both_floats!(name, 64, (u in strategy()), check::<T>(u));`.
+macro_rules! prop_for_both_floats {
+    ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+ $(,)?), $check:expr) => {
+        mod $name {
+            use super::*;
+            proptest::proptest! {
+                #![proptest_config(proptest::test_runner::Config::with_cases($cases))]
+                #[test]
+                fn f32($($arg in $strat),+) {
+                    type T = f32;
+                    $crate::common::CheckOutcome::into_case($check)?;
+                }
+                #[test]
+                fn f64($($arg in $strat),+) {
+                    type T = f64;
+                    $crate::common::CheckOutcome::into_case($check)?;
+                }
+            }
+        }
+    };
+}
+pub(crate) use prop_for_both_floats;
