@@ -2,58 +2,13 @@
 //! bad input for the formation laws (issue 3). Each test runs for f32 and
 //! f64.
 
+mod common;
+
+use common::{for_both_floats, is_f32, strip, t, tet_strip, triangle, v2};
 use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
 use hitl_formation::{Real, formation::Formation, graph::Graph};
-use nalgebra::{SVector, Vector2, Vector3};
-
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
-
-fn v2<T: Real>(a: f64, b: f64) -> Vector2<T> {
-    Vector2::new(t(a), t(b))
-}
-
-fn triangle<T: Real>() -> (Formation<T, 3, 3>, [Vector2<T>; 3]) {
-    let h = 3f64.sqrt() / 2.0;
-    let x = [v2(0.0, 0.0), v2(1.0, 0.0), v2(0.5, h)];
-    let f = Formation::from_reference(Graph::triangle().unwrap(), &x).unwrap();
-    (f, x)
-}
-
-/// A rigid strip of 8 agents in 2D (a zig-zag of near-equilateral
-/// triangles, 13 edges).
-fn strip<T: Real>() -> (Formation<T, 8, 13>, Vec<Vector2<T>>) {
-    let x: Vec<Vector2<T>> = (0..8)
-        .map(|i| {
-            v2(
-                0.5 * i as f64 + 0.03 * (i * i % 5) as f64,
-                if i % 2 == 0 { 0.0 } else { 0.9 },
-            )
-        })
-        .collect();
-    let f = Formation::from_reference(Graph::triangulated_strip(8).unwrap(), &x).unwrap();
-    (f, x)
-}
-
-/// A rigid tetrahedral strip of 6 agents in 3D.
-fn tet_strip<T: Real>() -> (Formation<T, 6, 12>, Vec<Vector3<T>>) {
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.1, 0.0],
-        [0.4, 0.9, 0.1],
-        [0.5, 0.4, 0.8],
-        [1.3, 0.9, 0.7],
-        [0.9, 1.2, -0.3],
-    ];
-    let x: Vec<Vector3<T>> = p
-        .iter()
-        .map(|q| Vector3::new(t(q[0]), t(q[1]), t(q[2])))
-        .collect();
-    let f = Formation::from_reference(Graph::tetrahedral_strip(6).unwrap(), &x).unwrap();
-    (f, x)
-}
+use nalgebra::{SVector, Vector2};
 
 /// Runs `steps` Euler steps of (6) from `x` + a deterministic perturbation;
 /// returns (V at start, V at end) — V at end is `inf` on divergence.
@@ -137,15 +92,7 @@ fn euler_bound<T: Real>() {
     check_bound_on(f, &x, 1.5);
 }
 
-#[test]
-fn euler_bound_f64() {
-    euler_bound::<f64>();
-}
-
-#[test]
-fn euler_bound_f32() {
-    euler_bound::<f32>();
-}
+for_both_floats!(euler_bound);
 
 fn gain_check_answers<T: Real>() {
     let (f, x) = triangle::<T>();
@@ -180,15 +127,7 @@ fn gain_check_answers<T: Real>() {
     );
 }
 
-#[test]
-fn gain_check_f64() {
-    gain_check_answers::<f64>();
-}
-
-#[test]
-fn gain_check_f32() {
-    gain_check_answers::<f32>();
-}
+for_both_floats!(gain_check_answers);
 
 fn filter_behaviour<T: Real>() {
     // First call: no derivative kick (equals (6)); a ramp in e is then
@@ -219,13 +158,7 @@ fn filter_behaviour<T: Real>() {
         }
         let r = st.filtered_rates()[0].as_f64();
         assert!(
-            (r - 0.5).abs()
-                < 2e-3
-                    * if T::EPSILON.as_f64() > 1e-10 {
-                        10.0
-                    } else {
-                        1.0
-                    },
+            (r - 0.5).abs() < 2e-3 * if is_f32::<T>() { 10.0 } else { 1.0 },
             "rate {r}"
         );
         // After reset, the next call primes again.
@@ -244,15 +177,7 @@ fn filter_alpha_ok<T: Real>() -> bool {
     (f.alpha().as_f64() - 0.5).abs() < 1e-6 && f.cutoff().is_some()
 }
 
-#[test]
-fn filter_f64() {
-    filter_behaviour::<f64>();
-}
-
-#[test]
-fn filter_f32() {
-    filter_behaviour::<f32>();
-}
+for_both_floats!(filter_behaviour);
 
 fn saturation<T: Real>() {
     let lim = VelocityLimit::try_new(t::<T>(0.5)).unwrap();
@@ -276,7 +201,7 @@ fn saturation<T: Real>() {
     }
     assert_eq!(u[1], before[1]);
     assert_eq!(u[3], Vector2::zeros());
-    assert!((rep.worst_ratio.as_f64() > 1e30) || T::EPSILON.as_f64() > 1e-10);
+    assert!((rep.worst_ratio.as_f64() > 1e30) || is_f32::<T>());
     // Only followers.
     let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
@@ -298,15 +223,7 @@ fn saturation<T: Real>() {
     }
 }
 
-#[test]
-fn saturation_f64() {
-    saturation::<f64>();
-}
-
-#[test]
-fn saturation_f32() {
-    saturation::<f32>();
-}
+for_both_floats!(saturation);
 
 fn leaders<T: Real>() {
     // Leader 0 of a triangle: its entry is (6)/(9) evaluated for it; the
@@ -365,15 +282,7 @@ fn leaders<T: Real>() {
     );
 }
 
-#[test]
-fn leaders_f64() {
-    leaders::<f64>();
-}
-
-#[test]
-fn leaders_f32() {
-    leaders::<f32>();
-}
+for_both_floats!(leaders);
 
 fn bad_gains_and_parameters<T: Real>() {
     let (f, _) = triangle::<T>();
@@ -485,15 +394,7 @@ fn bad_gains_and_parameters<T: Real>() {
     );
 }
 
-#[test]
-fn bad_gains_f64() {
-    bad_gains_and_parameters::<f64>();
-}
-
-#[test]
-fn bad_gains_f32() {
-    bad_gains_and_parameters::<f32>();
-}
+for_both_floats!(bad_gains_and_parameters);
 
 /// Every law, every bad position: an error naming the agent, output zeroed,
 /// never a panic or NaN.
@@ -662,25 +563,9 @@ fn bad_inputs_every_agent_linked<T: Real>() {
     }
 }
 
-#[test]
-fn bad_inputs_every_agent_linked_f64() {
-    bad_inputs_every_agent_linked::<f64>();
-}
+for_both_floats!(bad_inputs_every_agent_linked);
 
-#[test]
-fn bad_inputs_every_agent_linked_f32() {
-    bad_inputs_every_agent_linked::<f32>();
-}
-
-#[test]
-fn bad_positions_f64() {
-    bad_positions::<f64>();
-}
-
-#[test]
-fn bad_positions_f32() {
-    bad_positions::<f32>();
-}
+for_both_floats!(bad_positions);
 
 /// Coincident agents: finite output, the collapsed edge flagged.
 fn coincident<T: Real>() {
@@ -710,15 +595,7 @@ fn coincident<T: Real>() {
     }
 }
 
-#[test]
-fn coincident_f64() {
-    coincident::<f64>();
-}
-
-#[test]
-fn coincident_f32() {
-    coincident::<f32>();
-}
+for_both_floats!(coincident);
 
 /// The per-robot controller: stale, missing, NaN neighbours are dropped and
 /// flagged; u stays finite; a re-acquired neighbour gets no derivative kick.
@@ -867,15 +744,7 @@ fn per_robot_faults<T: Real>() {
     );
 }
 
-#[test]
-fn per_robot_faults_f64() {
-    per_robot_faults::<f64>();
-}
-
-#[test]
-fn per_robot_faults_f32() {
-    per_robot_faults::<f32>();
-}
+for_both_floats!(per_robot_faults);
 
 #[test]
 fn errors_display_and_are_errors() {
@@ -933,12 +802,4 @@ fn collapse_threshold<T: Real>() {
     }
 }
 
-#[test]
-fn collapse_threshold_f64() {
-    collapse_threshold::<f64>();
-}
-
-#[test]
-fn collapse_threshold_f32() {
-    collapse_threshold::<f32>();
-}
+for_both_floats!(collapse_threshold);

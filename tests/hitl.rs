@@ -1,7 +1,10 @@
 //! The HITL tick (Figs. 2–3) and the paper's claims in the documented
 //! scenario (§IV).
 
-use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
+mod common;
+
+use common::{RigArms, for_both_floats, is_f32, rig_arms, rig_elbow, rig_law, v3};
+use hitl_formation::arm::{CartesianDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
@@ -10,30 +13,6 @@ use hitl_formation::{
     hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-
-fn v<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(T::of_f64(x), T::of_f64(y), T::of_f64(z))
-}
-
-fn elbow<T: Real>(base: Vector3<T>) -> Arm3<T> {
-    let f = T::of_f64;
-    let inf = f(f64::INFINITY);
-    Arm3::try_new(
-        Kinematics::Elbow(ElbowDims {
-            d1: f(0.1),
-            a2: f(0.2),
-            a3: f(0.2),
-        }),
-        Isometry3::from_parts(Translation3::from(base), UnitQuaternion::identity()),
-        JointLimits::try_new(
-            Vector3::repeat(-inf),
-            Vector3::repeat(inf),
-            Vector3::repeat(f(2.0)),
-        )
-        .unwrap(),
-    )
-    .unwrap()
-}
 
 type Law<T> = ModifiedLaw<T, 3, 3>;
 
@@ -46,34 +25,14 @@ struct Rig<T: Real> {
 
 fn rig<T: Real>() -> Rig<T> {
     let f = T::of_f64;
-    let master = elbow::<T>(Vector3::zeros());
-    let followers = [
-        elbow::<T>(v(0.45, -0.25, 0.0)),
-        elbow::<T>(v(0.45, 0.25, 0.0)),
-    ];
-    let targets = [v::<T>(0.2, 0.0, 0.2), v(0.3, -0.12, 0.2), v(0.3, 0.12, 0.2)];
-    let up = v::<T>(0.0, 0.6, -1.2);
-    let q0 = [
-        master.ik_nearest(&targets[0], &up).unwrap(),
-        followers[0].ik_nearest(&targets[1], &up).unwrap(),
-        followers[1].ik_nearest(&targets[2], &up).unwrap(),
-    ];
-    let x = [
-        master.fk(&q0[0]),
-        followers[0].fk(&q0[1]),
-        followers[1].fk(&q0[2]),
-    ];
-    let shape = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
+    let arms = rig_arms::<T>(f64::INFINITY);
+    let law = rig_law(&arms);
+    let RigArms {
+        master,
+        followers,
+        q0,
+    } = arms;
     let period = f(1e-3);
-    let law = ModifiedLaw::uniform(
-        shape,
-        f(200.0),
-        f(60.0),
-        RateSource::Filtered(DifferenceFilter::try_new(period, f(50.0)).unwrap()),
-    )
-    .unwrap()
-    .with_leaders(&[0])
-    .unwrap();
     let imp = Impedance::builder(period, f(200.0))
         .stiffness_diagonal(Vector3::repeat(f(300.0)))
         .damping_diagonal(Vector3::repeat(f(3.0)))
@@ -117,15 +76,7 @@ fn at_rest_on_shape<T: Real>() {
     }
 }
 
-#[test]
-fn at_rest_on_shape_f64() {
-    at_rest_on_shape::<f64>();
-}
-
-#[test]
-fn at_rest_on_shape_f32() {
-    at_rest_on_shape::<f32>();
-}
+for_both_floats!(at_rest_on_shape);
 
 /// When the leader moves and the followers stand still, the followers are
 /// commanded after it, the reference lags the hand and the force pulls the
@@ -139,7 +90,7 @@ fn lagging_followers_pull_the_hand_back<T: Real>() {
     ];
     let j = r.hitl.master().jacobian(&r.q0[0]);
     // Hand moving at 0.1 m/s along −x (away from the followers at +x).
-    let xd = v::<T>(-0.1, 0.0, 0.0);
+    let xd = v3::<T>(-0.1, 0.0, 0.0);
     let qd = j.try_inverse().unwrap() * xd;
     let mut q = r.q0[0];
     let mut last = None;
@@ -167,15 +118,7 @@ fn lagging_followers_pull_the_hand_back<T: Real>() {
     assert!((tau - out.torque).norm() <= T::of_f64(1e-4) * (T::one() + tau.norm()));
 }
 
-#[test]
-fn lagging_followers_pull_the_hand_back_f64() {
-    lagging_followers_pull_the_hand_back::<f64>();
-}
-
-#[test]
-fn lagging_followers_pull_the_hand_back_f32() {
-    lagging_followers_pull_the_hand_back::<f32>();
-}
+for_both_floats!(lagging_followers_pull_the_hand_back);
 
 fn faults<T: Real>() {
     let r = rig::<T>();
@@ -206,7 +149,7 @@ fn faults<T: Real>() {
     // Non-finite master reading.
     let out = r.hitl.tick(
         &mut s,
-        &input(v(0.0, f64::NAN, 0.0), Vector3::zeros(), &fol),
+        &input(v3(0.0, f64::NAN, 0.0), Vector3::zeros(), &fol),
     );
     assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
     safe(&out);
@@ -229,7 +172,7 @@ fn faults<T: Real>() {
     assert!(out.flags.is_nominal(), "{:?}", out.flags);
 
     // A jump of the master (here 0.3 rad on the base joint in one tick).
-    let jumped = r.q0[0] + v(0.3, 0.0, 0.0);
+    let jumped = r.q0[0] + v3(0.3, 0.0, 0.0);
     let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
     assert_eq!(out.flags.fault, Some(HitlFault::MasterJump));
     safe(&out);
@@ -240,7 +183,7 @@ fn faults<T: Real>() {
 
     // Frozen readings: identical joints while the rates say it moves.
     let mut s = r.hitl.new_state();
-    let qd = v::<T>(0.1, 0.0, 0.0);
+    let qd = v3::<T>(0.1, 0.0, 0.0);
     let mut first = None;
     for k in 0..60 {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
@@ -252,21 +195,13 @@ fn faults<T: Real>() {
     assert_eq!(first, Some(50));
 }
 
-#[test]
-fn faults_f64() {
-    faults::<f64>();
-}
-
-#[test]
-fn faults_f32() {
-    faults::<f32>();
-}
+for_both_floats!(faults);
 
 fn stale_followers_hold<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
     // Followers displaced from the shape, so they would move.
-    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
     let fresh = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
     let out = r
         .hitl
@@ -286,7 +221,7 @@ fn stale_followers_hold<T: Real>() {
     assert_eq!(out.follower_rates[1], Vector3::zeros());
     assert!(out.follower_rates[2].norm() > T::zero());
     // A NaN reading is treated the same, with the last good position.
-    let bad = FollowerReading::fresh(v(f64::NAN, 0.0, 0.0));
+    let bad = FollowerReading::fresh(v3(f64::NAN, 0.0, 0.0));
     let out = r
         .hitl
         .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &[bad, fresh[1]]));
@@ -300,15 +235,7 @@ fn stale_followers_hold<T: Real>() {
     assert_eq!(out.flags.fault, Some(HitlFault::NoFollowerPosition(1)));
 }
 
-#[test]
-fn stale_followers_hold_f64() {
-    stale_followers_hold::<f64>();
-}
-
-#[test]
-fn stale_followers_hold_f32() {
-    stale_followers_hold::<f32>();
-}
+for_both_floats!(stale_followers_hold);
 
 /// A follower reading whose end-effector jumps is not used: a one-tick
 /// outlier holds the follower for two ticks and leaves the reference and
@@ -325,7 +252,7 @@ fn follower_jumps_hold<T: Real>() {
     ];
     // 0.3 rad on the shoulder: about 0.1 m at the hand, far above the
     // 5 mm per tick allowed at 1 kHz.
-    let far = r.q0[1] + v(0.0, 0.3, 0.0);
+    let far = r.q0[1] + v3(0.0, 0.3, 0.0);
     let outlier = [FollowerReading::fresh(far), good[1]];
     for k in 0..8 {
         let a = r.hitl.tick(&mut clean, &input(r.q0[0], still, &good));
@@ -361,7 +288,7 @@ fn follower_jumps_hold<T: Real>() {
     let fk = r.hitl.followers()[0].fk(&far);
     assert!((out.positions[1] - fk).norm() < T::of_f64(1e-6), "{fk:?}");
     // A step within the bound is used at once.
-    let near = far + v(0.0, 1e-3, 0.0);
+    let near = far + v3(0.0, 1e-3, 0.0);
     let out = r.hitl.tick(
         &mut glitchy,
         &input(r.q0[0], still, &[FollowerReading::fresh(near), good[1]]),
@@ -369,7 +296,7 @@ fn follower_jumps_hold<T: Real>() {
     assert_eq!((out.flags.jumped, out.flags.stale), (0, 0));
     // Non-finite measured rates: the reading is used, the rates replaced.
     let nan_rates = FollowerReading {
-        qd: Some(v(0.0, f64::NAN, 0.0)),
+        qd: Some(v3(0.0, f64::NAN, 0.0)),
         ..FollowerReading::fresh(near)
     };
     let out = r
@@ -400,7 +327,7 @@ fn follower_jumps_hold<T: Real>() {
     assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
     let outlier2 = [
         FollowerReading::fresh(near),
-        FollowerReading::fresh(r.q0[2] + v(0.0, 0.3, 0.0)),
+        FollowerReading::fresh(r.q0[2] + v3(0.0, 0.3, 0.0)),
     ];
     let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &outlier2));
     assert_eq!(out.flags.fault, None);
@@ -408,15 +335,7 @@ fn follower_jumps_hold<T: Real>() {
     assert_eq!(out.follower_rates[2], Vector3::zeros());
 }
 
-#[test]
-fn follower_jumps_hold_f64() {
-    follower_jumps_hold::<f64>();
-}
-
-#[test]
-fn follower_jumps_hold_f32() {
-    follower_jumps_hold::<f32>();
-}
+for_both_floats!(follower_jumps_hold);
 
 #[test]
 fn construction_errors() {
@@ -531,10 +450,6 @@ fn construction_errors() {
     );
 }
 
-fn is_f32<T: Real>() -> bool {
-    T::EPSILON.as_f64() > 1e-10
-}
-
 /// Every output of a tick is finite; a fault gives the safe output.
 fn finite_or_safe<T: Real>(out: &hitl_formation::hitl::HitlOutput<T, 3, 3>) {
     let fin = |v: &Vector3<T>| v.iter().all(|x| x.finite());
@@ -578,7 +493,7 @@ fn with_master<T: Real>(r: &Rig<T>, master: Arm3<T>) -> Hitl<T, Law<T>, 3, 3> {
 fn far_formation_potential_saturates<T: Real>() {
     let r = rig::<T>();
     let far = if is_f32::<T>() { 1e10 } else { 1e78 };
-    let hitl = with_master(&r, elbow::<T>(v(far, 0.0, 0.0)));
+    let hitl = with_master(&r, rig_elbow::<T>(v3(far, 0.0, 0.0), f64::INFINITY));
     let mut s = hitl.new_state();
     let fol = [
         FollowerReading::fresh(r.q0[1]),
@@ -595,15 +510,7 @@ fn far_formation_potential_saturates<T: Real>() {
     }
 }
 
-#[test]
-fn far_formation_potential_saturates_f64() {
-    far_formation_potential_saturates::<f64>();
-}
-
-#[test]
-fn far_formation_potential_saturates_f32() {
-    far_formation_potential_saturates::<f32>();
-}
+for_both_floats!(far_formation_potential_saturates);
 
 /// Fuzz regression (`fuzz/src/hitl.rs`): a finite reference rate whose
 /// Euler step `x_m + ẋ_m T` overflows (here a huge leak and a long period)
@@ -635,7 +542,7 @@ fn reference_overflow_faults<T: Real>() {
         FollowerReading::fresh(r.q0[2]),
     ];
     // Tick 1: the hand reports a rate, so x_m runs ahead by ẋ_h T.
-    let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+    let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
     assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     finite_or_safe(&out);
     let x_m = out.reference;
@@ -664,15 +571,7 @@ fn reference_overflow_faults<T: Real>() {
     assert!((out.reference - out.positions[0]).norm() < f(1e-3));
 }
 
-#[test]
-fn reference_overflow_faults_f64() {
-    reference_overflow_faults::<f64>();
-}
-
-#[test]
-fn reference_overflow_faults_f32() {
-    reference_overflow_faults::<f32>();
-}
+for_both_floats!(reference_overflow_faults);
 
 /// Infinite readings, the largest ages, subnormal joints: the documented
 /// fault or hold, never a non-finite output. (Ages are `u32`: zero is
@@ -686,8 +585,8 @@ fn extreme_readings<T: Real>() {
     ];
     let mut s = r.hitl.new_state();
     for (q, qd) in [
-        (v(inf, 0.0, 0.0), Vector3::zeros()),
-        (r.q0[0], v(0.0, -inf, 0.0)),
+        (v3(inf, 0.0, 0.0), Vector3::zeros()),
+        (r.q0[0], v3(0.0, -inf, 0.0)),
     ] {
         let out = r.hitl.tick(&mut s, &input(q, qd, &fol));
         assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
@@ -700,7 +599,7 @@ fn extreme_readings<T: Real>() {
     finite_or_safe(&out);
 
     // Followers displaced, so a working one moves.
-    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
     let mut s = r.hitl.new_state();
     let good = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
     let out = r
@@ -708,7 +607,7 @@ fn extreme_readings<T: Real>() {
         .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &good));
     assert!(out.follower_rates[1].norm() > T::zero());
     let held = [
-        FollowerReading::fresh(v(-inf, 0.0, 0.0)),
+        FollowerReading::fresh(v3(-inf, 0.0, 0.0)),
         FollowerReading {
             age: u32::MAX,
             ..FollowerReading::fresh(r.q0[2])
@@ -725,7 +624,7 @@ fn extreme_readings<T: Real>() {
     // velocity estimate falls back to the last command.
     let nan_rate = [
         FollowerReading {
-            qd: Some(v(f64::NAN, inf, 0.0)),
+            qd: Some(v3(f64::NAN, inf, 0.0)),
             ..FollowerReading::fresh(q1)
         },
         FollowerReading::fresh(r.q0[2]),
@@ -748,15 +647,7 @@ fn extreme_readings<T: Real>() {
     finite_or_safe(&out);
 }
 
-#[test]
-fn extreme_readings_f64() {
-    extreme_readings::<f64>();
-}
-
-#[test]
-fn extreme_readings_f32() {
-    extreme_readings::<f32>();
-}
+for_both_floats!(extreme_readings);
 
 /// Huge but finite joints: revolute joints give finite positions (a
 /// finite output, or a jump of the hand); prismatic joints near the type's
@@ -797,7 +688,7 @@ fn huge_joints<T: Real>() {
     // fault), or is finite and the law's output overflows (a `Law` fault),
     // or everything stays finite.
     let mut s = r.hitl.new_state();
-    for qd in [Vector3::repeat(huge), v(1.0, -1.0, 1.0) * huge] {
+    for qd in [Vector3::repeat(huge), v3(1.0, -1.0, 1.0) * huge] {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
         assert!(
             matches!(
@@ -847,15 +738,7 @@ fn huge_joints<T: Real>() {
     finite_or_safe(&out);
 }
 
-#[test]
-fn huge_joints_f64() {
-    huge_joints::<f64>();
-}
-
-#[test]
-fn huge_joints_f32() {
-    huge_joints::<f32>();
-}
+for_both_floats!(huge_joints);
 
 /// Singular inputs: a follower at its elbow singularity (stretched arm)
 /// gets damped, rate-limited joint rates; `freeze_ticks = 0` disables the
@@ -863,7 +746,7 @@ fn huge_joints_f32() {
 fn singular_and_zero<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let stretched = v::<T>(0.0, 0.3, 0.0);
+    let stretched = v3::<T>(0.0, 0.3, 0.0);
     let fol = [
         FollowerReading::fresh(stretched),
         FollowerReading::fresh(r.q0[2]),
@@ -887,20 +770,12 @@ fn singular_and_zero<T: Real>() {
         FollowerReading::fresh(r.q0[2]),
     ];
     for _ in 0..100 {
-        let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+        let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
         assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     }
 }
 
-#[test]
-fn singular_and_zero_f64() {
-    singular_and_zero::<f64>();
-}
-
-#[test]
-fn singular_and_zero_f32() {
-    singular_and_zero::<f32>();
-}
+for_both_floats!(singular_and_zero);
 
 // --------------------------------------------------------- paper's claims
 
@@ -998,7 +873,7 @@ fn long_run_stays_bounded() {
 fn tick_into_matches_tick() {
     let r = rig::<f64>();
     let (mut s1, mut s2) = (r.hitl.new_state(), r.hitl.new_state());
-    let mut q_f = [r.q0[1], r.q0[2] + v(0.05, -0.04, 0.03)];
+    let mut q_f = [r.q0[1], r.q0[2] + v3(0.05, -0.04, 0.03)];
     let bad = [FollowerReading::fresh(q_f[0])];
     let mut out = r.hitl.tick(
         &mut r.hitl.new_state(),
@@ -1007,7 +882,7 @@ fn tick_into_matches_tick() {
     assert!(out.flags.fault.is_some());
     for k in 0..50 {
         let t = f64::from(k) * 1e-3;
-        let qd = v(0.3, -0.2, 0.1);
+        let qd = v3(0.3, -0.2, 0.1);
         let q_m = r.q0[0] + qd * t;
         let fol = [
             FollowerReading::fresh(q_f[0]),
@@ -1114,12 +989,4 @@ fn tick_into_overwrites_everything<T: Real>() {
         }
     }
 }
-#[test]
-fn tick_into_overwrites_everything_f32() {
-    tick_into_overwrites_everything::<f32>();
-}
-
-#[test]
-fn tick_into_overwrites_everything_f64() {
-    tick_into_overwrites_everything::<f64>();
-}
+for_both_floats!(tick_into_overwrites_everything);

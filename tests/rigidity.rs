@@ -1,6 +1,9 @@
 //! Rigidity of graphs and frameworks: the classic cases, pebble game against
 //! numeric rank, invariances, and the gradient of the potential.
 
+mod common;
+
+use common::{for_both_floats, from64, prop_for_both_floats, tol, v2, v3};
 use hitl_formation::framework::{FrameworkError, full_rank, generic_rigidity_report};
 use hitl_formation::{
     Real, formation::Formation, framework::Framework, framework::generic_rigidity,
@@ -25,13 +28,6 @@ impl Rng {
     fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     }
-}
-
-fn v2<T: Real>(x: f64, y: f64) -> Vector2<T> {
-    Vector2::new(T::of_f64(x), T::of_f64(y))
-}
-fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(T::of_f64(x), T::of_f64(y), T::of_f64(z))
 }
 
 fn report<T: Real, const D: usize, const N: usize, const E: usize>(
@@ -135,15 +131,7 @@ fn classic_cases<T: Real>() {
     assert!(generic::<3, 12, 30>(&s3).minimally_rigid);
 }
 
-#[test]
-fn classic_cases_f64() {
-    classic_cases::<f64>();
-}
-
-#[test]
-fn classic_cases_f32() {
-    classic_cases::<f32>();
-}
+for_both_floats!(classic_cases);
 
 #[test]
 fn k33_counts() {
@@ -318,10 +306,6 @@ fn rotation3(axis: [f64; 3], angle: f64) -> Rotation3<f64> {
     }
 }
 
-fn cast3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
-    v3(v.x, v.y, v.z)
-}
-
 fn invariance<T: Real>(
     seed: u64,
     axis: [f64; 3],
@@ -339,8 +323,8 @@ fn invariance<T: Real>(
     let rot = rotation3(axis, angle);
     let t = Vector3::new(shift[0], shift[1], shift[2]);
     let y64: Vec<Vector3<f64>> = x64.iter().map(|p| rot * p + t).collect();
-    let x: Vec<Vector3<T>> = x64.iter().map(cast3).collect();
-    let y: Vec<Vector3<T>> = y64.iter().map(cast3).collect();
+    let x: Vec<Vector3<T>> = x64.iter().map(from64).collect();
+    let y: Vec<Vector3<T>> = y64.iter().map(from64).collect();
     let (mut ex, mut ey) = (vec![T::zero(); 15], vec![T::zero(); 15]);
     f.errors(&x, &mut ex).unwrap();
     f.errors(&y, &mut ey).unwrap();
@@ -367,24 +351,25 @@ fn invariance<T: Real>(
     Ok(())
 }
 
+// Errors, potential, rank and margin do not change when the whole
+// configuration is rotated and translated.
+prop_for_both_floats!(
+    invariant_under_rigid_motions,
+    128,
+    (
+        seed in any::<u64>(),
+        axis in prop::array::uniform3(-1.0..1.0f64),
+        angle in -3.2..3.2f64,
+        shift in prop::array::uniform3(-5.0..5.0f64),
+    ),
+    invariance::<T>(seed, axis, angle, shift, tol::<T>(2e-4, 1e-9))
+);
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
 
-    /// Errors, potential, rank and margin do not change when the whole
+    /// Errors, potential, rank and margin do not change when the plane
     /// configuration is rotated and translated.
-    #[test]
-    fn invariant_under_rigid_motions_f64(seed in any::<u64>(), axis in prop::array::uniform3(-1.0..1.0f64),
-        angle in -3.2..3.2f64, shift in prop::array::uniform3(-5.0..5.0f64)) {
-        invariance::<f64>(seed, axis, angle, shift, 1e-9)?;
-    }
-
-    #[test]
-    fn invariant_under_rigid_motions_f32(seed in any::<u64>(), axis in prop::array::uniform3(-1.0..1.0f64),
-        angle in -3.2..3.2f64, shift in prop::array::uniform3(-5.0..5.0f64)) {
-        invariance::<f32>(seed, axis, angle, shift, 2e-4)?;
-    }
-
-    /// The same in the plane.
     #[test]
     fn invariant_under_rigid_motions_2d(seed in any::<u64>(), angle in -3.2..3.2f64,
         shift in prop::array::uniform2(-5.0..5.0f64)) {
