@@ -7,6 +7,9 @@
 
 use core::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
+mod common;
+
+use common::{elbow_dims, for_both_floats, is_f32, prop_for_both_floats, t as r, to64, tol, v3};
 use hitl_formation::Real;
 use hitl_formation::arm::{
     Arm3, ArmError, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions,
@@ -18,41 +21,13 @@ use proptest::prelude::*;
 
 // ---------------------------------------------------------------- helpers
 
-fn r<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
-
+/// A 3-vector from an array, in the scalar type under test.
 fn v<T: Real>(a: [f64; 3]) -> Vector3<T> {
-    Vector3::new(r(a[0]), r(a[1]), r(a[2]))
-}
-
-fn to64<T: Real>(x: &Vector3<T>) -> Vector3<f64> {
-    x.map(|e| e.as_f64())
-}
-
-fn m64<T: Real>(x: &Matrix3<T>) -> Matrix3<f64> {
-    x.map(|e| e.as_f64())
-}
-
-fn is_f32<T: Real>() -> bool {
-    T::EPSILON.as_f64() > 1e-10
-}
-
-/// Picks a tolerance by scalar type.
-fn tol<T: Real>(t32: f64, t64: f64) -> f64 {
-    if is_f32::<T>() { t32 } else { t64 }
+    v3(a[0], a[1], a[2])
 }
 
 fn base<T: Real>() -> Isometry3<T> {
     Isometry3::new(v([0.5, -0.3, 0.1]), v([0.2, -0.4, 0.7]))
-}
-
-fn elbow_dims<T: Real>() -> ElbowDims<T> {
-    ElbowDims {
-        d1: r(0.3),
-        a2: r(0.4),
-        a3: r(0.35),
-    }
 }
 
 fn kinematics<T: Real>() -> [Kinematics<T>; 5] {
@@ -191,42 +166,6 @@ fn unit3_singular() -> impl Strategy<Value = [f64; 3]> {
     ])
 }
 
-/// Runs a generic check for f32 and f64 as two proptest cases.
-macro_rules! prop_both {
-    ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+), $check:ident) => {
-        mod $name {
-            use super::*;
-            proptest! {
-                #![proptest_config(ProptestConfig::with_cases($cases))]
-                #[test]
-                fn f32($($arg in $strat),+) {
-                    $check::<f32>($($arg),+).map_err(TestCaseError::fail)?;
-                }
-                #[test]
-                fn f64($($arg in $strat),+) {
-                    $check::<f64>($($arg),+).map_err(TestCaseError::fail)?;
-                }
-            }
-        }
-    };
-}
-
-/// Runs a generic test function for f32 and f64.
-macro_rules! both {
-    ($name:ident) => {
-        mod $name {
-            #[test]
-            fn f32() {
-                super::$name::<f32>();
-            }
-            #[test]
-            fn f64() {
-                super::$name::<f64>();
-            }
-        }
-    };
-}
-
 // ------------------------------------------- closed form vs DH product
 
 fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
@@ -239,8 +178,8 @@ fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
         let (p2, j2) = dh.fk_jacobian(&q);
         close(&to64(&p), &to64(&p2), t)?;
         close(&to64(&arm.fk(&q)), &to64(&p2), t)?;
-        close_m(&m64(&j), &m64(&j2), t)?;
-        close_m(&m64(&arm.jacobian(&q)), &m64(&j2), t)?;
+        close_m(&to64(&j), &to64(&j2), t)?;
+        close_m(&to64(&arm.jacobian(&q)), &to64(&j2), t)?;
         close(
             &to64(&arm.jdot_qdot(&q, &qd)),
             &to64(&dh.jdot_qdot(&q, &qd)),
@@ -249,7 +188,7 @@ fn check_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(closed_form_equals_dh_product, 256, (u in unit3_singular(), w in unit3()), check_closed_vs_dh);
+prop_for_both_floats!(closed_form_equals_dh_product, 256, (u in unit3_singular(), w in unit3()), check_closed_vs_dh);
 
 // ------------------------------------------ base rotation classes
 
@@ -286,15 +225,15 @@ fn check_base_classes<T: Real>(u: [f64; 3], w: [f64; 3], angle: f64) -> Result<(
         let a0 = local.jdot_qdot(&q, &qd);
         for base in class_bases::<T>(angle) {
             let world = arm.with_base(base).unwrap();
-            let rb = m64(world.base_rotation());
+            let rb = to64(world.base_rotation());
             let tb = to64(&base.translation.vector);
             let (p, j) = world.fk_jacobian(&q);
             let p_want = rb * to64(&p0) + tb;
-            let j_want = rb * m64(&j0);
+            let j_want = rb * to64(&j0);
             close(&to64(&p), &p_want, t)?;
             close(&to64(&world.fk(&q)), &p_want, t)?;
-            close_m(&m64(&j), &j_want, t)?;
-            close_m(&m64(&world.jacobian(&q)), &j_want, t)?;
+            close_m(&to64(&j), &j_want, t)?;
+            close_m(&to64(&world.jacobian(&q)), &j_want, t)?;
             close(
                 &to64(&world.jdot_qdot(&q, &qd)),
                 &(rb * to64(&a0)),
@@ -304,7 +243,7 @@ fn check_base_classes<T: Real>(u: [f64; 3], w: [f64; 3], angle: f64) -> Result<(
     }
     Ok(())
 }
-prop_both!(
+prop_for_both_floats!(
     base_classes_equal_full_rotation,
     64,
     (u in unit3_singular(), w in unit3(), angle in -6.5f64..6.5),
@@ -336,7 +275,7 @@ fn check_jacobian_fd<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(jacobian_matches_central_differences, 128, (u in unit3_singular()), check_jacobian_fd);
+prop_for_both_floats!(jacobian_matches_central_differences, 128, (u in unit3_singular()), check_jacobian_fd);
 
 /// `fk_jacobian_into` stores exactly what `fk_jacobian` returns (the same
 /// bits), for every kind of arm, over whatever the slots held before.
@@ -355,7 +294,7 @@ fn check_fk_jacobian_into<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(fk_jacobian_into_equals_fk_jacobian, 64, (u in unit3_singular()), check_fk_jacobian_into);
+prop_for_both_floats!(fk_jacobian_into_equals_fk_jacobian, 64, (u in unit3_singular()), check_fk_jacobian_into);
 
 fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
     let h = tol::<T>(3e-3, 1e-6);
@@ -364,12 +303,12 @@ fn check_jdot_fd<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
         let q = joints(&arm, u);
         let qd = v::<T>(w);
         let step = qd * r::<T>(h);
-        let dj = (m64(&arm.jacobian(&(q + step))) - m64(&arm.jacobian(&(q - step)))) / (2.0 * h);
+        let dj = (to64(&arm.jacobian(&(q + step))) - to64(&arm.jacobian(&(q - step)))) / (2.0 * h);
         close(&to64(&arm.jdot_qdot(&q, &qd)), &(dj * to64(&qd)), t)?;
     }
     Ok(())
 }
-prop_both!(jdot_qdot_matches_differences_of_j, 128, (u in unit3_singular(), w in unit3()), check_jdot_fd);
+prop_for_both_floats!(jdot_qdot_matches_differences_of_j, 128, (u in unit3_singular(), w in unit3()), check_jdot_fd);
 
 // -------------------------------------------- documented DH table values
 
@@ -482,14 +421,14 @@ fn textbook_anthropomorphic<T: Real>() {
     for (q, p) in cases {
         close(&to64(&craig.fk(&v(q))), &Vector3::from(p), t).unwrap();
         close_m(
-            &m64(&craig.jacobian(&v(q))),
-            &m64(&closed.jacobian(&v(q))),
+            &to64(&craig.jacobian(&v(q))),
+            &to64(&closed.jacobian(&v(q))),
             t,
         )
         .unwrap();
     }
 }
-both!(textbook_anthropomorphic);
+for_both_floats!(textbook_anthropomorphic);
 
 /// Siciliano et al. (2009) §2.9.3, Table 2.4 (spherical arm, `d1` added):
 /// `(0, −π/2, d1, θ1)`, `(0, π/2, d2, θ2)`, `(0, 0, d3, 0)`, eq. (2.65)
@@ -544,7 +483,7 @@ fn textbook_spherical_cylindrical<T: Real>() {
         .unwrap();
     }
 }
-both!(textbook_spherical_cylindrical);
+for_both_floats!(textbook_spherical_cylindrical);
 
 // ------------------------------------------------------- analytic IK
 
@@ -584,7 +523,7 @@ fn check_ik_roundtrip<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(analytic_ik_round_trip_every_branch, 256, (u in unit3_singular()), check_ik_roundtrip);
+prop_for_both_floats!(analytic_ik_round_trip_every_branch, 256, (u in unit3_singular()), check_ik_roundtrip);
 
 fn ik_respects_and_wraps_limits<T: Real>() {
     let lim = JointLimits::try_new(
@@ -628,7 +567,7 @@ fn ik_respects_and_wraps_limits<T: Real>() {
     .unwrap();
     assert_eq!(scara.ik(&v([0.3, 0.2, 0.0])), Err(ArmError::OutOfLimits));
 }
-both!(ik_respects_and_wraps_limits);
+for_both_floats!(ik_respects_and_wraps_limits);
 
 // -------------------------------------------------- damped least squares
 
@@ -664,7 +603,7 @@ fn check_dls_converges<T: Real>(u: [f64; 3], s: [f64; 3]) -> Result<(), String> 
     }
     Ok(())
 }
-prop_both!(dls_ik_converges_on_reachable_targets, 128,
+prop_for_both_floats!(dls_ik_converges_on_reachable_targets, 128,
     (u in unit3_singular(), s in unit3_singular()), check_dls_converges);
 
 /// Inputs on which an earlier damped least squares (no step acceptance, no
@@ -734,7 +673,7 @@ fn dls_hard_cases<T: Real>() {
     )
     .unwrap();
 }
-both!(dls_hard_cases);
+for_both_floats!(dls_hard_cases);
 
 fn dls_reports_unreachable<T: Real>() {
     let arm = presets::<T>()[0].as_dh();
@@ -769,7 +708,7 @@ fn dls_reports_unreachable<T: Real>() {
         Err(ArmError::InvalidParameter { .. })
     ));
 }
-both!(dls_reports_unreachable);
+for_both_floats!(dls_reports_unreachable);
 
 // ------------------------------------------------------- resolved rate
 
@@ -820,7 +759,7 @@ fn check_resolved_rate<T: Real>(u: [f64; 3], x: [f64; 3], lim: f64) -> Result<()
     }
     Ok(())
 }
-prop_both!(resolved_rate_respects_limits_and_keeps_direction, 128,
+prop_for_both_floats!(resolved_rate_respects_limits_and_keeps_direction, 128,
     (u in unit3_singular(), x in unit3(), lim in 0.05f64..3.0), check_resolved_rate);
 
 /// The cheap bound that lets the resolved rate skip the singular values,
@@ -849,7 +788,7 @@ fn check_sigma_bound<T: Real>(
     let (qd, rep) = arm
         .resolved_rate_with_jacobian(&j, &xd, &opts)
         .map_err(|e| e.to_string())?;
-    let s3 = m64(&j).singular_values().min();
+    let s3 = to64(&j).singular_values().min();
     let bound = rep.sigma_min_bound.as_f64();
     let tol = 64.0 * T::EPSILON.as_f64() * spectrum[0].max(spectrum[1]).max(spectrum[2]);
     if bound > s3 + tol {
@@ -872,7 +811,7 @@ fn check_sigma_bound<T: Real>(
     }
     Ok(())
 }
-prop_both!(resolved_rate_sigma_bound, 512,
+prop_for_both_floats!(resolved_rate_sigma_bound, 512,
     (a in unit3(), b in unit3(), spectrum in prop::array::uniform3(prop_oneof![
         3 => 0.05f64..0.5,
         1 => 0.0f64..0.04,
@@ -899,7 +838,7 @@ fn resolved_rate_at_singularities<T: Real>() {
         assert!(qd.norm().as_f64() <= 0.25 / (2.0 * rep.damping.as_f64()) + 1e-3);
     }
 }
-both!(resolved_rate_at_singularities);
+for_both_floats!(resolved_rate_at_singularities);
 
 // ------------------------------------------------- singularity measures
 
@@ -919,7 +858,7 @@ fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
         let q = joints(&arm, u);
         let j = arm.jacobian(&q);
         let s = to64(&singular_values(&j));
-        let mut reference: Vec<f64> = m64(&j)
+        let mut reference: Vec<f64> = to64(&j)
             .svd(false, false)
             .singular_values
             .iter()
@@ -947,7 +886,7 @@ fn check_singular_values<T: Real>(u: [f64; 3]) -> Result<(), String> {
     }
     Ok(())
 }
-prop_both!(singular_values_match_svd, 128, (u in unit3_singular()), check_singular_values);
+prop_for_both_floats!(singular_values_match_svd, 128, (u in unit3_singular()), check_singular_values);
 
 /// `U diag(d) Vᵀ` with random rotations and spectra that are hard for
 /// eigenvalue routes: a zero value, a near-double value, two tiny equal
@@ -980,7 +919,7 @@ fn check_known_spectra<T: Real>(
     d.sort_by(|x, y| y.total_cmp(x));
     close(&s, &Vector3::from(d), sv_tol::<T>(d[0]))
 }
-prop_both!(singular_values_of_known_spectra, 256,
+prop_for_both_floats!(singular_values_of_known_spectra, 256,
     (a in unit3(), b in unit3(), d in unit3(), kind in 0u8..5), check_known_spectra);
 
 fn elbow_manipulability_formula<T: Real>() {
@@ -1006,7 +945,7 @@ fn elbow_manipulability_formula<T: Real>() {
         "{s_a} {s_b}"
     );
 }
-both!(elbow_manipulability_formula);
+for_both_floats!(elbow_manipulability_formula);
 
 // ------------------------------------------------------- gravity torques
 
@@ -1035,7 +974,7 @@ fn check_gravity_fd<T: Real>(u: [f64; 3], m: [f64; 3], c: [f64; 3]) -> Result<()
     }
     Ok(())
 }
-prop_both!(gravity_torques_match_potential_differences, 128,
+prop_for_both_floats!(gravity_torques_match_potential_differences, 128,
     (u in unit3_singular(), m in unit3(), c in unit3()), check_gravity_fd);
 
 fn gravity_known_values<T: Real>() {
@@ -1071,7 +1010,7 @@ fn gravity_known_values<T: Real>() {
     let up = to64(&g.torques(&arm, &v([0.4, FRAC_PI_2, 0.0])).unwrap());
     close(&up, &Vector3::zeros(), tol::<T>(1e-5, 1e-12)).unwrap();
 }
-both!(gravity_known_values);
+for_both_floats!(gravity_known_values);
 
 // ----------------------------------------------------------- bad input
 
@@ -1117,7 +1056,7 @@ fn non_finite_inputs<T: Real>() {
         }
     }
 }
-both!(non_finite_inputs);
+for_both_floats!(non_finite_inputs);
 
 fn constructors_name_the_bad_parameter<T: Real>() {
     let lim = JointLimits::<T>::unbounded;
@@ -1226,7 +1165,7 @@ fn constructors_name_the_bad_parameter<T: Real>() {
     assert!(ArmError::NonFinite("a2").to_string().contains("a2"));
     let _: &dyn core::error::Error = &ArmError::Unreachable;
 }
-both!(constructors_name_the_bad_parameter);
+for_both_floats!(constructors_name_the_bad_parameter);
 
 fn ik_outside_workspace_is_unreachable<T: Real>() {
     let [elbow, scara, sph, _, _] = presets::<T>();
@@ -1248,7 +1187,7 @@ fn ik_outside_workspace_is_unreachable<T: Real>() {
     // Spherical: inside the cylinder of radius |d2| = 0.1 about the base axis.
     assert_eq!(sph.ik(&(o + x * r::<T>(0.05))), Err(ArmError::Unreachable));
 }
-both!(ik_outside_workspace_is_unreachable);
+for_both_floats!(ik_outside_workspace_is_unreachable);
 
 fn ik_at_singular_targets<T: Real>() {
     let elbow = presets::<T>()[0];
@@ -1285,7 +1224,7 @@ fn ik_at_singular_targets<T: Real>() {
     let m = Singularity::of(&cart.jacobian(&Vector3::zeros()));
     assert!((m.manipulability.as_f64() - 1.0).abs() < 1e-6);
 }
-both!(ik_at_singular_targets);
+for_both_floats!(ik_at_singular_targets);
 
 /// Fuzz regression (`fuzz/src/arm.rs`): an `f32` elbow arm of 10⁻³⁷ m links,
 /// whose squared lengths and residuals underflow. Its reach was 0 and the

@@ -4,6 +4,9 @@
 //!
 //! Every test runs for `f32` and `f64`.
 
+mod common;
+
+use common::{elbow, for_both_floats, is_f32, t};
 use hitl_formation::arm::{
     Arm3, ArmError, CartesianDims, CylindricalDims, DlsOptions, ElbowDims, GravityModel,
     JointLimits, Kinematics, LinkMass, RateOptions, SphericalDims, singular_values,
@@ -18,14 +21,6 @@ use hitl_formation::impedance::{Fault, Impedance, ImpedanceError, ImpedanceState
 use hitl_formation::{Real, formation::Formation, formation::FormationError, graph::Graph};
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
 
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
-
-fn is_f32<T: Real>() -> bool {
-    T::EPSILON.as_f64() > 1e-10
-}
-
 /// A value whose square overflows `T` but which is itself finite.
 fn sq_overflow<T: Real>() -> T {
     t(if is_f32::<T>() { 1e20 } else { 1e160 })
@@ -34,21 +29,6 @@ fn sq_overflow<T: Real>() -> T {
 /// A positive value whose square underflows to zero in `T`.
 fn sq_underflow<T: Real>() -> T {
     t(if is_f32::<T>() { 1e-25 } else { 1e-170 })
-}
-
-macro_rules! both {
-    ($name:ident) => {
-        mod $name {
-            #[test]
-            fn f32() {
-                super::$name::<f32>();
-            }
-            #[test]
-            fn f64() {
-                super::$name::<f64>();
-            }
-        }
-    };
 }
 
 fn triangle() -> Graph<3, 3> {
@@ -113,7 +93,7 @@ fn fuzz_distance_square_out_of_range<T: Real>() {
         Err(FormationError::ZeroLengthEdge { edge: 0 })
     );
 }
-both!(fuzz_distance_square_out_of_range);
+for_both_floats!(fuzz_distance_square_out_of_range);
 
 /// Zero, negative, NaN and infinite distances name the first bad edge.
 fn distances_zero_negative_nonfinite<T: Real>() {
@@ -142,7 +122,7 @@ fn distances_zero_negative_nonfinite<T: Real>() {
         );
     }
 }
-both!(distances_zero_negative_nonfinite);
+for_both_floats!(distances_zero_negative_nonfinite);
 
 // ------------------------------------------------------------ laws
 
@@ -188,7 +168,7 @@ fn fuzz_exact_solver_large_rhs<T: Real>() {
         assert!((a - b).amax() <= scale * t(1e-5), "{a} vs {b}");
     }
 }
-both!(fuzz_exact_solver_large_rhs);
+for_both_floats!(fuzz_exact_solver_large_rhs);
 
 /// The exact closed loop always reports a finite residual, even when the
 /// system is too ill-conditioned for the type.
@@ -215,7 +195,7 @@ fn exact_solver_report_finite<T: Real>() {
         }
     }
 }
-both!(exact_solver_report_finite);
+for_both_floats!(exact_solver_report_finite);
 
 /// Bug (fuzz `laws`): `VelocityLimit::try_new` accepted a `v_max` whose
 /// square overflowed, so `|u|² ≤ v_max²` held for every vector, infinite
@@ -251,7 +231,7 @@ fn fuzz_velocity_limit_range<T: Real>() {
     assert!(lim.clamp(&mut u).is_some());
     assert_eq!(u, Vector2::zeros());
 }
-both!(fuzz_velocity_limit_range);
+for_both_floats!(fuzz_velocity_limit_range);
 
 /// Per-robot controller: stale (old, negative or NaN age), missing and
 /// non-finite readings are dropped, and the output stays finite.
@@ -309,7 +289,7 @@ fn agent_stale_and_bad_readings<T: Real>() {
         })
     );
 }
-both!(agent_stale_and_bad_readings);
+for_both_floats!(agent_stale_and_bad_readings);
 
 /// Step bound: non-finite positions, short workspaces, non-finite periods.
 fn step_bound_bad_inputs<T: Real>() {
@@ -331,22 +311,9 @@ fn step_bound_bad_inputs<T: Real>() {
         assert!(!b.check(t(p)).stable, "period {p}");
     }
 }
-both!(step_bound_bad_inputs);
+for_both_floats!(step_bound_bad_inputs);
 
 // ------------------------------------------------------------ arm
-
-fn elbow<T: Real>() -> Arm3<T> {
-    Arm3::try_new(
-        Kinematics::Elbow(ElbowDims {
-            d1: t(0.3),
-            a2: t(0.4),
-            a3: t(0.35),
-        }),
-        Isometry3::identity(),
-        JointLimits::unbounded(),
-    )
-    .unwrap()
-}
 
 /// Bug (fuzz `arm`): `singular_values` formed `JᵀJ`, which overflowed for
 /// entries beyond `√max` (NaN values, NaN damping in resolved rate) and
@@ -366,7 +333,7 @@ fn fuzz_singular_values_scaled<T: Real>() {
     let z = singular_values(&Matrix3::<T>::zeros());
     assert_eq!(z, Vector3::zeros());
 }
-both!(fuzz_singular_values_scaled);
+for_both_floats!(fuzz_singular_values_scaled);
 
 /// Bug (fuzz `arm`): `resolved_rate` did not validate its `RateOptions`
 /// (public fields): NaN or negative `sigma0`/`lambda_max` were used as
@@ -432,7 +399,7 @@ fn fuzz_resolved_rate_checks<T: Real>() {
     assert!(rep.saturated);
     assert_eq!(v, Vector3::new(t(l), t(-l), t(0.0)));
 }
-both!(fuzz_resolved_rate_checks);
+for_both_floats!(fuzz_resolved_rate_checks);
 
 /// Review findings on the adjugate solves: `J⁻¹ẋ` representable but an
 /// intermediate beyond the type's range. (a) `adj(J) ẋ` overflows on the
@@ -470,7 +437,7 @@ fn adjugate_intermediates_do_not_overflow<T: Real>() {
         "{qd}"
     );
 }
-both!(adjugate_intermediates_do_not_overflow);
+for_both_floats!(adjugate_intermediates_do_not_overflow);
 
 /// Bug (fuzz `arm`): analytic IK returned `Ok` with infinite joint values
 /// for far targets on arms with prismatic joints (`x² + y²` overflowed in
@@ -522,7 +489,7 @@ fn fuzz_ik_far_target<T: Real>() {
         Err(ArmError::Unreachable)
     );
 }
-both!(fuzz_ik_far_target);
+for_both_floats!(fuzz_ik_far_target);
 
 /// Bug (fuzz `arm`): gravity torques returned `Ok` with infinite torques
 /// when a finite model overflowed. Now `NonFinite("torques")`.
@@ -538,7 +505,7 @@ fn fuzz_gravity_overflow<T: Real>() {
     assert_eq!(g.torques(&arm, &q), Err(ArmError::NonFinite("torques")));
     assert_eq!(g.potential(&arm, &q), Err(ArmError::NonFinite("potential")));
 }
-both!(fuzz_gravity_overflow);
+for_both_floats!(fuzz_gravity_overflow);
 
 /// IK and DLS on singular and out-of-range targets: errors, never panics.
 fn ik_bad_targets<T: Real>() {
@@ -564,7 +531,7 @@ fn ik_bad_targets<T: Real>() {
         ));
     }
 }
-both!(ik_bad_targets);
+for_both_floats!(ik_bad_targets);
 
 // ------------------------------------------------------------ impedance
 
@@ -592,7 +559,7 @@ fn fuzz_impedance_builder_range<T: Real>() {
     assert!(cfg.stiffness().iter().all(|x| x.finite()));
     assert_eq!(cfg.stiffness()[(0, 0)], huge);
 }
-both!(fuzz_impedance_builder_range);
+for_both_floats!(fuzz_impedance_builder_range);
 
 /// Bug (fuzz `impedance`): force saturation broke for extreme forces: a
 /// force with `|F|` beyond the type's range was scaled to zero (`F / ∞`),
@@ -625,7 +592,7 @@ fn fuzz_force_saturation_extremes<T: Real>() {
     assert!(out.status.force_saturated, "{out:?}");
     assert!(out.force.amax() <= tiny * t(0.1));
 }
-both!(fuzz_force_saturation_extremes);
+for_both_floats!(fuzz_force_saturation_extremes);
 
 /// Non-finite input of every kind faults to zero force and torque and
 /// latches; a non-finite state faults too (unit test in src).
@@ -676,7 +643,7 @@ fn impedance_nonfinite_faults<T: Real>() {
     let out = cfg.step(&mut st, &e, &Matrix3::zeros(), None);
     assert_eq!((out.torque, out.status.fault), (Vector3::zeros(), None));
 }
-both!(impedance_nonfinite_faults);
+for_both_floats!(impedance_nonfinite_faults);
 
 /// A general DH chain has no closed-form IK; a coincident neighbour is used
 /// but flagged as collapsed.
@@ -697,4 +664,4 @@ fn no_closed_form_and_collapsed_neighbour<T: Real>() {
     assert_eq!((out.used, out.collapsed, out.dropped), (1, 0b1, 0));
     assert_eq!(out.u, Vector2::zeros());
 }
-both!(no_closed_form_and_collapsed_neighbour);
+for_both_floats!(no_closed_form_and_collapsed_neighbour);

@@ -1,9 +1,12 @@
 //! Integration and property tests of the impedance law (13).
 //!
-//! Every check is a generic function instantiated for `f32` and `f64` by
-//! `scalar_tests!` at the bottom, with looser tolerances for `f32`.
+//! Every check is a generic function run for `f32` and `f64` by the runners
+//! of `tests/common` at the bottom, with looser tolerances for `f32`.
 //! Measured figures are printed (`cargo test --test impedance -- --nocapture`).
 
+mod common;
+
+use common::{for_both_floats, prop_for_both_floats, t, to64, tol, v3};
 use hitl_formation::Real;
 use hitl_formation::impedance::{
     Fault, Impedance, ImpedanceError, ImpedanceState, Status, TorqueLimitMode,
@@ -11,17 +14,14 @@ use hitl_formation::impedance::{
 use nalgebra::{Complex, Matrix3, Vector3};
 use proptest::prelude::*;
 
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
+/// The tolerance of the law's checks: the rounding of a few steps of the
+/// law in the scalar type, relative to its outputs.
+fn law_tol<T: Real>() -> f64 {
+    tol::<T>(1e-4, 1e-9)
 }
-fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(t(x), t(y), t(z))
-}
+
 fn m3<T: Real>(a: [[f64; 3]; 3]) -> Matrix3<T> {
     Matrix3::from_fn(|i, j| t(a[i][j]))
-}
-fn to64<T: Real>(v: &Vector3<T>) -> Vector3<f64> {
-    v.map(|x| x.as_f64())
 }
 
 // ---------------------------------------------------------------- bad input
@@ -189,7 +189,8 @@ fn faults_and_recovery<T: Real>() {
 
 // ---------------------------------------------------------------- steady state
 
-fn steady_state_is_k_e<T: Real>(tol: f64) {
+fn steady_state_is_k_e<T: Real>() {
+    let tol = law_tol::<T>();
     // Full SPD matrices.
     let k = m3::<T>([
         [300.0, 50.0, 0.0],
@@ -290,7 +291,8 @@ fn rk4_msd(
 /// order. Stated bound: `max_t |e_k − e(t_k)| ≤ c_bound · (T / 1 s) · F0/k`
 /// over 1 s (measured ≈ 14 T for the step and ≈ 33 T for the sine; the
 /// tests use `c_bound = 40`), and halving `T` must cut the error by > 40 %.
-fn convergence_to_continuous<T: Real>(c_bound: f64, periods: &[f64]) {
+fn convergence_to_continuous<T: Real>() {
+    let (c_bound, periods): (f64, &[f64]) = (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4]);
     // m ë + d ė + k e = F: ω_n = 20 rad/s, ζ = 0.25, over 1 s.
     let (m, d, k): (f64, f64, f64) = (0.5, 5.0, 200.0);
     let (wn, zeta) = ((k / m).sqrt(), d / (2.0 * (k * m).sqrt()));
@@ -349,7 +351,8 @@ fn convergence_to_continuous<T: Real>(c_bound: f64, periods: &[f64]) {
 /// Fixed cutoff: the sampled law's force for a sinusoidal error converges
 /// to the continuous filtered law `K e + D h e + M h² s e` as T shrinks
 /// (Tustin: second order), after the transients die out.
-fn fixed_cutoff_sine<T: Real>(tol_scale: f64) {
+fn fixed_cutoff_sine<T: Real>() {
+    let tol_scale = 1e-2;
     let (m, d, k, wc, om) = (0.2, 4.0, 300.0, 200.0, 30.0);
     let amp = 0.01;
     let mut prev = None;
@@ -560,7 +563,8 @@ fn passivity_matrix_margin<T: Real>() {
 
 // ---------------------------------------------------------------- bumpless
 
-fn bumpless_gain_change<T: Real>(tol: f64) {
+fn bumpless_gain_change<T: Real>() {
+    let tol = 10.0 * law_tol::<T>();
     let base = Impedance::<T>::builder(t(1e-3), t(150.0))
         .stiffness_diagonal(v3(200.0, 200.0, 200.0))
         .damping_diagonal(v3(2.0, 2.0, 2.0))
@@ -780,89 +784,50 @@ fn virtual_work<T: Real>(
     Ok(())
 }
 
-macro_rules! scalar_tests {
-    ($name:ident, $t:ty, $tol:expr, $conv:expr, $cut:expr) => {
-        mod $name {
-            use super::*;
-
-            #[test]
-            fn bad_inputs_name_the_parameter() {
-                bad_inputs::<$t>();
-            }
-            #[test]
-            fn faults_latch_and_recover() {
-                faults_and_recovery::<$t>();
-            }
-            #[test]
-            fn steady_state_under_constant_error_is_k_e() {
-                steady_state_is_k_e::<$t>($tol);
-            }
-            #[test]
-            fn discrete_response_converges_to_continuous() {
-                let (c, periods) = $conv;
-                convergence_to_continuous::<$t>(c, periods);
-            }
-            #[test]
-            fn fixed_cutoff_converges_to_continuous_filtered_law() {
-                fixed_cutoff_sine::<$t>($cut);
-            }
-            #[test]
-            fn virtual_wall_energy() {
-                virtual_wall_passivity::<$t>();
-            }
-            #[test]
-            fn passivity_margins_of_full_matrices() {
-                passivity_matrix_margin::<$t>();
-            }
-            #[test]
-            fn gain_change_is_bumpless() {
-                bumpless_gain_change::<$t>($tol * 10.0);
-            }
-            #[test]
-            fn torque_limit_modes_and_force_saturation() {
-                torque_modes::<$t>();
-            }
-
-            proptest! {
-                #![proptest_config(ProptestConfig::with_cases(192))]
-                #[test]
-                fn limits_always_hold_scaled(
-                    steps in proptest::collection::vec(
-                        (any_vec(), [any_f64(), any_f64(), any_f64(), any_f64(), any_f64(),
-                                     any_f64(), any_f64(), any_f64(), any_f64()], any_vec()),
-                        1..12),
-                    clamp in any::<bool>(),
-                ) {
-                    limits_always_hold::<$t>(&steps, clamp)?;
-                }
-
-                #[test]
-                fn torque_is_jt_f_by_virtual_work(
-                    e in [-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64],
-                    jf in [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
-                           -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64],
-                    qd in [-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64],
-                ) {
-                    virtual_work::<$t>(e, jf, qd, $tol)?;
-                }
-            }
-        }
-    };
-}
-
-scalar_tests!(
-    f64_law,
-    f64,
-    1e-9,
-    (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4][..]),
-    1e-2
+for_both_floats!(
+    bad_inputs,
+    faults_and_recovery,
+    steady_state_is_k_e,
+    convergence_to_continuous,
+    fixed_cutoff_sine,
+    virtual_wall_passivity,
+    passivity_matrix_margin,
+    bumpless_gain_change,
+    torque_modes,
 );
-scalar_tests!(
-    f32_law,
-    f32,
-    1e-4,
-    (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4][..]),
-    1e-2
+
+prop_for_both_floats!(
+    limits_always_hold_scaled,
+    192,
+    (
+        steps in proptest::collection::vec(
+            (
+                any_vec(),
+                [
+                    any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any_f64(),
+                    any_f64(), any_f64(),
+                ],
+                any_vec(),
+            ),
+            1..12,
+        ),
+        clamp in any::<bool>(),
+    ),
+    limits_always_hold::<T>(&steps, clamp)
+);
+
+prop_for_both_floats!(
+    torque_is_jt_f_by_virtual_work,
+    192,
+    (
+        e in [-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64],
+        jf in [
+            -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
+            -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
+        ],
+        qd in [-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64],
+    ),
+    virtual_work::<T>(e, jf, qd, law_tol::<T>())
 );
 
 #[test]

@@ -13,6 +13,9 @@
 //! build its configuration and state in [`Fixture::new`] and add one line
 //! to [`tick`] in the marked section.
 
+mod common;
+
+use common::{RigArms, rig_arms, rig_law, t};
 use core::hint::black_box;
 use std::alloc::System;
 
@@ -40,10 +43,6 @@ const N: usize = 6;
 const E: usize = 12;
 /// Agents of the test formations.
 const AGENTS: usize = 5;
-
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
 
 /// Everything the control path needs, built before counting.
 struct Fixture<T: Real> {
@@ -234,42 +233,13 @@ fn hitl_fixture<T: Real>(
     imp: &Impedance<T>,
     link: &dyn Fn(f64) -> LinkMass<T>,
 ) -> (Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3>, [Vector3<T>; 3]) {
-    let elbow = |x: f64, y: f64| {
-        Arm3::try_new(
-            Kinematics::Elbow(ElbowDims {
-                d1: t(0.1),
-                a2: t(0.2),
-                a3: t(0.2),
-            }),
-            Isometry3::translation(t(x), t(y), t(0.0)),
-            JointLimits::try_new(
-                Vector3::repeat(t(-4.0)),
-                Vector3::repeat(t(4.0)),
-                Vector3::repeat(t(2.0)),
-            )
-            .unwrap(),
-        )
-        .unwrap()
-    };
-    let master = elbow(0.0, 0.0);
-    let followers = [elbow(0.45, -0.25), elbow(0.45, 0.25)];
-    let up = Vector3::new(t(0.0), t(0.6), t(-1.2));
-    let targets =
-        [(0.2, 0.0), (0.3, -0.12), (0.3, 0.12)].map(|(x, y)| Vector3::new(t(x), t(y), t(0.2)));
-    let arms = [master, followers[0], followers[1]];
-    let q0: [Vector3<T>; 3] =
-        core::array::from_fn(|k| arms[k].ik_nearest(&targets[k], &up).unwrap());
-    let x: [Vector3<T>; 3] = core::array::from_fn(|k| arms[k].fk(&q0[k]));
-    let shape = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
-    let law = ModifiedLaw::uniform(
-        shape,
-        t(200.0),
-        t(60.0),
-        RateSource::Filtered(DifferenceFilter::try_new(t(1e-3), t(50.0)).unwrap()),
-    )
-    .unwrap()
-    .with_leaders(&[0])
-    .unwrap();
+    let arms = rig_arms::<T>(4.0);
+    let law = rig_law(&arms);
+    let RigArms {
+        master,
+        followers,
+        q0,
+    } = arms;
     let gravity =
         GravityModel::try_with_standard_gravity([link(0.3), link(0.2), link(0.1)]).unwrap();
     let hitl = Hitl::builder(law, master, &followers, *imp)

@@ -115,8 +115,13 @@ pub(crate) use for_both_floats;
 /// `name::f32` and `name::f64`, `cases` cases each. The check is an
 /// expression in the type alias `T` (bound to `f32`, then `f64`) and the
 /// drawn arguments, giving a [`CheckOutcome`]:
-/// `prop_for_both_floats!(name, 64, (u in strategy()), check::<T>(u));`.
+/// `prop_for_both_floats!(name, 64, (u in strategy()), check::<T, 2>(&u));`,
+/// or the name of a `fn check<T: Real>(..)` taking the drawn arguments in
+/// order: `prop_for_both_floats!(name, 64, (u in strategy()), check);`.
 macro_rules! prop_for_both_floats {
+    ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+ $(,)?), $check:ident) => {
+        prop_for_both_floats!($name, $cases, ($($arg in $strat),+), $check::<T>($($arg),+));
+    };
     ($name:ident, $cases:expr, ($($arg:ident in $strat:expr),+ $(,)?), $check:expr) => {
         mod $name {
             use super::*;
