@@ -62,48 +62,30 @@ fn presets<T: Real>() -> [Arm3<T>; 5] {
 /// commute, so the first joint's `Tx(a) Rx(α)` merges into the second's
 /// `Rx(α) Tx(a)` (`a = 0.15`, `α = 0.3`).
 fn mixed_chain<T: Real>() -> Arm3<T> {
-    let chain = DhChain::try_new(
-        DhConvention::Modified,
-        [
-            DhJoint::Revolute {
-                a: r(0.0),
-                alpha: r(0.0),
-                d: r(0.2),
-                offset: r(0.3),
-            },
-            DhJoint::Prismatic {
-                a: r(0.15),
-                alpha: r(0.3),
-                theta: r(0.4),
-                offset: r(0.3),
-            },
-            DhJoint::Revolute {
-                a: r(0.3),
-                alpha: r(0.2),
-                d: r(-0.1),
-                offset: r(-0.5),
-            },
-        ],
-        v([0.05, -0.02, 0.1]),
-    )
-    .unwrap();
-    Arm3::try_new(Kinematics::Dh(chain), base(), JointLimits::unbounded()).unwrap()
+    chain(DhConvention::Modified, [(0.0, 0.0), (0.15, 0.3)])
 }
 
 /// A general chain in standard DH mixing joint kinds, with a tool point.
 fn standard_chain<T: Real>() -> Arm3<T> {
+    chain(DhConvention::Standard, [(0.1, 0.9), (0.05, -0.6)])
+}
+
+/// The revolute-prismatic-revolute chain of the two above: `(a, α)` of the
+/// first two joints given, `d = 0.2`, offset 0.3 (joint 1); `θ = 0.4`,
+/// offset 0.3 (joint 2); `(0.3, 0.2, −0.1)`, offset −0.5 (joint 3).
+fn chain<T: Real>(convention: DhConvention, a_alpha: [(f64, f64); 2]) -> Arm3<T> {
     let chain = DhChain::try_new(
-        DhConvention::Standard,
+        convention,
         [
             DhJoint::Revolute {
-                a: r(0.1),
-                alpha: r(0.9),
+                a: r(a_alpha[0].0),
+                alpha: r(a_alpha[0].1),
                 d: r(0.2),
                 offset: r(0.3),
             },
             DhJoint::Prismatic {
-                a: r(0.05),
-                alpha: r(-0.6),
+                a: r(a_alpha[1].0),
+                alpha: r(a_alpha[1].1),
                 theta: r(0.4),
                 offset: r(0.3),
             },

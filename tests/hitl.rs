@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{RigArms, for_both_floats, is_f32, rig_arms, rig_elbow, rig_law, v3};
+use common::{for_both_floats, is_f32, rig_arms, rig_elbow, rig_law, v3};
 use hitl_formation::arm::{CartesianDims, RateOptions};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
@@ -27,11 +27,6 @@ fn rig<T: Real>() -> Rig<T> {
     let f = T::of_f64;
     let arms = rig_arms::<T>(f64::INFINITY);
     let law = rig_law(&arms);
-    let RigArms {
-        master,
-        followers,
-        q0,
-    } = arms;
     let period = f(1e-3);
     let imp = Impedance::builder(period, f(200.0))
         .stiffness_diagonal(Vector3::repeat(f(300.0)))
@@ -39,12 +34,12 @@ fn rig<T: Real>() -> Rig<T> {
         .force_limit(f(10.0))
         .build()
         .unwrap();
-    let hitl = Hitl::builder(law, master, &followers, imp)
+    let hitl = Hitl::builder(law, arms.master, &arms.followers, imp)
         .period(period)
         .leak(f(0.5))
         .build()
         .unwrap();
-    Rig { hitl, q0 }
+    Rig { hitl, q0: arms.q0 }
 }
 
 fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -> HitlInput<'_, T> {

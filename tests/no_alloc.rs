@@ -15,7 +15,7 @@
 
 mod common;
 
-use common::{RigArms, rig_arms, rig_law, t};
+use common::{rig_arms, rig_law, t};
 use core::hint::black_box;
 use std::alloc::System;
 
@@ -235,14 +235,9 @@ fn hitl_fixture<T: Real>(
 ) -> (Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3>, [Vector3<T>; 3]) {
     let arms = rig_arms::<T>(4.0);
     let law = rig_law(&arms);
-    let RigArms {
-        master,
-        followers,
-        q0,
-    } = arms;
     let gravity =
         GravityModel::try_with_standard_gravity([link(0.3), link(0.2), link(0.1)]).unwrap();
-    let hitl = Hitl::builder(law, master, &followers, *imp)
+    let hitl = Hitl::builder(law, arms.master, &arms.followers, *imp)
         .period(t(1e-3))
         .gravity(gravity)
         .leak(t(0.5))
@@ -250,7 +245,7 @@ fn hitl_fixture<T: Real>(
         .freeze_ticks(3)
         .build()
         .unwrap();
-    (hitl, q0)
+    (hitl, arms.q0)
 }
 
 /// One tick of every control-path call; `i` varies the inputs, and every
