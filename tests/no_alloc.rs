@@ -9,19 +9,19 @@
 //! without the libtest harness (`harness = false`): a plain `main` on one
 //! thread, so nothing else allocates while the region counts.
 //!
-//! **Adding a control-path call** (e.g. the HITL tick of `src/hitl.rs`):
+//! **Adding a control-path call** (e.g. the HITL tick of `src/hitl`):
 //! build its configuration and state in [`Fixture::new`] and add one line
-//! to [`tick`] in the marked section.
+//! to the `tick_*` function of its layer (called by [`tick`]).
 
 mod common;
 
-use common::{rig_arms, rig_law, t};
+use common::{elbow_dims, rig_arms, rig_law, t};
 use core::hint::black_box;
 use std::alloc::System;
 
 use hitl_formation::arm::{
-    CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions, ElbowDims,
-    GravityModel, LinkMass, RateOptions, ScaraDims, SphericalDims,
+    CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions, GravityModel,
+    LinkMass, RateOptions, ScaraDims, SphericalDims,
 };
 use hitl_formation::formation::{
     AgentController, AgentState, DifferenceFilter, ExactSolver, FormationLaw, GradientLaw,
@@ -71,7 +71,7 @@ struct Fixture<T: Real> {
     // Impedance law with every limit.
     imp: Impedance<T>,
     st_imp: ImpedanceState<T>,
-    // HITL tick (src/hitl.rs): master + 2 elbow followers in 3D, law (9)
+    // HITL tick (src/hitl): master + 2 elbow followers in 3D, law (9)
     // with the difference filter, gravity compensation, a speed limit.
     hitl: Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3>,
     hitl_state: HitlState<T, ModifiedState<T, 3, 3, 3>, 3>,
@@ -123,77 +123,12 @@ impl<T: Real> Fixture<T> {
         let agent_p = AgentController::from_gradient(&gradient, 2, t(0.05)).unwrap();
         let agent_f = AgentController::from_modified(&filtered, 2, t(0.05)).unwrap();
         let agent_m = AgentController::from_modified(&measured, 2, t(0.05)).unwrap();
-        let unb = JointLimits::unbounded();
-        let lim = JointLimits::try_new(
-            Vector3::repeat(t(-3.0)),
-            Vector3::repeat(t(3.0)),
-            Vector3::repeat(t(2.0)),
-        )
-        .unwrap();
-        let base = Isometry3::translation(t(0.2), t(-0.1), t(0.05));
-        let kins = [
-            Kinematics::Elbow(ElbowDims {
-                d1: t(0.3),
-                a2: t(0.4),
-                a3: t(0.35),
-            }),
-            Kinematics::Scara(ScaraDims {
-                d1: t(0.3),
-                a1: t(0.4),
-                a2: t(0.3),
-            }),
-            Kinematics::Spherical(SphericalDims {
-                d1: t(0.4),
-                d2: t(0.1),
-            }),
-            Kinematics::Cylindrical(CylindricalDims { d1: t(0.2) }),
-            Kinematics::Cartesian(CartesianDims {
-                offset: Vector3::repeat(t(0.1)),
-            }),
-            Kinematics::Dh(
-                DhChain::try_new(
-                    DhConvention::Standard,
-                    [
-                        DhJoint::Revolute {
-                            a: t(0.0),
-                            alpha: t(core::f64::consts::FRAC_PI_2),
-                            d: t(0.3),
-                            offset: t(0.0),
-                        },
-                        DhJoint::Revolute {
-                            a: t(0.4),
-                            alpha: t(0.0),
-                            d: t(0.0),
-                            offset: t(0.0),
-                        },
-                        DhJoint::Prismatic {
-                            a: t(0.0),
-                            alpha: t(0.0),
-                            theta: t(0.0),
-                            offset: t(0.1),
-                        },
-                    ],
-                    Vector3::new(t(0.05), t(0.0), t(0.0)),
-                )
-                .unwrap(),
-            ),
-        ];
-        let arms = core::array::from_fn(|i| {
-            Arm3::try_new(kins[i], base, if i % 2 == 0 { unb } else { lim }).unwrap()
-        });
+        let arms = fixture_arms();
         let link = |m: f64| LinkMass {
             mass: t(m),
             com: Vector3::new(t(0.1), t(0.0), t(0.0)),
         };
-        let imp = Impedance::builder(t(1e-3), t(200.0))
-            .stiffness_diagonal(Vector3::repeat(t(300.0)))
-            .damping_diagonal(Vector3::repeat(t(2.0)))
-            .mass_diagonal(Vector3::repeat(t(0.01)))
-            .force_limit(t(5.0))
-            .torque_limits(Vector3::repeat(t(2.0)))
-            .torque_rate_limit(Vector3::repeat(t(500.0)))
-            .build()
-            .unwrap();
+        let imp = fixture_impedance();
         let (hitl, hitl_q0) = hitl_fixture(&imp, &link);
         Self {
             hitl_state: hitl.new_state(),
@@ -225,6 +160,78 @@ impl<T: Real> Fixture<T> {
             st_imp: ImpedanceState::new(),
         }
     }
+}
+
+/// The five presets and a general DH chain, on a shifted base; every other
+/// arm with joint limits (±3 rad, 2 rad/s).
+fn fixture_arms<T: Real>() -> [Arm3<T>; 6] {
+    let unb = JointLimits::unbounded();
+    let lim = JointLimits::try_new(
+        Vector3::repeat(t(-3.0)),
+        Vector3::repeat(t(3.0)),
+        Vector3::repeat(t(2.0)),
+    )
+    .unwrap();
+    let base = Isometry3::translation(t(0.2), t(-0.1), t(0.05));
+    let kins = [
+        Kinematics::Elbow(elbow_dims()),
+        Kinematics::Scara(ScaraDims {
+            d1: t(0.3),
+            a1: t(0.4),
+            a2: t(0.3),
+        }),
+        Kinematics::Spherical(SphericalDims {
+            d1: t(0.4),
+            d2: t(0.1),
+        }),
+        Kinematics::Cylindrical(CylindricalDims { d1: t(0.2) }),
+        Kinematics::Cartesian(CartesianDims {
+            offset: Vector3::repeat(t(0.1)),
+        }),
+        Kinematics::Dh(
+            DhChain::try_new(
+                DhConvention::Standard,
+                [
+                    DhJoint::Revolute {
+                        a: t(0.0),
+                        alpha: t(core::f64::consts::FRAC_PI_2),
+                        d: t(0.3),
+                        offset: t(0.0),
+                    },
+                    DhJoint::Revolute {
+                        a: t(0.4),
+                        alpha: t(0.0),
+                        d: t(0.0),
+                        offset: t(0.0),
+                    },
+                    DhJoint::Prismatic {
+                        a: t(0.0),
+                        alpha: t(0.0),
+                        theta: t(0.0),
+                        offset: t(0.1),
+                    },
+                ],
+                Vector3::new(t(0.05), t(0.0), t(0.0)),
+            )
+            .unwrap(),
+        ),
+    ];
+    core::array::from_fn(|i| {
+        Arm3::try_new(kins[i], base, if i % 2 == 0 { unb } else { lim }).unwrap()
+    })
+}
+
+/// The impedance law (13) with every limit: force, torque and torque rate.
+fn fixture_impedance<T: Real>() -> Impedance<T> {
+    Impedance::builder(t(1e-3), t(200.0))
+        .stiffness_diagonal(Vector3::repeat(t(300.0)))
+        .damping_diagonal(Vector3::repeat(t(2.0)))
+        .mass_diagonal(Vector3::repeat(t(0.01)))
+        .force_limit(t(5.0))
+        .torque_limits(Vector3::repeat(t(2.0)))
+        .torque_rate_limit(Vector3::repeat(t(500.0)))
+        .build()
+        .unwrap()
 }
 
 /// The HITL loop of the fixture and its arms' joint positions on the shape
@@ -263,7 +270,15 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
     }
     let v: [Vector2<T>; AGENTS] = core::array::from_fn(|k| fx.v[k] + Vector2::repeat(s * t(0.01)));
 
-    // ---- formation laws (6), (9) with all rate sources, saturation
+    tick_laws(fx, x, v);
+    tick_agents(fx, x, v, bad);
+    tick_arms(fx, s, bad);
+    tick_impedance(fx, s, bad);
+    tick_hitl(fx, s, i);
+}
+
+/// The formation laws (6) and (9) with every rate source, and saturation.
+fn tick_laws<T: Real>(fx: &mut Fixture<T>, x: [Vector2<T>; AGENTS], v: [Vector2<T>; AGENTS]) {
     let u = &mut fx.u;
     let _ = black_box(
         fx.gradient
@@ -296,8 +311,15 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
     let _ = black_box(fx.limit.apply(u, Some(&mut flags)));
     let _ = black_box(fx.limit.apply_where(u, None, |k| k != 0));
     let _ = black_box(StepBound::estimate(&fx.gradient, &fx.x, &mut fx.ws));
+}
 
-    // ---- per-robot controller: fresh, stale, missing, NaN readings
+/// The per-robot controller on fresh, stale, missing and NaN readings.
+fn tick_agents<T: Real>(
+    fx: &mut Fixture<T>,
+    x: [Vector2<T>; AGENTS],
+    v: [Vector2<T>; AGENTS],
+    bad: bool,
+) {
     let reading = |k: usize, age: f64| {
         Some(NeighbourReading::<T, 2> {
             offset: x[k] - x[2],
@@ -315,9 +337,11 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
         let _ = black_box(ctl.compute(&mut fx.st_agent, black_box(&readings)));
     }
     let _ = black_box(fx.agent_p.compute(&mut fx.st_agent, &readings[..2]));
+}
 
-    // ---- arms: FK/J, J̇q̇, IK (analytic and DLS), resolved rate,
-    // singularity, gravity
+/// The arms: FK/J, `J̇q̇`, IK (analytic and DLS), resolved rate,
+/// singularity, gravity.
+fn tick_arms<T: Real>(fx: &Fixture<T>, s: T, bad: bool) {
     let q = Vector3::new(
         s * t(0.8),
         t::<T>(0.4) + s * t(0.2),
@@ -348,8 +372,10 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
         let _ = black_box(arm.resolved_rate_with_jacobian(&j, &xd, &rate));
         let _ = black_box(fx.gravity.torques(arm, &q));
     }
+}
 
-    // ---- impedance law (13): update, step with gravity, faults, reset
+/// The impedance law (13): update, step with gravity, faults, reset.
+fn tick_impedance<T: Real>(fx: &mut Fixture<T>, s: T, bad: bool) {
     let e = Vector3::new(
         s * t(0.01),
         t::<T>(0.002),
@@ -362,11 +388,13 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
     if fx.st_imp.fault().is_some() {
         fx.st_imp.reset();
     }
+}
 
-    // ---- HITL tick (src/hitl.rs): good readings, then in turn a stale and
-    // a NaN follower (hold), a NaN, a stale, a jumping and a frozen master
-    // and a wrong follower count (faults, re-sync), and a follower with no
-    // position yet on a fresh state.
+/// The HITL tick (`src/hitl`): good readings, then in turn a stale and a
+/// NaN follower (hold), a NaN, a stale, a jumping and a frozen master and a
+/// wrong follower count (faults, re-sync), and a follower with no position
+/// yet on a fresh state.
+fn tick_hitl<T: Real>(fx: &mut Fixture<T>, s: T, i: usize) {
     let q0 = fx.hitl_q0;
     let phase = i % 20;
     let wiggle_at = |k: usize| {
