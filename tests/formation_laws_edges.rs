@@ -284,7 +284,9 @@ fn leaders<T: Real>() {
 
 for_both_floats!(leaders);
 
-fn bad_gains_and_parameters<T: Real>() {
+/// Gain counts and values are checked: δ > 0 and η ≥ 0, finite, each error
+/// naming the gain and the edge.
+fn bad_gains<T: Real>() {
     let (f, _) = triangle::<T>();
     let ok = [t::<T>(1.0); 3];
     let m = RateSource::Measured;
@@ -347,6 +349,13 @@ fn bad_gains_and_parameters<T: Real>() {
             limit: Limit::Positive,
         })
     );
+}
+
+for_both_floats!(bad_gains);
+
+/// The filter's period and cut-off and the exact solver's tolerance and
+/// iteration count are checked, each error naming its parameter.
+fn bad_parameters<T: Real>() {
     // A subnormal period: its reciprocal overflows (every rate would be NaN).
     let tiny = T::MIN_POSITIVE * T::EPSILON;
     for filter in [
@@ -394,23 +403,12 @@ fn bad_gains_and_parameters<T: Real>() {
     );
 }
 
-for_both_floats!(bad_gains_and_parameters);
+for_both_floats!(bad_parameters);
 
 /// Every law, every bad position: an error naming the agent, output zeroed,
 /// never a panic or NaN.
 fn bad_positions<T: Real>() {
-    // Agent 3 is isolated: its NaN would not reach any output by itself.
-    let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
-    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
-    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
-    let laws = [
-        RateSource::Measured,
-        RateSource::Filtered(filt),
-        RateSource::Exact(ExactSolver::default()),
-    ]
-    .map(|r| ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap());
-    let g6 = GradientLaw::uniform(f, t(1.0)).unwrap();
-    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(5.0, 5.0)];
+    let (laws, g6, good) = isolated_agent::<T>();
     let vel = [Vector2::zeros(); 4];
     for agent in 0..4 {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -441,7 +439,36 @@ fn bad_positions<T: Real>() {
             Err(LawError::NonFiniteVelocity { agent })
         );
     }
-    // Counts and buffers.
+}
+
+for_both_floats!(bad_positions);
+
+/// A triangle and an isolated agent 3 (its NaN would not reach any output
+/// by itself): law (9) with each rate source, law (6), and positions.
+fn isolated_agent<T: Real>() -> (
+    [ModifiedLaw<T, 4, 3>; 3],
+    GradientLaw<T, 4, 3>,
+    [Vector2<T>; 4],
+) {
+    let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let laws = [
+        RateSource::Measured,
+        RateSource::Filtered(filt),
+        RateSource::Exact(ExactSolver::default()),
+    ]
+    .map(|r| ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap());
+    let g6 = GradientLaw::uniform(f, t(1.0)).unwrap();
+    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(5.0, 5.0)];
+    (laws, g6, good)
+}
+
+/// Wrong position and velocity counts, a short output buffer and missing
+/// velocities are errors.
+fn bad_counts_and_buffers<T: Real>() {
+    let (laws, g6, good) = isolated_agent::<T>();
+    let vel = [Vector2::<T>::zeros(); 4];
     let mut u = [Vector2::zeros(); 4];
     assert_eq!(
         g6.compute(&mut (), LawInput::positions(&good[..3]), &mut u),
@@ -470,7 +497,14 @@ fn bad_positions<T: Real>() {
             got: 2
         })
     );
-    // Overflowing but finite positions: an error or a finite output.
+}
+
+for_both_floats!(bad_counts_and_buffers);
+
+/// Overflowing but finite positions: an error or a finite output.
+fn overflowing_positions<T: Real>() {
+    let (_, g6, _) = isolated_agent::<T>();
+    let mut u = [Vector2::zeros(); 4];
     let huge = [
         v2::<T>(0.0, 0.0),
         v2(1e200, 0.0),
@@ -487,7 +521,14 @@ fn bad_positions<T: Real>() {
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
         }
     }
-    // The filter restarts after an error: no kick from the bad sample.
+}
+
+for_both_floats!(overflowing_positions);
+
+/// The filter restarts after an error: no kick from the bad sample.
+fn filter_restarts_after_error<T: Real>() {
+    let (laws, g6, good) = isolated_agent::<T>();
+    let mut u = [Vector2::zeros(); 4];
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     let far = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 2.0), v2(5.0, 5.0)];
     laws[1]
@@ -508,6 +549,8 @@ fn bad_positions<T: Real>() {
         .unwrap();
     assert_eq!(u, u6);
 }
+
+for_both_floats!(filter_restarts_after_error);
 
 /// Every agent has an edge, so the final check sums the output alone: a
 /// non-finite position or velocity must still reach it, whatever the gains
@@ -565,8 +608,6 @@ fn bad_inputs_every_agent_linked<T: Real>() {
 
 for_both_floats!(bad_inputs_every_agent_linked);
 
-for_both_floats!(bad_positions);
-
 /// Coincident agents: finite output, the collapsed edge flagged.
 fn coincident<T: Real>() {
     let (f, _) = triangle::<T>();
@@ -600,20 +641,11 @@ for_both_floats!(coincident);
 /// The per-robot controller: stale, missing, NaN neighbours are dropped and
 /// flagged; u stays finite; a re-acquired neighbour gets no derivative kick.
 fn per_robot_faults<T: Real>() {
-    let (f, x) = triangle::<T>();
-    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
-    let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
-    let ctl = AgentController::<T, 4>::from_modified(&m, 0, t(0.02)).unwrap();
+    let (_, x, _, ctl) = agent_zero::<T>();
     assert_eq!(ctl.neighbour_count(), 2);
     assert!(ctl.slots().eq([(1, 0), (2, 1)]));
     let mut st = AgentState::new();
-    let reading = |j: usize, age: f64| {
-        Some(NeighbourReading {
-            offset: x[j] - x[0] + v2(0.1, 0.0),
-            velocity: None,
-            age: t::<T>(age),
-        })
-    };
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
     let both = ctl
         .compute(&mut st, &[reading(1, 0.0), reading(2, 0.0)])
         .unwrap();
@@ -653,6 +685,41 @@ fn per_robot_faults<T: Real>() {
         assert!(out.u.iter().all(|c| c.finite()));
         assert!(!out.is_clean());
     }
+}
+
+for_both_floats!(per_robot_faults);
+
+/// The per-robot fixture: law (9) on the unit triangle with the difference
+/// filter, and the controller of agent 0 (readings at most 20 ms old).
+fn agent_zero<T: Real>() -> (
+    Formation<T, 3, 3>,
+    [Vector2<T>; 3],
+    ModifiedLaw<T, 3, 3>,
+    AgentController<T, 4>,
+) {
+    let (f, x) = triangle::<T>();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
+    let ctl = AgentController::<T, 4>::from_modified(&m, 0, t(0.02)).unwrap();
+    (f, x, m, ctl)
+}
+
+/// Agent 0's reading of neighbour `j` (positions `x`), 0.1 m off the shape
+/// along x, `age` s old, without a velocity.
+fn reading_of<T: Real>(x: &[Vector2<T>; 3], j: usize, age: f64) -> Option<NeighbourReading<T, 2>> {
+    Some(NeighbourReading {
+        offset: x[j] - x[0] + v2(0.1, 0.0),
+        velocity: None,
+        age: t::<T>(age),
+    })
+}
+
+/// A neighbour that comes back gets no derivative kick (its filter
+/// restarted); with measured rates a missing velocity leaves the
+/// proportional term alone, flagged.
+fn per_robot_reacquires_without_kick<T: Real>() {
+    let (f, x, _, ctl) = agent_zero::<T>();
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
     // Neighbour 1 alone, after neighbour 2 vanished: u only from neighbour 1.
     let mut st = AgentState::new();
     let only1 = ctl.compute(&mut st, &[reading(1, 0.0), None]).unwrap();
@@ -685,7 +752,16 @@ fn per_robot_faults<T: Real>() {
         .compute(&mut AgentState::new(), &[reading(1, 0.0), reading(2, 0.0)])
         .unwrap();
     assert_eq!((out.rate_missing, out.dropped), (0b11, 0));
-    // Errors.
+}
+
+for_both_floats!(per_robot_reacquires_without_kick);
+
+/// The per-robot controller's errors: reading count, a centralised rate,
+/// agent and capacity out of range, bad age limit and gains.
+fn per_robot_errors<T: Real>() {
+    let (_, x, m, ctl) = agent_zero::<T>();
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
+    let mut st = AgentState::new();
     assert_eq!(
         ctl.compute(&mut st, &[reading(1, 0.0)]).map(|_| ()),
         Err(LawError::ReadingCount {
@@ -744,7 +820,7 @@ fn per_robot_faults<T: Real>() {
     );
 }
 
-for_both_floats!(per_robot_faults);
+for_both_floats!(per_robot_errors);
 
 #[test]
 fn errors_display_and_are_errors() {
