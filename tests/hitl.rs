@@ -10,7 +10,7 @@ use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
     Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
     formation::GradientLaw, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlError,
-    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, impedance::Impedance,
+    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, hitl::HitlParams, impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -42,6 +42,14 @@ fn rig<T: Real>() -> Rig<T> {
     Rig { hitl, q0: arms.q0 }
 }
 
+/// Fresh readings of both followers on the shape.
+fn on_shape<T: Real>(r: &Rig<T>) -> [FollowerReading<T>; 2] {
+    [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ]
+}
+
 fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -> HitlInput<'_, T> {
     HitlInput {
         q_master: q_m,
@@ -54,10 +62,7 @@ fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -
 fn at_rest_on_shape<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     for _ in 0..100 {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
         assert!(out.flags.is_nominal(), "{:?}", out.flags);
@@ -79,10 +84,7 @@ for_both_floats!(at_rest_on_shape);
 fn lagging_followers_pull_the_hand_back<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let j = r.hitl.master().jacobian(&r.q0[0]);
     // Hand moving at 0.1 m/s along −x (away from the followers at +x).
     let xd = v3::<T>(-0.1, 0.0, 0.0);
@@ -115,17 +117,18 @@ fn lagging_followers_pull_the_hand_back<T: Real>() {
 
 for_both_floats!(lagging_followers_pull_the_hand_back);
 
+/// The output of a faulted tick: no torque, force or follower rate.
+fn safe<T: Real>(out: &hitl_formation::hitl::HitlOutput<T, 3, 3>) {
+    assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
+    assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
+}
+
+/// A wrong reading count, a non-finite, stale or jumping master: the fault
+/// and the safe output; good readings recover, a jump re-syncs.
 fn faults<T: Real>() {
     let r = rig::<T>();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let nan = T::of_f64(f64::NAN);
-    let safe = |out: &hitl_formation::hitl::HitlOutput<T, 3, 3>| {
-        assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
-        assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
-    };
 
     // Wrong number of readings.
     let mut s = r.hitl.new_state();
@@ -175,8 +178,15 @@ fn faults<T: Real>() {
     let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
     assert!(out.flags.fault.is_none());
     assert!((out.reference - out.positions[0]).norm() < T::of_f64(0.01));
+}
 
-    // Frozen readings: identical joints while the rates say it moves.
+for_both_floats!(faults);
+
+/// Frozen readings: identical joints while the rates say the master moves
+/// are a fault from the 50th tick on.
+fn frozen_master<T: Real>() {
+    let r = rig::<T>();
+    let fol = on_shape(&r);
     let mut s = r.hitl.new_state();
     let qd = v3::<T>(0.1, 0.0, 0.0);
     let mut first = None;
@@ -190,7 +200,7 @@ fn faults<T: Real>() {
     assert_eq!(first, Some(50));
 }
 
-for_both_floats!(faults);
+for_both_floats!(frozen_master);
 
 fn stale_followers_hold<T: Real>() {
     let r = rig::<T>();
@@ -241,10 +251,7 @@ fn follower_jumps_hold<T: Real>() {
     let r = rig::<T>();
     let (mut clean, mut glitchy) = (r.hitl.new_state(), r.hitl.new_state());
     let still = Vector3::zeros();
-    let good = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let good = on_shape(&r);
     // 0.3 rad on the shoulder: about 0.1 m at the hand, far above the
     // 5 mm per tick allowed at 1 kHz.
     let far = r.q0[1] + v3(0.0, 0.3, 0.0);
@@ -332,14 +339,31 @@ fn follower_jumps_hold<T: Real>() {
 
 for_both_floats!(follower_jumps_hold);
 
-#[test]
-fn construction_errors() {
+/// The rig's law, master, followers, impedance and parameters in `f64`,
+/// to build variants of its loop.
+fn parts() -> (
+    Law<f64>,
+    Arm3<f64>,
+    [Arm3<f64>; 2],
+    Impedance<f64>,
+    HitlParams<f64>,
+) {
     let r = rig::<f64>();
-    let law = r.hitl.law().clone();
-    let master = *r.hitl.master();
     let fol = r.hitl.followers();
-    let imp = *r.hitl.impedance();
-    let p = *r.hitl.params();
+    (
+        r.hitl.law().clone(),
+        *r.hitl.master(),
+        [fol[0], fol[1]],
+        *r.hitl.impedance(),
+        *r.hitl.params(),
+    )
+}
+
+/// The builder checks the follower count and that the law has one leader.
+#[test]
+fn construction_checks_followers_and_leaders() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
     let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     assert_eq!(
         build(law.clone(), &fol[..1]).build().err(),
@@ -367,6 +391,15 @@ fn construction_errors() {
             .err(),
         Some(HitlError::Leaders(2))
     );
+}
+
+/// Each bad parameter is an error naming it, and the period must be the
+/// impedance law's.
+#[test]
+fn construction_checks_parameters() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
+    let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     type Builder<'a> = hitl_formation::hitl::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
     type Set = fn(Builder<'_>) -> Builder<'_>;
     let cases: [(HitlError, Set); 8] = [
@@ -404,6 +437,14 @@ fn construction_errors() {
         build(law.clone(), fol).period(2e-3).build().err(),
         Some(HitlError::PeriodMismatch("impedance"))
     );
+}
+
+/// The law's filter period must be the loop's; the messages say what to
+/// do; a law of smaller capacity than the loop builds.
+#[test]
+fn construction_checks_the_law() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
     // The law's derivative filter at 10 ms in a 1 ms loop: its rates would
     // be ten times off.
     let slow_filter = ModifiedLaw::uniform(
@@ -490,10 +531,7 @@ fn far_formation_potential_saturates<T: Real>() {
     let far = if is_f32::<T>() { 1e10 } else { 1e78 };
     let hitl = with_master(&r, rig_elbow::<T>(v3(far, 0.0, 0.0), f64::INFINITY));
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
     assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     finite_or_safe(&out);
@@ -532,10 +570,7 @@ fn reference_overflow_faults<T: Real>() {
         .build()
         .unwrap();
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     // Tick 1: the hand reports a rate, so x_m runs ahead by ẋ_h T.
     let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
     assert_eq!(out.flags.fault, None, "{:?}", out.flags);
@@ -568,16 +603,13 @@ fn reference_overflow_faults<T: Real>() {
 
 for_both_floats!(reference_overflow_faults);
 
-/// Infinite readings, the largest ages, subnormal joints: the documented
-/// fault or hold, never a non-finite output. (Ages are `u32`: zero is
-/// fresh, negative ones cannot be expressed.)
-fn extreme_readings<T: Real>() {
+/// Infinite master readings and the largest age: the documented fault,
+/// never a non-finite output. (Ages are `u32`: zero is fresh, negative ones
+/// cannot be expressed.)
+fn extreme_master_readings<T: Real>() {
     let r = rig::<T>();
     let inf = f64::INFINITY;
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let mut s = r.hitl.new_state();
     for (q, qd) in [
         (v3(inf, 0.0, 0.0), Vector3::zeros()),
@@ -592,7 +624,15 @@ fn extreme_readings<T: Real>() {
     let out = r.hitl.tick(&mut s, &inp);
     assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
     finite_or_safe(&out);
+}
 
+for_both_floats!(extreme_master_readings);
+
+/// Infinite follower readings and the largest age hold the follower;
+/// non-finite measured rates fall back to the last command.
+fn extreme_follower_readings<T: Real>() {
+    let r = rig::<T>();
+    let inf = f64::INFINITY;
     // Followers displaced, so a working one moves.
     let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
     let mut s = r.hitl.new_state();
@@ -630,8 +670,14 @@ fn extreme_readings<T: Real>() {
     assert_eq!(out.flags.fault, None);
     assert_eq!(out.flags.stale, 0);
     finite_or_safe(&out);
+}
 
-    // Subnormal joint values are ordinary small numbers.
+for_both_floats!(extreme_follower_readings);
+
+/// Subnormal joint values are ordinary small numbers.
+fn subnormal_joints<T: Real>() {
+    let r = rig::<T>();
+    let fol = on_shape(&r);
     let tiny = T::MIN_POSITIVE * T::EPSILON;
     let mut s = r.hitl.new_state();
     let out = r.hitl.tick(
@@ -642,19 +688,16 @@ fn extreme_readings<T: Real>() {
     finite_or_safe(&out);
 }
 
-for_both_floats!(extreme_readings);
+for_both_floats!(subnormal_joints);
 
-/// Huge but finite joints: revolute joints give finite positions (a
-/// finite output, or a jump of the hand); prismatic joints near the type's
-/// maximum overflow forward kinematics: a `Kinematics` fault.
-fn huge_joints<T: Real>() {
+/// Huge but finite revolute joints give finite positions (a finite output,
+/// or a jump of the hand); angles and rates near the type's maximum
+/// overflow: a `Kinematics` or `Law` fault, never a non-finite output.
+fn huge_revolute_joints<T: Real>() {
     let f = T::of_f64;
     let r = rig::<T>();
     let huge = T::max_value().unwrap() * f(0.8);
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     // Revolute master, huge angles (1e30 rad): finite positions, and from
     // a fresh state no jump is possible.
     let big = Vector3::repeat(f(1e30));
@@ -695,7 +738,17 @@ fn huge_joints<T: Real>() {
         );
         finite_or_safe(&out);
     }
+}
 
+for_both_floats!(huge_revolute_joints);
+
+/// Prismatic joints near the type's maximum overflow forward kinematics,
+/// of the master or of a follower: a `Kinematics` fault.
+fn huge_prismatic_joints<T: Real>() {
+    let f = T::of_f64;
+    let r = rig::<T>();
+    let huge = T::max_value().unwrap() * f(0.8);
+    let fol = on_shape(&r);
     // Prismatic (Cartesian) master on a base turned 45° about z: x = R q
     // overflows for q near the maximum.
     let turned = Isometry3::from_parts(
@@ -733,7 +786,7 @@ fn huge_joints<T: Real>() {
     finite_or_safe(&out);
 }
 
-for_both_floats!(huge_joints);
+for_both_floats!(huge_prismatic_joints);
 
 /// Singular inputs: a follower at its elbow singularity (stretched arm)
 /// gets damped, rate-limited joint rates; `freeze_ticks = 0` disables the
@@ -760,10 +813,7 @@ fn singular_and_zero<T: Real>() {
             .build()
             .unwrap();
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     for _ in 0..100 {
         let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
         assert_eq!(out.flags.fault, None, "{:?}", out.flags);
@@ -957,10 +1007,7 @@ fn tick_into_overwrites_everything<T: Real>() {
             q_m.x += f(1.0);
         }
         let qd = Vector3::new(f(0.3), f(-0.2), f(0.1));
-        let mut fol = [
-            FollowerReading::fresh(r.q0[1]),
-            FollowerReading::fresh(r.q0[2]),
-        ];
+        let mut fol = on_shape(&r);
         if k % 7 == 3 {
             fol[1].age = 1000;
         }
