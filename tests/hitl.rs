@@ -5,12 +5,13 @@ mod common;
 
 use common::{for_both_floats, is_f32, rig_arms, rig_elbow, rig_law, v3};
 use hitl_formation::arm::{CartesianDims, RateOptions};
-use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
+use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, ModifiedState, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
     Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
     formation::GradientLaw, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlError,
-    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, hitl::HitlParams, impedance::Impedance,
+    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, hitl::HitlParams, hitl::HitlState,
+    impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -242,20 +243,24 @@ fn stale_followers_hold<T: Real>() {
 
 for_both_floats!(stale_followers_hold);
 
-/// A follower reading whose end-effector jumps is not used: a one-tick
-/// outlier holds the follower for two ticks and leaves the reference and
-/// the force exactly as without it; a lasting step is taken on the next
-/// tick; a small step is used at once. Non-finite measured rates are
-/// replaced and flagged.
-fn follower_jumps_hold<T: Real>() {
-    let r = rig::<T>();
+/// The rig's state, of law (9) on three agents in 3D.
+type State<T> = HitlState<T, ModifiedState<T, 3, 3, 3>, 3>;
+
+/// 0.3 rad on follower 1's shoulder: about 0.1 m at the hand, far above
+/// the 5 mm per tick allowed at 1 kHz.
+fn far<T: Real>(r: &Rig<T>) -> Vector3<T> {
+    r.q0[1] + v3(0.0, 0.3, 0.0)
+}
+
+/// Eight ticks at rest with a one-tick outlier of follower 1 at tick 4,
+/// beside the same ticks without it: the outlier holds the follower for
+/// two ticks and leaves the reference and the force exactly as without
+/// it. Returns the state of the run with the outlier.
+fn outlier_run<T: Real>(r: &Rig<T>) -> State<T> {
     let (mut clean, mut glitchy) = (r.hitl.new_state(), r.hitl.new_state());
     let still = Vector3::zeros();
-    let good = on_shape(&r);
-    // 0.3 rad on the shoulder: about 0.1 m at the hand, far above the
-    // 5 mm per tick allowed at 1 kHz.
-    let far = r.q0[1] + v3(0.0, 0.3, 0.0);
-    let outlier = [FollowerReading::fresh(far), good[1]];
+    let good = on_shape(r);
+    let outlier = [FollowerReading::fresh(far(r)), good[1]];
     for k in 0..8 {
         let a = r.hitl.tick(&mut clean, &input(r.q0[0], still, &good));
         let g = r.hitl.tick(
@@ -280,6 +285,27 @@ fn follower_jumps_hold<T: Real>() {
             assert_eq!(g.follower_rates[1], Vector3::zeros(), "tick {k}");
         }
     }
+    glitchy
+}
+
+/// A follower reading whose end-effector jumps is not used: a one-tick
+/// outlier holds the follower for two ticks and leaves the reference and
+/// the force exactly as without it.
+fn follower_outlier_holds<T: Real>() {
+    outlier_run(&rig::<T>());
+}
+
+for_both_floats!(follower_outlier_holds);
+
+/// After an outlier: a lasting step is taken on the next tick, a small step
+/// is used at once, non-finite measured rates are replaced and flagged, and
+/// a fault does not switch the followers' check off.
+fn follower_jumps_hold<T: Real>() {
+    let r = rig::<T>();
+    let mut glitchy = outlier_run(&r);
+    let still = Vector3::zeros();
+    let good = on_shape(&r);
+    let far = far(&r);
     // A lasting step: refused once, then used.
     let moved = [FollowerReading::fresh(far), good[1]];
     let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &moved));
@@ -306,18 +332,6 @@ fn follower_jumps_hold<T: Real>() {
         .tick(&mut glitchy, &input(r.q0[0], still, &[nan_rates, good[1]]));
     assert_eq!(out.flags.rates_replaced, 0b010);
     assert_eq!((out.flags.stale, out.flags.jumped), (0, 0));
-    for flags in [
-        HitlFlags {
-            rates_replaced: 0b010,
-            ..HitlFlags::default()
-        },
-        HitlFlags {
-            jumped: 0b100,
-            ..HitlFlags::default()
-        },
-    ] {
-        assert!(!flags.is_nominal(), "{flags:?}");
-    }
     // A fault (here a stale master) does not switch the followers' check
     // off: agent 2's outlier on the re-sync tick is refused (bit 2).
     let readings = [FollowerReading::fresh(near), good[1]];
@@ -338,6 +352,23 @@ fn follower_jumps_hold<T: Real>() {
 }
 
 for_both_floats!(follower_jumps_hold);
+
+/// Replaced rates and a refused jump are not a nominal tick.
+#[test]
+fn replaced_rates_and_jumps_are_not_nominal() {
+    for flags in [
+        HitlFlags {
+            rates_replaced: 0b010,
+            ..HitlFlags::default()
+        },
+        HitlFlags {
+            jumped: 0b100,
+            ..HitlFlags::default()
+        },
+    ] {
+        assert!(!flags.is_nominal(), "{flags:?}");
+    }
+}
 
 /// The rig's law, master, followers, impedance and parameters in `f64`,
 /// to build variants of its loop.
