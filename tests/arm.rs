@@ -307,38 +307,74 @@ prop_for_both_floats!(jdot_qdot_matches_differences_of_j, 128, (u in unit3_singu
 /// + a3 s23)` (the book has `d1 = 0`). Values below by hand for
 /// `d1 = 0.3`, `a2 = 0.5`, `a3 = 0.4`.
 fn textbook_anthropomorphic<T: Real>() {
-    let chain = DhChain::<T>::try_new(
+    let dh = revolutes::<T>(
         DhConvention::Standard,
-        [
-            DhJoint::Revolute {
-                a: r(0.0),
-                alpha: r(FRAC_PI_2),
-                d: r(0.3),
-                offset: r(0.0),
-            },
-            DhJoint::Revolute {
-                a: r(0.5),
-                alpha: r(0.0),
-                d: r(0.0),
-                offset: r(0.0),
-            },
-            DhJoint::Revolute {
-                a: r(0.4),
-                alpha: r(0.0),
-                d: r(0.0),
-                offset: r(0.0),
-            },
-        ],
-        Vector3::zeros(),
+        [(0.0, FRAC_PI_2, 0.3), (0.5, 0.0, 0.0), (0.4, 0.0, 0.0)],
+        [0.0; 3],
+    );
+    let closed = anthropomorphic_closed::<T>();
+    let t = tol::<T>(1e-6, 1e-14);
+    for (q, p) in anthropomorphic_cases() {
+        close(&to64(&dh.fk(&v(q))), &Vector3::from(p), t).unwrap();
+        close(&to64(&closed.fk(&v(q))), &Vector3::from(p), t).unwrap();
+    }
+}
+
+for_both_floats!(textbook_anthropomorphic);
+
+/// The arm of Table 2.3 in modified DH (Craig): `(α_{i-1}, a_{i-1}, d_i,
+/// θ_i)` = `(0, 0, d1, θ1)`, `(π/2, 0, 0, θ2)`, `(0, a2, 0, θ3)`, tool
+/// `(a3, 0, 0)`: the same positions, and the closed form's Jacobian.
+fn textbook_anthropomorphic_craig<T: Real>() {
+    let craig = revolutes::<T>(
+        DhConvention::Modified,
+        [(0.0, 0.0, 0.3), (0.0, FRAC_PI_2, 0.0), (0.5, 0.0, 0.0)],
+        [0.4, 0.0, 0.0],
+    );
+    let closed = anthropomorphic_closed::<T>();
+    let t = tol::<T>(1e-6, 1e-14);
+    for (q, p) in anthropomorphic_cases() {
+        close(&to64(&craig.fk(&v(q))), &Vector3::from(p), t).unwrap();
+        close_m(
+            &to64(&craig.jacobian(&v(q))),
+            &to64(&closed.jacobian(&v(q))),
+            t,
+        )
+        .unwrap();
+    }
+}
+
+for_both_floats!(textbook_anthropomorphic_craig);
+
+/// A chain of three revolute joints `(a, α, d)` without offsets, with a
+/// tool point, on the identity base, without limits.
+fn revolutes<T: Real>(
+    convention: DhConvention,
+    joints: [(f64, f64, f64); 3],
+    tool: [f64; 3],
+) -> Arm3<T> {
+    let chain = DhChain::<T>::try_new(
+        convention,
+        joints.map(|(a, alpha, d)| DhJoint::Revolute {
+            a: r(a),
+            alpha: r(alpha),
+            d: r(d),
+            offset: r(0.0),
+        }),
+        v(tool),
     )
     .unwrap();
-    let dh = Arm3::try_new(
+    Arm3::try_new(
         Kinematics::Dh(chain),
         Isometry3::identity(),
         JointLimits::unbounded(),
     )
-    .unwrap();
-    let closed = Arm3::<T>::try_new(
+    .unwrap()
+}
+
+/// The closed-form elbow of Table 2.3: `d1 = 0.3`, `a2 = 0.5`, `a3 = 0.4`.
+fn anthropomorphic_closed<T: Real>() -> Arm3<T> {
+    Arm3::<T>::try_new(
         Kinematics::Elbow(ElbowDims {
             d1: r(0.3),
             a2: r(0.5),
@@ -347,9 +383,13 @@ fn textbook_anthropomorphic<T: Real>() {
         Isometry3::identity(),
         JointLimits::unbounded(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// Joints and tool positions of the arm of Table 2.3, by hand from (2.66).
+fn anthropomorphic_cases() -> [([f64; 3], [f64; 3]); 4] {
     let s = FRAC_PI_4.sin(); // √2/2
-    let cases: [([f64; 3], [f64; 3]); 4] = [
+    [
         // stretched horizontally along x0
         ([0.0, 0.0, 0.0], [0.9, 0.0, 0.3]),
         // straight up
@@ -361,56 +401,8 @@ fn textbook_anthropomorphic<T: Real>() {
         ),
         // θ2 = 0, θ3 = 90°: forearm vertical
         ([PI, 0.0, FRAC_PI_2], [-0.5, 0.0, 0.7]),
-    ];
-    let t = tol::<T>(1e-6, 1e-14);
-    for (q, p) in cases {
-        close(&to64(&dh.fk(&v(q))), &Vector3::from(p), t).unwrap();
-        close(&to64(&closed.fk(&v(q))), &Vector3::from(p), t).unwrap();
-    }
-    // The same arm in modified DH (Craig): (α_{i-1}, a_{i-1}, d_i, θ_i) =
-    // (0, 0, d1, θ1), (π/2, 0, 0, θ2), (0, a2, 0, θ3), tool (a3, 0, 0).
-    let craig = DhChain::<T>::try_new(
-        DhConvention::Modified,
-        [
-            DhJoint::Revolute {
-                a: r(0.0),
-                alpha: r(0.0),
-                d: r(0.3),
-                offset: r(0.0),
-            },
-            DhJoint::Revolute {
-                a: r(0.0),
-                alpha: r(FRAC_PI_2),
-                d: r(0.0),
-                offset: r(0.0),
-            },
-            DhJoint::Revolute {
-                a: r(0.5),
-                alpha: r(0.0),
-                d: r(0.0),
-                offset: r(0.0),
-            },
-        ],
-        v([0.4, 0.0, 0.0]),
-    )
-    .unwrap();
-    let craig = Arm3::try_new(
-        Kinematics::Dh(craig),
-        Isometry3::identity(),
-        JointLimits::unbounded(),
-    )
-    .unwrap();
-    for (q, p) in cases {
-        close(&to64(&craig.fk(&v(q))), &Vector3::from(p), t).unwrap();
-        close_m(
-            &to64(&craig.jacobian(&v(q))),
-            &to64(&closed.jacobian(&v(q))),
-            t,
-        )
-        .unwrap();
-    }
+    ]
 }
-for_both_floats!(textbook_anthropomorphic);
 
 /// Siciliano et al. (2009) §2.9.3, Table 2.4 (spherical arm, `d1` added):
 /// `(0, −π/2, d1, θ1)`, `(0, π/2, d2, θ2)`, `(0, 0, d3, 0)`, eq. (2.65)
