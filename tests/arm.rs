@@ -631,9 +631,15 @@ fn dls_hard_cases<T: Real>() {
         let sol = arm.ik_dls(&target, &joints(&arm, s), &opts).unwrap();
         assert!(sol.residual <= opts.tol, "{sol:?}");
     }
-    // An exact saddle: the stretched elbow pointing at a target 0.5 m from
-    // the shoulder on its own line (0.75 m when stretched). There `Jᵀe = 0`
-    // exactly and no damped step moves; the null-direction escape does.
+}
+for_both_floats!(dls_hard_cases);
+
+/// An exact saddle: the stretched elbow pointing at a target 0.5 m from the
+/// shoulder on its own line (0.75 m when stretched). There `Jᵀe = 0` exactly
+/// and no damped step moves; the null-direction escape does.
+fn dls_escapes_an_exact_saddle<T: Real>() {
+    let opts = DlsOptions::default();
+    let elbow = presets::<T>()[0].as_dh();
     let q0 = v::<T>([0.4, 0.3, 0.0]);
     let shoulder =
         elbow.fk(&v([0.0, FRAC_PI_2, 0.0])) - elbow.base_rotation() * v([0.0, 0.0, 0.75]);
@@ -647,7 +653,7 @@ fn dls_hard_cases<T: Real>() {
     )
     .unwrap();
 }
-for_both_floats!(dls_hard_cases);
+for_both_floats!(dls_escapes_an_exact_saddle);
 
 fn dls_reports_unreachable<T: Real>() {
     let arm = presets::<T>()[0].as_dh();
@@ -1032,9 +1038,9 @@ fn non_finite_inputs<T: Real>() {
 }
 for_both_floats!(non_finite_inputs);
 
-fn constructors_name_the_bad_parameter<T: Real>() {
-    let lim = JointLimits::<T>::unbounded;
-    let id = Isometry3::<T>::identity;
+/// Bad dimensions of a preset and a bad DH parameter are errors naming
+/// the parameter.
+fn dims_name_the_bad_parameter<T: Real>() {
     let elbow = |d1: f64, a2: f64, a3: f64| {
         Arm3::<T>::try_new(
             Kinematics::Elbow(ElbowDims {
@@ -1042,8 +1048,8 @@ fn constructors_name_the_bad_parameter<T: Real>() {
                 a2: r(a2),
                 a3: r(a3),
             }),
-            id(),
-            lim(),
+            Isometry3::identity(),
+            JointLimits::unbounded(),
         )
     };
     assert_eq!(
@@ -1073,6 +1079,13 @@ fn constructors_name_the_bad_parameter<T: Real>() {
         DhChain::try_new(chain.convention(), joints, *chain.tool()).unwrap_err(),
         ArmError::NonFinite("joints[1].alpha")
     );
+}
+for_both_floats!(dims_name_the_bad_parameter);
+
+/// Bad joint limits are errors naming the entry; rate-only limits leave
+/// the positions unbounded.
+fn limits_name_the_bad_entry<T: Real>() {
+    let lim = JointLimits::<T>::unbounded;
     let one = Vector3::repeat(r::<T>(1.0));
     assert_eq!(
         JointLimits::try_new(v([0.0, 1.0, 0.0]), v([1.0, 0.5, 1.0]), one).unwrap_err(),
@@ -1102,6 +1115,12 @@ fn constructors_name_the_bad_parameter<T: Real>() {
     let rates = JointLimits::rates(v::<T>([1.0, 2.0, 3.0])).unwrap();
     assert_eq!(rates.rate, v([1.0, 2.0, 3.0]));
     assert_eq!((rates.lo, rates.hi), (lim().lo, lim().hi));
+}
+for_both_floats!(limits_name_the_bad_entry);
+
+/// A bad base, link mass or rate option is an error naming it; errors
+/// display a message naming the culprit.
+fn constructors_name_the_bad_parameter<T: Real>() {
     let mut b = base::<T>();
     b.rotation = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
         r(2.0),
