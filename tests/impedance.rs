@@ -26,10 +26,11 @@ fn m3<T: Real>(a: [[f64; 3]; 3]) -> Matrix3<T> {
 
 // ---------------------------------------------------------------- bad input
 
-fn bad_inputs<T: Real>() {
+/// A bad period or cut-off is an error naming it; the cut-off may reach
+/// `2/T`.
+fn bad_period_and_cutoff<T: Real>() {
     use ImpedanceError::*;
     let b = |p: f64, w: f64| Impedance::<T>::builder(t(p), t(w));
-    let ok = |p: f64| b(p, 1.0 / p);
     assert_eq!(b(0.0, 10.0).build(), Err(NotPositive("period")));
     assert_eq!(b(-1e-3, 10.0).build(), Err(NotPositive("period")));
     assert_eq!(b(f64::NAN, 10.0).build(), Err(NonFinite("period")));
@@ -40,7 +41,18 @@ fn bad_inputs<T: Real>() {
     assert_eq!(b(1e-3, 3000.0).build(), Err(OutOfRange("cutoff")));
     assert!(b(1e-3, 2000.0).build().is_ok(), "cutoff = 2/T is allowed");
     assert!(b(1e-4, 2.0 / 1e-4).build().is_ok());
+}
 
+/// A builder with a valid period `p` and cut-off `1/p`.
+fn ok<T: Real>(p: f64) -> hitl_formation::impedance::ImpedanceBuilder<T> {
+    Impedance::<T>::builder(t(p), t(1.0 / p))
+}
+
+/// Negative, non-finite, asymmetric or indefinite gain matrices are errors
+/// naming the matrix; rank-deficient PSD and near-symmetric ones are taken.
+fn bad_gain_matrices<T: Real>() {
+    use ImpedanceError::*;
+    let ok = ok::<T>;
     let neg = ok(1e-3).stiffness_diagonal(v3(100.0, -1.0, 100.0)).build();
     assert_eq!(neg, Err(Negative("stiffness")));
     let neg = ok(1e-3).damping_diagonal(v3(-0.1, 0.0, 0.0)).build();
@@ -79,7 +91,18 @@ fn bad_inputs<T: Real>() {
     near[(0, 1)] += t::<T>(1e-12);
     let cfg = ok(1e-3).damping(near).build().expect("near-symmetric");
     assert_eq!(cfg.damping()[(0, 1)], cfg.damping()[(1, 0)]);
+    // try_new is the same validation.
+    assert_eq!(
+        Impedance::try_new(t(1e-3), t(100.0), Matrix3::zeros(), Matrix3::zeros(), indef),
+        Err(NotPositiveSemidefinite("stiffness"))
+    );
+}
 
+/// Bad force, torque, torque-rate and passivity limits are errors naming
+/// the limit; errors display the parameter's name.
+fn bad_limits<T: Real>() {
+    use ImpedanceError::*;
+    let ok = ok::<T>;
     assert_eq!(
         ok(1e-3).force_limit(t(0.0)).build(),
         Err(NotPositive("force_limit"))
@@ -104,11 +127,6 @@ fn bad_inputs<T: Real>() {
         ok(1e-3).require_passive(v3(1.0, f64::NAN, 1.0)).build(),
         Err(NonFinite("device_damping"))
     );
-    // try_new is the same validation.
-    assert_eq!(
-        Impedance::try_new(t(1e-3), t(100.0), Matrix3::zeros(), Matrix3::zeros(), indef),
-        Err(NotPositiveSemidefinite("stiffness"))
-    );
     // Display names the parameter.
     assert!(NotPositive("period").to_string().contains("period"));
     assert!(Fault::NonFiniteInput("error").to_string().contains("error"));
@@ -116,12 +134,20 @@ fn bad_inputs<T: Real>() {
 
 // ---------------------------------------------------------------- faults
 
-fn faults_and_recovery<T: Real>() {
-    let cfg = Impedance::<T>::builder(t(1e-3), t(200.0))
+/// The law of the fault tests: 1 ms, 200 rad/s, `K` = 100 N/m, `D` =
+/// 1 N·s/m on each axis.
+fn fault_cfg<T: Real>() -> Impedance<T> {
+    Impedance::<T>::builder(t(1e-3), t(200.0))
         .stiffness_diagonal(v3(100.0, 100.0, 100.0))
         .damping_diagonal(v3(1.0, 1.0, 1.0))
         .build()
-        .expect("valid");
+        .expect("valid")
+}
+
+/// A non-finite error: zero force and torque, a latched fault until reset,
+/// then no derivative kick.
+fn faults_and_recovery<T: Real>() {
+    let cfg = fault_cfg::<T>();
     let j = Matrix3::<T>::identity();
     let mut st = ImpedanceState::new();
     let good = v3::<T>(0.01, 0.0, -0.02);
@@ -149,8 +175,14 @@ fn faults_and_recovery<T: Real>() {
         (out.force, out.torque),
         (Vector3::zeros(), Vector3::zeros())
     );
-    st.reset();
-    // Non-finite Jacobian and gravity.
+}
+
+/// A non-finite Jacobian or gravity torque: a fault naming the input.
+fn non_finite_jacobian_and_gravity<T: Real>() {
+    let cfg = fault_cfg::<T>();
+    let j = Matrix3::<T>::identity();
+    let mut st = ImpedanceState::new();
+    let good = v3::<T>(0.01, 0.0, -0.02);
     let mut jn = j;
     jn[(2, 1)] = t(f64::NAN);
     let out = cfg.step(&mut st, &good, &jn, None);
@@ -163,7 +195,15 @@ fn faults_and_recovery<T: Real>() {
     let g = v3::<T>(0.0, f64::INFINITY, 0.0);
     let out = cfg.step(&mut st, &good, &j, Some(&g));
     assert_eq!(out.status.fault, Some(Fault::NonFiniteInput("gravity")));
-    st.reset();
+}
+
+/// Finite inputs whose force or torque overflows: a fault naming the
+/// output; reset recovers.
+fn overflow_faults<T: Real>() {
+    let cfg = fault_cfg::<T>();
+    let j = Matrix3::<T>::identity();
+    let mut st = ImpedanceState::new();
+    let good = v3::<T>(0.01, 0.0, -0.02);
     // Finite but overflowing: K e = inf.
     let big = v3::<T>(1e300, 0.0, 0.0);
     let huge = if big.x.finite() {
@@ -785,8 +825,12 @@ fn virtual_work<T: Real>(
 }
 
 for_both_floats!(
-    bad_inputs,
+    bad_period_and_cutoff,
+    bad_gain_matrices,
+    bad_limits,
     faults_and_recovery,
+    non_finite_jacobian_and_gravity,
+    overflow_faults,
     steady_state_is_k_e,
     convergence_to_continuous,
     fixed_cutoff_sine,
