@@ -486,20 +486,13 @@ fn wall<T: Real>(cfg: &Impedance<T>, mass: f64, b: f64, push: f64, x0: f64, dur:
     }
 }
 
+/// The passivity margin `b − K T/2 − D` decides: the builder takes device
+/// damping above it and refuses the one below.
 fn virtual_wall_passivity<T: Real>() {
-    // T = 1 ms, K = 20 kN/m: K T/2 = 10 N·s/m.
-    let (p, kw, dw, mass) = (1e-3, 2.0e4, 0.5, 0.5);
-    let build = |b: Option<f64>| {
-        let mut bld = Impedance::<T>::builder(t(p), t(2.0 / p))
-            .stiffness_diagonal(v3(kw, 0.0, 0.0))
-            .damping_diagonal(v3(dw, 0.0, 0.0));
-        if let Some(b) = b {
-            bld = bld.require_passive(v3(b, 1.0, 1.0));
-        }
-        bld.build()
-    };
+    let (p, kw, dw, _) = WALL;
+    let build = wall_cfg::<T>;
     let cfg = build(None).expect("valid");
-    let (b_ok, b_bad) = (11.0, 1.0);
+    let (b_ok, b_bad) = WALL_DEVICE_DAMPING;
     // The margin is exactly b − K T/2 − D here (ω_c = 2/T, M = 0).
     let rep = cfg.passivity(v3(b_ok, 1.0, 1.0));
     assert!((rep.margin.x.as_f64() - (b_ok - kw * p / 2.0 - dw)).abs() < 1e-3);
@@ -507,8 +500,35 @@ fn virtual_wall_passivity<T: Real>() {
     assert!(build(Some(b_ok)).is_ok());
     assert!(!cfg.passivity(v3(b_bad, 1.0, 1.0)).is_passive());
     assert_eq!(build(Some(b_bad)), Err(ImpedanceError::NotPassive("x")));
+}
 
-    // A hand leaning with 5 N, starting 5 mm in front of the wall: bounces.
+/// The wall: period `T` = 1 ms, stiffness `K` = 20 kN/m (`K T/2` =
+/// 10 N·s/m), damping 0.5 N·s/m, and a hand of 0.5 kg.
+const WALL: (f64, f64, f64, f64) = (1e-3, 2.0e4, 0.5, 0.5);
+
+/// Device damping (N·s/m) above and below `K T/2 + D`.
+const WALL_DEVICE_DAMPING: (f64, f64) = (11.0, 1.0);
+
+/// The wall's law along x, checked passive for the device damping `b` if
+/// given.
+fn wall_cfg<T: Real>(b: Option<f64>) -> Result<Impedance<T>, ImpedanceError> {
+    let (p, kw, dw, _) = WALL;
+    let mut bld = Impedance::<T>::builder(t(p), t(2.0 / p))
+        .stiffness_diagonal(v3(kw, 0.0, 0.0))
+        .damping_diagonal(v3(dw, 0.0, 0.0));
+    if let Some(b) = b {
+        bld = bld.require_passive(v3(b, 1.0, 1.0));
+    }
+    bld.build()
+}
+
+/// A hand leaning with 5 N, starting 5 mm in front of the wall, bounces:
+/// with enough device damping it never leaves with more energy than it
+/// came in with; without, every bounce gains energy.
+fn virtual_wall_energy<T: Real>() {
+    let (_, _, _, mass) = WALL;
+    let cfg = wall_cfg::<T>(None).expect("valid");
+    let (b_ok, b_bad) = WALL_DEVICE_DAMPING;
     let (push, x0, dur) = (5.0, -0.005, 1.0);
     let good = wall(&cfg, mass, b_ok, push, x0, dur);
     let bad = wall(&cfg, mass, b_bad, push, x0, dur);
@@ -706,7 +726,12 @@ fn torque_modes<T: Real>() {
         assert!((out.torque[i].as_f64() - expect).abs() < 1e-6);
         assert_eq!(out.status.torque_limited[i], full[i].abs() > lim[i]);
     }
-    // Force saturation keeps direction.
+}
+
+/// Force saturation keeps the force's direction.
+fn force_saturation<T: Real>() {
+    let e = v3::<T>(0.01, 0.02, 0.01);
+    let mut st = ImpedanceState::new();
     let cfg_f = Impedance::<T>::builder(t(1e-3), t(100.0))
         .stiffness_diagonal(v3(1000.0, 500.0, 100.0))
         .force_limit(t(5.0))
@@ -738,20 +763,26 @@ fn any_vec() -> impl Strategy<Value = [f64; 3]> {
     [any_f64(), any_f64(), any_f64()]
 }
 
-fn limits_always_hold<T: Real>(
-    steps: &[([f64; 3], [f64; 9], [f64; 3])],
-    clamp_mode: bool,
-) -> Result<(), TestCaseError> {
-    let f_max = 7.0;
-    let tau_max = v3::<T>(1.5, 0.8, 2.0);
-    let rho = v3::<T>(200.0, 100.0, 400.0);
-    let p = 1e-3;
+/// The bounded law's force limit (N).
+const LIMITS_FORCE: f64 = 7.0;
+/// The bounded law's period (s).
+const LIMITS_PERIOD: f64 = 1e-3;
+
+/// The bounded law's torque limits (N·m) and torque-rate limits (N·m/s).
+fn limits_torque<T: Real>() -> (Vector3<T>, Vector3<T>) {
+    (v3(1.5, 0.8, 2.0), v3(200.0, 100.0, 400.0))
+}
+
+/// The law with every limit, torques clamped per joint or scaled.
+fn limits_cfg<T: Real>(clamp_mode: bool) -> Impedance<T> {
+    let (f_max, p) = (LIMITS_FORCE, LIMITS_PERIOD);
+    let (tau_max, rho) = limits_torque::<T>();
     let mode = if clamp_mode {
         TorqueLimitMode::ClampPerJoint
     } else {
         TorqueLimitMode::ScaleUniform
     };
-    let cfg = Impedance::<T>::builder(t(p), t(300.0))
+    Impedance::<T>::builder(t(p), t(300.0))
         .stiffness(m3([
             [500.0, 100.0, 0.0],
             [100.0, 300.0, 0.0],
@@ -764,7 +795,18 @@ fn limits_always_hold<T: Real>(
         .torque_limit_mode(mode)
         .torque_rate_limit(rho)
         .build()
-        .expect("valid");
+        .expect("valid")
+}
+
+/// Whatever the error, Jacobian and gravity torque, the force, torque and
+/// torque-rate limits hold, the outputs stay finite and a fault zeroes them.
+fn limits_always_hold<T: Real>(
+    steps: &[([f64; 3], [f64; 9], [f64; 3])],
+    clamp_mode: bool,
+) -> Result<(), TestCaseError> {
+    let (f_max, p) = (LIMITS_FORCE, LIMITS_PERIOD);
+    let (tau_max, rho) = limits_torque::<T>();
+    let cfg = limits_cfg::<T>(clamp_mode);
     let mut st = ImpedanceState::new();
     let mut prev = Vector3::<T>::zeros();
     let eps = T::EPSILON.as_f64();
@@ -835,9 +877,11 @@ for_both_floats!(
     convergence_to_continuous,
     fixed_cutoff_sine,
     virtual_wall_passivity,
+    virtual_wall_energy,
     passivity_matrix_margin,
     bumpless_gain_change,
     torque_modes,
+    force_saturation,
 );
 
 prop_for_both_floats!(
