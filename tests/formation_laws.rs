@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use hitl_formation::formation::*;
 use hitl_formation::{Real, formation::Formation};
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
 
 type State<T, const D: usize> = ModifiedState<T, D, NC, EC>;
@@ -322,6 +322,46 @@ fn check_exact<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
 /// The per-robot controller, fed each agent's neighbours in its own rotated
 /// frame, agrees with the whole-formation call: (6), (9) measured, and (9)
 /// filtered over several ticks of a moving formation.
+/// The per-robot controllers of `n` agents, of law (6) `g` in mode 0 and
+/// of law (9) `m` otherwise, taking readings up to 0.1 s old.
+fn controllers<T: Real>(
+    n: usize,
+    mode: usize,
+    g: &GradientLaw<T, NC, EC>,
+    m: &ModifiedLaw<T, NC, EC>,
+) -> Vec<AgentController<T, NC>> {
+    (0..n)
+        .map(|i| {
+            if mode == 0 {
+                AgentController::from_gradient(g, i, T::of_f64(0.1)).unwrap()
+            } else {
+                AgentController::from_modified(m, i, T::of_f64(0.1)).unwrap()
+            }
+        })
+        .collect()
+}
+
+/// Agent `i`'s fresh readings of its neighbours, in its own frame turned
+/// by `q` from the world's: offsets `qᵀ (x_j − x_i)`, velocities
+/// `qᵀ (v_j − v_i)`.
+fn local_readings<T: Real, const D: usize>(
+    ctl: &AgentController<T, NC>,
+    q: &SMatrix<f64, D, D>,
+    xs: &[SVector<f64, D>],
+    vel: &[SVector<f64, D>],
+    i: usize,
+) -> Vec<Option<NeighbourReading<T, D>>> {
+    ctl.slots()
+        .map(|(j, _)| {
+            Some(NeighbourReading {
+                offset: from64(&(q.transpose() * (xs[j] - xs[i]))),
+                velocity: Some(from64(&(q.transpose() * (vel[j] - vel[i])))),
+                age: T::zero(),
+            })
+        })
+        .collect()
+}
+
 fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
     let x0 = points::<f64, D>(&c.x, c.n);
     let vel = points::<f64, D>(&c.v, c.n);
@@ -345,15 +385,7 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
                 RateSource::Measured
             },
         );
-        let ctls: Vec<AgentController<T, NC>> = (0..c.n)
-            .map(|i| {
-                if mode == 0 {
-                    AgentController::from_gradient(&g, i, T::of_f64(0.1)).unwrap()
-                } else {
-                    AgentController::from_modified(&m, i, T::of_f64(0.1)).unwrap()
-                }
-            })
-            .collect();
+        let ctls = controllers(c.n, mode, &g, &m);
         let mut agent_states: Vec<AgentState<T, NC>> =
             (0..c.n).map(|_| AgentState::new()).collect();
         let mut st = State::<T, D>::new();
@@ -377,16 +409,7 @@ fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseErro
             .unwrap();
             for i in 0..c.n {
                 let q = rots[i];
-                let readings: Vec<Option<NeighbourReading<T, D>>> = ctls[i]
-                    .slots()
-                    .map(|(j, _)| {
-                        Some(NeighbourReading {
-                            offset: from64(&(q.transpose() * (xs[j] - xs[i]))),
-                            velocity: Some(from64(&(q.transpose() * (vel[j] - vel[i])))),
-                            age: T::zero(),
-                        })
-                    })
-                    .collect();
+                let readings = local_readings(&ctls[i], &q, &xs, &vel, i);
                 let out = ctls[i].compute(&mut agent_states[i], &readings).unwrap();
                 prop_assert_eq!(out.dropped, 0);
                 let mine = q * to64(&out.u);

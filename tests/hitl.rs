@@ -370,15 +370,11 @@ fn replaced_rates_and_jumps_are_not_nominal() {
     }
 }
 
-/// The rig's law, master, followers, impedance and parameters in `f64`,
-/// to build variants of its loop.
-fn parts() -> (
-    Law<f64>,
-    Arm3<f64>,
-    [Arm3<f64>; 2],
-    Impedance<f64>,
-    HitlParams<f64>,
-) {
+/// The rig's law, master, followers, impedance and parameters.
+type Parts<T> = (Law<T>, Arm3<T>, [Arm3<T>; 2], Impedance<T>, HitlParams<T>);
+
+/// The rig's parts in `f64`, to build variants of its loop.
+fn parts() -> Parts<f64> {
     let r = rig::<f64>();
     let fol = r.hitl.followers();
     (
