@@ -65,6 +65,8 @@ fn double_banana() -> Graph<8, 18> {
     Graph::from_edges(8, &edges).unwrap()
 }
 
+/// The classic frameworks at positions: triangle, square with and without
+/// a diagonal, tetrahedron, K3,3.
 fn classic_cases<T: Real>() {
     // Triangle, 2D and 3D: rigid and minimally rigid.
     let tri = Graph::<3, 3>::triangle().unwrap();
@@ -106,7 +108,15 @@ fn classic_cases<T: Real>() {
     let x: Vec<Vector2<T>> = (0..6).map(|_| v2(rng.unit(), rng.unit())).collect();
     let r = report(&k33, &x);
     assert!(r.infinitesimally_rigid && r.minimally_rigid, "{r:?}");
+}
 
+for_both_floats!(classic_cases);
+
+/// Where the count misleads: the double banana, a collinear triangle, a
+/// planar strip in space; and the strips minimally rigid in their own
+/// dimension.
+fn degenerate_and_generic_cases<T: Real>() {
+    let tri = Graph::<3, 3>::triangle().unwrap();
     // Double banana: the right count for 3D, not rigid, generically or here.
     let db = double_banana();
     assert_eq!(db.edge_count(), full_rank(8, 3));
@@ -131,7 +141,7 @@ fn classic_cases<T: Real>() {
     assert!(generic::<3, 12, 30>(&s3).minimally_rigid);
 }
 
-for_both_floats!(classic_cases);
+for_both_floats!(degenerate_and_generic_cases);
 
 #[test]
 fn k33_counts() {
