@@ -362,15 +362,21 @@ fn local_readings<T: Real, const D: usize>(
         .collect()
 }
 
-fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
-    let x0 = points::<f64, D>(&c.x, c.n);
-    let vel = points::<f64, D>(&c.v, c.n);
-    let rots: Vec<_> = (0..c.n)
+/// Each agent's frame: the case's rotation, its parameters shifted by
+/// 0.7 rad per agent.
+fn agent_frames<const D: usize>(c: &Case) -> Vec<SMatrix<f64, D, D>> {
+    (0..c.n)
         .map(|i| {
             let p: Vec<f64> = c.rot.iter().map(|a| a + 0.7 * i as f64).collect();
             rotation::<D>(&p)
         })
-        .collect();
+        .collect()
+}
+
+fn check_per_robot<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let x0 = points::<f64, D>(&c.x, c.n);
+    let vel = points::<f64, D>(&c.v, c.n);
+    let rots = agent_frames::<D>(c);
     let period = 0.01;
     let filt = DifferenceFilter::try_new(T::of_f64(period), T::of_f64(30.0)).unwrap();
     let g = gradient::<T, D>(c);

@@ -329,7 +329,14 @@ fn bad_gains<T: Real>() {
             Err(err)
         );
     }
-    // η = 0 is allowed; uniform shortcuts validate too.
+}
+
+for_both_floats!(bad_gains);
+
+/// η = 0 is allowed; the uniform shortcuts validate too.
+fn uniform_gains_are_checked<T: Real>() {
+    let (f, _) = triangle::<T>();
+    let m = RateSource::Measured;
     assert!(ModifiedLaw::uniform(f.clone(), t(1.0), t(0.0), m).is_ok());
     assert_eq!(
         ModifiedLaw::uniform(f.clone(), t(1.0), t(-1.0), m).map(|_| ()),
@@ -351,7 +358,7 @@ fn bad_gains<T: Real>() {
     );
 }
 
-for_both_floats!(bad_gains);
+for_both_floats!(uniform_gains_are_checked);
 
 /// The filter's period and cut-off and the exact solver's tolerance and
 /// iteration count are checked, each error naming its parameter.
@@ -802,6 +809,13 @@ fn per_robot_errors<T: Real>() {
             },
         })
     );
+}
+
+for_both_floats!(per_robot_errors);
+
+/// A neighbour's gains are checked as the law's: η ≥ 0 and a positive
+/// distance.
+fn neighbour_gains_are_checked<T: Real>() {
     assert_eq!(
         NeighbourGains::try_new(1, 0, t::<T>(1.0), t(1.0), t(-1.0)).map(|_| ()),
         Err(LawError::InvalidGain {
@@ -820,7 +834,7 @@ fn per_robot_errors<T: Real>() {
     );
 }
 
-for_both_floats!(per_robot_errors);
+for_both_floats!(neighbour_gains_are_checked);
 
 #[test]
 fn errors_display_and_are_errors() {
