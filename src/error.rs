@@ -119,55 +119,20 @@ impl fmt::Display for Limit {
     }
 }
 
-/// Any error of the crate's constructors and checks, for start-up code that
-/// builds a loop from several of them: every error type of the crate
-/// converts into it, so `?` works across them in a function returning
-/// `Result<_, hitl_formation::Error>`. Firmware without an allocator has no
-/// `Box<dyn Error>`; this is the same convenience without one (a `Copy`
-/// value, no heap). [`source`](core::error::Error::source) gives the error
-/// it wraps.
-///
-/// ```
-/// use hitl_formation::formation::{Formation, GradientLaw};
-/// use hitl_formation::graph::Graph;
-/// use hitl_formation::nalgebra::Vector3;
-///
-/// fn law() -> Result<GradientLaw<f64, 3, 3>, hitl_formation::Error> {
-///     let graph = Graph::<3, 3>::from_edges(3, &[(0, 1), (1, 2), (0, 2)])?;
-///     let shape = [
-///         Vector3::new(0.0, 0.0, 0.0),
-///         Vector3::new(0.3, 0.0, 0.0),
-///         Vector3::new(0.15, 0.26, 0.0),
-///     ];
-///     let formation = Formation::from_reference(graph, &shape)?;
-///     Ok(GradientLaw::uniform(formation, 1.0)?.with_leaders(&[0])?)
-/// }
-/// assert!(law().is_ok());
-/// ```
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum Error {
-    /// From [`Graph`](crate::graph::Graph) construction.
-    Graph(GraphError),
-    /// From [`Formation`](crate::formation::Formation) construction or its
-    /// checks.
-    Formation(FormationError),
-    /// From a rigidity test ([`Framework`](crate::framework::Framework)).
-    Framework(FrameworkError),
-    /// From a formation law's construction or evaluation.
-    Law(LawError),
-    /// From an arm's construction, kinematics or solvers.
-    Arm(ArmError),
-    /// From the impedance law's construction.
-    Impedance(ImpedanceError),
-    /// From the HITL loop's construction.
-    Hitl(HitlError),
-    /// From a simulation model's construction.
-    Sim(SimError),
-}
+/// Declares [`Error`] from one table of its variants, each with the error
+/// type it wraps and the prefix of its message: the enum, the `From`
+/// conversions, `Display` (prefix, then the inner message) and `source`.
+macro_rules! crate_error {
+    ($(#[$meta:meta])* pub enum Error {
+        $($(#[$doc:meta])* $variant:ident($ty:ty) => $prefix:literal),* $(,)?
+    }) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        pub enum Error {
+            $($(#[$doc])* $variant($ty),)*
+        }
 
-macro_rules! wrap {
-    ($($variant:ident($ty:ty)),* $(,)?) => {
         $(
             impl From<$ty> for Error {
                 fn from(e: $ty) -> Self {
@@ -175,47 +140,69 @@ macro_rules! wrap {
                 }
             }
         )*
+
+        impl fmt::Display for Error {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match self {
+                    $(Self::$variant(e) => write!(f, concat!($prefix, ": {}"), e),)*
+                }
+            }
+        }
+
+        impl core::error::Error for Error {
+            fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+                Some(match self {
+                    $(Self::$variant(e) => e,)*
+                })
+            }
+        }
     };
 }
 
-wrap!(
-    Graph(GraphError),
-    Formation(FormationError),
-    Framework(FrameworkError),
-    Law(LawError),
-    Arm(ArmError),
-    Impedance(ImpedanceError),
-    Hitl(HitlError),
-    Sim(SimError),
-);
-
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Graph(e) => write!(f, "graph: {e}"),
-            Self::Formation(e) => write!(f, "formation: {e}"),
-            Self::Framework(e) => write!(f, "framework: {e}"),
-            Self::Law(e) => write!(f, "formation law: {e}"),
-            Self::Arm(e) => write!(f, "arm: {e}"),
-            Self::Impedance(e) => write!(f, "impedance: {e}"),
-            Self::Hitl(e) => write!(f, "HITL loop: {e}"),
-            Self::Sim(e) => write!(f, "simulation: {e}"),
-        }
-    }
-}
-
-impl core::error::Error for Error {
-    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
-        Some(match self {
-            Self::Graph(e) => e,
-            Self::Formation(e) => e,
-            Self::Framework(e) => e,
-            Self::Law(e) => e,
-            Self::Arm(e) => e,
-            Self::Impedance(e) => e,
-            Self::Hitl(e) => e,
-            Self::Sim(e) => e,
-        })
+crate_error! {
+    /// Any error of the crate's constructors and checks, for start-up code that
+    /// builds a loop from several of them: every error type of the crate
+    /// converts into it, so `?` works across them in a function returning
+    /// `Result<_, hitl_formation::Error>`. Firmware without an allocator has no
+    /// `Box<dyn Error>`; this is the same convenience without one (a `Copy`
+    /// value, no heap). [`source`](core::error::Error::source) gives the error
+    /// it wraps.
+    ///
+    /// ```
+    /// use hitl_formation::formation::{Formation, GradientLaw};
+    /// use hitl_formation::graph::Graph;
+    /// use hitl_formation::nalgebra::Vector3;
+    ///
+    /// fn law() -> Result<GradientLaw<f64, 3, 3>, hitl_formation::Error> {
+    ///     let graph = Graph::<3, 3>::from_edges(3, &[(0, 1), (1, 2), (0, 2)])?;
+    ///     let shape = [
+    ///         Vector3::new(0.0, 0.0, 0.0),
+    ///         Vector3::new(0.3, 0.0, 0.0),
+    ///         Vector3::new(0.15, 0.26, 0.0),
+    ///     ];
+    ///     let formation = Formation::from_reference(graph, &shape)?;
+    ///     Ok(GradientLaw::uniform(formation, 1.0)?.with_leaders(&[0])?)
+    /// }
+    /// assert!(law().is_ok());
+    /// ```
+    pub enum Error {
+        /// From [`Graph`](crate::graph::Graph) construction.
+        Graph(GraphError) => "graph",
+        /// From [`Formation`](crate::formation::Formation) construction or
+        /// its checks.
+        Formation(FormationError) => "formation",
+        /// From a rigidity test ([`Framework`](crate::framework::Framework)).
+        Framework(FrameworkError) => "framework",
+        /// From a formation law's construction or evaluation.
+        Law(LawError) => "formation law",
+        /// From an arm's construction, kinematics or solvers.
+        Arm(ArmError) => "arm",
+        /// From the impedance law's construction.
+        Impedance(ImpedanceError) => "impedance",
+        /// From the HITL loop's construction.
+        Hitl(HitlError) => "HITL loop",
+        /// From a simulation model's construction.
+        Sim(SimError) => "simulation",
     }
 }
 

@@ -27,6 +27,12 @@ fn rev<T: Real>(a: T, alpha: T, d: T) -> DhJoint<T> {
     }
 }
 
+/// The standard-DH chain of three joints with the tool at the origin of
+/// frame 3, as every preset's table is.
+fn standard<T: Real>(joints: [DhJoint<T>; 3]) -> DhChain<T> {
+    DhChain::new_unchecked(DhConvention::Standard, joints, Vector3::zeros())
+}
+
 /// A prismatic standard-DH joint.
 fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
     DhJoint::Prismatic {
@@ -37,11 +43,22 @@ fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
     }
 }
 
+/// [`ArmError::NonFinite`] naming a dimension that is NaN or infinite.
 fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
     if x.finite() {
         Ok(())
     } else {
         Err(ArmError::NonFinite(name))
+    }
+}
+
+/// [`ArmError::InvalidParameter`] naming a finite length that is not
+/// positive (m).
+fn positive<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
+    if x > T::zero() {
+        Ok(())
+    } else {
+        Err(ArmError::InvalidParameter { name, limit: "> 0" })
     }
 }
 
@@ -157,33 +174,18 @@ impl<T: Real> ElbowDims<T> {
         finite(self.d1, "d1")?;
         finite(self.a2, "a2")?;
         finite(self.a3, "a3")?;
-        if self.a2 <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "a2",
-                limit: "> 0",
-            });
-        }
-        if self.a3 <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "a3",
-                limit: "> 0",
-            });
-        }
-        Ok(())
+        positive(self.a2, "a2")?;
+        positive(self.a3, "a3")
     }
 
     /// The equivalent standard DH chain (tool at the origin of frame 3).
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain::new_unchecked(
-            DhConvention::Standard,
-            [
-                rev(z, T::frac_pi_2(), self.d1),
-                rev(self.a2, z, z),
-                rev(self.a3, z, z),
-            ],
-            Vector3::zeros(),
-        )
+        standard([
+            rev(z, T::frac_pi_2(), self.d1),
+            rev(self.a2, z, z),
+            rev(self.a3, z, z),
+        ])
     }
 
     /// `(p, J)` in the base frame, sharing the trigonometry:
@@ -310,33 +312,18 @@ impl<T: Real> ScaraDims<T> {
         finite(self.d1, "d1")?;
         finite(self.a1, "a1")?;
         finite(self.a2, "a2")?;
-        if self.a1 <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "a1",
-                limit: "> 0",
-            });
-        }
-        if self.a2 <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "a2",
-                limit: "> 0",
-            });
-        }
-        Ok(())
+        positive(self.a1, "a1")?;
+        positive(self.a2, "a2")
     }
 
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain::new_unchecked(
-            DhConvention::Standard,
-            [
-                rev(self.a1, z, self.d1),
-                rev(self.a2, T::pi(), z),
-                pri(z, z, z, z),
-            ],
-            Vector3::zeros(),
-        )
+        standard([
+            rev(self.a1, z, self.d1),
+            rev(self.a2, T::pi(), z),
+            pri(z, z, z, z),
+        ])
     }
 
     /// `(p, J)` in the base frame:
@@ -394,15 +381,11 @@ impl<T: Real> SphericalDims<T> {
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain::new_unchecked(
-            DhConvention::Standard,
-            [
-                rev(z, -T::frac_pi_2(), self.d1),
-                rev(z, T::frac_pi_2(), self.d2),
-                pri(z, z, z, z),
-            ],
-            Vector3::zeros(),
-        )
+        standard([
+            rev(z, -T::frac_pi_2(), self.d1),
+            rev(z, T::frac_pi_2(), self.d2),
+            pri(z, z, z, z),
+        ])
     }
 
     /// `(p, J)` in the base frame, `ρ = s2 q3`:
@@ -462,15 +445,11 @@ impl<T: Real> CylindricalDims<T> {
     /// The equivalent standard DH chain.
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
-        DhChain::new_unchecked(
-            DhConvention::Standard,
-            [
-                rev(z, z, self.d1),
-                pri(z, -T::frac_pi_2(), z, z),
-                pri(z, z, z, z),
-            ],
-            Vector3::zeros(),
-        )
+        standard([
+            rev(z, z, self.d1),
+            pri(z, -T::frac_pi_2(), z, z),
+            pri(z, z, z, z),
+        ])
     }
 
     /// `(p, J)` in the base frame:
@@ -521,15 +500,11 @@ impl<T: Real> CartesianDims<T> {
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
         let h = T::frac_pi_2();
-        DhChain::new_unchecked(
-            DhConvention::Standard,
-            [
-                pri(z, -h, z, self.offset.z),
-                pri(z, -h, -h, self.offset.y),
-                pri(z, z, z, self.offset.x),
-            ],
-            Vector3::zeros(),
-        )
+        standard([
+            pri(z, -h, z, self.offset.z),
+            pri(z, -h, -h, self.offset.y),
+            pri(z, z, z, self.offset.x),
+        ])
     }
 
     /// `(p, J)`, `J` the constant permutation `[[0,0,1],[0,1,0],[1,0,0]]`.

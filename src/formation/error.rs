@@ -5,6 +5,7 @@ use core::fmt;
 
 use crate::error::{Limit, Value};
 use crate::formation::FormationError;
+use crate::framework::FrameworkError;
 
 /// What is wrong with a law's configuration or with the data passed to it.
 ///
@@ -160,17 +161,22 @@ impl fmt::Display for LawError {
                 )
             }
             Self::DuplicateLeader { agent } => write!(f, "agent {agent} named leader twice"),
+            // The position and buffer errors are the framework's, worded
+            // as there.
             Self::PositionCount { expected, got } => {
-                write!(f, "{got} positions given for {expected} agents")
+                FrameworkError::PositionCount { expected, got }.fmt(f)
             }
-            Self::NonFinitePosition { agent } => {
-                write!(f, "position of agent {agent} must be finite")
-            }
+            Self::NonFinitePosition { agent } => FrameworkError::NonFinitePosition { agent }.fmt(f),
             Self::BufferTooSmall {
                 buffer,
                 needed,
                 got,
-            } => write!(f, "buffer `{buffer}` has length {got}, {needed} needed"),
+            } => FrameworkError::BufferTooSmall {
+                buffer,
+                needed,
+                got,
+            }
+            .fmt(f),
             Self::MissingVelocities => write!(f, "this law needs velocities and none were given"),
             Self::VelocityCount { expected, got } => {
                 write!(f, "{got} velocities given for {expected} agents")

@@ -29,21 +29,19 @@ pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
     params: RawParams<T>,
 }
 
-impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
+impl<'a, T, L, const N: usize, const E: usize> HitlBuilder<'a, T, L, N, E>
 where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
-    /// A builder of the loop of `law`, whose agent 0 is the `master` arm
-    /// and agent `i` the arm `followers[i − 1]`, rendering the force of
-    /// `impedance` on the master.
-    pub fn builder(
+    /// The builder of [`Hitl::builder`], with every option at its default.
+    pub(super) fn new(
         law: L,
         master: Arm3<T>,
-        followers: &[Arm3<T>],
+        followers: &'a [Arm3<T>],
         impedance: Impedance<T>,
-    ) -> HitlBuilder<'_, T, L, N, E> {
-        HitlBuilder {
+    ) -> Self {
+        Self {
             law,
             master,
             followers,
@@ -52,13 +50,7 @@ where
             params: RawParams::new(),
         }
     }
-}
 
-impl<'a, T, L, const N: usize, const E: usize> HitlBuilder<'a, T, L, N, E>
-where
-    T: Real,
-    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
-{
     /// The tick period `T` (s), `> 0`; by default the impedance's. The
     /// impedance's and the law's rate filter's periods must match it.
     pub fn period(mut self, period: T) -> Self {

@@ -200,6 +200,18 @@ where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
+    /// A builder of the loop of `law`, whose agent 0 is the `master` arm
+    /// and agent `i` the arm `followers[i − 1]`, rendering the force of
+    /// `impedance` on the master.
+    pub fn builder(
+        law: L,
+        master: Arm3<T>,
+        followers: &[Arm3<T>],
+        impedance: Impedance<T>,
+    ) -> HitlBuilder<'_, T, L, N, E> {
+        HitlBuilder::new(law, master, followers, impedance)
+    }
+
     /// A fresh state: the next tick syncs `x_m` to the hand.
     pub fn new_state(&self) -> HitlState<T, L::State, N> {
         HitlState::new(|| self.law.new_state())
