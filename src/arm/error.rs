@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::Real;
+
 /// What went wrong in an arm construction or an arm computation.
 ///
 /// Small and `Copy`, so it can be returned from the control path. Payloads
@@ -83,3 +85,22 @@ impl fmt::Display for ArmError {
 }
 
 impl core::error::Error for ArmError {}
+
+/// [`ArmError::NonFinite`] naming a parameter that is NaN or infinite.
+pub(crate) fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
+    if x.finite() {
+        Ok(())
+    } else {
+        Err(ArmError::NonFinite(name))
+    }
+}
+
+/// [`ArmError::InvalidParameter`] naming a finite parameter that is not
+/// positive.
+pub(crate) fn positive<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
+    if x > T::zero() {
+        Ok(())
+    } else {
+        Err(ArmError::InvalidParameter { name, limit: "> 0" })
+    }
+}

@@ -13,6 +13,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::base::{Base, BaseClass};
 use super::dh::{DhChain, DhConvention, DhJoint};
+use super::error::{finite, positive};
 use super::{ArmError, col};
 use crate::Real;
 use crate::math::c;
@@ -40,25 +41,6 @@ fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
         alpha,
         theta,
         offset,
-    }
-}
-
-/// [`ArmError::NonFinite`] naming a dimension that is NaN or infinite.
-fn finite<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
-    if x.finite() {
-        Ok(())
-    } else {
-        Err(ArmError::NonFinite(name))
-    }
-}
-
-/// [`ArmError::InvalidParameter`] naming a finite length that is not
-/// positive (m).
-fn positive<T: Real>(x: T, name: &'static str) -> Result<(), ArmError> {
-    if x > T::zero() {
-        Ok(())
-    } else {
-        Err(ArmError::InvalidParameter { name, limit: "> 0" })
     }
 }
 

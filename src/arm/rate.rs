@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::error::{finite, positive};
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
 use crate::math::{FiniteCheck, all_finite, c};
@@ -51,25 +52,10 @@ impl<T: Real> RateOptions<T> {
     }
 
     pub(crate) fn validate(&self) -> Result<(), ArmError> {
-        if !self.sigma0.finite() {
-            return Err(ArmError::NonFinite("sigma0"));
-        }
-        if !self.lambda_max.finite() {
-            return Err(ArmError::NonFinite("lambda_max"));
-        }
-        if self.sigma0 <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "sigma0",
-                limit: "> 0",
-            });
-        }
-        if self.lambda_max <= T::zero() {
-            return Err(ArmError::InvalidParameter {
-                name: "lambda_max",
-                limit: "> 0",
-            });
-        }
-        Ok(())
+        finite(self.sigma0, "sigma0")?;
+        finite(self.lambda_max, "lambda_max")?;
+        positive(self.sigma0, "sigma0")?;
+        positive(self.lambda_max, "lambda_max")
     }
 
     /// The damping `λ` for a smallest singular value `σ3` (law above).
