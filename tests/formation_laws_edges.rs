@@ -2,58 +2,13 @@
 //! bad input for the formation laws (issue 3). Each test runs for f32 and
 //! f64.
 
+mod common;
+
+use common::{for_both_floats, is_f32, strip, t, tet_strip, triangle, v2};
 use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
 use hitl_formation::{Real, formation::Formation, graph::Graph};
-use nalgebra::{SVector, Vector2, Vector3};
-
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
-}
-
-fn v2<T: Real>(a: f64, b: f64) -> Vector2<T> {
-    Vector2::new(t(a), t(b))
-}
-
-fn triangle<T: Real>() -> (Formation<T, 3, 3>, [Vector2<T>; 3]) {
-    let h = 3f64.sqrt() / 2.0;
-    let x = [v2(0.0, 0.0), v2(1.0, 0.0), v2(0.5, h)];
-    let f = Formation::from_reference(Graph::triangle().unwrap(), &x).unwrap();
-    (f, x)
-}
-
-/// A rigid strip of 8 agents in 2D (a zig-zag of near-equilateral
-/// triangles, 13 edges).
-fn strip<T: Real>() -> (Formation<T, 8, 13>, Vec<Vector2<T>>) {
-    let x: Vec<Vector2<T>> = (0..8)
-        .map(|i| {
-            v2(
-                0.5 * i as f64 + 0.03 * (i * i % 5) as f64,
-                if i % 2 == 0 { 0.0 } else { 0.9 },
-            )
-        })
-        .collect();
-    let f = Formation::from_reference(Graph::triangulated_strip(8).unwrap(), &x).unwrap();
-    (f, x)
-}
-
-/// A rigid tetrahedral strip of 6 agents in 3D.
-fn tet_strip<T: Real>() -> (Formation<T, 6, 12>, Vec<Vector3<T>>) {
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.1, 0.0],
-        [0.4, 0.9, 0.1],
-        [0.5, 0.4, 0.8],
-        [1.3, 0.9, 0.7],
-        [0.9, 1.2, -0.3],
-    ];
-    let x: Vec<Vector3<T>> = p
-        .iter()
-        .map(|q| Vector3::new(t(q[0]), t(q[1]), t(q[2])))
-        .collect();
-    let f = Formation::from_reference(Graph::tetrahedral_strip(6).unwrap(), &x).unwrap();
-    (f, x)
-}
+use nalgebra::{SVector, Vector2};
 
 /// Runs `steps` Euler steps of (6) from `x` + a deterministic perturbation;
 /// returns (V at start, V at end) — V at end is `inf` on divergence.
@@ -137,15 +92,7 @@ fn euler_bound<T: Real>() {
     check_bound_on(f, &x, 1.5);
 }
 
-#[test]
-fn euler_bound_f64() {
-    euler_bound::<f64>();
-}
-
-#[test]
-fn euler_bound_f32() {
-    euler_bound::<f32>();
-}
+for_both_floats!(euler_bound);
 
 fn gain_check_answers<T: Real>() {
     let (f, x) = triangle::<T>();
@@ -180,15 +127,7 @@ fn gain_check_answers<T: Real>() {
     );
 }
 
-#[test]
-fn gain_check_f64() {
-    gain_check_answers::<f64>();
-}
-
-#[test]
-fn gain_check_f32() {
-    gain_check_answers::<f32>();
-}
+for_both_floats!(gain_check_answers);
 
 fn filter_behaviour<T: Real>() {
     // First call: no derivative kick (equals (6)); a ramp in e is then
@@ -219,13 +158,7 @@ fn filter_behaviour<T: Real>() {
         }
         let r = st.filtered_rates()[0].as_f64();
         assert!(
-            (r - 0.5).abs()
-                < 2e-3
-                    * if T::EPSILON.as_f64() > 1e-10 {
-                        10.0
-                    } else {
-                        1.0
-                    },
+            (r - 0.5).abs() < 2e-3 * if is_f32::<T>() { 10.0 } else { 1.0 },
             "rate {r}"
         );
         // After reset, the next call primes again.
@@ -244,15 +177,7 @@ fn filter_alpha_ok<T: Real>() -> bool {
     (f.alpha().as_f64() - 0.5).abs() < 1e-6 && f.cutoff().is_some()
 }
 
-#[test]
-fn filter_f64() {
-    filter_behaviour::<f64>();
-}
-
-#[test]
-fn filter_f32() {
-    filter_behaviour::<f32>();
-}
+for_both_floats!(filter_behaviour);
 
 fn saturation<T: Real>() {
     let lim = VelocityLimit::try_new(t::<T>(0.5)).unwrap();
@@ -276,7 +201,7 @@ fn saturation<T: Real>() {
     }
     assert_eq!(u[1], before[1]);
     assert_eq!(u[3], Vector2::zeros());
-    assert!((rep.worst_ratio.as_f64() > 1e30) || T::EPSILON.as_f64() > 1e-10);
+    assert!((rep.worst_ratio.as_f64() > 1e30) || is_f32::<T>());
     // Only followers.
     let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
@@ -298,15 +223,7 @@ fn saturation<T: Real>() {
     }
 }
 
-#[test]
-fn saturation_f64() {
-    saturation::<f64>();
-}
-
-#[test]
-fn saturation_f32() {
-    saturation::<f32>();
-}
+for_both_floats!(saturation);
 
 fn leaders<T: Real>() {
     // Leader 0 of a triangle: its entry is (6)/(9) evaluated for it; the
@@ -365,17 +282,11 @@ fn leaders<T: Real>() {
     );
 }
 
-#[test]
-fn leaders_f64() {
-    leaders::<f64>();
-}
+for_both_floats!(leaders);
 
-#[test]
-fn leaders_f32() {
-    leaders::<f32>();
-}
-
-fn bad_gains_and_parameters<T: Real>() {
+/// Gain counts and values are checked: δ > 0 and η ≥ 0, finite, each error
+/// naming the gain and the edge.
+fn bad_gains<T: Real>() {
     let (f, _) = triangle::<T>();
     let ok = [t::<T>(1.0); 3];
     let m = RateSource::Measured;
@@ -418,7 +329,14 @@ fn bad_gains_and_parameters<T: Real>() {
             Err(err)
         );
     }
-    // η = 0 is allowed; uniform shortcuts validate too.
+}
+
+for_both_floats!(bad_gains);
+
+/// η = 0 is allowed; the uniform shortcuts validate too.
+fn uniform_gains_are_checked<T: Real>() {
+    let (f, _) = triangle::<T>();
+    let m = RateSource::Measured;
     assert!(ModifiedLaw::uniform(f.clone(), t(1.0), t(0.0), m).is_ok());
     assert_eq!(
         ModifiedLaw::uniform(f.clone(), t(1.0), t(-1.0), m).map(|_| ()),
@@ -438,6 +356,13 @@ fn bad_gains_and_parameters<T: Real>() {
             limit: Limit::Positive,
         })
     );
+}
+
+for_both_floats!(uniform_gains_are_checked);
+
+/// The filter's period and cut-off and the exact solver's tolerance and
+/// iteration count are checked, each error naming its parameter.
+fn bad_parameters<T: Real>() {
     // A subnormal period: its reciprocal overflows (every rate would be NaN).
     let tiny = T::MIN_POSITIVE * T::EPSILON;
     for filter in [
@@ -485,31 +410,12 @@ fn bad_gains_and_parameters<T: Real>() {
     );
 }
 
-#[test]
-fn bad_gains_f64() {
-    bad_gains_and_parameters::<f64>();
-}
-
-#[test]
-fn bad_gains_f32() {
-    bad_gains_and_parameters::<f32>();
-}
+for_both_floats!(bad_parameters);
 
 /// Every law, every bad position: an error naming the agent, output zeroed,
 /// never a panic or NaN.
 fn bad_positions<T: Real>() {
-    // Agent 3 is isolated: its NaN would not reach any output by itself.
-    let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
-    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
-    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
-    let laws = [
-        RateSource::Measured,
-        RateSource::Filtered(filt),
-        RateSource::Exact(ExactSolver::default()),
-    ]
-    .map(|r| ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap());
-    let g6 = GradientLaw::uniform(f, t(1.0)).unwrap();
-    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(5.0, 5.0)];
+    let (laws, g6, good) = isolated_agent::<T>();
     let vel = [Vector2::zeros(); 4];
     for agent in 0..4 {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -540,7 +446,36 @@ fn bad_positions<T: Real>() {
             Err(LawError::NonFiniteVelocity { agent })
         );
     }
-    // Counts and buffers.
+}
+
+for_both_floats!(bad_positions);
+
+/// A triangle and an isolated agent 3 (its NaN would not reach any output
+/// by itself): law (9) with each rate source, law (6), and positions.
+fn isolated_agent<T: Real>() -> (
+    [ModifiedLaw<T, 4, 3>; 3],
+    GradientLaw<T, 4, 3>,
+    [Vector2<T>; 4],
+) {
+    let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let laws = [
+        RateSource::Measured,
+        RateSource::Filtered(filt),
+        RateSource::Exact(ExactSolver::default()),
+    ]
+    .map(|r| ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), r).unwrap());
+    let g6 = GradientLaw::uniform(f, t(1.0)).unwrap();
+    let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(5.0, 5.0)];
+    (laws, g6, good)
+}
+
+/// Wrong position and velocity counts, a short output buffer and missing
+/// velocities are errors.
+fn bad_counts_and_buffers<T: Real>() {
+    let (laws, g6, good) = isolated_agent::<T>();
+    let vel = [Vector2::<T>::zeros(); 4];
     let mut u = [Vector2::zeros(); 4];
     assert_eq!(
         g6.compute(&mut (), LawInput::positions(&good[..3]), &mut u),
@@ -569,7 +504,14 @@ fn bad_positions<T: Real>() {
             got: 2
         })
     );
-    // Overflowing but finite positions: an error or a finite output.
+}
+
+for_both_floats!(bad_counts_and_buffers);
+
+/// Overflowing but finite positions: an error or a finite output.
+fn overflowing_positions<T: Real>() {
+    let (_, g6, _) = isolated_agent::<T>();
+    let mut u = [Vector2::zeros(); 4];
     let huge = [
         v2::<T>(0.0, 0.0),
         v2(1e200, 0.0),
@@ -586,7 +528,14 @@ fn bad_positions<T: Real>() {
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
         }
     }
-    // The filter restarts after an error: no kick from the bad sample.
+}
+
+for_both_floats!(overflowing_positions);
+
+/// The filter restarts after an error: no kick from the bad sample.
+fn filter_restarts_after_error<T: Real>() {
+    let (laws, g6, good) = isolated_agent::<T>();
+    let mut u = [Vector2::zeros(); 4];
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     let far = [v2::<T>(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 2.0), v2(5.0, 5.0)];
     laws[1]
@@ -607,6 +556,8 @@ fn bad_positions<T: Real>() {
         .unwrap();
     assert_eq!(u, u6);
 }
+
+for_both_floats!(filter_restarts_after_error);
 
 /// Every agent has an edge, so the final check sums the output alone: a
 /// non-finite position or velocity must still reach it, whatever the gains
@@ -662,25 +613,7 @@ fn bad_inputs_every_agent_linked<T: Real>() {
     }
 }
 
-#[test]
-fn bad_inputs_every_agent_linked_f64() {
-    bad_inputs_every_agent_linked::<f64>();
-}
-
-#[test]
-fn bad_inputs_every_agent_linked_f32() {
-    bad_inputs_every_agent_linked::<f32>();
-}
-
-#[test]
-fn bad_positions_f64() {
-    bad_positions::<f64>();
-}
-
-#[test]
-fn bad_positions_f32() {
-    bad_positions::<f32>();
-}
+for_both_floats!(bad_inputs_every_agent_linked);
 
 /// Coincident agents: finite output, the collapsed edge flagged.
 fn coincident<T: Real>() {
@@ -710,33 +643,16 @@ fn coincident<T: Real>() {
     }
 }
 
-#[test]
-fn coincident_f64() {
-    coincident::<f64>();
-}
-
-#[test]
-fn coincident_f32() {
-    coincident::<f32>();
-}
+for_both_floats!(coincident);
 
 /// The per-robot controller: stale, missing, NaN neighbours are dropped and
 /// flagged; u stays finite; a re-acquired neighbour gets no derivative kick.
 fn per_robot_faults<T: Real>() {
-    let (f, x) = triangle::<T>();
-    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
-    let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
-    let ctl = AgentController::<T, 4>::from_modified(&m, 0, t(0.02)).unwrap();
+    let (_, x, _, ctl) = agent_zero::<T>();
     assert_eq!(ctl.neighbour_count(), 2);
     assert!(ctl.slots().eq([(1, 0), (2, 1)]));
     let mut st = AgentState::new();
-    let reading = |j: usize, age: f64| {
-        Some(NeighbourReading {
-            offset: x[j] - x[0] + v2(0.1, 0.0),
-            velocity: None,
-            age: t::<T>(age),
-        })
-    };
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
     let both = ctl
         .compute(&mut st, &[reading(1, 0.0), reading(2, 0.0)])
         .unwrap();
@@ -776,6 +692,41 @@ fn per_robot_faults<T: Real>() {
         assert!(out.u.iter().all(|c| c.finite()));
         assert!(!out.is_clean());
     }
+}
+
+for_both_floats!(per_robot_faults);
+
+/// The per-robot fixture: law (9) on the unit triangle with the difference
+/// filter, and the controller of agent 0 (readings at most 20 ms old).
+fn agent_zero<T: Real>() -> (
+    Formation<T, 3, 3>,
+    [Vector2<T>; 3],
+    ModifiedLaw<T, 3, 3>,
+    AgentController<T, 4>,
+) {
+    let (f, x) = triangle::<T>();
+    let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
+    let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
+    let ctl = AgentController::<T, 4>::from_modified(&m, 0, t(0.02)).unwrap();
+    (f, x, m, ctl)
+}
+
+/// Agent 0's reading of neighbour `j` (positions `x`), 0.1 m off the shape
+/// along x, `age` s old, without a velocity.
+fn reading_of<T: Real>(x: &[Vector2<T>; 3], j: usize, age: f64) -> Option<NeighbourReading<T, 2>> {
+    Some(NeighbourReading {
+        offset: x[j] - x[0] + v2(0.1, 0.0),
+        velocity: None,
+        age: t::<T>(age),
+    })
+}
+
+/// A neighbour that comes back gets no derivative kick (its filter
+/// restarted); with measured rates a missing velocity leaves the
+/// proportional term alone, flagged.
+fn per_robot_reacquires_without_kick<T: Real>() {
+    let (f, x, _, ctl) = agent_zero::<T>();
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
     // Neighbour 1 alone, after neighbour 2 vanished: u only from neighbour 1.
     let mut st = AgentState::new();
     let only1 = ctl.compute(&mut st, &[reading(1, 0.0), None]).unwrap();
@@ -808,7 +759,16 @@ fn per_robot_faults<T: Real>() {
         .compute(&mut AgentState::new(), &[reading(1, 0.0), reading(2, 0.0)])
         .unwrap();
     assert_eq!((out.rate_missing, out.dropped), (0b11, 0));
-    // Errors.
+}
+
+for_both_floats!(per_robot_reacquires_without_kick);
+
+/// The per-robot controller's errors: reading count, a centralised rate,
+/// agent and capacity out of range, bad age limit and gains.
+fn per_robot_errors<T: Real>() {
+    let (_, x, m, ctl) = agent_zero::<T>();
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
+    let mut st = AgentState::new();
     assert_eq!(
         ctl.compute(&mut st, &[reading(1, 0.0)]).map(|_| ()),
         Err(LawError::ReadingCount {
@@ -849,6 +809,13 @@ fn per_robot_faults<T: Real>() {
             },
         })
     );
+}
+
+for_both_floats!(per_robot_errors);
+
+/// A neighbour's gains are checked as the law's: η ≥ 0 and a positive
+/// distance.
+fn neighbour_gains_are_checked<T: Real>() {
     assert_eq!(
         NeighbourGains::try_new(1, 0, t::<T>(1.0), t(1.0), t(-1.0)).map(|_| ()),
         Err(LawError::InvalidGain {
@@ -867,15 +834,7 @@ fn per_robot_faults<T: Real>() {
     );
 }
 
-#[test]
-fn per_robot_faults_f64() {
-    per_robot_faults::<f64>();
-}
-
-#[test]
-fn per_robot_faults_f32() {
-    per_robot_faults::<f32>();
-}
+for_both_floats!(neighbour_gains_are_checked);
 
 #[test]
 fn errors_display_and_are_errors() {
@@ -933,12 +892,4 @@ fn collapse_threshold<T: Real>() {
     }
 }
 
-#[test]
-fn collapse_threshold_f64() {
-    collapse_threshold::<f64>();
-}
-
-#[test]
-fn collapse_threshold_f32() {
-    collapse_threshold::<f32>();
-}
+for_both_floats!(collapse_threshold);
