@@ -22,6 +22,7 @@ fn rust_files() -> Vec<PathBuf> {
         "src",
         "tests",
         "benches",
+        "downstream",
         "examples",
         "fuzz",
         "firmware",

@@ -1,12 +1,13 @@
 //! The project's tooling: `cargo xtask <command>`.
 //!
 //! ```text
-//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, fuzz smoke
+//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, fuzz smoke
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
 //! cargo xtask footprint [--opt LEVEL] [--list]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
+//! cargo xtask downstream
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
@@ -15,6 +16,7 @@
 
 mod budget;
 mod docs;
+mod downstream;
 mod elf;
 mod firmware;
 mod footprint;
@@ -33,7 +35,8 @@ usage: cargo xtask <command> [options]
 commands:
   ci [--fuzz-seconds N]
       firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4 and count-host with their gates, fuzz fmt and smoke (20 s each)
+      count-m4 and count-host with their gates, downstream, fuzz fmt and
+      smoke (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
       link it with panic-never (must link) and with a deliberate panic (must not)
@@ -47,6 +50,9 @@ commands:
       flash, RAM, code by crate and by workload, library share, control path
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
+  downstream
+      a user's crates written from the docs (downstream/): the no_std one
+      built for the host and thumbv7em-none-eabihf, the host one run
 ";
 
 /// The command line, split into flags (with their values) and positionals.
@@ -149,6 +155,7 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
         )?),
         "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
+        "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())
@@ -291,6 +298,7 @@ fn ci(a: &Args) -> Result {
     let mut all = firmware::gates(&m4);
     all.extend(host::gates(&counts));
     budget::gate(&all)?;
+    downstream::run()?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
     fuzz::run(&fuzz::Options {

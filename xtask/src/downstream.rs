@@ -1,0 +1,44 @@
+//! The downstream check (`downstream/`): a user's crates written from the
+//! documentation only must keep building. `robot`, a firmware-like `no_std`
+//! library, is built for the host and for the Cortex-M4F target; `desk`, a
+//! host binary, runs the README's quickstart and drives `robot`'s loop, and
+//! fails on a wrong result.
+
+use std::process::Command;
+
+use crate::firmware::TARGET;
+use crate::util::{self, Result, step};
+
+fn cargo(args: &[&str]) -> Command {
+    let mut c = Command::new("cargo");
+    c.current_dir(util::root().join("downstream")).args(args);
+    c
+}
+
+/// fmt and clippy of the downstream workspace, `robot` built for the host
+/// and for [`TARGET`], `desk` built and run.
+pub fn run() -> Result {
+    util::need_rustup_target(TARGET)?;
+    step("downstream: fmt, clippy (host and thumbv7em-none-eabihf)");
+    crate::lint(
+        "downstream",
+        &[
+            &["--workspace", "--all-targets"],
+            &["-p", "downstream-robot", "--target", TARGET],
+        ],
+    )?;
+    step("downstream: robot (no_std) for the host");
+    util::run(&mut cargo(&["build", "-p", "downstream-robot"]))?;
+    step(&format!("downstream: robot (no_std) for {TARGET}"));
+    util::run(&mut cargo(&[
+        "build",
+        "-p",
+        "downstream-robot",
+        "--target",
+        TARGET,
+    ]))?;
+    step("downstream: desk (host): the README's quickstart and the robot's loop");
+    util::run(&mut cargo(&["run", "-p", "downstream-desk"]))?;
+    println!("downstream: PASS");
+    Ok(())
+}
