@@ -80,6 +80,18 @@ pub enum DhConvention {
 
 /// One joint of a DH chain: its kind, its constant parameters and the
 /// offset added to its joint value (the module docs give the transform).
+///
+/// ```
+/// use core::f64::consts::FRAC_PI_2;
+/// use hitl_formation::arm::{DhJoint, JointKind};
+///
+/// // A slider along z, turned a quarter turn about it, travel from 0.5 m.
+/// let slider = DhJoint::Prismatic { a: 0.0, alpha: 0.0, theta: FRAC_PI_2, offset: 0.5 };
+/// assert_eq!(slider.kind(), JointKind::Prismatic);
+/// assert_eq!(slider.theta_d(0.25), (FRAC_PI_2, 0.75)); // (θ, d = q + offset)
+/// let hinge = DhJoint::Revolute { a: 0.4, alpha: 0.0, d: 0.1, offset: 0.5 };
+/// assert_eq!(hinge.theta_d(0.25), (0.75, 0.1)); // (θ = q + offset, d)
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DhJoint<T> {
     /// A revolute joint: `θ = q + offset`.
@@ -180,6 +192,36 @@ impl<T: Real> DhJoint<T> {
 
 /// A three-joint DH chain in one convention, with a tool point in the last
 /// frame. Built by [`DhChain::try_new`], which checks every parameter once.
+///
+/// A SCARA-like chain in modified (Craig) DH: two vertical hinges 0.3 m
+/// apart, then a vertical slider 0.2 m further out.
+///
+/// ```
+/// use core::f64::consts::FRAC_PI_2;
+/// use hitl_formation::arm::{DhChain, DhConvention, DhJoint, JointKind};
+/// use hitl_formation::nalgebra::Vector3;
+///
+/// let chain = DhChain::try_new(
+///     DhConvention::Modified, // a, α of the link before each joint
+///     [
+///         DhJoint::Revolute { a: 0.0, alpha: 0.0, d: 0.0, offset: 0.0 },
+///         DhJoint::Revolute { a: 0.3, alpha: 0.0, d: 0.0, offset: 0.0 },
+///         DhJoint::Prismatic { a: 0.2, alpha: 0.0, theta: 0.0, offset: 0.0 },
+///     ],
+///     Vector3::zeros(), // tool at the origin of frame 3
+/// )?;
+/// assert_eq!(chain.kinds(), [JointKind::Revolute, JointKind::Revolute, JointKind::Prismatic]);
+/// let (p, j) = chain.fk_jacobian(&Vector3::new(FRAC_PI_2, 0.0, 0.1));
+/// assert!((p - Vector3::new(0.0, 0.5, 0.1)).norm() < 1e-12); // the arm along y, 0.1 m up
+/// assert!((j.column(2) - Vector3::z()).norm() < 1e-12); // the slider moves along z
+///
+/// // Every parameter is checked once, by name.
+/// let bad = DhJoint::Revolute { a: f64::NAN, alpha: 0.0, d: 0.0, offset: 0.0 };
+/// let joints = [DhJoint::Revolute { a: 0.0, alpha: 0.0, d: 0.0, offset: 0.0 }, bad, bad];
+/// let err = DhChain::try_new(DhConvention::Modified, joints, Vector3::zeros());
+/// assert_eq!(err, Err(hitl_formation::arm::ArmError::NonFinite("joints[1].a")));
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhChain<T> {
     convention: DhConvention,

@@ -28,7 +28,7 @@
 //!
 //! ```
 //! use hitl_formation::arm::{Arm3, ElbowDims, JointLimits, Kinematics};
-//! use nalgebra::{Isometry3, Vector3};
+//! use hitl_formation::nalgebra::{Isometry3, Vector3};
 //!
 //! let arm = Arm3::<f64>::try_new(
 //!     Kinematics::Elbow(ElbowDims { d1: 0.3, a2: 0.4, a3: 0.35 }),
@@ -79,6 +79,23 @@ pub(crate) fn col<T: Real, const K: usize>(m: &Matrix3<T>) -> Vector3<T> {
 
 /// The kinematic model of a 3-DOF arm: a closed-form preset or a general DH
 /// chain. All closed forms are in the arm's base frame `0`.
+///
+/// ```
+/// use hitl_formation::arm::{ElbowDims, JointKind};
+/// use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// use hitl_formation::prelude::*;
+///
+/// let elbow = Kinematics::Elbow(ElbowDims { d1: 0.3, a2: 0.4, a3: 0.35 }); // m
+/// assert_eq!(elbow.kinds(), [JointKind::Revolute; 3]);
+/// // The closed form and the general product of its DH table agree.
+/// let arm = Arm3::try_new(elbow, Isometry3::identity(), JointLimits::unbounded())?;
+/// let q = Vector3::new(0.3, -0.5, 1.1); // rad
+/// let (p, j) = arm.fk_jacobian(&q);
+/// let (p_dh, j_dh) = arm.as_dh().fk_jacobian(&q);
+/// assert!((p - p_dh).norm() < 1e-12 && (j - j_dh).norm() < 1e-12);
+/// assert_eq!(arm.as_dh().kinematics(), &Kinematics::Dh(elbow.to_dh()));
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kinematics<T> {
     /// Anthropomorphic (elbow) RRR arm.

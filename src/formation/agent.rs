@@ -225,7 +225,7 @@ struct Slot<T> {
 /// ```
 /// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{AgentController, AgentState, GradientLaw, NeighbourReading};
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
 /// let law = GradientLaw::uniform(f, 1.0).unwrap();
 /// let ctl = AgentController::<f64, 2>::from_gradient(&law, 0, 0.05).unwrap();

@@ -35,7 +35,7 @@ use crate::math::Real;
 /// ```
 /// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{FormationLaw, GradientLaw, LawInput};
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let f = Formation::from_distances(Graph::<3, 3>::triangle().unwrap(), &[1.0; 3]).unwrap();
 /// let law = GradientLaw::uniform(f, 2.0).unwrap();
 /// let x = [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.0), Vector2::new(1.0, 1.0)];

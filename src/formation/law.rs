@@ -106,6 +106,39 @@ impl<T> LawReport<T> {
 /// **Never panics.** Wrong lengths or non-finite inputs return an error and
 /// leave `u[..n]` zeroed (when `u` is long enough); a successful call never
 /// writes NaN or ±∞.
+///
+/// One simulation for either law: a follower pushed off a triangle, the
+/// two followers single integrators `ẋ_i = u_i` (eq. 5), Euler at 10 ms.
+///
+/// ```
+/// use hitl_formation::nalgebra::Vector2;
+/// use hitl_formation::prelude::*;
+///
+/// fn settle<L: FormationLaw<f64, 2>>(law: &L, x: &mut [Vector2<f64>; 3]) -> Result<(), Error> {
+///     let (mut state, mut u) = (law.new_state(), [Vector2::zeros(); 3]);
+///     for _ in 0..2_000 {
+///         law.compute(&mut state, LawInput::positions(x), &mut u)?;
+///         for i in (0..3).filter(|&i| !law.is_leader(i)) {
+///             x[i] += 0.01 * u[i];
+///         }
+///     }
+///     Ok(())
+/// }
+///
+/// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from); // m
+/// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
+/// let law6 = GradientLaw::uniform(shape.clone(), 1.0)?.with_leaders(&[0])?;
+/// let rate = RateSource::Filtered(DifferenceFilter::try_new(0.01, 20.0)?);
+/// let law9 = ModifiedLaw::uniform(shape.clone(), 1.0, 0.5, rate)?.with_leaders(&[0])?;
+/// let (mut a, mut b) = (x_ref, x_ref);
+/// a[1].x += 0.2; // 20 cm out
+/// b[1].x += 0.2;
+/// settle(&law6, &mut a)?;
+/// settle(&law9, &mut b)?;
+/// assert!(shape.potential(&a)? < 1e-12 && shape.potential(&b)? < 1e-12); // m⁴
+/// assert_eq!(a[0], x_ref[0]); // the leader was not moved
+/// # Ok::<(), Error>(())
+/// ```
 pub trait FormationLaw<T: Real, const D: usize> {
     /// Per-simulation mutable state (`()` for memoryless laws).
     type State;

@@ -311,9 +311,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// are leaders.
 ///
 /// ```
-/// use hitl_formation::formation::{DifferenceFilter, RateSource};
 /// use hitl_formation::nalgebra::Vector2;
-/// use hitl_formation::{formation::Formation, formation::FormationLaw, graph::Graph, formation::LawInput, formation::ModifiedLaw};
+/// use hitl_formation::prelude::*;
+///
 /// // A unit triangle, agent 0 the leader; ė filtered at 20 rad/s, 100 Hz.
 /// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from);
 /// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;

@@ -22,7 +22,7 @@ use crate::math::Real;
 ///
 /// ```
 /// use hitl_formation::formation::VelocityLimit;
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let lim = VelocityLimit::try_new(1.0).unwrap();
 /// let mut u = [Vector2::new(3.0, 4.0), Vector2::new(0.1, 0.0)];
 /// let mut flags = [false; 2];

@@ -118,7 +118,7 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 ///
 /// ```
 /// use hitl_formation::{formation::Formation, graph::Graph};
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let g = Graph::<3, 3>::triangle().unwrap();
 /// let f = Formation::from_distances(g, &[1.0, 1.0, 1.0]).unwrap();
 /// let h = 3f64.sqrt() / 2.0;

@@ -36,7 +36,7 @@ use crate::math::{Real, c};
 /// ```
 /// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{GradientLaw, StepBound};
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let x = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.8)];
 /// let f = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
 /// let law = GradientLaw::uniform(f, 5.0).unwrap();

@@ -18,6 +18,29 @@ use super::{Hitl, HitlError, HitlParams};
 /// leak, no speed limit, the default resolved-rate damping
 /// ([`RateOptions::default`]), readings stale after 10 ticks, master and
 /// follower jumps above `5 m/s · T`, a freeze after 50 ticks.
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// use hitl_formation::hitl::HitlError;
+///
+/// // The impedance runs at 1 ms: a 2 ms tick would filter at the wrong rate.
+/// let r = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp)
+///     .period(2e-3)
+///     .build();
+/// assert_eq!(r.err(), Some(HitlError::PeriodMismatch("impedance")));
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 #[must_use = "a builder does nothing until `build`"]
 pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {

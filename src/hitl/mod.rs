@@ -85,12 +85,9 @@
 //!
 //! ```
 //! use hitl_formation::arm::ElbowDims;
-//! use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
+//! use hitl_formation::hitl::HitlStateOf;
 //! use hitl_formation::nalgebra::{Isometry3, Vector3};
-//! use hitl_formation::{
-//!     arm::Arm3, hitl::FollowerReading, formation::Formation, graph::Graph, hitl::Hitl, hitl::HitlInput, hitl::HitlOutput, hitl::HitlStateOf,
-//!     impedance::Impedance, arm::JointLimits, arm::Kinematics,
-//! };
+//! use hitl_formation::prelude::*;
 //!
 //! # fn main() -> Result<(), hitl_formation::Error> {
 //! let period = 1e-3; // s
@@ -185,6 +182,41 @@ use crate::{arm::RateOptions, formation::VelocityLimit, math::FiniteCheck};
 ///
 /// `N` is the capacity in agents (at most 64) and `E` in edges; they must
 /// hold the law's formation.
+///
+/// Three Cartesian gantries (the tool at `p = (q3, q2, q1)`, m) holding a
+/// triangle under law (6); the [module docs](self) build the paper's loop of
+/// elbow arms under law (9) and tick it.
+///
+/// ```
+/// use hitl_formation::arm::CartesianDims;
+/// use hitl_formation::hitl::HitlError;
+/// use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// use hitl_formation::prelude::*;
+///
+/// let gantry = Arm3::try_new(
+///     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+///     Isometry3::identity(),
+///     JointLimits::unbounded(),
+/// )?;
+/// let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// let imp = Impedance::builder(1e-3, 200.0) // T = 1 ms, ė filtered at 200 rad/s
+///     .stiffness_diagonal(Vector3::repeat(100.0)) // K = 100 N/m
+///     .build()?;
+///
+/// // One follower arm for the law's two followers: refused, by count.
+/// let short = Hitl::<f64, _, 3, 3>::builder(law.clone(), gantry, &[gantry], imp).build();
+/// assert_eq!(short.err(), Some(HitlError::FollowerCount { expected: 2, got: 1 }));
+///
+/// let hitl = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp)
+///     .speed_limit(0.25) // m/s
+///     .build()?;
+/// assert_eq!(hitl.params().period(), 1e-3); // the impedance's
+/// assert_eq!(hitl.params().speed_limit(), Some(0.25));
+/// assert_eq!(hitl.followers().len(), 2);
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Hitl<T: Real, L, const N: usize, const E: usize> {
     law: L,

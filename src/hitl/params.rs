@@ -10,6 +10,35 @@ use super::HitlError;
 /// The validated parameters of a [`Hitl`](super::Hitl): the coupling and
 /// the checks of the readings. Read-only; set them on the
 /// [`HitlBuilder`](super::HitlBuilder) (whose methods have the same names).
+///
+/// `hitl` below is the loop of the [`Hitl`](super::Hitl) example: three
+/// Cartesian gantries at the origin (`p = (q3, q2, q1)`, m), the triangle
+/// `x0` under law (6), with the builder's defaults:
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// # let hitl = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp).build()?;
+/// let p = hitl.params();
+/// assert_eq!(p.period(), 1e-3); // the impedance's (s)
+/// assert_eq!(p.leak(), 0.0); // no leak (1/s)
+/// assert_eq!(p.speed_limit(), None);
+/// assert_eq!(p.max_age(), 10); // ticks
+/// assert!((p.max_master_step() - 5.0 * 1e-3).abs() < 1e-15); // 5 m/s · T (m)
+/// assert!((p.max_follower_step() - 5.0 * 1e-3).abs() < 1e-15);
+/// assert_eq!(p.freeze_ticks(), 50);
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HitlParams<T: Real> {
     pub(super) period: T,

@@ -11,6 +11,46 @@ use super::params::HitlParams;
 use super::state::{FollowerMemory, HitlState};
 
 /// One follower's reading for a tick.
+///
+/// `hitl` below is the loop of the [`Hitl`](super::Hitl) example: three
+/// Cartesian gantries at the origin (`p = (q3, q2, q1)`, m), the triangle
+/// `x0` under law (6).
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// # let hitl = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp).build()?;
+/// # // A gantry's joints for a tool point: p = (q3, q2, q1).
+/// # let q = |x: Vector3<f64>| Vector3::new(x.z, x.y, x.x);
+/// let fresh = [FollowerReading::fresh(q(x0[1])), FollowerReading::fresh(q(x0[2]))];
+/// let input = |followers| HitlInput {
+///     q_master: q(x0[0]),
+///     qd_master: Vector3::zeros(),
+///     master_age: 0,
+///     followers,
+/// };
+/// let mut state = hitl.new_state();
+/// hitl.tick(&mut state, &input(&fresh));
+///
+/// // Follower 1's reading is 20 ticks old: it holds (zero joint rate, its
+/// // last used position in the law) and is flagged; the loop goes on.
+/// let late = [FollowerReading { age: 20, ..fresh[0] }, fresh[1]];
+/// let out = hitl.tick(&mut state, &input(&late));
+/// assert_eq!(out.flags.stale, 1 << 1); // bit i: agent i
+/// assert_eq!(out.follower_rates[1], Vector3::zeros());
+/// assert_eq!(out.flags.fault, None);
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FollowerReading<T: Real> {
     /// Joint positions `q_i` (rad or m).
@@ -39,6 +79,47 @@ impl<T: Real> FollowerReading<T> {
 }
 
 /// The inputs of one tick.
+///
+/// `hitl` below is the loop of the [`Hitl`](super::Hitl) example: three
+/// Cartesian gantries at the origin (`p = (q3, q2, q1)`, m), the triangle
+/// `x0` under law (6).
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// # let hitl = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp).build()?;
+/// # // A gantry's joints for a tool point: p = (q3, q2, q1).
+/// # let q = |x: Vector3<f64>| Vector3::new(x.z, x.y, x.x);
+/// use hitl_formation::hitl::HitlFault;
+///
+/// let readings = [FollowerReading::fresh(q(x0[1])), FollowerReading::fresh(q(x0[2]))];
+/// let input = HitlInput {
+///     q_master: q(x0[0]),          // joint positions (m: a gantry's joints slide)
+///     qd_master: Vector3::zeros(), // joint rates (m/s)
+///     master_age: 0,               // read this tick
+///     followers: &readings,        // agent i at index i − 1
+/// };
+/// let mut state = hitl.new_state();
+/// assert!(hitl.tick(&mut state, &input).flags.is_nominal()); // on the shape, at rest
+///
+/// // A master reading older than `max_age` (10 ticks by default) is a fault:
+/// // the safe output, no torque and every follower holding.
+/// let old = HitlInput { master_age: 11, ..input };
+/// let out = hitl.tick(&mut state, &old);
+/// assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
+/// assert_eq!(out.torque, Vector3::zeros());
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct HitlInput<'a, T: Real> {
     /// Master joint positions `q_m` (rad or m).

@@ -8,6 +8,45 @@ use crate::math::Real;
 
 /// The mutable state of a [`Hitl`](super::Hitl) loop, from
 /// [`Hitl::new_state`](super::Hitl::new_state).
+///
+/// `hitl` below is the loop of the [`Hitl`](super::Hitl) example: three
+/// Cartesian gantries at the origin (`p = (q3, q2, q1)`, m), the triangle
+/// `x0` under law (6).
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// # let hitl = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp).build()?;
+/// # // A gantry's joints for a tool point: p = (q3, q2, q1).
+/// # let q = |x: Vector3<f64>| Vector3::new(x.z, x.y, x.x);
+/// // The whole triangle 1 cm up: on the shape, at rest.
+/// let up = x0.map(|x| x + Vector3::new(0.0, 0.0, 0.01));
+/// let readings = [FollowerReading::fresh(q(up[1])), FollowerReading::fresh(q(up[2]))];
+/// let input = HitlInput {
+///     q_master: q(up[0]),
+///     qd_master: Vector3::zeros(),
+///     master_age: 0,
+///     followers: &readings,
+/// };
+/// // Two loops of one configuration, each with its own state.
+/// let (mut a, mut b) = (hitl.new_state(), hitl.new_state());
+/// hitl.tick(&mut a, &input);
+/// assert!((a.reference() - up[0]).norm() < 1e-12); // the first tick syncs x_m to the hand
+/// assert_eq!(b.reference(), Vector3::zeros()); // b has not ticked
+/// hitl.tick(&mut b, &input);
+/// assert_eq!(a.reference(), b.reference());
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct HitlState<T: Real, S, const N: usize> {
     /// The law's state for the followers' commands (leader at `x_h`).

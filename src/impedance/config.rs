@@ -38,6 +38,24 @@ pub enum TorqueLimitMode {
 /// each with its own [`ImpedanceState`](super::ImpedanceState); swapping
 /// the configuration between updates is bumpless (see the
 /// [module docs](super)).
+///
+/// ```
+/// use hitl_formation::impedance::Impedance;
+/// use hitl_formation::nalgebra::{Matrix3, Vector3};
+///
+/// // K = 300 N/m, D = 3 N·s/m, no mass; T = 1 ms, ė filtered at 200 rad/s.
+/// let (k, d) = (Matrix3::identity() * 300.0, Matrix3::identity() * 3.0);
+/// let imp = Impedance::try_new(1e-3, 200.0, Matrix3::zeros(), d, k)?;
+/// // Passive on a device with b = 0.5 N·s/m per axis, since
+/// // b > (T/2)(K + ω_c D) = 0.0005 · (300 + 600) = 0.45 N·s/m.
+/// let report = imp.passivity(Vector3::repeat(0.5));
+/// assert!((report.required_damping - Vector3::repeat(0.45)).norm() < 1e-12);
+/// assert!(report.margin.min() > 0.0);
+/// // A stiffer spring needs more device damping than the device has.
+/// let stiff = imp.to_builder().stiffness_diagonal(Vector3::repeat(3000.0));
+/// assert!(stiff.require_passive(Vector3::repeat(0.5)).build().is_err());
+/// # Ok::<(), hitl_formation::impedance::ImpedanceError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Impedance<T: Real> {
     pub(crate) period: T,

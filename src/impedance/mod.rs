@@ -86,7 +86,7 @@
 //!
 //! ```
 //! use hitl_formation::impedance::{Impedance, ImpedanceState};
-//! use nalgebra::{Matrix3, Vector3};
+//! use hitl_formation::nalgebra::{Matrix3, Vector3};
 //!
 //! let t = 1e-4_f32; // 10 kHz
 //! let cfg = Impedance::builder(t, 2.0 * core::f32::consts::PI * 100.0) // 100 Hz cutoff

@@ -17,8 +17,12 @@ use nalgebra::{Matrix, Storage};
 
 use super::Real;
 
-/// Accumulates values so that one test tells whether all were finite
-/// (see the [module docs](self) for the proof and its one caveat).
+/// Accumulates values so that one test tells whether all were finite: a
+/// NaN or infinite value makes the IEEE-754 sum non-finite, so a finite sum
+/// proves every added value finite. The one caveat: finite values near the
+/// type's largest can overflow when added, so a non-finite sum means "some
+/// value was not finite, or the values were too large to add"
+/// ([`all_finite`] tells the two apart).
 ///
 /// ```
 /// use hitl_formation::math::FiniteCheck;
