@@ -181,6 +181,23 @@ impl<T: Real> Kinematics<T> {
 
 /// Joint position limits `lo ≤ q ≤ hi` (rad or m) and joint-rate limits
 /// `|q̇_i| ≤ rate_i` (rad/s or m/s). Infinite values mean "no limit".
+///
+/// ```
+/// use hitl_formation::arm::{ArmError, JointLimits};
+/// use hitl_formation::nalgebra::Vector3;
+///
+/// let lo = Vector3::new(-3.0, -1.5, -2.5); // rad
+/// let hi = Vector3::new(3.0, 1.5, 0.0);
+/// let limits = JointLimits::try_new(lo, hi, Vector3::repeat(2.0))?; // ≤ 2 rad/s
+/// assert!(limits.contains(&Vector3::new(0.0, 1.0, -1.0)));
+/// assert_eq!(limits.clamp(&Vector3::new(0.0, 2.0, 0.5)), Vector3::new(0.0, 1.5, 0.0));
+///
+/// // Limits the wrong way round are refused by name.
+/// let crossed = JointLimits::try_new(hi, lo, Vector3::repeat(2.0));
+/// let limit = "<= hi[0] and < +inf";
+/// assert_eq!(crossed, Err(ArmError::InvalidLimits { name: "lo[0]", limit }));
+/// # Ok::<(), ArmError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits<T> {
     /// Lower position limits.

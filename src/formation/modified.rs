@@ -205,6 +205,39 @@ impl<T: Real> Default for ExactSolver<T> {
 }
 
 /// Where the edge rates `ė_k` of law (9) come from.
+///
+/// A follower 10 cm off a triangle, every agent at rest: measured rates
+/// give `ė = 0`, so law (9) is law (6); the exact closed loop solves
+/// `(I + 2RᵀHR) u = −RᵀΔe`, whose solution is never longer than law (6)'s
+/// `−RᵀΔe`, since `I + 2RᵀHR ⪰ I`.
+///
+/// ```
+/// use hitl_formation::formation::ExactSolver;
+/// use hitl_formation::nalgebra::Vector2;
+/// use hitl_formation::prelude::*;
+///
+/// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from); // m
+/// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
+/// let mut x = x_ref;
+/// x[2].y += 0.1;
+/// let (rest, zero) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
+/// let norm = |u: &[Vector2<f64>; 3]| u.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+///
+/// let law6 = GradientLaw::uniform(shape.clone(), 1.0)?;
+/// let mut u6 = zero;
+/// law6.compute(&mut (), LawInput::positions(&x), &mut u6)?; // law (6) has no state
+///
+/// let measured = ModifiedLaw::uniform(shape.clone(), 1.0, 0.5, RateSource::Measured)?;
+/// let mut u = zero;
+/// let input = LawInput::with_velocities(&x, &rest); // m, m/s
+/// measured.compute(&mut measured.new_state(), input, &mut u)?;
+/// assert!((0..3).all(|i| (u[i] - u6[i]).norm() < 1e-15));
+///
+/// let exact = ModifiedLaw::uniform(shape, 1.0, 0.5, RateSource::Exact(ExactSolver::default()))?;
+/// exact.compute(&mut exact.new_state(), LawInput::positions(&x), &mut u)?;
+/// assert!(u[2].y < 0.0 && norm(&u) <= norm(&u6)); // pulled down, more gently
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RateSource<T> {
     /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
