@@ -1,39 +1,19 @@
 //! The HITL tick (Figs. 2–3) and the paper's claims in the documented
 //! scenario (§IV).
 
-use hitl_formation::arm::{CartesianDims, ElbowDims, RateOptions};
-use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource};
+mod common;
+
+use common::{for_both_floats, is_f32, rig_arms, rig_elbow, rig_law, v3};
+use hitl_formation::arm::{CartesianDims, RateOptions};
+use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, ModifiedState, RateSource};
 use hitl_formation::sim::{LawKind, PaperScenario, Summary};
 use hitl_formation::{
     Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation,
     formation::GradientLaw, graph::Graph, hitl::FollowerReading, hitl::Hitl, hitl::HitlError,
-    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, impedance::Impedance,
+    hitl::HitlFault, hitl::HitlFlags, hitl::HitlInput, hitl::HitlParams, hitl::HitlState,
+    impedance::Impedance,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-
-fn v<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(T::of_f64(x), T::of_f64(y), T::of_f64(z))
-}
-
-fn elbow<T: Real>(base: Vector3<T>) -> Arm3<T> {
-    let f = T::of_f64;
-    let inf = f(f64::INFINITY);
-    Arm3::try_new(
-        Kinematics::Elbow(ElbowDims {
-            d1: f(0.1),
-            a2: f(0.2),
-            a3: f(0.2),
-        }),
-        Isometry3::from_parts(Translation3::from(base), UnitQuaternion::identity()),
-        JointLimits::try_new(
-            Vector3::repeat(-inf),
-            Vector3::repeat(inf),
-            Vector3::repeat(f(2.0)),
-        )
-        .unwrap(),
-    )
-    .unwrap()
-}
 
 type Law<T> = ModifiedLaw<T, 3, 3>;
 
@@ -46,46 +26,29 @@ struct Rig<T: Real> {
 
 fn rig<T: Real>() -> Rig<T> {
     let f = T::of_f64;
-    let master = elbow::<T>(Vector3::zeros());
-    let followers = [
-        elbow::<T>(v(0.45, -0.25, 0.0)),
-        elbow::<T>(v(0.45, 0.25, 0.0)),
-    ];
-    let targets = [v::<T>(0.2, 0.0, 0.2), v(0.3, -0.12, 0.2), v(0.3, 0.12, 0.2)];
-    let up = v::<T>(0.0, 0.6, -1.2);
-    let q0 = [
-        master.ik_nearest(&targets[0], &up).unwrap(),
-        followers[0].ik_nearest(&targets[1], &up).unwrap(),
-        followers[1].ik_nearest(&targets[2], &up).unwrap(),
-    ];
-    let x = [
-        master.fk(&q0[0]),
-        followers[0].fk(&q0[1]),
-        followers[1].fk(&q0[2]),
-    ];
-    let shape = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
+    let arms = rig_arms::<T>(f64::INFINITY);
+    let law = rig_law(&arms);
     let period = f(1e-3);
-    let law = ModifiedLaw::uniform(
-        shape,
-        f(200.0),
-        f(60.0),
-        RateSource::Filtered(DifferenceFilter::try_new(period, f(50.0)).unwrap()),
-    )
-    .unwrap()
-    .with_leaders(&[0])
-    .unwrap();
     let imp = Impedance::builder(period, f(200.0))
         .stiffness_diagonal(Vector3::repeat(f(300.0)))
         .damping_diagonal(Vector3::repeat(f(3.0)))
         .force_limit(f(10.0))
         .build()
         .unwrap();
-    let hitl = Hitl::builder(law, master, &followers, imp)
+    let hitl = Hitl::builder(law, arms.master, &arms.followers, imp)
         .period(period)
         .leak(f(0.5))
         .build()
         .unwrap();
-    Rig { hitl, q0 }
+    Rig { hitl, q0: arms.q0 }
+}
+
+/// Fresh readings of both followers on the shape.
+fn on_shape<T: Real>(r: &Rig<T>) -> [FollowerReading<T>; 2] {
+    [
+        FollowerReading::fresh(r.q0[1]),
+        FollowerReading::fresh(r.q0[2]),
+    ]
 }
 
 fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -> HitlInput<'_, T> {
@@ -100,10 +63,7 @@ fn input<T: Real>(q_m: Vector3<T>, qd_m: Vector3<T>, f: &[FollowerReading<T>]) -
 fn at_rest_on_shape<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     for _ in 0..100 {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
         assert!(out.flags.is_nominal(), "{:?}", out.flags);
@@ -117,15 +77,7 @@ fn at_rest_on_shape<T: Real>() {
     }
 }
 
-#[test]
-fn at_rest_on_shape_f64() {
-    at_rest_on_shape::<f64>();
-}
-
-#[test]
-fn at_rest_on_shape_f32() {
-    at_rest_on_shape::<f32>();
-}
+for_both_floats!(at_rest_on_shape);
 
 /// When the leader moves and the followers stand still, the followers are
 /// commanded after it, the reference lags the hand and the force pulls the
@@ -133,13 +85,10 @@ fn at_rest_on_shape_f32() {
 fn lagging_followers_pull_the_hand_back<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let j = r.hitl.master().jacobian(&r.q0[0]);
     // Hand moving at 0.1 m/s along −x (away from the followers at +x).
-    let xd = v::<T>(-0.1, 0.0, 0.0);
+    let xd = v3::<T>(-0.1, 0.0, 0.0);
     let qd = j.try_inverse().unwrap() * xd;
     let mut q = r.q0[0];
     let mut last = None;
@@ -167,27 +116,20 @@ fn lagging_followers_pull_the_hand_back<T: Real>() {
     assert!((tau - out.torque).norm() <= T::of_f64(1e-4) * (T::one() + tau.norm()));
 }
 
-#[test]
-fn lagging_followers_pull_the_hand_back_f64() {
-    lagging_followers_pull_the_hand_back::<f64>();
+for_both_floats!(lagging_followers_pull_the_hand_back);
+
+/// The output of a faulted tick: no torque, force or follower rate.
+fn safe<T: Real>(out: &hitl_formation::hitl::HitlOutput<T, 3, 3>) {
+    assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
+    assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
 }
 
-#[test]
-fn lagging_followers_pull_the_hand_back_f32() {
-    lagging_followers_pull_the_hand_back::<f32>();
-}
-
+/// A wrong reading count, a non-finite, stale or jumping master: the fault
+/// and the safe output; good readings recover, a jump re-syncs.
 fn faults<T: Real>() {
     let r = rig::<T>();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let nan = T::of_f64(f64::NAN);
-    let safe = |out: &hitl_formation::hitl::HitlOutput<T, 3, 3>| {
-        assert!(out.torque == Vector3::zeros() && out.force == Vector3::zeros());
-        assert!(out.follower_rates.iter().all(|q| *q == Vector3::zeros()));
-    };
 
     // Wrong number of readings.
     let mut s = r.hitl.new_state();
@@ -206,7 +148,7 @@ fn faults<T: Real>() {
     // Non-finite master reading.
     let out = r.hitl.tick(
         &mut s,
-        &input(v(0.0, f64::NAN, 0.0), Vector3::zeros(), &fol),
+        &input(v3(0.0, f64::NAN, 0.0), Vector3::zeros(), &fol),
     );
     assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
     safe(&out);
@@ -229,7 +171,7 @@ fn faults<T: Real>() {
     assert!(out.flags.is_nominal(), "{:?}", out.flags);
 
     // A jump of the master (here 0.3 rad on the base joint in one tick).
-    let jumped = r.q0[0] + v(0.3, 0.0, 0.0);
+    let jumped = r.q0[0] + v3(0.3, 0.0, 0.0);
     let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
     assert_eq!(out.flags.fault, Some(HitlFault::MasterJump));
     safe(&out);
@@ -237,10 +179,17 @@ fn faults<T: Real>() {
     let out = r.hitl.tick(&mut s, &input(jumped, Vector3::zeros(), &fol));
     assert!(out.flags.fault.is_none());
     assert!((out.reference - out.positions[0]).norm() < T::of_f64(0.01));
+}
 
-    // Frozen readings: identical joints while the rates say it moves.
+for_both_floats!(faults);
+
+/// Frozen readings: identical joints while the rates say the master moves
+/// are a fault from the 50th tick on.
+fn frozen_master<T: Real>() {
+    let r = rig::<T>();
+    let fol = on_shape(&r);
     let mut s = r.hitl.new_state();
-    let qd = v::<T>(0.1, 0.0, 0.0);
+    let qd = v3::<T>(0.1, 0.0, 0.0);
     let mut first = None;
     for k in 0..60 {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
@@ -252,21 +201,13 @@ fn faults<T: Real>() {
     assert_eq!(first, Some(50));
 }
 
-#[test]
-fn faults_f64() {
-    faults::<f64>();
-}
-
-#[test]
-fn faults_f32() {
-    faults::<f32>();
-}
+for_both_floats!(frozen_master);
 
 fn stale_followers_hold<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
     // Followers displaced from the shape, so they would move.
-    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
     let fresh = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
     let out = r
         .hitl
@@ -286,7 +227,7 @@ fn stale_followers_hold<T: Real>() {
     assert_eq!(out.follower_rates[1], Vector3::zeros());
     assert!(out.follower_rates[2].norm() > T::zero());
     // A NaN reading is treated the same, with the last good position.
-    let bad = FollowerReading::fresh(v(f64::NAN, 0.0, 0.0));
+    let bad = FollowerReading::fresh(v3(f64::NAN, 0.0, 0.0));
     let out = r
         .hitl
         .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &[bad, fresh[1]]));
@@ -300,33 +241,26 @@ fn stale_followers_hold<T: Real>() {
     assert_eq!(out.flags.fault, Some(HitlFault::NoFollowerPosition(1)));
 }
 
-#[test]
-fn stale_followers_hold_f64() {
-    stale_followers_hold::<f64>();
+for_both_floats!(stale_followers_hold);
+
+/// The rig's state, of law (9) on three agents in 3D.
+type State<T> = HitlState<T, ModifiedState<T, 3, 3, 3>, 3>;
+
+/// 0.3 rad on follower 1's shoulder: about 0.1 m at the hand, far above
+/// the 5 mm per tick allowed at 1 kHz.
+fn far<T: Real>(r: &Rig<T>) -> Vector3<T> {
+    r.q0[1] + v3(0.0, 0.3, 0.0)
 }
 
-#[test]
-fn stale_followers_hold_f32() {
-    stale_followers_hold::<f32>();
-}
-
-/// A follower reading whose end-effector jumps is not used: a one-tick
-/// outlier holds the follower for two ticks and leaves the reference and
-/// the force exactly as without it; a lasting step is taken on the next
-/// tick; a small step is used at once. Non-finite measured rates are
-/// replaced and flagged.
-fn follower_jumps_hold<T: Real>() {
-    let r = rig::<T>();
+/// Eight ticks at rest with a one-tick outlier of follower 1 at tick 4,
+/// beside the same ticks without it: the outlier holds the follower for
+/// two ticks and leaves the reference and the force exactly as without
+/// it. Returns the state of the run with the outlier.
+fn outlier_run<T: Real>(r: &Rig<T>) -> State<T> {
     let (mut clean, mut glitchy) = (r.hitl.new_state(), r.hitl.new_state());
     let still = Vector3::zeros();
-    let good = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
-    // 0.3 rad on the shoulder: about 0.1 m at the hand, far above the
-    // 5 mm per tick allowed at 1 kHz.
-    let far = r.q0[1] + v(0.0, 0.3, 0.0);
-    let outlier = [FollowerReading::fresh(far), good[1]];
+    let good = on_shape(r);
+    let outlier = [FollowerReading::fresh(far(r)), good[1]];
     for k in 0..8 {
         let a = r.hitl.tick(&mut clean, &input(r.q0[0], still, &good));
         let g = r.hitl.tick(
@@ -351,6 +285,27 @@ fn follower_jumps_hold<T: Real>() {
             assert_eq!(g.follower_rates[1], Vector3::zeros(), "tick {k}");
         }
     }
+    glitchy
+}
+
+/// A follower reading whose end-effector jumps is not used: a one-tick
+/// outlier holds the follower for two ticks and leaves the reference and
+/// the force exactly as without it.
+fn follower_outlier_holds<T: Real>() {
+    outlier_run(&rig::<T>());
+}
+
+for_both_floats!(follower_outlier_holds);
+
+/// After an outlier: a lasting step is taken on the next tick, a small step
+/// is used at once, non-finite measured rates are replaced and flagged, and
+/// a fault does not switch the followers' check off.
+fn follower_jumps_hold<T: Real>() {
+    let r = rig::<T>();
+    let mut glitchy = outlier_run(&r);
+    let still = Vector3::zeros();
+    let good = on_shape(&r);
+    let far = far(&r);
     // A lasting step: refused once, then used.
     let moved = [FollowerReading::fresh(far), good[1]];
     let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &moved));
@@ -361,7 +316,7 @@ fn follower_jumps_hold<T: Real>() {
     let fk = r.hitl.followers()[0].fk(&far);
     assert!((out.positions[1] - fk).norm() < T::of_f64(1e-6), "{fk:?}");
     // A step within the bound is used at once.
-    let near = far + v(0.0, 1e-3, 0.0);
+    let near = far + v3(0.0, 1e-3, 0.0);
     let out = r.hitl.tick(
         &mut glitchy,
         &input(r.q0[0], still, &[FollowerReading::fresh(near), good[1]]),
@@ -369,7 +324,7 @@ fn follower_jumps_hold<T: Real>() {
     assert_eq!((out.flags.jumped, out.flags.stale), (0, 0));
     // Non-finite measured rates: the reading is used, the rates replaced.
     let nan_rates = FollowerReading {
-        qd: Some(v(0.0, f64::NAN, 0.0)),
+        qd: Some(v3(0.0, f64::NAN, 0.0)),
         ..FollowerReading::fresh(near)
     };
     let out = r
@@ -377,6 +332,30 @@ fn follower_jumps_hold<T: Real>() {
         .tick(&mut glitchy, &input(r.q0[0], still, &[nan_rates, good[1]]));
     assert_eq!(out.flags.rates_replaced, 0b010);
     assert_eq!((out.flags.stale, out.flags.jumped), (0, 0));
+    // A fault (here a stale master) does not switch the followers' check
+    // off: agent 2's outlier on the re-sync tick is refused (bit 2).
+    let readings = [FollowerReading::fresh(near), good[1]];
+    let stale_master = HitlInput {
+        master_age: 11,
+        ..input(r.q0[0], still, &readings)
+    };
+    let out = r.hitl.tick(&mut glitchy, &stale_master);
+    assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
+    let outlier2 = [
+        FollowerReading::fresh(near),
+        FollowerReading::fresh(r.q0[2] + v3(0.0, 0.3, 0.0)),
+    ];
+    let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &outlier2));
+    assert_eq!(out.flags.fault, None);
+    assert_eq!((out.flags.jumped, out.flags.stale), (0b100, 0b100));
+    assert_eq!(out.follower_rates[2], Vector3::zeros());
+}
+
+for_both_floats!(follower_jumps_hold);
+
+/// Replaced rates and a refused jump are not a nominal tick.
+#[test]
+fn replaced_rates_and_jumps_are_not_nominal() {
     for flags in [
         HitlFlags {
             rates_replaced: 0b010,
@@ -389,43 +368,29 @@ fn follower_jumps_hold<T: Real>() {
     ] {
         assert!(!flags.is_nominal(), "{flags:?}");
     }
-    // A fault (here a stale master) does not switch the followers' check
-    // off: agent 2's outlier on the re-sync tick is refused (bit 2).
-    let readings = [FollowerReading::fresh(near), good[1]];
-    let stale_master = HitlInput {
-        master_age: 11,
-        ..input(r.q0[0], still, &readings)
-    };
-    let out = r.hitl.tick(&mut glitchy, &stale_master);
-    assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
-    let outlier2 = [
-        FollowerReading::fresh(near),
-        FollowerReading::fresh(r.q0[2] + v(0.0, 0.3, 0.0)),
-    ];
-    let out = r.hitl.tick(&mut glitchy, &input(r.q0[0], still, &outlier2));
-    assert_eq!(out.flags.fault, None);
-    assert_eq!((out.flags.jumped, out.flags.stale), (0b100, 0b100));
-    assert_eq!(out.follower_rates[2], Vector3::zeros());
 }
 
-#[test]
-fn follower_jumps_hold_f64() {
-    follower_jumps_hold::<f64>();
-}
+/// The rig's law, master, followers, impedance and parameters.
+type Parts<T> = (Law<T>, Arm3<T>, [Arm3<T>; 2], Impedance<T>, HitlParams<T>);
 
-#[test]
-fn follower_jumps_hold_f32() {
-    follower_jumps_hold::<f32>();
-}
-
-#[test]
-fn construction_errors() {
+/// The rig's parts in `f64`, to build variants of its loop.
+fn parts() -> Parts<f64> {
     let r = rig::<f64>();
-    let law = r.hitl.law().clone();
-    let master = *r.hitl.master();
     let fol = r.hitl.followers();
-    let imp = *r.hitl.impedance();
-    let p = *r.hitl.params();
+    (
+        r.hitl.law().clone(),
+        *r.hitl.master(),
+        [fol[0], fol[1]],
+        *r.hitl.impedance(),
+        *r.hitl.params(),
+    )
+}
+
+/// The builder checks the follower count and that the law has one leader.
+#[test]
+fn construction_checks_followers_and_leaders() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
     let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     assert_eq!(
         build(law.clone(), &fol[..1]).build().err(),
@@ -453,6 +418,15 @@ fn construction_errors() {
             .err(),
         Some(HitlError::Leaders(2))
     );
+}
+
+/// Each bad parameter is an error naming it, and the period must be the
+/// impedance law's.
+#[test]
+fn construction_checks_parameters() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
+    let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     type Builder<'a> = hitl_formation::hitl::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
     type Set = fn(Builder<'_>) -> Builder<'_>;
     let cases: [(HitlError, Set); 8] = [
@@ -490,6 +464,14 @@ fn construction_errors() {
         build(law.clone(), fol).period(2e-3).build().err(),
         Some(HitlError::PeriodMismatch("impedance"))
     );
+}
+
+/// The law's filter period must be the loop's; the messages say what to
+/// do; a law of smaller capacity than the loop builds.
+#[test]
+fn construction_checks_the_law() {
+    let (law, master, fol, imp, p) = parts();
+    let fol: &[Arm3<f64>] = &fol;
     // The law's derivative filter at 10 ms in a 1 ms loop: its rates would
     // be ten times off.
     let slow_filter = ModifiedLaw::uniform(
@@ -529,10 +511,6 @@ fn construction_errors() {
             .build()
             .is_ok()
     );
-}
-
-fn is_f32<T: Real>() -> bool {
-    T::EPSILON.as_f64() > 1e-10
 }
 
 /// Every output of a tick is finite; a fault gives the safe output.
@@ -578,12 +556,9 @@ fn with_master<T: Real>(r: &Rig<T>, master: Arm3<T>) -> Hitl<T, Law<T>, 3, 3> {
 fn far_formation_potential_saturates<T: Real>() {
     let r = rig::<T>();
     let far = if is_f32::<T>() { 1e10 } else { 1e78 };
-    let hitl = with_master(&r, elbow::<T>(v(far, 0.0, 0.0)));
+    let hitl = with_master(&r, rig_elbow::<T>(v3(far, 0.0, 0.0), f64::INFINITY));
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let out = hitl.tick(&mut s, &input(r.q0[0], Vector3::zeros(), &fol));
     assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     finite_or_safe(&out);
@@ -595,15 +570,7 @@ fn far_formation_potential_saturates<T: Real>() {
     }
 }
 
-#[test]
-fn far_formation_potential_saturates_f64() {
-    far_formation_potential_saturates::<f64>();
-}
-
-#[test]
-fn far_formation_potential_saturates_f32() {
-    far_formation_potential_saturates::<f32>();
-}
+for_both_floats!(far_formation_potential_saturates);
 
 /// Fuzz regression (`fuzz/src/hitl.rs`): a finite reference rate whose
 /// Euler step `x_m + ẋ_m T` overflows (here a huge leak and a long period)
@@ -630,12 +597,9 @@ fn reference_overflow_faults<T: Real>() {
         .build()
         .unwrap();
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     // Tick 1: the hand reports a rate, so x_m runs ahead by ẋ_h T.
-    let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+    let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
     assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     finite_or_safe(&out);
     let x_m = out.reference;
@@ -664,30 +628,19 @@ fn reference_overflow_faults<T: Real>() {
     assert!((out.reference - out.positions[0]).norm() < f(1e-3));
 }
 
-#[test]
-fn reference_overflow_faults_f64() {
-    reference_overflow_faults::<f64>();
-}
+for_both_floats!(reference_overflow_faults);
 
-#[test]
-fn reference_overflow_faults_f32() {
-    reference_overflow_faults::<f32>();
-}
-
-/// Infinite readings, the largest ages, subnormal joints: the documented
-/// fault or hold, never a non-finite output. (Ages are `u32`: zero is
-/// fresh, negative ones cannot be expressed.)
-fn extreme_readings<T: Real>() {
+/// Infinite master readings and the largest age: the documented fault,
+/// never a non-finite output. (Ages are `u32`: zero is fresh, negative ones
+/// cannot be expressed.)
+fn extreme_master_readings<T: Real>() {
     let r = rig::<T>();
     let inf = f64::INFINITY;
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     let mut s = r.hitl.new_state();
     for (q, qd) in [
-        (v(inf, 0.0, 0.0), Vector3::zeros()),
-        (r.q0[0], v(0.0, -inf, 0.0)),
+        (v3(inf, 0.0, 0.0), Vector3::zeros()),
+        (r.q0[0], v3(0.0, -inf, 0.0)),
     ] {
         let out = r.hitl.tick(&mut s, &input(q, qd, &fol));
         assert_eq!(out.flags.fault, Some(HitlFault::NonFiniteMaster));
@@ -698,9 +651,17 @@ fn extreme_readings<T: Real>() {
     let out = r.hitl.tick(&mut s, &inp);
     assert_eq!(out.flags.fault, Some(HitlFault::MasterStale));
     finite_or_safe(&out);
+}
 
+for_both_floats!(extreme_master_readings);
+
+/// Infinite follower readings and the largest age hold the follower;
+/// non-finite measured rates fall back to the last command.
+fn extreme_follower_readings<T: Real>() {
+    let r = rig::<T>();
+    let inf = f64::INFINITY;
     // Followers displaced, so a working one moves.
-    let q1 = r.q0[1] + v(0.05, 0.02, 0.0);
+    let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
     let mut s = r.hitl.new_state();
     let good = [FollowerReading::fresh(q1), FollowerReading::fresh(r.q0[2])];
     let out = r
@@ -708,7 +669,7 @@ fn extreme_readings<T: Real>() {
         .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &good));
     assert!(out.follower_rates[1].norm() > T::zero());
     let held = [
-        FollowerReading::fresh(v(-inf, 0.0, 0.0)),
+        FollowerReading::fresh(v3(-inf, 0.0, 0.0)),
         FollowerReading {
             age: u32::MAX,
             ..FollowerReading::fresh(r.q0[2])
@@ -725,7 +686,7 @@ fn extreme_readings<T: Real>() {
     // velocity estimate falls back to the last command.
     let nan_rate = [
         FollowerReading {
-            qd: Some(v(f64::NAN, inf, 0.0)),
+            qd: Some(v3(f64::NAN, inf, 0.0)),
             ..FollowerReading::fresh(q1)
         },
         FollowerReading::fresh(r.q0[2]),
@@ -736,8 +697,14 @@ fn extreme_readings<T: Real>() {
     assert_eq!(out.flags.fault, None);
     assert_eq!(out.flags.stale, 0);
     finite_or_safe(&out);
+}
 
-    // Subnormal joint values are ordinary small numbers.
+for_both_floats!(extreme_follower_readings);
+
+/// Subnormal joint values are ordinary small numbers.
+fn subnormal_joints<T: Real>() {
+    let r = rig::<T>();
+    let fol = on_shape(&r);
     let tiny = T::MIN_POSITIVE * T::EPSILON;
     let mut s = r.hitl.new_state();
     let out = r.hitl.tick(
@@ -748,27 +715,16 @@ fn extreme_readings<T: Real>() {
     finite_or_safe(&out);
 }
 
-#[test]
-fn extreme_readings_f64() {
-    extreme_readings::<f64>();
-}
+for_both_floats!(subnormal_joints);
 
-#[test]
-fn extreme_readings_f32() {
-    extreme_readings::<f32>();
-}
-
-/// Huge but finite joints: revolute joints give finite positions (a
-/// finite output, or a jump of the hand); prismatic joints near the type's
-/// maximum overflow forward kinematics: a `Kinematics` fault.
-fn huge_joints<T: Real>() {
+/// Huge but finite revolute joints give finite positions (a finite output,
+/// or a jump of the hand); angles and rates near the type's maximum
+/// overflow: a `Kinematics` or `Law` fault, never a non-finite output.
+fn huge_revolute_joints<T: Real>() {
     let f = T::of_f64;
     let r = rig::<T>();
     let huge = T::max_value().unwrap() * f(0.8);
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     // Revolute master, huge angles (1e30 rad): finite positions, and from
     // a fresh state no jump is possible.
     let big = Vector3::repeat(f(1e30));
@@ -797,7 +753,7 @@ fn huge_joints<T: Real>() {
     // fault), or is finite and the law's output overflows (a `Law` fault),
     // or everything stays finite.
     let mut s = r.hitl.new_state();
-    for qd in [Vector3::repeat(huge), v(1.0, -1.0, 1.0) * huge] {
+    for qd in [Vector3::repeat(huge), v3(1.0, -1.0, 1.0) * huge] {
         let out = r.hitl.tick(&mut s, &input(r.q0[0], qd, &fol));
         assert!(
             matches!(
@@ -809,7 +765,17 @@ fn huge_joints<T: Real>() {
         );
         finite_or_safe(&out);
     }
+}
 
+for_both_floats!(huge_revolute_joints);
+
+/// Prismatic joints near the type's maximum overflow forward kinematics,
+/// of the master or of a follower: a `Kinematics` fault.
+fn huge_prismatic_joints<T: Real>() {
+    let f = T::of_f64;
+    let r = rig::<T>();
+    let huge = T::max_value().unwrap() * f(0.8);
+    let fol = on_shape(&r);
     // Prismatic (Cartesian) master on a base turned 45° about z: x = R q
     // overflows for q near the maximum.
     let turned = Isometry3::from_parts(
@@ -847,15 +813,7 @@ fn huge_joints<T: Real>() {
     finite_or_safe(&out);
 }
 
-#[test]
-fn huge_joints_f64() {
-    huge_joints::<f64>();
-}
-
-#[test]
-fn huge_joints_f32() {
-    huge_joints::<f32>();
-}
+for_both_floats!(huge_prismatic_joints);
 
 /// Singular inputs: a follower at its elbow singularity (stretched arm)
 /// gets damped, rate-limited joint rates; `freeze_ticks = 0` disables the
@@ -863,7 +821,7 @@ fn huge_joints_f32() {
 fn singular_and_zero<T: Real>() {
     let r = rig::<T>();
     let mut s = r.hitl.new_state();
-    let stretched = v::<T>(0.0, 0.3, 0.0);
+    let stretched = v3::<T>(0.0, 0.3, 0.0);
     let fol = [
         FollowerReading::fresh(stretched),
         FollowerReading::fresh(r.q0[2]),
@@ -882,25 +840,14 @@ fn singular_and_zero<T: Real>() {
             .build()
             .unwrap();
     let mut s = hitl.new_state();
-    let fol = [
-        FollowerReading::fresh(r.q0[1]),
-        FollowerReading::fresh(r.q0[2]),
-    ];
+    let fol = on_shape(&r);
     for _ in 0..100 {
-        let out = hitl.tick(&mut s, &input(r.q0[0], v(0.1, 0.0, 0.0), &fol));
+        let out = hitl.tick(&mut s, &input(r.q0[0], v3(0.1, 0.0, 0.0), &fol));
         assert_eq!(out.flags.fault, None, "{:?}", out.flags);
     }
 }
 
-#[test]
-fn singular_and_zero_f64() {
-    singular_and_zero::<f64>();
-}
-
-#[test]
-fn singular_and_zero_f32() {
-    singular_and_zero::<f32>();
-}
+for_both_floats!(singular_and_zero);
 
 // --------------------------------------------------------- paper's claims
 
@@ -998,7 +945,7 @@ fn long_run_stays_bounded() {
 fn tick_into_matches_tick() {
     let r = rig::<f64>();
     let (mut s1, mut s2) = (r.hitl.new_state(), r.hitl.new_state());
-    let mut q_f = [r.q0[1], r.q0[2] + v(0.05, -0.04, 0.03)];
+    let mut q_f = [r.q0[1], r.q0[2] + v3(0.05, -0.04, 0.03)];
     let bad = [FollowerReading::fresh(q_f[0])];
     let mut out = r.hitl.tick(
         &mut r.hitl.new_state(),
@@ -1007,7 +954,7 @@ fn tick_into_matches_tick() {
     assert!(out.flags.fault.is_some());
     for k in 0..50 {
         let t = f64::from(k) * 1e-3;
-        let qd = v(0.3, -0.2, 0.1);
+        let qd = v3(0.3, -0.2, 0.1);
         let q_m = r.q0[0] + qd * t;
         let fol = [
             FollowerReading::fresh(q_f[0]),
@@ -1087,10 +1034,7 @@ fn tick_into_overwrites_everything<T: Real>() {
             q_m.x += f(1.0);
         }
         let qd = Vector3::new(f(0.3), f(-0.2), f(0.1));
-        let mut fol = [
-            FollowerReading::fresh(r.q0[1]),
-            FollowerReading::fresh(r.q0[2]),
-        ];
+        let mut fol = on_shape(&r);
         if k % 7 == 3 {
             fol[1].age = 1000;
         }
@@ -1114,12 +1058,4 @@ fn tick_into_overwrites_everything<T: Real>() {
         }
     }
 }
-#[test]
-fn tick_into_overwrites_everything_f32() {
-    tick_into_overwrites_everything::<f32>();
-}
-
-#[test]
-fn tick_into_overwrites_everything_f64() {
-    tick_into_overwrites_everything::<f64>();
-}
+for_both_floats!(tick_into_overwrites_everything);
