@@ -56,6 +56,11 @@ pub fn t<T: Real>(x: f64) -> T {
 /// power of two, small enough to stay in L1.
 pub const POOL: usize = 256;
 
+/// Seed of the joint pools of the host FK+J workloads (preset `i` of
+/// [`arms`] draws from `FKJ_SEED + i`); the peer comparisons count the
+/// elbow on the same pool.
+pub const FKJ_SEED: u64 = 0xA5;
+
 /// Dimensions of the anthropomorphic (elbow) arm used everywhere, m.
 pub const ELBOW: (f64, f64, f64) = (0.3, 0.4, 0.35);
 

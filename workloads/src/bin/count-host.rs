@@ -25,7 +25,8 @@ use std::process::ExitCode;
 use hitl_formation::formation::{FormationLaw, LawInput, RateSource};
 use hitl_formation::{Real, impedance::ImpedanceState};
 use hitl_workloads::seeded::{
-    FormationCase, POOL, arms, elbow, filtered, impedance, impedance_inputs, joint_pool, t,
+    FKJ_SEED, FormationCase, POOL, arms, elbow, filtered, impedance, impedance_inputs, joint_pool,
+    t,
 };
 use hitl_workloads::{ANGLES, Bench};
 use nalgebra::{Matrix3, Vector3};
@@ -78,7 +79,7 @@ fn sin_cos<T: Real>(iters: usize) -> Ran {
 /// `Arm3::fk_jacobian` of preset `which` (index into `seeded::arms`).
 fn fk_jacobian<T: Real>(which: usize, iters: usize) -> Ran {
     let (_, arm) = arms::<T>()[which];
-    let pool: Vec<Vector3<T>> = joint_pool(&arm, 0xA5 + which as u64);
+    let pool: Vec<Vector3<T>> = joint_pool(&arm, FKJ_SEED + which as u64);
     measure(iters, |i| arm.fk_jacobian(&pool[i % POOL]));
     Ran::calls(iters)
 }
