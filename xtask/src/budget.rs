@@ -7,10 +7,15 @@
 //! | control path + construction (f32-only image), bytes | `count-m4`, call-graph closure | ≤ 36,864 (36 KiB) |
 //! | host elbow FK+J, f64, instructions per call (harness included) | `count-host`, `fkj/elbow/f64` | 208 + 10 % |
 //! | host law (6), 3D, f64, 10,000 agents, instructions per edge | `count-host`, `law6/3d/10000/f64` | 48.05 + 10 % |
+//! | elbow FK+J, `k`'s count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/k` | ≥ 24 |
+//! | elbow FK+J, Pinocchio's count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/pinocchio` | ≥ 8 |
 //!
 //! The host baselines are the counts when the budgets were set; the gate
 //! allows 10 % above them (a count below the baseline passes: the gates catch
-//! regressions). Change a budget here, and say why in the commit.
+//! regressions). The peer floors are the ratios when they were set, rounded
+//! down to a whole number (`k` 24.9, Pinocchio 8.36): a peer's count on the same arm and joint vectors over ours, so our
+//! FK+J getting slower (or a peer getting faster) fails them. Change a
+//! budget here, and say why in the commit.
 
 /// One gated figure.
 #[derive(Clone, Copy, Debug)]
@@ -19,8 +24,19 @@ pub struct Budget {
     pub figure: &'static str,
     /// Its unit, as printed.
     pub unit: &'static str,
-    /// The largest value that passes.
+    /// The bound that passes: the largest value, or the smallest.
     pub limit: f64,
+    /// Which side of `limit` passes.
+    pub bound: Bound,
+}
+
+/// Which side of its limit a figure must stay.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bound {
+    /// At most the limit (counts, bytes).
+    AtMost,
+    /// At least the limit (ratios to peers).
+    AtLeast,
 }
 
 /// Allowed growth of a host count over its baseline.
@@ -31,6 +47,7 @@ pub const M4_TICK: Budget = Budget {
     figure: "Cortex-M4 tick (Hitl::tick_into, f32)",
     unit: "instructions",
     limit: 2600.0,
+    bound: Bound::AtMost,
 };
 
 /// Tick stack high-water mark.
@@ -38,6 +55,7 @@ pub const M4_STACK: Budget = Budget {
     figure: "Cortex-M4 tick stack high-water mark",
     unit: "bytes",
     limit: 2048.0,
+    bound: Bound::AtMost,
 };
 
 /// Control path plus construction, f32-only image.
@@ -45,6 +63,7 @@ pub const M4_CONTROL_PATH: Budget = Budget {
     figure: "Cortex-M4 control path + construction",
     unit: "bytes",
     limit: 36.0 * 1024.0,
+    bound: Bound::AtMost,
 };
 
 /// Host elbow FK+J baseline (f64, per call, harness included).
@@ -63,6 +82,7 @@ pub const HOST: [(&str, bool, Budget); 2] = [
             figure: "host elbow FK+J (f64, per call)",
             unit: "instructions",
             limit: HOST_FKJ_BASELINE * (1.0 + HOST_SLACK),
+            bound: Bound::AtMost,
         },
     ),
     (
@@ -72,22 +92,52 @@ pub const HOST: [(&str, bool, Budget); 2] = [
             figure: "host law (6) (3D, f64, 10,000 agents, per edge)",
             unit: "instructions",
             limit: HOST_LAW6_BASELINE * (1.0 + HOST_SLACK),
+            bound: Bound::AtMost,
+        },
+    ),
+];
+
+/// The peer gates: the peer's workload in `count-peers`, and the floor of
+/// its count over ours (`fkj/elbow/f64` of `count-host`, the first of
+/// [`HOST`]), both per call on the same arm and joint vectors.
+pub const PEERS: [(&str, Budget); 2] = [
+    (
+        "fkj/elbow/f64/k",
+        Budget {
+            figure: "elbow FK+J, k's instructions over ours (f64, per call)",
+            unit: "×",
+            limit: 24.0,
+            bound: Bound::AtLeast,
+        },
+    ),
+    (
+        "fkj/elbow/f64/pinocchio",
+        Budget {
+            figure: "elbow FK+J, Pinocchio's instructions over ours (f64, per call)",
+            unit: "×",
+            limit: 8.0,
+            bound: Bound::AtLeast,
         },
     ),
 ];
 
 impl Budget {
-    /// `Ok` with a line for the log when `value` is within the limit, else
-    /// the failure message naming the figure, its value and its limit.
+    /// `Ok` with a line for the log when `value` is on the passing side of
+    /// the limit, else the failure message naming the figure, its value and
+    /// its limit. NaN fails either way.
     pub fn check(&self, value: f64) -> Result<String, String> {
+        let (word, passes) = match self.bound {
+            Bound::AtMost => ("limit", value <= self.limit),
+            Bound::AtLeast => ("floor", value >= self.limit),
+        };
         let line = format!(
-            "{}: {} {} (limit {})",
+            "{}: {} {} ({word} {})",
             self.figure,
             fmt_value(value),
             self.unit,
             fmt_value(self.limit)
         );
-        if value <= self.limit {
+        if passes {
             Ok(format!("gate passed: {line}"))
         } else {
             Err(format!("gate FAILED: {line}"))
@@ -136,6 +186,38 @@ mod tests {
             "gate FAILED: Cortex-M4 tick (Hitl::tick_into, f32): 2,601 instructions (limit 2,600)"
         );
         assert!(M4_TICK.check(2600.0).is_ok());
+    }
+
+    /// Every budget, at its limit and just past it on either side: the
+    /// limit itself passes, one step beyond fails, one step inside passes.
+    #[test]
+    fn every_budget_passes_at_its_limit_and_fails_past_it() {
+        let mut all = vec![M4_TICK, M4_STACK, M4_CONTROL_PATH];
+        all.extend(HOST.iter().map(|g| g.2));
+        all.extend(PEERS.iter().map(|g| g.1));
+        for b in all {
+            let step = b.limit * 1e-6;
+            let (inside, outside) = match b.bound {
+                Bound::AtMost => (b.limit - step, b.limit + step),
+                Bound::AtLeast => (b.limit + step, b.limit - step),
+            };
+            assert!(b.check(b.limit).is_ok(), "{}", b.figure);
+            assert!(b.check(inside).is_ok(), "{}", b.figure);
+            assert!(b.check(outside).is_err(), "{}", b.figure);
+            assert!(b.check(f64::NAN).is_err(), "{}", b.figure);
+        }
+    }
+
+    #[test]
+    fn a_ratio_below_its_floor_fails_and_names_the_floor() {
+        let k = PEERS[0].1;
+        assert_eq!(
+            k.check(23.9).unwrap_err(),
+            "gate FAILED: elbow FK+J, k's instructions over ours (f64, per call): 23.90 × (floor 24)"
+        );
+        assert!(k.check(41.0).is_ok());
+        assert!(PEERS[1].1.check(7.99).is_err());
+        assert!(PEERS[1].1.check(8.56).is_ok());
     }
 
     #[test]

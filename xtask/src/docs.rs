@@ -4,7 +4,7 @@
 
 use std::fs;
 
-use crate::budget::{self, Budget};
+use crate::budget::{self, Bound, Budget};
 use crate::firmware::M4Counts;
 use crate::host::Count;
 use crate::util::{self, Result, ctx, thousands};
@@ -36,10 +36,14 @@ pub fn write(name: &str, body: &str) -> Result {
 }
 
 fn limit(b: &Budget) -> String {
+    let side = match b.bound {
+        Bound::AtMost => "≤",
+        Bound::AtLeast => "≥",
+    };
     if b.limit.fract() == 0.0 {
-        format!("≤ {}", thousands(b.limit as u64))
+        format!("{side} {}", thousands(b.limit as u64))
     } else {
-        format!("≤ {:.2}", b.limit)
+        format!("{side} {:.2}", b.limit)
     }
 }
 
@@ -143,6 +147,31 @@ pub fn host_table(counts: &[Count], tools: &str) -> String {
     s
 }
 
+/// The peer table: our elbow FK+J and each peer's, per call, and the
+/// ratios with their floors.
+pub fn peers_table(ours: &Count, peers: &[Count], tools: &str) -> String {
+    let mut s = String::from(
+        "| elbow FK+J, `f64` | workload | instructions per call | peer / ours | floor |\n|---|---|---|---|---|\n",
+    );
+    s.push_str(&format!(
+        "| hitl-formation | `{}` | {:.1} | | |\n",
+        ours.name,
+        ours.per_call()
+    ));
+    let ratios = crate::peers::ratios(core::slice::from_ref(ours), peers);
+    for (c, (b, r)) in peers.iter().zip(ratios) {
+        let who = c.name.rsplit('/').next().unwrap_or(&c.name);
+        s.push_str(&format!(
+            "| {who} | `{}` | {:.1} | {r:.2}× | {}× |\n",
+            c.name,
+            c.per_call(),
+            limit(&b)
+        ));
+    }
+    s.push_str(&format!("\nMeasured with {tools}.\n"));
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,6 +187,28 @@ mod tests {
         assert_eq!(splice(&new, "m4", "new").unwrap(), new);
         assert!(splice(doc, "host", "x").is_err());
         assert!(splice("<!-- xtask:m4:begin -->", "m4", "x").is_err());
+    }
+
+    #[test]
+    fn peers_table_gives_each_ratio_and_its_floor() {
+        let c = |name: &str, total| Count {
+            name: name.into(),
+            iters: 10_000,
+            total,
+            units: 1,
+            unit: "call".into(),
+        };
+        let t = peers_table(
+            &c("fkj/elbow/f64", 2_110_000),
+            &[
+                c("fkj/elbow/f64/k", 53_770_000),
+                c("fkj/elbow/f64/pinocchio", 18_060_000),
+            ],
+            "g++ 12.2.0",
+        );
+        assert!(t.contains("| hitl-formation | `fkj/elbow/f64` | 211.0 | | |"));
+        assert!(t.contains("| k | `fkj/elbow/f64/k` | 5377.0 | 25.48× | ≥ 24× |"));
+        assert!(t.contains("| pinocchio | `fkj/elbow/f64/pinocchio` | 1806.0 | 8.56× | ≥ 8× |"));
     }
 
     #[test]

@@ -9,7 +9,9 @@
 //! per call is the collected total over `ITERS`, and per unit (edge, for
 //! the formation laws) over `ITERS * UNITS`.
 
+use std::ffi::OsString;
 use std::fs;
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 use crate::budget::{self, Budget};
@@ -103,13 +105,32 @@ pub fn parse_totals(text: &str) -> Option<u64> {
         .and_then(|v| v.split_whitespace().next()?.parse().ok())
 }
 
-fn count_one(bin: &std::path::Path, name: &str, o: &Options) -> Result<Count> {
+/// A counting harness: the command that runs one workload (the program and
+/// any arguments before `WORKLOAD [ITERS]`), and the function whose calls
+/// callgrind counts (`--toggle-collect`).
+pub struct Harness {
+    pub command: Vec<OsString>,
+    pub toggle: &'static str,
+}
+
+impl Harness {
+    /// `count-host`'s harness.
+    fn host(bin: &Path) -> Self {
+        Self {
+            command: vec![bin.into()],
+            toggle: "count_host::measure*",
+        }
+    }
+}
+
+/// Counts workload `name` of harness `h` under callgrind.
+pub fn count_one(h: &Harness, name: &str, o: &Options) -> Result<Count> {
     let out = TempFile::new(&format!("cg-{}", name.replace('/', "_")));
     let mut c = Command::new("valgrind");
     c.arg("--tool=callgrind")
         .arg(format!("--callgrind-out-file={}", out.0.display()))
-        .arg("--toggle-collect=count_host::measure*")
-        .arg(bin)
+        .arg(format!("--toggle-collect={}", h.toggle))
+        .args(&h.command)
         .arg(name);
     if let Some(n) = o.iters {
         c.arg(n.to_string());
@@ -117,20 +138,17 @@ fn count_one(bin: &std::path::Path, name: &str, o: &Options) -> Result<Count> {
     let run = ctx(c.stdin(Stdio::null()).output(), "valgrind")?;
     if !run.status.success() {
         eprintln!("{}", String::from_utf8_lossy(&run.stderr));
-        return Err(format!(
-            "count-host: {name}: the harness failed ({})",
-            run.status
-        ));
+        return Err(format!("{name}: the harness failed ({})", run.status));
     }
     let stdout = String::from_utf8_lossy(&run.stdout);
     let (iters, units, unit) = stdout
         .lines()
         .find_map(parse_ran)
-        .ok_or_else(|| format!("count-host: {name}: no `NAME ITERS UNITS UNIT` line"))?;
+        .ok_or_else(|| format!("{name}: no `NAME ITERS UNITS UNIT` line"))?;
     let cg = ctx(fs::read_to_string(&out.0), "callgrind output")?;
-    let total = parse_totals(&cg).ok_or_else(|| format!("count-host: {name}: no totals"))?;
+    let total = parse_totals(&cg).ok_or_else(|| format!("{name}: no totals"))?;
     if total == 0 || iters == 0 || units == 0 {
-        return Err(format!("count-host: {name}: zero count"));
+        return Err(format!("{name}: zero count"));
     }
     if o.annotate {
         let mut a = Command::new("callgrind_annotate");
@@ -157,6 +175,7 @@ pub fn count(o: &Options, gated: bool) -> Result<Vec<Count>> {
     step("build the counting harness (release)");
     let bin = build()?;
     let all = util::output(Command::new(&bin).arg("--list"))?;
+    let harness = Harness::host(&bin);
     let names: Vec<&str> = all
         .lines()
         .map(str::trim)
@@ -171,13 +190,10 @@ pub fn count(o: &Options, gated: bool) -> Result<Vec<Count>> {
         return Err("count-host: no workload matches".into());
     }
     step("instructions per workload (callgrind)");
-    println!(
-        "{:<22} {:>8} {:>14} {:>12} {:>12}",
-        "workload", "iters", "instructions", "per call", "per unit"
-    );
+    print_header();
     let mut counts = Vec::new();
     for n in names {
-        let c = count_one(&bin, n, o)?;
+        let c = count_one(&harness, n, o).map_err(|e| format!("count-host: {e}"))?;
         print_count(&c);
         counts.push(c);
     }
@@ -185,14 +201,23 @@ pub fn count(o: &Options, gated: bool) -> Result<Vec<Count>> {
     Ok(counts)
 }
 
-fn print_count(c: &Count) {
+/// The header of [`print_count`]'s lines.
+pub fn print_header() {
+    println!(
+        "{:<24} {:>8} {:>14} {:>12} {:>12}",
+        "workload", "iters", "instructions", "per call", "per unit"
+    );
+}
+
+/// One workload's line: calls, instructions, per call, per unit.
+pub fn print_count(c: &Count) {
     let unit = if c.unit == "call" {
         "-".to_string()
     } else {
         format!("{:.2}/{}", c.per_unit(), c.unit)
     };
     println!(
-        "{:<22} {:>8} {:>14} {:>12.1} {:>12}",
+        "{:<24} {:>8} {:>14} {:>12.1} {:>12}",
         c.name,
         c.iters,
         c.total,

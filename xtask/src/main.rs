@@ -5,12 +5,14 @@
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
+//! cargo xtask count-peers [--no-gate] [--write-docs]
 //! cargo xtask footprint [--opt LEVEL] [--list]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
-//! binutils from Debian, valgrind, the rustup target, cargo-fuzz). The
+//! binutils from Debian, valgrind, g++, the rustup target, cargo-fuzz,
+//! Pinocchio from PyPI into the target directory). The
 //! budgets the gates enforce are in `budget.rs`.
 
 mod budget;
@@ -21,6 +23,7 @@ mod footprint;
 mod fuzz;
 mod host;
 mod m4count;
+mod peers;
 mod util;
 
 use std::process::{Command, ExitCode};
@@ -33,7 +36,8 @@ usage: cargo xtask <command> [options]
 commands:
   ci [--fuzz-seconds N]
       firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4 and count-host with their gates, fuzz fmt and smoke (20 s each)
+      count-m4, count-host and count-peers with their gates, fuzz fmt and
+      smoke (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
       link it with panic-never (must link) and with a deliberate panic (must not)
@@ -43,6 +47,10 @@ commands:
   count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
       instructions per call and per unit of host workloads under callgrind
       (PATTERN: name or glob with *); gates: elbow FK+J, law (6) per edge
+  count-peers [--no-gate] [--write-docs]
+      the elbow FK+J of k and of Pinocchio (installed from PyPI) under
+      callgrind, each checked against ours first; gates: their counts over
+      ours at least the floors
   footprint [--opt LEVEL] [--list]
       flash, RAM, code by crate and by workload, library share, control path
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
@@ -147,6 +155,7 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
             args,
             &["--iters", "--annotate", "--no-gate", "--write-docs"],
         )?),
+        "count-peers" => count_peers(&Args::parse(args, &["--no-gate", "--write-docs"])?),
         "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
         "help" | "-h" | "--help" => {
@@ -210,6 +219,30 @@ fn count_host(a: &Args) -> Result {
         budget::gate(&host::gates(&counts))?;
     }
     Ok(())
+}
+
+fn count_peers(a: &Args) -> Result {
+    let ours = host::count(&fkj_only(), false)?;
+    let p = peers::count()?;
+    let gates = peers::ratios(&ours, &p);
+    if a.has("--write-docs") {
+        let ours = peers::ours(&ours).ok_or("count-peers: our FK+J was not counted")?;
+        let tools = format!("{}, {}", host::tools(), peers::tools());
+        docs::write("count-peers", &docs::peers_table(ours, &p, &tools))?;
+    }
+    if !a.has("--no-gate") {
+        step("gates (peers)");
+        budget::gate(&gates)?;
+    }
+    Ok(())
+}
+
+/// Our elbow FK+J alone, the count the peer ratios divide by.
+fn fkj_only() -> host::Options {
+    host::Options {
+        patterns: vec![budget::HOST[0].0.to_string()],
+        ..host::Options::default()
+    }
 }
 
 fn footprint_cmd(a: &Args) -> Result {
@@ -287,9 +320,11 @@ fn ci(a: &Args) -> Result {
         ..host::Options::default()
     };
     let counts = host::count(&gated_only, true)?;
+    let p = peers::count()?;
     step("gates");
     let mut all = firmware::gates(&m4);
     all.extend(host::gates(&counts));
+    all.extend(peers::ratios(&counts, &p));
     budget::gate(&all)?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
