@@ -17,6 +17,8 @@ use core::hint::black_box;
 use common::{POOL, arms, elbow, joint_pool};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hitl_formation::{Real, arm::Arm3};
+// The elbow arm as a `k` chain, the one `cargo xtask count-peers` counts.
+use hitl_peers::{k, k_elbow as kchain};
 use nalgebra::Vector3;
 
 /// Times `f` over the joint pool, one vector per iteration.
@@ -55,79 +57,6 @@ fn arm_f64(c: &mut Criterion) {
 
 fn arm_f32(c: &mut Criterion) {
     kinematics::<f32>(c, "f32");
-}
-
-/// The elbow arm as a `k` chain: joint 1 about `z0` at the base, joint 2
-/// about `z1` after `Tz(d1) Rx(π/2)`, joint 3 about `z2` after `Tx(a2)`, and
-/// a fixed tool frame at `Tx(a3)` — the standard DH table of
-/// `ElbowDims::dh`, with the same base pose as ours.
-mod kchain {
-    use k::nalgebra as kna;
-
-    /// A serial chain and its tool node (whose world transform `k`
-    /// caches while computing the Jacobian).
-    pub struct Elbow<T: kna::RealField> {
-        pub chain: k::SerialChain<T>,
-        pub tool: k::Node<T>,
-    }
-
-    pub fn elbow<T: kna::RealField + Copy + k::SubsetOf<f64>>(conv: impl Fn(f64) -> T) -> Elbow<T> {
-        let (d1, a2, a3) = super::common::ELBOW;
-        let z = kna::Vector3::z_axis();
-        let rot = |axis: kna::Unit<kna::Vector3<T>>| k::JointType::Rotational { axis };
-        let base = kna::Isometry3::new(
-            kna::Vector3::new(conv(1.0), conv(0.5), conv(0.0)),
-            kna::Vector3::new(conv(0.0), conv(0.0), conv(0.3)),
-        );
-        let j1 = k::NodeBuilder::new()
-            .name("q1")
-            .joint_type(rot(z))
-            .origin(base)
-            .into_node();
-        let j2 = k::NodeBuilder::new()
-            .name("q2")
-            .joint_type(rot(z))
-            .origin(kna::Isometry3::new(
-                kna::Vector3::new(conv(0.0), conv(0.0), conv(d1)),
-                kna::Vector3::new(conv(core::f64::consts::FRAC_PI_2), conv(0.0), conv(0.0)),
-            ))
-            .into_node();
-        let j3 = k::NodeBuilder::new()
-            .name("q3")
-            .joint_type(rot(z))
-            .translation(kna::Translation3::new(conv(a2), conv(0.0), conv(0.0)))
-            .into_node();
-        let tool = k::NodeBuilder::new()
-            .name("tool")
-            .joint_type(k::JointType::Fixed)
-            .translation(kna::Translation3::new(conv(a3), conv(0.0), conv(0.0)))
-            .into_node();
-        k::connect![j1 => j2 => j3 => tool];
-        Elbow {
-            chain: k::SerialChain::from_end(&tool),
-            tool,
-        }
-    }
-
-    impl<T: kna::RealField + Copy + k::SubsetOf<f64>> Elbow<T> {
-        /// Tool position and the 3×3 positional block of `k`'s 6×3
-        /// geometric Jacobian, row-major, for joint vector `q`.
-        #[inline]
-        pub fn fk_jacobian(&self, q: &[T; 3]) -> ([T; 3], [[T; 3]; 3]) {
-            self.chain.set_joint_positions_unchecked(q);
-            let j = k::jacobian(&self.chain);
-            let p = self
-                .tool
-                .world_transform()
-                .expect("cached by jacobian")
-                .translation
-                .vector;
-            (
-                [p.x, p.y, p.z],
-                core::array::from_fn(|r| core::array::from_fn(|c| j[(r, c)])),
-            )
-        }
-    }
 }
 
 /// Ours and `k` agree on the same joint vectors (position and positional

@@ -15,3 +15,6 @@
 
 pub mod k_elbow;
 pub mod reference;
+
+/// The `k` crate, for the bounds its chains put on the scalar.
+pub use k;

@@ -47,26 +47,6 @@ pub struct Options {
     pub annotate: bool,
 }
 
-/// Builds the harness (release) and returns its path.
-fn build() -> Result<std::path::PathBuf> {
-    let mut c = Command::new("cargo");
-    c.current_dir(util::root());
-    c.args([
-        "build",
-        "--release",
-        "--quiet",
-        "--package",
-        "hitl-workloads",
-    ]);
-    c.args([
-        "--bin",
-        "count-host",
-        "--message-format=json-render-diagnostics",
-    ]);
-    let out = util::output(&mut c)?;
-    util::executable_from_json(&out).ok_or_else(|| "count-host: no executable reported".into())
-}
-
 /// `*` matches any run of characters; everything else itself.
 pub fn glob(pattern: &str, name: &str) -> bool {
     let mut parts = pattern.split('*');
@@ -173,7 +153,7 @@ pub fn count_one(h: &Harness, name: &str, o: &Options) -> Result<Count> {
 pub fn count(o: &Options, gated: bool) -> Result<Vec<Count>> {
     util::need_debian(&[("valgrind", "valgrind")])?;
     step("build the counting harness (release)");
-    let bin = build()?;
+    let bin = util::release_bin("hitl-workloads", "count-host")?;
     let all = util::output(Command::new(&bin).arg("--list"))?;
     let harness = Harness::host(&bin);
     let names: Vec<&str> = all

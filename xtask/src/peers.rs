@@ -104,20 +104,6 @@ fn build_pinocchio(prefix: &Path, out: &Path) -> Result<()> {
     util::run(&mut gxx)
 }
 
-/// Builds `count-peers` (release) and returns its path.
-fn build_k() -> Result<PathBuf> {
-    let mut c = Command::new("cargo");
-    c.current_dir(util::root());
-    c.args(["build", "--release", "--quiet", "--package", "hitl-peers"]);
-    c.args([
-        "--bin",
-        "count-peers",
-        "--message-format=json-render-diagnostics",
-    ]);
-    let out = util::output(&mut c)?;
-    util::executable_from_json(&out).ok_or_else(|| "count-peers: no executable reported".into())
-}
-
 /// Installs and builds what the peers need (printing how long the
 /// Pinocchio install and build took), then counts each peer.
 pub fn count() -> Result<Vec<Count>> {
@@ -129,7 +115,7 @@ pub fn count() -> Result<Vec<Count>> {
     let dir = target_dir().join("peers");
     ctx(fs::create_dir_all(&dir), &dir.display().to_string())?;
     step("build the k harness (release)");
-    let k = build_k()?;
+    let k = util::release_bin("hitl-peers", "count-peers")?;
     let reference = dir.join("reference.txt");
     let text = util::output(Command::new(&k).arg("--reference"))?;
     ctx(fs::write(&reference, text), "reference.txt")?;

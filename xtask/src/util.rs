@@ -120,6 +120,9 @@ pub fn need_debian(pairs: &[(&str, &str)]) -> Result {
             c.arg("apt-get");
             c
         };
+        // Another apt-get (a colleague's, or the system's own updates) may
+        // hold dpkg's lock: wait for it rather than fail.
+        c.args(["-o", "DPkg::Lock::Timeout=600"]);
         c.args(args).env("DEBIAN_FRONTEND", "noninteractive");
         c
     };
@@ -168,6 +171,24 @@ pub fn executable_from_json(stdout: &str) -> Option<PathBuf> {
             Some(PathBuf::from(l[start..start + len].replace("\\\\", "\\")))
         })
         .next_back()
+}
+
+/// Builds binary `bin` of workspace package `package` (release) and
+/// returns the executable's path.
+pub fn release_bin(package: &str, bin: &str) -> Result<PathBuf> {
+    let mut c = Command::new("cargo");
+    c.current_dir(root());
+    c.args([
+        "build",
+        "--release",
+        "--quiet",
+        "--package",
+        package,
+        "--bin",
+        bin,
+    ]);
+    let out = output(c.arg("--message-format=json-render-diagnostics"))?;
+    executable_from_json(&out).ok_or_else(|| format!("{bin}: no executable reported"))
 }
 
 /// `rustc 1.95.0 (...)`, for the record of what measured; `rustc ?` when
