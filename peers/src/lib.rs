@@ -2,7 +2,7 @@
 //! comparisons of `cargo xtask count-peers` and of the `arm` bench:
 //!
 //! - [`k_elbow`]: the arm as a chain of the `k` crate;
-//! - [`reference`]: the arm, the joint pool of the host FK+J workload and
+//! - [`reference`](mod@reference): the arm, the joint pool of the host FK+J workload and
 //!   this crate's FK+J of every joint vector, which each peer must
 //!   reproduce before it is counted (the Pinocchio harness,
 //!   `peers/pinocchio/fkj.cpp`, reads them as text).

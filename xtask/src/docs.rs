@@ -25,6 +25,14 @@ pub fn splice(doc: &str, name: &str, body: &str) -> Result<String> {
     Ok(format!("{}\n{body}\n{}", &doc[..after], &doc[e..]))
 }
 
+/// The generated sections of `docs/performance.md`, named after the
+/// command that writes each (`--write-docs`).
+pub const M4: &str = "count-m4";
+/// See [`M4`].
+pub const HOST: &str = "count-host";
+/// See [`M4`].
+pub const PEERS: &str = "count-peers";
+
 /// Rewrites the section `name` of `docs/performance.md`.
 pub fn write(name: &str, body: &str) -> Result {
     let path = util::root().join("docs").join("performance.md");
@@ -209,6 +217,19 @@ mod tests {
         assert!(t.contains("| hitl-formation | `fkj/elbow/f64` | 211.0 | | |"));
         assert!(t.contains("| k | `fkj/elbow/f64/k` | 5377.0 | 25.48× | ≥ 24× |"));
         assert!(t.contains("| pinocchio | `fkj/elbow/f64/pinocchio` | 1806.0 | 8.56× | ≥ 8× |"));
+    }
+
+    /// Every section the xtask writes has its markers in the real file, in
+    /// order, so `--write-docs` can rewrite it.
+    #[test]
+    fn performance_md_has_every_generated_section() {
+        let path = util::root().join("docs").join("performance.md");
+        let doc = fs::read_to_string(path).unwrap();
+        for name in [M4, HOST, PEERS] {
+            let body = format!("generated {name}");
+            let new = splice(&doc, name, &body).unwrap();
+            assert!(new.contains(&body), "{name}");
+        }
     }
 
     #[test]

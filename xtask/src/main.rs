@@ -192,7 +192,7 @@ fn count_m4(a: &Args) -> Result {
     firmware::ensure_tools()?;
     let c = firmware::count_m4(&a.firmware(), a.value("--profile"), a.has("--list"))?;
     if a.has("--write-docs") {
-        docs::write("count-m4", &docs::m4_tables(&c))?;
+        docs::write(docs::M4, &docs::m4_tables(&c))?;
     }
     if gated(a) {
         step("gates (Cortex-M4)");
@@ -212,7 +212,7 @@ fn count_host(a: &Args) -> Result {
     let gate = !a.has("--no-gate") && o.iters.is_none();
     let counts = host::count(&o, gate)?;
     if a.has("--write-docs") {
-        docs::write("count-host", &docs::host_table(&counts, &host::tools()))?;
+        docs::write(docs::HOST, &docs::host_table(&counts, &host::tools()))?;
     }
     if gate {
         step("gates (host)");
@@ -228,7 +228,7 @@ fn count_peers(a: &Args) -> Result {
     if a.has("--write-docs") {
         let ours = peers::ours(&ours).ok_or("count-peers: our FK+J was not counted")?;
         let tools = format!("{}, {}", host::tools(), peers::tools());
-        docs::write("count-peers", &docs::peers_table(ours, &p, &tools))?;
+        docs::write(docs::PEERS, &docs::peers_table(ours, &p, &tools))?;
     }
     if !a.has("--no-gate") {
         step("gates (peers)");
