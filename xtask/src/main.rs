@@ -1,13 +1,14 @@
 //! The project's tooling: `cargo xtask <command>`.
 //!
 //! ```text
-//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, fuzz smoke
+//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, fuzz smoke
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
 //! cargo xtask count-peers [--no-gate] [--write-docs]
 //! cargo xtask footprint [--opt LEVEL] [--list]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
+//! cargo xtask downstream
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
@@ -17,6 +18,7 @@
 
 mod budget;
 mod docs;
+mod downstream;
 mod elf;
 mod firmware;
 mod footprint;
@@ -36,8 +38,8 @@ usage: cargo xtask <command> [options]
 commands:
   ci [--fuzz-seconds N]
       firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4, count-host and count-peers with their gates, fuzz fmt and
-      smoke (20 s each)
+      count-m4, count-host and count-peers with their gates, downstream,
+      fuzz fmt and smoke (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
       link it with panic-never (must link) and with a deliberate panic (must not)
@@ -55,6 +57,9 @@ commands:
       flash, RAM, code by crate and by workload, library share, control path
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
+  downstream
+      a user's crates written from the docs (downstream/): the no_std one
+      built for the host and thumbv7em-none-eabihf, the host one run
 ";
 
 /// The command line, split into flags (with their values) and positionals.
@@ -158,6 +163,7 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
         "count-peers" => count_peers(&Args::parse(args, &["--no-gate", "--write-docs"])?),
         "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
+        "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())
@@ -326,6 +332,7 @@ fn ci(a: &Args) -> Result {
     all.extend(host::gates(&counts));
     all.extend(peers::ratios(&counts, &p));
     budget::gate(&all)?;
+    downstream::run()?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
     fuzz::run(&fuzz::Options {
