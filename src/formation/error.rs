@@ -3,7 +3,7 @@
 
 use core::fmt;
 
-use crate::formation::FormationError;
+use crate::formation::{FormationError, SpectralRadius};
 
 /// What is wrong with a law's configuration or with the data passed to it.
 ///
@@ -122,6 +122,16 @@ pub enum LawError {
         /// The capacity `K`.
         capacity: usize,
     },
+    /// The law's sampled loop is unstable at its own period: the
+    /// linearised loop's spectral radius is at least 1 (see
+    /// [`Certificate`](crate::formation::Certificate)).
+    Unstable {
+        /// The spectral radius `ρ ≥ 1`.
+        spectral_radius: SpectralRadius,
+    },
+    /// The prescribed distances do not determine the linearisation the
+    /// certificate needs: a realisation of the shape must be given.
+    RealisationNeeded,
     /// A formation error (positions, distances, buffers).
     Formation(FormationError),
 }
@@ -189,6 +199,13 @@ impl fmt::Display for LawError {
                 f,
                 "{requested} neighbours asked for, the controller holds at most {capacity}"
             ),
+            Self::Unstable { spectral_radius } => write!(
+                f,
+                "sampled loop unstable at its period (spectral radius {spectral_radius})"
+            ),
+            Self::RealisationNeeded => {
+                write!(f, "the distances do not determine the shape's linearisation")
+            }
             Self::Formation(e) => write!(f, "formation: {e}"),
         }
     }

@@ -20,6 +20,7 @@
 //! Euler step / gain).
 
 mod agent;
+mod certificate;
 mod error;
 mod gradient;
 mod law;
@@ -30,6 +31,9 @@ mod stability;
 
 pub use agent::{
     AgentController, AgentOutput, AgentRate, AgentState, NeighbourGains, NeighbourReading,
+};
+pub use certificate::{
+    Certificate, Method, SampledLoop, SpectralRadius, StabilityReport, StableLimit,
 };
 pub use error::LawError;
 pub use gradient::GradientLaw;

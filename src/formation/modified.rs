@@ -8,6 +8,8 @@ use crate::formation::law::{
     EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_positive,
     check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
 };
+#[cfg(doc)]
+use crate::formation::Certificate;
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
 };
@@ -24,9 +26,11 @@ use crate::math::{Real, all_finite, c};
 /// r_n = r_{n−1} + α · ((e_n − e_{n−1}) / T − r_{n−1}),    α = ω_c T / (1 + ω_c T)
 /// ```
 ///
-/// `0 < α ≤ 1` for every `ω_c T > 0`, so the filter is stable at any loop
-/// rate; `α = 1` ([`DifferenceFilter::raw`], `ω_c = ∞`) is the plain
-/// backward difference. A ramp `e = a t` is tracked exactly in steady state
+/// `0 < α ≤ 1` for every `ω_c T > 0`, so the filter by itself is stable at
+/// any rate; the loop it closes with law (9) is not: it needs, among
+/// others, `α (1 + η μ_max) < 2` (see [`Certificate`]), which a high
+/// cut-off or the raw difference breaks. `α = 1` ([`DifferenceFilter::raw`],
+/// `ω_c = ∞`) is the plain backward difference. A ramp `e = a t` is tracked exactly in steady state
 /// (`r → a`); the estimate lags by about `T/2 + 1/ω_c`.
 ///
 /// **First call, no derivative kick.** The first sample after creation or
@@ -40,6 +44,8 @@ pub struct DifferenceFilter<T> {
     alpha: T,
     /// `1/T` (1/s).
     inv_period: T,
+    /// Set by [`DifferenceFilter::allow_unstable`].
+    unstable_allowed: bool,
 }
 
 /// A positive, finite period whose reciprocal (the filter's `1/T`) is
@@ -65,6 +71,7 @@ impl<T: Real> DifferenceFilter<T> {
             cutoff: Some(cutoff),
             alpha,
             inv_period: T::one() / period,
+            unstable_allowed: false,
         })
     }
 
@@ -80,6 +87,7 @@ impl<T: Real> DifferenceFilter<T> {
             cutoff: None,
             alpha: T::one(),
             inv_period: T::one() / period,
+            unstable_allowed: false,
         })
     }
 
@@ -96,6 +104,20 @@ impl<T: Real> DifferenceFilter<T> {
     /// The smoothing factor `α = ω_c T / (1 + ω_c T)`.
     pub fn alpha(&self) -> T {
         self.alpha
+    }
+
+    /// Opts out of the stability check: a [`ModifiedLaw`] built with this
+    /// filter is accepted even when its sampled loop is unstable at the
+    /// filter's period. For studying instability, never for running a
+    /// robot.
+    pub fn allow_unstable(mut self) -> Self {
+        self.unstable_allowed = true;
+        self
+    }
+
+    /// `true` after [`DifferenceFilter::allow_unstable`].
+    pub fn unstable_allowed(&self) -> bool {
+        self.unstable_allowed
     }
 
     /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`
@@ -265,7 +287,7 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// edge that is too long and still lengthening pulls harder. With `η = 0`
 /// it is exactly (6). `ė_k` comes from a [`RateSource`].
 ///
-/// **Stability (exact closed loop).** For single integrators `ẋ = u`,
+/// **Stability (exact closed loop, continuous time).** For single integrators `ẋ = u`,
 /// `ė = 2R u`, so (9) reads `u = −RᵀΔe − 2RᵀHR u`, i.e.
 ///
 /// ```text
@@ -284,7 +306,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// include the prescribed shape). For per-edge `δ` the same holds for
 /// `V_δ = ¼ Σ δ_k e_k²`. The derivative term slows the approach along stiff
 /// directions (it damps the fast edge modes) but never reverses the descent.
-/// With measured or filtered `ė` this holds up to the measurement error.
+/// That argument is for continuous time: sampled, with measured or filtered
+/// `ė`, the loop can diverge at gains where it holds, and
+/// [`Certificate`] says where it does not.
 ///
 /// Cost: measured and filtered sources are one pass over the edges; the
 /// exact source is one pass for the right-hand side plus one per CG
@@ -304,10 +328,19 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// The law with per-edge gains `delta[k]` (1/(m²·s)) and `eta[k]`
     /// (1/m²), in edge-label order, and edge rates from `rate`.
     ///
+    /// With a filtered source, the sampled loop at the filter's period must
+    /// be stable ([`ModifiedLaw::certify`]) unless the filter
+    /// [allows otherwise](DifferenceFilter::allow_unstable). When the
+    /// distances do not determine the linearisation, the check uses bounds
+    /// on it that hold at every realisation: it refuses what is unstable at
+    /// all of them and accepts what is stable at all of them; in between
+    /// (per-edge gains, or a shape near the limit) it accepts, and
+    /// [`ModifiedLaw::certify_at`] decides at the realisation.
+    ///
     /// # Errors
     /// [`LawError::GainCount`], [`LawError::NonFiniteGain`],
     /// [`LawError::NonPositiveDelta`], [`LawError::NegativeEta`] naming the
-    /// first bad edge.
+    /// first bad edge; [`LawError::Unstable`].
     pub fn try_new(
         formation: Formation<T, N, E>,
         delta: &[T],
@@ -321,14 +354,15 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for &v in eta {
             let _ = e.push(v);
         }
-        Ok(Self::assemble(gradient, e, rate))
+        Self::assemble(gradient, e, rate).refuse_unstable()
     }
 
     /// The law with the same `delta` (1/(m²·s)) and `eta` (1/m²) on every
     /// edge.
     ///
     /// # Errors
-    /// As [`ModifiedLaw::try_new`] (edge 0 is named).
+    /// As [`ModifiedLaw::try_new`] (edge 0 is named), including the
+    /// stability check.
     pub fn uniform(
         formation: Formation<T, N, E>,
         delta: T,
@@ -341,7 +375,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for _ in 0..gradient.formation().graph().edge_count() {
             let _ = e.push(eta);
         }
-        Ok(Self::assemble(gradient, e, rate))
+        Self::assemble(gradient, e, rate).refuse_unstable()
     }
 
     /// The law from its validated parts, with its edge table.

@@ -1,0 +1,400 @@
+//! The stability certificate of sampled law (9), proved by simulation: the
+//! library's own law, run on single integrators `x⁺ = x + T v⁺`
+//! (`v⁺ = v + β(u − v)`), converges where the certificate says stable and
+//! diverges where it says unstable, on a seeded sweep of formations (2D and
+//! 3D, 3 to 6 agents, minimally and redundantly rigid), gains, periods,
+//! cut-offs and lags over decades. Cases with `0.99 ≤ ρ ≤ 1.01` are exempt.
+
+use hitl_formation::formation::{
+    DifferenceFilter, ExactSolver, FormationLaw, LawError, LawInput, Method, ModifiedLaw,
+    ModifiedState, RateSource, SampledLoop,
+};
+use hitl_formation::{Formation, Graph, Real};
+use nalgebra::{SVector, Vector3};
+
+const N: usize = 6;
+const E: usize = 12;
+
+/// SplitMix64: a small seeded generator, so the sweep is reproducible.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    /// Log-uniform in `[lo, hi]`.
+    fn decades(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + (hi.ln() - lo.ln()) * self.unit()).exp()
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+/// What the simulation saw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Outcome {
+    Converged,
+    Diverged,
+    Undecided,
+}
+
+/// The loop as the certificate models it, run with the library's law.
+struct Run<'a, T: Real, const D: usize> {
+    law: &'a ModifiedLaw<T, N, E>,
+    period: T,
+    beta: T,
+}
+
+impl<T: Real, const D: usize> Run<'_, T, D> {
+    /// The largest `|e_k| / d_k²`.
+    fn error(&self, x: &[SVector<T, D>]) -> f64 {
+        let f = self.law.formation();
+        let mut e = [T::zero(); E];
+        f.errors(x, &mut e).unwrap();
+        e.iter()
+            .zip(f.distances_squared())
+            .map(|(e, d2)| (e.as_f64() / d2.as_f64()).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// From `x0`, until the error falls or grows `factor`-fold.
+    fn outcome(&self, x0: &[SVector<T, D>], steps: usize, factor: f64) -> Outcome {
+        let n = x0.len();
+        let mut x = x0.to_vec();
+        let mut v = vec![SVector::<T, D>::zeros(); n];
+        let mut u = vec![SVector::<T, D>::zeros(); n];
+        let mut st = ModifiedState::<T, D, N, E>::new();
+        let e0 = self.error(&x);
+        for _ in 0..steps {
+            let input = LawInput::with_velocities(&x, &v);
+            if self.law.compute(&mut st, input, &mut u).is_err() {
+                return Outcome::Diverged;
+            }
+            for i in 0..n {
+                let dv = (u[i] - v[i]) * self.beta;
+                v[i] += dv;
+                x[i] += v[i] * self.period;
+            }
+            let e = self.error(&x);
+            if e.is_nan() || e >= factor * e0 {
+                return Outcome::Diverged;
+            }
+            if e * factor < e0 {
+                return Outcome::Converged;
+            }
+        }
+        Outcome::Undecided
+    }
+}
+
+/// A generated case.
+#[derive(Clone, Debug)]
+struct Case<const D: usize> {
+    graph: Graph<N, E>,
+    x_star: Vec<SVector<f64, D>>,
+    delta: Vec<f64>,
+    eta: Vec<f64>,
+    period: f64,
+    rate: RateSource<f64>,
+    lag: f64,
+}
+
+/// Random positions of `n` agents in a box of side `s`, spread enough.
+fn positions<const D: usize>(rng: &mut Rng, n: usize, s: f64) -> Vec<SVector<f64, D>> {
+    loop {
+        let x: Vec<SVector<f64, D>> = (0..n)
+            .map(|_| SVector::from_fn(|_, _| rng.range(-s, s)))
+            .collect();
+        let min = (0..n)
+            .flat_map(|i| (0..i).map(move |j| (i, j)))
+            .map(|(i, j)| (x[i] - x[j]).norm())
+            .fold(f64::INFINITY, f64::min);
+        if min > 0.3 * s {
+            return x;
+        }
+    }
+}
+
+/// A rigid graph in `D` dimensions: a strip (minimally rigid) or a
+/// complete graph (redundantly rigid for 4 or more agents).
+fn graph<const D: usize>(rng: &mut Rng) -> Graph<N, E> {
+    let lo = if D == 2 { 3 } else { 4 };
+    let n = lo + rng.below(N + 1 - lo);
+    match (rng.below(3), D) {
+        (0, _) if n <= 5 => Graph::complete(n).unwrap(),
+        (_, 2) => Graph::triangulated_strip(n).unwrap(),
+        _ => Graph::tetrahedral_strip(n).unwrap(),
+    }
+}
+
+/// The largest eigenvalue of `M = 2RᵀR` at `x` (m²).
+fn mu_max<const D: usize>(graph: &Graph<N, E>, x: &[SVector<f64, D>]) -> f64 {
+    let n = D * x.len();
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for e in graph.edges() {
+        let z = x[e.i] - x[e.j];
+        for r in 0..D {
+            for s in 0..D {
+                let v = 2.0 * z[r] * z[s];
+                m[(D * e.i + r, D * e.i + s)] += v;
+                m[(D * e.j + r, D * e.j + s)] += v;
+                m[(D * e.i + r, D * e.j + s)] -= v;
+                m[(D * e.j + r, D * e.i + s)] -= v;
+            }
+        }
+    }
+    m.symmetric_eigenvalues().max()
+}
+
+/// A case whose `T δ μ_max` spans `[0.05, 4]` and `η μ_max` `[0.01, 30]`,
+/// with periods `[10⁻⁴, 10⁻¹]` s,
+/// `ω_c T` in `[0.05, 100]` or raw, sometimes a lag `τ/T` in `[0.3, 10]`,
+/// sometimes per-edge gains.
+fn case<const D: usize>(rng: &mut Rng) -> Case<D> {
+    let graph = graph::<D>(rng);
+    let n = graph.agent_count();
+    let m = graph.edge_count();
+    let scale = rng.decades(0.1, 10.0);
+    let x_star = positions::<D>(rng, n, scale);
+    let mu = mu_max(&graph, &x_star);
+    let period = rng.decades(1e-4, 1e-1);
+    let delta0 = rng.decades(0.05, 4.0) / (period * mu);
+    let eta0 = rng.decades(0.01, 30.0) / mu;
+    let per_edge = rng.below(3) == 0;
+    let mut gains = |g0: f64| -> Vec<f64> {
+        (0..m)
+            .map(|_| {
+                if per_edge {
+                    g0 * rng.decades(0.3, 3.0)
+                } else {
+                    g0
+                }
+            })
+            .collect()
+    };
+    let delta = gains(delta0);
+    let eta = gains(eta0);
+    let rate = match rng.below(6) {
+        0 => RateSource::Measured,
+        1 => RateSource::Exact(ExactSolver::try_new(1e-13, 500).unwrap()),
+        2 => RateSource::Filtered(DifferenceFilter::raw(period).unwrap().allow_unstable()),
+        _ => {
+            let wc = rng.decades(0.05, 100.0) / period;
+            let f = DifferenceFilter::try_new(period, wc).unwrap();
+            RateSource::Filtered(f.allow_unstable())
+        }
+    };
+    let lag = match (rng.below(3), rate) {
+        (0, RateSource::Exact(_)) | (1 | 2, _) => 0.0,
+        _ => period * rng.decades(0.3, 10.0),
+    };
+    Case {
+        graph,
+        x_star,
+        delta,
+        eta,
+        period,
+        rate,
+        lag,
+    }
+}
+
+impl<const D: usize> Case<D> {
+    fn law(&self) -> ModifiedLaw<f64, N, E> {
+        let f = Formation::from_reference(self.graph.clone(), &self.x_star).unwrap();
+        ModifiedLaw::try_new(f, &self.delta, &self.eta, self.rate).unwrap()
+    }
+
+    fn sampled_loop(&self) -> SampledLoop<f64> {
+        SampledLoop::try_new(self.period, self.rate)
+            .unwrap()
+            .with_actuator_lag(self.lag)
+            .unwrap()
+    }
+
+    fn beta(&self) -> f64 {
+        if self.lag > 0.0 {
+            1.0 - (-self.period / self.lag).exp()
+        } else {
+            1.0
+        }
+    }
+
+    /// The target perturbed by `10⁻⁶` of its scale.
+    fn start(&self, rng: &mut Rng) -> Vec<SVector<f64, D>> {
+        let s = self.x_star.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        self.x_star
+            .iter()
+            .map(|p| p + SVector::from_fn(|_, _| rng.range(-1e-6, 1e-6) * s))
+            .collect()
+    }
+}
+
+/// Runs `count` cases in `D` dimensions; returns the cases that agreed
+/// (stable, unstable) and the exempt ones.
+fn sweep<const D: usize>(seed: u64, count: usize) -> ([usize; 2], usize) {
+    let mut rng = Rng(seed);
+    let (mut agreed, mut exempt) = ([0, 0], 0);
+    for k in 0..count {
+        let c = case::<D>(&mut rng);
+        let law = c.law();
+        let cert = law.certify_at(&c.sampled_loop(), &c.x_star).unwrap();
+        let rho = cert.spectral_radius;
+        let x0 = c.start(&mut rng);
+        if (0.99..=1.01).contains(&rho) {
+            exempt += 1;
+            continue;
+        }
+        // Enough steps for the slowest mode to decay or grow 10⁴-fold.
+        let steps = (12.0 / (1.0 - rho).abs().max(1e-3)).ceil() as usize * 4 + 100;
+        let run = Run {
+            law: &law,
+            period: c.period,
+            beta: c.beta(),
+        };
+        let seen = run.outcome(&x0, steps.min(40_000), 1e4);
+        let want = if cert.stable {
+            Outcome::Converged
+        } else {
+            Outcome::Diverged
+        };
+        assert_eq!(
+            seen, want,
+            "case {k} (seed {seed}): {c:?}, certificate {cert:?}"
+        );
+        agreed[usize::from(!cert.stable)] += 1;
+    }
+    (agreed, exempt)
+}
+
+#[test]
+fn sweep_2d_agrees_with_simulation() {
+    let (agreed, exempt) = sweep::<2>(0x2D, 250);
+    eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
+    assert!(
+        agreed[0] >= 25 && agreed[1] >= 40,
+        "agreed {agreed:?}, exempt {exempt}"
+    );
+}
+
+#[test]
+fn sweep_3d_agrees_with_simulation() {
+    let (agreed, exempt) = sweep::<3>(0x3D, 250);
+    eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
+    assert!(
+        agreed[0] >= 25 && agreed[1] >= 40,
+        "agreed {agreed:?}, exempt {exempt}"
+    );
+}
+
+/// The paper's triangle (sides 0.156, 0.156, 0.24 m).
+fn paper_triangle<T: Real>() -> (Formation<T, N, E>, [Vector3<T>; 3]) {
+    let f = T::of_f64;
+    let x = [
+        Vector3::new(f(0.2), f(0.0), f(0.2)),
+        Vector3::new(f(0.3), f(-0.12), f(0.2)),
+        Vector3::new(f(0.3), f(0.12), f(0.2)),
+    ];
+    let g = Graph::<N, E>::triangle().unwrap();
+    (Formation::from_reference(g, &x).unwrap(), x)
+}
+
+fn paper_law<T: Real>(rate: RateSource<T>) -> Result<ModifiedLaw<T, N, E>, LawError> {
+    let f = T::of_f64;
+    ModifiedLaw::uniform(paper_triangle::<T>().0, f(200.0), f(60.0), rate)
+}
+
+fn filtered<T: Real>(period: f64, cutoff: Option<f64>) -> DifferenceFilter<T> {
+    let f = T::of_f64;
+    match cutoff {
+        Some(w) => DifferenceFilter::try_new(f(period), f(w)).unwrap(),
+        None => DifferenceFilter::raw(f(period)).unwrap(),
+    }
+}
+
+/// The defect's cases: δ = 200, η = 60 on the paper triangle, ideal
+/// integrators, no leader; the certificate, the construction check and
+/// the simulation agree.
+fn issue_cases<T: Real>() {
+    let cases = [
+        (1e-3, Some(50.0), true),
+        (1e-3, Some(100.0), true),
+        (1e-3, Some(200.0), false),
+        (1e-3, Some(500.0), false),
+        (1e-3, None, false),
+        (4e-3, Some(50.0), false),
+    ];
+    let (_, x) = paper_triangle::<T>();
+    for (period, cutoff, stable) in cases {
+        let filt = filtered::<T>(period, cutoff);
+        let law = paper_law(RateSource::Filtered(filt.allow_unstable())).unwrap();
+        let cert = law.certify(T::of_f64(period)).unwrap();
+        assert_eq!(
+            cert.stable, stable,
+            "T = {period}, cut-off {cutoff:?}: {cert:?}"
+        );
+        assert_eq!(cert.method, Method::Modal { modes: 3 });
+        let at = law
+            .certify_at(
+                &SampledLoop::try_new(T::of_f64(period), law.rate()).unwrap(),
+                &x,
+            )
+            .unwrap();
+        assert_eq!(at.stable, stable);
+        let rel = (at.spectral_radius.as_f64() / cert.spectral_radius.as_f64() - 1.0).abs();
+        assert!(rel < 1e-4, "{at:?} vs {cert:?}");
+        // Construction refuses exactly the unstable ones.
+        match paper_law(RateSource::Filtered(filt)) {
+            Ok(_) => assert!(stable),
+            Err(LawError::Unstable { spectral_radius }) => {
+                assert!(!stable);
+                let want = cert.spectral_radius.as_f64();
+                assert!((spectral_radius.value() - want).abs() <= 1e-6 * want);
+            }
+            Err(e) => panic!("{e}"),
+        }
+        // And the simulation says the same.
+        let run = Run::<T, 3> {
+            law: &law,
+            period: T::of_f64(period),
+            beta: T::one(),
+        };
+        let d = T::of_f64(1e-4);
+        let x0 = [
+            x[0] + Vector3::new(d, T::zero(), T::zero()),
+            x[1],
+            x[2] + Vector3::new(T::zero(), d, d),
+        ];
+        let want = if stable {
+            Outcome::Converged
+        } else {
+            Outcome::Diverged
+        };
+        assert_eq!(
+            run.outcome(&x0, 20_000, 1e2),
+            want,
+            "T = {period}, cut-off {cutoff:?}"
+        );
+    }
+}
+
+#[test]
+fn issue_cases_f64() {
+    issue_cases::<f64>();
+}
+
+#[test]
+fn issue_cases_f32() {
+    issue_cases::<f32>();
+}
