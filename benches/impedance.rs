@@ -8,13 +8,13 @@
 //! Inputs cycle through [`common::POOL`] seeded samples: a slowly varying
 //! position error of a few cm and master Jacobians of the elbow arm.
 
-mod common;
+use hitl_workloads::seeded as common;
 
 use core::hint::black_box;
 
 use common::{POOL, impedance, impedance_inputs};
 use criterion::{Criterion, criterion_group, criterion_main};
-use hitl_formation::{ImpedanceState, Real};
+use hitl_formation::{Real, impedance::ImpedanceState};
 
 fn laws<T: Real>(c: &mut Criterion, ty: &str) {
     let imp = impedance::<T>();

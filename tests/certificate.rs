@@ -9,7 +9,9 @@ use hitl_formation::formation::{
     DifferenceFilter, ExactSolver, FormationLaw, LawError, LawInput, Method, ModifiedLaw,
     ModifiedState, RateSource, SampledLoop,
 };
-use hitl_formation::{Formation, Graph, Real};
+use hitl_formation::formation::Formation;
+use hitl_formation::graph::Graph;
+use hitl_formation::math::Real;
 use nalgebra::{SVector, Vector3};
 
 const N: usize = 6;
@@ -360,7 +362,7 @@ fn issue_cases<T: Real>() {
             Err(LawError::Unstable { spectral_radius }) => {
                 assert!(!stable);
                 let want = cert.spectral_radius.as_f64();
-                assert!((spectral_radius.value() - want).abs() <= 1e-6 * want);
+                assert!((spectral_radius.get() - want).abs() <= 1e-6 * want);
             }
             Err(e) => panic!("{e}"),
         }

@@ -17,17 +17,18 @@ use core::hint::black_box;
 use std::alloc::System;
 
 use hitl_formation::arm::{
-    CartesianDims, CylindricalDims, DhChain, DhJoint, DlsOptions, ElbowDims, GravityModel,
-    LinkMass, RateOptions, ScaraDims, SphericalDims,
+    CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, DlsOptions, ElbowDims,
+    GravityModel, LinkMass, RateOptions, ScaraDims, SphericalDims,
 };
 use hitl_formation::formation::{
-    AgentController, AgentState, DifferenceFilter, ExactSolver, GradientLaw, LawInput, ModifiedLaw,
-    ModifiedState, NeighbourReading, RateSource, StepBound, VelocityLimit,
+    AgentController, AgentState, DifferenceFilter, ExactSolver, FormationLaw, GradientLaw,
+    LawInput, ModifiedLaw, ModifiedState, NeighbourReading, RateSource, StepBound, VelocityLimit,
 };
 use hitl_formation::impedance::{Impedance, ImpedanceState};
 use hitl_formation::{
-    Arm3, FollowerReading, Formation, Graph, Hitl, HitlFault, HitlInput, HitlOutput, HitlParams,
-    HitlState, JointLimits, Kinematics, Real,
+    Real, arm::Arm3, arm::JointLimits, arm::Kinematics, formation::Formation, graph::Graph,
+    hitl::FollowerReading, hitl::Hitl, hitl::HitlFault, hitl::HitlInput, hitl::HitlOutput,
+    hitl::HitlState,
 };
 use nalgebra::{Isometry3, Vector2, Vector3};
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
@@ -150,14 +151,33 @@ impl<T: Real> Fixture<T> {
             Kinematics::Cartesian(CartesianDims {
                 offset: Vector3::repeat(t(0.1)),
             }),
-            Kinematics::Dh(DhChain {
-                joints: [
-                    DhJoint::revolute(t(0.0), t(core::f64::consts::FRAC_PI_2), t(0.3), t(0.0)),
-                    DhJoint::revolute(t(0.4), t(0.0), t(0.0), t(0.0)),
-                    DhJoint::prismatic(t(0.0), t(0.0), t(0.1), t(0.0)),
-                ],
-                tool: Vector3::new(t(0.05), t(0.0), t(0.0)),
-            }),
+            Kinematics::Dh(
+                DhChain::try_new(
+                    DhConvention::Standard,
+                    [
+                        DhJoint::Revolute {
+                            a: t(0.0),
+                            alpha: t(core::f64::consts::FRAC_PI_2),
+                            d: t(0.3),
+                            offset: t(0.0),
+                        },
+                        DhJoint::Revolute {
+                            a: t(0.4),
+                            alpha: t(0.0),
+                            d: t(0.0),
+                            offset: t(0.0),
+                        },
+                        DhJoint::Prismatic {
+                            a: t(0.0),
+                            alpha: t(0.0),
+                            theta: t(0.0),
+                            offset: t(0.1),
+                        },
+                    ],
+                    Vector3::new(t(0.05), t(0.0), t(0.0)),
+                )
+                .unwrap(),
+            ),
         ];
         let arms = core::array::from_fn(|i| {
             Arm3::try_new(kins[i], base, if i % 2 == 0 { unb } else { lim }).unwrap()
@@ -252,11 +272,14 @@ fn hitl_fixture<T: Real>(
     .unwrap();
     let gravity =
         GravityModel::try_with_standard_gravity([link(0.3), link(0.2), link(0.1)]).unwrap();
-    let mut params = HitlParams::new(t(1e-3));
-    params.leak = t(0.5);
-    params.speed_limit = Some(t(0.05));
-    params.freeze_ticks = 3;
-    let hitl = Hitl::try_new(law, master, &followers, *imp, Some(gravity), params).unwrap();
+    let hitl = Hitl::builder(law, master, &followers, *imp)
+        .period(t(1e-3))
+        .gravity(gravity)
+        .leak(t(0.5))
+        .speed_limit(t(0.05))
+        .freeze_ticks(3)
+        .build()
+        .unwrap();
     (hitl, q0)
 }
 
@@ -277,21 +300,24 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
 
     // ---- formation laws (6), (9) with all rate sources, saturation
     let u = &mut fx.u;
-    let _ = black_box(fx.gradient.inputs(black_box(&x), u));
-    let _ = black_box(fx.measured.inputs(
+    let _ = black_box(
+        fx.gradient
+            .compute(&mut (), LawInput::positions(black_box(&x)), u),
+    );
+    let _ = black_box(fx.measured.compute(
         &mut fx.st_measured,
         LawInput::with_velocities(&x, &v),
         u,
     ));
     let _ = black_box(
         fx.filtered
-            .inputs(&mut fx.st_filtered, LawInput::positions(&x), u),
+            .compute(&mut fx.st_filtered, LawInput::positions(&x), u),
     );
     let _ = black_box(
         fx.exact
-            .inputs(&mut fx.st_exact, LawInput::positions(&x), u),
+            .compute(&mut fx.st_exact, LawInput::positions(&x), u),
     );
-    let _ = black_box(fx.exact_led.inputs(
+    let _ = black_box(fx.exact_led.compute(
         &mut fx.st_exact_led,
         LawInput::with_velocities(&x, &v),
         u,
@@ -299,7 +325,7 @@ fn tick<T: Real>(fx: &mut Fixture<T>, i: usize) {
     // Missing velocities: an error, still no allocation.
     let _ = black_box(
         fx.measured
-            .inputs(&mut fx.st_measured, LawInput::positions(&x), u),
+            .compute(&mut fx.st_measured, LawInput::positions(&x), u),
     );
     let mut flags = [false; AGENTS];
     let _ = black_box(fx.limit.apply(u, Some(&mut flags)));

@@ -54,11 +54,10 @@
 //! See `docs/certificate.md` for the derivation of the closed-form bounds
 //! that follow from the per-mode polynomial.
 
-use core::fmt;
-
 use nalgebra::{SMatrix, SVector};
 
-use crate::formation::law::check_positive;
+use crate::error::{Limit, Value};
+use crate::formation::law::check_parameter;
 use crate::formation::{DifferenceFilter, LawError, ModifiedLaw, RateSource};
 use crate::framework::symmetric_eigenvalues;
 use crate::graph::Graph;
@@ -83,8 +82,8 @@ impl<T: Real> SampledLoop<T> {
     /// [`LawError::InvalidParameter`] (`"period"`) unless `period` and
     /// `1/period` are finite and positive.
     pub fn try_new(period: T, rate: RateSource<T>) -> Result<Self, LawError> {
-        check_positive("period", period)?;
-        check_positive("period", T::one() / period)?;
+        check_parameter("period", period, Limit::Positive)?;
+        check_parameter("period", T::one() / period, Limit::Positive)?;
         Ok(Self {
             period,
             rate,
@@ -99,11 +98,7 @@ impl<T: Real> SampledLoop<T> {
     /// [`LawError::InvalidParameter`] (`"actuator_lag"`) unless `lag` is
     /// finite and non-negative.
     pub fn with_actuator_lag(mut self, lag: T) -> Result<Self, LawError> {
-        if !lag.finite() || lag < T::zero() {
-            return Err(LawError::InvalidParameter {
-                parameter: "actuator_lag",
-            });
-        }
+        check_parameter("actuator_lag", lag, Limit::NonNegative)?;
         self.lag = lag;
         Ok(self)
     }
@@ -225,29 +220,6 @@ pub struct StabilityReport<T> {
     /// The largest stable loop period (s), a filter re-made at that period
     /// with its cut-off (or raw), the lag time constant kept.
     pub max_period: StableLimit<T>,
-}
-
-/// The spectral radius carried by [`LawError::Unstable`], as an `f64` (so
-/// that the error stays `Eq` and independent of the scalar type).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SpectralRadius(u64);
-
-impl SpectralRadius {
-    /// Wraps `rho`.
-    pub fn new<T: Real>(rho: T) -> Self {
-        Self(rho.as_f64().to_bits())
-    }
-
-    /// The value.
-    pub fn value(self) -> f64 {
-        f64::from_bits(self.0)
-    }
-}
-
-impl fmt::Display for SpectralRadius {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{:.6}", self.value())
-    }
 }
 
 /// `G = 2 R_F R_Fᵀ` (m²) in its first `m` rows and columns, zero beyond.
@@ -876,7 +848,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         };
         match rho {
             Some(rho) => Err(LawError::Unstable {
-                spectral_radius: SpectralRadius::new(rho),
+                spectral_radius: Value::of(rho),
             }),
             None => Ok(self),
         }

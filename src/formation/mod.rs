@@ -1,5 +1,5 @@
 //! Formations: the prescribed shape and the distance-based laws that hold it
-//! (paper §II, eqs. 6–9; DESIGN §4).
+//! (paper §II, eqs. 6–9; `docs/design.md#formation-laws`).
 //!
 //! A [`Formation`] is a sensing graph with a prescribed distance `d_k > 0`
 //! per edge. Its errors, potential and gradient (eqs. 7–8) are the inputs of
@@ -33,7 +33,7 @@ pub use agent::{
     AgentController, AgentOutput, AgentRate, AgentState, NeighbourGains, NeighbourReading,
 };
 pub use certificate::{
-    Certificate, Method, SampledLoop, SpectralRadius, StabilityReport, StableLimit,
+    Certificate, Method, SampledLoop, StabilityReport, StableLimit,
 };
 pub use error::LawError;
 pub use gradient::GradientLaw;
