@@ -3,13 +3,15 @@
 //! (`v⁺ = v + β(u − v)`), converges where the certificate says stable and
 //! diverges where it says unstable, on a seeded sweep of formations (2D and
 //! 3D, 3 to 6 agents, minimally and redundantly rigid), gains, periods,
-//! cut-offs and lags over decades. Cases with `0.99 ≤ ρ ≤ 1.01` are exempt.
+//! cut-offs and lags over decades. Cases within 3% of the boundary (in the
+//! gains or the period) are exempt, and so are those too slow to decide
+//! (`|1 − ρ| < 10⁻³`).
 
+use hitl_formation::formation::Formation;
 use hitl_formation::formation::{
     DifferenceFilter, ExactSolver, FormationLaw, LawError, LawInput, Method, ModifiedLaw,
     ModifiedState, RateSource, SampledLoop,
 };
-use hitl_formation::formation::Formation;
 use hitl_formation::graph::Graph;
 use hitl_formation::math::Real;
 use nalgebra::{SVector, Vector3};
@@ -243,8 +245,40 @@ impl<const D: usize> Case<D> {
     }
 }
 
+impl<const D: usize> Case<D> {
+    /// The certificate with every gain scaled by `gain` and the period by
+    /// `period` (a filter re-made at the new period with its cut-off).
+    fn certify_scaled(&self, gain: f64, period: f64) -> bool {
+        let mut c = self.clone();
+        c.delta
+            .iter_mut()
+            .chain(c.eta.iter_mut())
+            .for_each(|g| *g *= gain);
+        c.period *= period;
+        c.lag *= period;
+        if let RateSource::Filtered(f) = c.rate {
+            let remade = match f.cutoff() {
+                Some(w) => DifferenceFilter::try_new(c.period, w),
+                None => DifferenceFilter::raw(c.period),
+            };
+            c.rate = RateSource::Filtered(remade.unwrap().allow_unstable());
+        }
+        let law = c.law();
+        law.certify_at(&c.sampled_loop(), &c.x_star).unwrap().stable
+    }
+
+    /// Within 3% of the boundary: moving every gain or the period by 3%
+    /// changes the certificate's answer.
+    fn near_boundary(&self, stable: bool) -> bool {
+        [(0.97, 1.0), (1.03, 1.0), (1.0, 0.97), (1.0, 1.03)]
+            .iter()
+            .any(|&(g, p)| self.certify_scaled(g, p) != stable)
+    }
+}
+
 /// Runs `count` cases in `D` dimensions; returns the cases that agreed
-/// (stable, unstable) and the exempt ones.
+/// (stable, unstable) and the exempt ones (within 3% of the boundary, or
+/// so slow, `|1 − ρ| < 10⁻³`, that deciding takes over `10⁴` steps).
 fn sweep<const D: usize>(seed: u64, count: usize) -> ([usize; 2], usize) {
     let mut rng = Rng(seed);
     let (mut agreed, mut exempt) = ([0, 0], 0);
@@ -254,18 +288,18 @@ fn sweep<const D: usize>(seed: u64, count: usize) -> ([usize; 2], usize) {
         let cert = law.certify_at(&c.sampled_loop(), &c.x_star).unwrap();
         let rho = cert.spectral_radius;
         let x0 = c.start(&mut rng);
-        if (0.99..=1.01).contains(&rho) {
+        if (1.0 - rho).abs() < 1e-3 || c.near_boundary(cert.stable) {
             exempt += 1;
             continue;
         }
-        // Enough steps for the slowest mode to decay or grow 10⁴-fold.
-        let steps = (12.0 / (1.0 - rho).abs().max(1e-3)).ceil() as usize * 4 + 100;
+        // Enough steps for the slowest mode to decay or grow 10⁴-fold twice.
+        let steps = (2.0 * 1e4f64.ln() / rho.ln().abs()).ceil() as usize + 100;
         let run = Run {
             law: &law,
             period: c.period,
             beta: c.beta(),
         };
-        let seen = run.outcome(&x0, steps.min(40_000), 1e4);
+        let seen = run.outcome(&x0, steps, 1e4);
         let want = if cert.stable {
             Outcome::Converged
         } else {
@@ -285,7 +319,7 @@ fn sweep_2d_agrees_with_simulation() {
     let (agreed, exempt) = sweep::<2>(0x2D, 250);
     eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
     assert!(
-        agreed[0] >= 25 && agreed[1] >= 40,
+        agreed[0] >= 60 && agreed[1] >= 60,
         "agreed {agreed:?}, exempt {exempt}"
     );
 }
@@ -295,7 +329,7 @@ fn sweep_3d_agrees_with_simulation() {
     let (agreed, exempt) = sweep::<3>(0x3D, 250);
     eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
     assert!(
-        agreed[0] >= 25 && agreed[1] >= 40,
+        agreed[0] >= 60 && agreed[1] >= 60,
         "agreed {agreed:?}, exempt {exempt}"
     );
 }
