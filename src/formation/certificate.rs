@@ -51,14 +51,15 @@
 //!   type's rounding for every realistic `κ`. The method's answer is thus
 //!   safe: a certificate that says stable is not fooled by the iteration.
 //!
-//! See `docs/certificate.md` for the derivation of the closed-form bounds
-//! that follow from the per-mode polynomial.
+//! The per-mode polynomial of the filtered source, its Jury conditions and
+//! the closed-form sufficient bounds that follow are derived in
+//! `docs/design.md#the-sampled-law-9`.
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::{Limit, Value};
 use crate::formation::law::check_parameter;
-use crate::formation::{DifferenceFilter, LawError, ModifiedLaw, RateSource};
+use crate::formation::{DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource};
 use crate::framework::symmetric_eigenvalues;
 use crate::graph::Graph;
 use crate::math::{Real, c};
@@ -834,42 +835,54 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// loop that is stable at the filter's period (see
     /// [`ModifiedLaw::try_new`]).
     pub(crate) fn refuse_unstable(self) -> Result<Self, LawError> {
-        let f = match self.rate() {
-            RateSource::Filtered(f) if !f.unstable_allowed() => f,
-            _ => return Ok(self),
-        };
-        let lp = SampledLoop::try_new(f.period(), self.rate())?;
-        let rho = match self.gram_from_distances() {
-            Ok(gram) => {
-                let cert = certify_gram(&gram, Gains::of(self.delta(), self.eta()), &lp);
-                (!cert.stable).then_some(cert.spectral_radius)
+        match self.rate() {
+            RateSource::Filtered(f) if !f.unstable_allowed() => {
+                FormationLaw::<T, 1>::check_sampled(&self, f.period())?;
+                Ok(self)
             }
-            Err(_) => self.unstable_at_every_realisation(&lp),
-        };
-        match rho {
-            Some(rho) => Err(LawError::Unstable {
-                spectral_radius: Value::of(rho),
-            }),
-            None => Ok(self),
+            _ => Ok(self),
         }
     }
+}
 
-    /// For uniform gains, without a realisation: `μ_max ≥ max_k G_kk =
-    /// 4 d_k²` at every realisation, and the modes of a filtered loop
-    /// without lag that are stable form an interval `0 < μ < μ*` (the Jury
-    /// conditions of its quadratic are affine in `μ`), so a mode unstable at
-    /// `4 max d_k²` is unstable at every realisation: its spectral radius.
-    fn unstable_at_every_realisation(&self, lp: &SampledLoop<T>) -> Option<T> {
-        let (delta, eta) = match Gains::of(self.delta(), self.eta()) {
-            Gains::Uniform { delta, eta } => (delta, eta),
-            Gains::PerEdge { .. } => return None,
-        };
-        let d2_max = self
-            .formation()
-            .distances_squared()
-            .iter()
-            .fold(T::zero(), |m, &v| m.max(v));
-        let p = mode_poly(&lp.model(), delta, eta, c::<T>(4.0) * d2_max);
-        (!schur_stable(&p)).then(|| poly_radius(&p))
+/// The check behind [`FormationLaw::check_sampled`]: the certificate from
+/// the distances when they determine the linearisation. Otherwise, for
+/// uniform gains without lag, a bound that holds at every realisation:
+/// `μ_max ≥ max_k G_kk = 2 f_k d_k²` (`f_k` the follower ends of edge `k`),
+/// and the stable modes of such a loop form an interval `0 < μ < μ*`
+/// (`docs/design.md#the-sampled-law-9`), so a mode
+/// unstable at that bound is unstable at every realisation.
+pub(crate) fn refuse_unstable<T: Real, const N: usize, const E: usize>(
+    formation: &Formation<T, N, E>,
+    follower: impl Fn(usize) -> bool,
+    delta: &[T],
+    eta: &[T],
+    lp: &SampledLoop<T>,
+) -> Result<(), LawError> {
+    let gains = Gains::of(delta, eta);
+    let d2 = formation.distances_squared();
+    let rho = match EdgeGram::from_distances(formation.graph(), &follower, d2) {
+        Some(gram) => {
+            let cert = certify_gram(&gram, gains, lp);
+            (!cert.stable).then_some(cert.spectral_radius)
+        }
+        None => match gains {
+            Gains::Uniform { delta, eta } if lp.lag == T::zero() => {
+                let edges = formation.graph().edges().iter().zip(d2);
+                let mu = edges.fold(T::zero(), |m, (e, &d2k)| {
+                    let ends = [e.i, e.j].iter().filter(|&&v| follower(v)).count();
+                    m.max(c::<T>(2.0) * T::of_f64(ends as f64) * d2k)
+                });
+                let p = mode_poly(&lp.model(), delta, eta, mu);
+                (mu > T::zero() && !schur_stable(&p)).then(|| poly_radius(&p))
+            }
+            _ => None,
+        },
+    };
+    match rho {
+        Some(rho) => Err(LawError::Unstable {
+            spectral_radius: Value::of(rho),
+        }),
+        None => Ok(()),
     }
 }

@@ -134,6 +134,11 @@ pub enum LawError {
         /// The spectral radius `ρ ≥ 1` (dimensionless).
         spectral_radius: Value,
     },
+    /// The formation's graph is flexible
+    /// ([`Formation::is_flexible`](crate::formation::Formation::is_flexible)):
+    /// the distances do not pin the shape down. Opt out with
+    /// [`Formation::allow_flexible`](crate::formation::Formation::allow_flexible).
+    Flexible,
     /// The prescribed distances do not determine the linearisation the
     /// certificate needs (some two edges at a follower do not close a
     /// triangle of the graph): a realisation of the shape must be given
@@ -215,6 +220,7 @@ impl fmt::Display for LawError {
                 f,
                 "sampled loop unstable at its period: spectral radius {spectral_radius} must be < 1"
             ),
+            Self::Flexible => write!(f, "the formation's graph is flexible (not rigid)"),
             Self::RealisationNeeded => {
                 write!(f, "the distances do not determine the shape's linearisation")
             }

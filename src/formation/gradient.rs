@@ -8,7 +8,10 @@ use crate::formation::law::{
     every_agent_linked, finish, prepare, reported,
 };
 use crate::error::Limit;
-use crate::formation::{Formation, FormationLaw, LawError, LawInput, LawReport};
+use crate::formation::certificate::refuse_unstable;
+use crate::formation::{
+    Formation, FormationLaw, LawError, LawInput, LawReport, RateSource, SampledLoop,
+};
 use crate::math::Real;
 
 /// The gradient law (6): for every agent `i`,
@@ -63,9 +66,11 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     ///
     /// # Errors
     /// [`LawError::GainCount`], or [`LawError::InvalidGain`] naming the
-    /// first edge whose gain is not finite and `> 0`.
+    /// first edge whose gain is not finite and `> 0`; [`LawError::Flexible`]
+    /// for a flexible formation not [opted out](Formation::allow_flexible).
     pub fn try_new(formation: Formation<T, N, E>, delta: &[T]) -> Result<Self, LawError> {
         check_gains("delta", delta, formation.graph().edge_count(), Limit::Positive)?;
+        check_rigid(&formation)?;
         let mut d = Vec::new();
         for &v in delta {
             // Length checked against the edge count, which is at most E.
@@ -86,6 +91,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     /// As [`GradientLaw::try_new`] (edge 0 is named).
     pub fn uniform(formation: Formation<T, N, E>, delta: T) -> Result<Self, LawError> {
         check_gain("delta", delta, 0, Limit::Positive)?;
+        check_rigid(&formation)?;
         let mut d = Vec::new();
         for _ in 0..formation.graph().edge_count() {
             let _ = d.push(delta);
@@ -139,6 +145,17 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     }
 }
 
+/// [`LawError::Flexible`] for a flexible formation not opted out.
+fn check_rigid<T: Real, const N: usize, const E: usize>(
+    f: &Formation<T, N, E>,
+) -> Result<(), LawError> {
+    if f.is_flexible() && !f.flexible_allowed() {
+        Err(LawError::Flexible)
+    } else {
+        Ok(())
+    }
+}
+
 impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     for GradientLaw<T, N, E>
 {
@@ -152,6 +169,15 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
 
     fn is_leader(&self, agent: usize) -> bool {
         self.leaders.contains(agent)
+    }
+
+    /// Law (6) is law (9) with `η = 0`, whose rate source is then unused.
+    fn check_sampled(&self, period: T) -> Result<(), LawError> {
+        let lp = SampledLoop::try_new(period, RateSource::Measured)?;
+        let follower = |i| !self.leaders.contains(i);
+        let eta = [T::zero(); E];
+        let eta = eta.get(..self.delta.len()).unwrap_or(&[]);
+        refuse_unstable(&self.formation, follower, &self.delta, eta, &lp)
     }
 
     /// Computes (6) into `u[..n]` (m/s) from the positions (m) of

@@ -129,6 +129,24 @@ pub trait FormationLaw<T: Real, const D: usize> {
         None
     }
 
+    /// The set-up check of a loop that calls the law every `period`
+    /// seconds on single integrators, leaders held still: `Err` with
+    /// [`LawError::Unstable`] when the linearised sampled loop is unstable
+    /// at that period ([`Certificate`](crate::formation::Certificate)),
+    /// `Ok(())` otherwise. When the distances alone do not determine the
+    /// linearisation, only what is unstable at every realisation is
+    /// refused (see [`ModifiedLaw::try_new`](crate::formation::ModifiedLaw::try_new)).
+    /// The provided default accepts every period, for laws without a
+    /// certificate.
+    ///
+    /// # Errors
+    /// [`LawError::Unstable`]; [`LawError::InvalidParameter`] (`"period"`)
+    /// unless `period` and `1/period` are finite and positive.
+    fn check_sampled(&self, period: T) -> Result<(), LawError> {
+        let _ = period;
+        Ok(())
+    }
+
     /// Computes the inputs into `u[..n]`.
     ///
     /// # Errors

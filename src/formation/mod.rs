@@ -25,6 +25,7 @@ mod error;
 mod gradient;
 mod law;
 mod modified;
+mod realise;
 mod saturation;
 mod shape;
 mod stability;

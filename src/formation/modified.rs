@@ -11,8 +11,9 @@ use crate::formation::law::{
 use crate::error::{Limit, Value};
 #[cfg(doc)]
 use crate::formation::Certificate;
+use crate::formation::certificate::refuse_unstable;
 use crate::formation::{
-    Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
+    Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SampledLoop, SolverReport,
 };
 use crate::graph::Edge;
 use crate::math::{Real, all_finite, c};
@@ -370,11 +371,12 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// With a filtered source, the sampled loop at the filter's period must
     /// be stable ([`ModifiedLaw::certify`]) unless the filter
     /// [allows otherwise](DifferenceFilter::allow_unstable). When the
-    /// distances do not determine the linearisation, the check uses bounds
-    /// on it that hold at every realisation: it refuses what is unstable at
-    /// all of them and accepts what is stable at all of them; in between
-    /// (per-edge gains, or a shape near the limit) it accepts, and
-    /// [`ModifiedLaw::certify_at`] decides at the realisation.
+    /// distances do not determine the linearisation (some two edges at an
+    /// agent close no triangle of the graph), the check refuses, for
+    /// uniform gains, what is unstable at every realisation; the rest it
+    /// accepts, and [`ModifiedLaw::certify_at`] decides at the realisation.
+    /// Leaders named later only shrink the modes of the loop (`G_F ⪯ G`),
+    /// which, without lag, keeps a stable loop stable.
     ///
     /// # Errors
     /// [`LawError::GainCount`], or [`LawError::InvalidGain`] naming the
@@ -861,6 +863,13 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
             RateSource::Filtered(f) => Some(f.period()),
             RateSource::Measured | RateSource::Exact(_) => None,
         }
+    }
+
+    fn check_sampled(&self, period: T) -> Result<(), LawError> {
+        let lp = SampledLoop::try_new(period, self.rate)?;
+        let f = self.gradient.formation();
+        let follower = |i| !self.gradient.leader_set().contains(i);
+        refuse_unstable(f, follower, self.delta(), self.eta(), &lp)
     }
 
     /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output

@@ -6,7 +6,8 @@ use heapless::Vec;
 use nalgebra::SVector;
 
 use crate::error::Value;
-use crate::framework::{FrameworkError, check_positions};
+use crate::formation::realise::check_realisable;
+use crate::framework::{FrameworkError, check_positions, pebble_game_2d};
 use crate::graph::{Graph, GraphError};
 use crate::math::{Real, c};
 
@@ -49,6 +50,26 @@ pub enum FormationError {
         /// The edge label `k`.
         edge: usize,
     },
+    /// Three prescribed distances on a triangle of the graph violate the
+    /// triangle inequality (e.g. 1, 1, 5 m): no configuration meets them.
+    ImpossibleTriangle {
+        /// The triangle's agents.
+        agents: [usize; 3],
+    },
+    /// Three prescribed distances on a triangle of the graph meet the
+    /// triangle inequality with equality (e.g. 1, 2, 3 m): their only
+    /// realisations are collinear, which are not infinitesimally rigid.
+    DegenerateTriangle {
+        /// The triangle's agents.
+        agents: [usize; 3],
+    },
+    /// The six distances of a 4-clique of the graph have faces that close
+    /// but a negative Cayley–Menger determinant (`288 V² < 0`): no
+    /// configuration in any dimension meets them.
+    ImpossibleTetrahedron {
+        /// The tetrahedron's agents.
+        agents: [usize; 4],
+    },
     /// A graph error, shown as it is.
     Graph(GraphError),
     /// A position or buffer error, shown as it is.
@@ -74,6 +95,18 @@ impl fmt::Display for FormationError {
             Self::ZeroLengthEdge { edge } => write!(
                 f,
                 "reference configuration gives edge {edge} zero length (coincident agents)"
+            ),
+            Self::ImpossibleTriangle { agents: [i, j, k] } => write!(
+                f,
+                "distances of triangle ({i}, {j}, {k}) violate the triangle inequality"
+            ),
+            Self::DegenerateTriangle { agents: [i, j, k] } => write!(
+                f,
+                "distances of triangle ({i}, {j}, {k}) make it collinear (not rigid)"
+            ),
+            Self::ImpossibleTetrahedron { agents: [i, j, k, l] } => write!(
+                f,
+                "distances of tetrahedron ({i}, {j}, {k}, {l}) violate the Cayley-Menger condition"
             ),
             Self::Graph(e) => fmt::Display::fmt(&e, f),
             Self::Framework(e) => fmt::Display::fmt(&e, f),
@@ -130,6 +163,11 @@ pub struct Formation<T: Real, const N: usize, const E: usize> {
     graph: Graph<N, E>,
     d: Vec<T, E>,
     d2: Vec<T, E>,
+    /// Generically rigid in the plane (pebble game), hence possibly rigid
+    /// in space; `false` means flexible in every dimension.
+    rigid: bool,
+    /// Set by [`Formation::allow_flexible`].
+    flexible_allowed: bool,
 }
 
 impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
@@ -139,7 +177,12 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
     /// # Errors
     /// [`FormationError::DistanceCount`], [`FormationError::NonFiniteDistance`],
     /// [`FormationError::NonPositiveDistance`] or
-    /// [`FormationError::DistanceOutOfRange`] naming the first bad edge.
+    /// [`FormationError::DistanceOutOfRange`] naming the first bad edge;
+    /// [`FormationError::ImpossibleTriangle`],
+    /// [`FormationError::DegenerateTriangle`] or
+    /// [`FormationError::ImpossibleTetrahedron`] naming the first triangle or
+    /// tetrahedron of the graph whose distances no configuration meets, or
+    /// only a collinear one.
     pub fn from_distances(graph: Graph<N, E>, d: &[T]) -> Result<Self, FormationError> {
         if d.len() != graph.edge_count() {
             return Err(FormationError::DistanceCount {
@@ -164,7 +207,35 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             let _ = dv.push(dk);
             let _ = d2.push(dk * dk);
         }
-        Ok(Self { graph, d: dv, d2 })
+        check_realisable(&graph, d)?;
+        Ok(Self {
+            rigid: pebble_game_2d(&graph).rigid,
+            graph,
+            d: dv,
+            d2,
+            flexible_allowed: false,
+        })
+    }
+
+    /// Opts out of the rigidity check of the laws: a law built on this
+    /// formation is accepted even when its graph is flexible (the distances
+    /// then do not pin the shape down, and the laws hold some shape that
+    /// meets them, not a chosen one).
+    #[must_use]
+    pub fn allow_flexible(mut self) -> Self {
+        self.flexible_allowed = true;
+        self
+    }
+
+    /// `true` when the graph is flexible: not generically rigid in the
+    /// plane (Laman, by the pebble game), hence in no dimension.
+    pub fn is_flexible(&self) -> bool {
+        !self.rigid
+    }
+
+    /// `true` after [`Formation::allow_flexible`].
+    pub fn flexible_allowed(&self) -> bool {
+        self.flexible_allowed
     }
 
     /// A formation whose prescribed distances are those of a reference

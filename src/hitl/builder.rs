@@ -3,7 +3,7 @@
 use heapless::Vec;
 
 use crate::arm::{Arm3, GravityModel, RateOptions};
-use crate::formation::{Formation, FormationLaw};
+use crate::formation::{Formation, FormationLaw, LawError};
 use crate::impedance::Impedance;
 use crate::math::Real;
 
@@ -27,6 +27,7 @@ pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
     impedance: Impedance<T>,
     gravity: Option<GravityModel<T>>,
     params: RawParams<T>,
+    unstable_allowed: bool,
 }
 
 impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
@@ -50,6 +51,7 @@ where
             impedance,
             gravity: None,
             params: RawParams::new(),
+            unstable_allowed: false,
         }
     }
 }
@@ -123,6 +125,15 @@ where
         self
     }
 
+    /// Opts out of the stability check of [`build`](Self::build): the loop
+    /// is built even when the law's sampled loop is unstable at the tick
+    /// period. For studying instability on a simulated plant, never for
+    /// driving arms.
+    pub fn allow_unstable(mut self) -> Self {
+        self.unstable_allowed = true;
+        self
+    }
+
     /// Every parameter at once, from another loop's
     /// [`Hitl::params`](super::Hitl::params) (later calls override them).
     pub fn params(mut self, params: &HitlParams<T>) -> Self {
@@ -134,7 +145,10 @@ where
     /// count, the leaders, the follower count, each parameter (in the order
     /// of the methods above, `rate` after `max_follower_step` and
     /// `speed_limit` last), then the sample periods of the impedance and of
-    /// the law.
+    /// the law, then the law's sampled loop at the tick period
+    /// ([`FormationLaw::check_sampled`]: the followers as single
+    /// integrators, the master held still), unless
+    /// [`allow_unstable`](Self::allow_unstable).
     ///
     /// # Errors
     /// [`HitlError`] naming what does not fit.
@@ -167,6 +181,12 @@ where
         }
         if self.law.sample_period().is_some_and(differs) {
             return Err(HitlError::PeriodMismatch("law"));
+        }
+        if !self.unstable_allowed {
+            self.law.check_sampled(params.period).map_err(|e| match e {
+                LawError::Unstable { spectral_radius } => HitlError::Unstable { spectral_radius },
+                _ => HitlError::NotPositive("period"),
+            })?;
         }
         // `n − 1 < N` arms, checked above.
         let followers = Vec::from_slice(self.followers).map_err(|_| HitlError::TooManyAgents {

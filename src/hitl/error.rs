@@ -3,6 +3,7 @@
 
 use core::fmt;
 
+use crate::error::Value;
 use crate::formation::LawError;
 use crate::impedance::Fault;
 
@@ -50,6 +51,14 @@ pub enum HitlError {
     ///
     /// [`FormationLaw::sample_period`]: crate::formation::FormationLaw::sample_period
     PeriodMismatch(&'static str),
+    /// The law's sampled loop is unstable at the tick period
+    /// ([`FormationLaw::check_sampled`](crate::formation::FormationLaw::check_sampled));
+    /// opt out with [`HitlBuilder::allow_unstable`](super::HitlBuilder::allow_unstable).
+    Unstable {
+        /// The spectral radius `ρ ≥ 1` of the linearised loop
+        /// (dimensionless).
+        spectral_radius: Value,
+    },
 }
 
 impl fmt::Display for HitlError {
@@ -80,6 +89,10 @@ impl fmt::Display for HitlError {
             Self::PeriodMismatch(p) => {
                 write!(f, "the sample period of `{p}` differs from the tick period")
             }
+            Self::Unstable { spectral_radius } => write!(
+                f,
+                "the law's sampled loop is unstable at the tick period: spectral radius {spectral_radius} must be < 1"
+            ),
         }
     }
 }

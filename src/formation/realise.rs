@@ -1,0 +1,116 @@
+//! Set-up checks of prescribed distances: can any configuration meet them,
+//! and is one that does rigid (`docs/design.md#realisable-distances`)?
+//!
+//! The graph's triangles and tetrahedra (3- and 4-cliques) are checked,
+//! since only there do distances constrain one another without a
+//! dimension: three distances close a triangle iff its squared area is not
+//! negative, and six close a tetrahedron iff its faces do and the
+//! Cayley–Menger determinant (`288 V²`) is not negative. A triangle of
+//! zero area is collinear, and a framework containing it is not
+//! infinitesimally rigid (its middle vertex moves normal to the line at
+//! first order), so it is refused too. Flexibility is decided for the
+//! graph by the pebble game in the plane (a graph flexible there is
+//! flexible in space too).
+
+use crate::formation::FormationError;
+use crate::graph::Graph;
+use crate::math::{Real, c};
+
+/// The squared-area measure `16 A² / (4 a⁴)` (dimensionless, `= (h_a/a)²`
+/// for a real triangle, `h_a` its height on the longest side `a`), from the
+/// side lengths (m) by Kahan's ordering of Heron's formula, which keeps its
+/// sign right to rounding even for needle-like triangles.
+fn triangle_measure<T: Real>(s: [T; 3]) -> T {
+    let mut s = s;
+    s.sort_unstable_by(|x, y| y.partial_cmp(x).unwrap_or(core::cmp::Ordering::Equal));
+    let [a, b, cc] = s;
+    let p = (a + (b + cc)) * (cc - (a - b)) * (cc + (a - b)) * (a + (b - cc));
+    p / (c::<T>(4.0) * a * a * a * a)
+}
+
+/// `det` of the Gram of a tetrahedron's edge vectors from vertex 0, over
+/// `d_max⁶` (dimensionless): `(6V)² / d_max⁶`. `d2[..3]` are the squared
+/// distances 01, 02, 03 and `d2[3..]` 12, 13, 23 (m²).
+fn tetrahedron_measure<T: Real>(d2: [T; 6]) -> T {
+    let half: T = c(0.5);
+    let g = |a: usize, b: usize, ab: usize| (d2[a] + d2[b] - d2[ab]) * half;
+    let (g11, g22, g33) = (d2[0], d2[1], d2[2]);
+    let (g12, g13, g23) = (g(0, 1, 3), g(0, 2, 4), g(1, 2, 5));
+    let det = g11 * (g22 * g33 - g23 * g23) - g12 * (g12 * g33 - g23 * g13)
+        + g13 * (g12 * g23 - g22 * g13);
+    let m = d2.iter().fold(T::zero(), |m, &v| m.max(v));
+    det / (m * m * m)
+}
+
+/// How far from zero a measure must be to count as non-zero: each distance
+/// carries a relative rounding of `ε`, which moves the triangle measure by
+/// at most about `1.5 ε` (its derivative in the slack `b + c − a` is at
+/// most `1/(2a)`, and the slack moves by `3 ε a`); 16 ε leaves a factor 10.
+fn tolerance<T: Real>() -> T {
+    c::<T>(16.0) * T::EPSILON
+}
+
+/// Refuses distances `d` (m, by edge label) that no configuration meets on
+/// a triangle or tetrahedron of `graph`, or that make a triangle collinear.
+pub(crate) fn check_realisable<T: Real, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    d: &[T],
+) -> Result<(), FormationError> {
+    let n = graph.agent_count();
+    let dist = |i: usize, j: usize| graph.edge_between(i, j).and_then(|k| d.get(k).copied());
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let Some(dij) = dist(i, j) else { continue };
+            for k in (j + 1)..n {
+                let (Some(dik), Some(djk)) = (dist(i, k), dist(j, k)) else {
+                    continue;
+                };
+                let q = triangle_measure([dij, dik, djk]);
+                let agents = [i, j, k];
+                if q < -tolerance::<T>() {
+                    return Err(FormationError::ImpossibleTriangle { agents });
+                }
+                if q <= tolerance::<T>() {
+                    return Err(FormationError::DegenerateTriangle { agents });
+                }
+            }
+        }
+    }
+    check_tetrahedra(graph, d)
+}
+
+/// The tetrahedra of [`check_realisable`], once every triangle passed.
+fn check_tetrahedra<T: Real, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    d: &[T],
+) -> Result<(), FormationError> {
+    let n = graph.agent_count();
+    let d2 = |i: usize, j: usize| {
+        graph
+            .edge_between(i, j)
+            .and_then(|k| d.get(k).copied())
+            .map(|v| v * v)
+    };
+    for i in 0..n {
+        for j in (i + 1)..n {
+            for k in (j + 1)..n {
+                for l in (k + 1)..n {
+                    let sq = [d2(i, j), d2(i, k), d2(i, l), d2(j, k), d2(j, l), d2(k, l)];
+                    let mut v = [T::zero(); 6];
+                    if sq.iter().zip(v.iter_mut()).any(|(s, o)| {
+                        *o = s.unwrap_or(T::zero());
+                        s.is_none()
+                    }) {
+                        continue;
+                    }
+                    if tetrahedron_measure(v) < -tolerance::<T>() {
+                        return Err(FormationError::ImpossibleTetrahedron {
+                            agents: [i, j, k, l],
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
