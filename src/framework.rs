@@ -12,13 +12,27 @@
 //! **Infinitesimal rigidity.** `(G, x)` is infinitesimally rigid in `R^D`
 //! when `rank R(x) = r_full`, with `r_full = D n − D(D+1)/2` for `n ≥ D` and
 //! `n(n−1)/2` for `n < D` (the complete graph's rank). The rank is read from
-//! the eigenvalues `λ_1 ≤ … ≤ λ_{Dn}` of `R(x)ᵀR(x)` (the squared singular
-//! values of `R`): an eigenvalue counts as non-zero when
-//! `λ > tol · λ_max`, with `tol` given explicitly ([`Real::RANK_TOL`] is a
-//! sensible default). The *rigidity eigenvalue* (margin) is the smallest
-//! eigenvalue that a rigid framework has non-zero, `λ_{Dn − r_full + 1}`
-//! (1-based), in m²: it is 0 for a flexible framework and grows with how far
-//! the positions are from a degenerate (e.g. collinear) configuration.
+//! the singular values `σ_1 ≤ … ≤ σ_{Dn}` of `R(x)` (m), computed from `R`
+//! itself by orthogonal transformations (Givens, then one-sided Jacobi), so
+//! that each is exact to a few `ε σ_max`: a singular value counts as
+//! non-zero when `σ > tol · σ_max`, with the dimensionless `tol` given
+//! explicitly ([`default_rank_tol`], `max(|E|, D n) · ε` as numpy's
+//! `matrix_rank`, is the rounding floor). The *rigidity eigenvalue*
+//! (margin) is the smallest eigenvalue of `RᵀR` that a rigid framework has
+//! non-zero, `λ_{Dn − r_full + 1} = σ²` (1-based), in m²: it is 0 for a
+//! flexible framework and grows with how far the positions are from a
+//! degenerate (e.g. collinear) configuration.
+//!
+//! **What `f32` can decide.** A rank decision is sound when the smallest
+//! non-zero `σ / σ_max` is far above `tol` and the zero ones far below it.
+//! In `f32` the exact zeros come out near `max(|E|, D n) · 6·10⁻⁸` of
+//! `σ_max`, so a framework whose smallest non-zero `σ / σ_max` is within a
+//! small factor of that (a large or nearly degenerate one) cannot be told
+//! from a flexible one. On the labelled reference set of `tests/rigidity.rs`
+//! (75 random graphs of 2 to 8 agents in the plane, Laman or not, at
+//! positions in the unit square) `f32` at the default tolerance gets all 75
+//! right; larger or nearly degenerate frameworks are where it fails first,
+//! and [`generic_rigidity`] therefore computes in `f64`.
 //!
 //! **Generic rigidity** is a property of the graph alone: the rank of
 //! `R(x)` at generic positions. In the plane it is decided exactly by the
@@ -26,7 +40,7 @@
 //! dimension, with probability one, by the rank at seeded random positions
 //! ([`generic_rigidity`]).
 //!
-//! No function here allocates: the eigenvalue computation works in a
+//! No function here allocates: the singular values are computed in a
 //! caller-provided workspace of `(D n)²` scalars. With the `std` feature,
 //! [`Framework::rigidity_report`] allocates it for you.
 
@@ -159,7 +173,7 @@ pub struct RigidityReport<T> {
     /// The rigidity eigenvalue `λ_{Dn − r_full + 1}` of `RᵀR` (m²): zero for
     /// a flexible framework.
     pub margin: T,
-    /// The largest eigenvalue `λ_max` of `RᵀR` (m²).
+    /// The largest eigenvalue `λ_max = σ_max²` of `RᵀR` (m²).
     pub lambda_max: T,
 }
 
@@ -252,13 +266,14 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
         gram_into(self.graph, |a| self.x[a], "out", out)
     }
 
-    /// Tests infinitesimal rigidity at tolerance `tol` (relative, on the
-    /// eigenvalues of `RᵀR`: see the module docs), using `workspace` of at
-    /// least `(D n)²` scalars.
+    /// Tests infinitesimal rigidity at tolerance `tol` (dimensionless,
+    /// relative to `σ_max` on the singular values of `R`: see the module
+    /// docs; [`Framework::default_tol`] is the rounding floor), using
+    /// `workspace` of at least `(D n)²` scalars.
     ///
-    /// The eigenvalues come from cyclic Jacobi rotations on `RᵀR`; the cost is
-    /// `O((D n)³)` per sweep, meant for analysis and set-up, not for the
-    /// control loop.
+    /// The singular values come from Givens rotations and one-sided Jacobi
+    /// on `R`; the cost is `O(|E| (D n)² + (D n)³)` per sweep, meant for
+    /// analysis and set-up, not for the control loop.
     ///
     /// # Errors
     /// [`FrameworkError::BufferTooSmall`].
@@ -267,14 +282,22 @@ impl<'a, T: Real, const D: usize, const N: usize, const E: usize> Framework<'a, 
         tol: T,
         workspace: &mut [T],
     ) -> Result<RigidityReport<T>, FrameworkError> {
-        gram_into(self.graph, |a| self.x[a], "workspace", workspace)?;
-        Ok(report_from_gram(
+        let m = D * self.graph.agent_count();
+        check_len("workspace", m * m, workspace.len())?;
+        let sigma = singular_values(self.graph, |a| self.x[a], &mut workspace[..m * m]);
+        Ok(report_from_singular(
             self.graph.agent_count(),
             D,
             self.graph.edge_count(),
             tol,
-            workspace,
+            sigma,
         ))
+    }
+
+    /// The default tolerance of [`Framework::rigidity`]:
+    /// [`default_rank_tol`] of `R` (`|E| × D n`).
+    pub fn default_tol(&self) -> T {
+        default_rank_tol(self.graph.edge_count(), D * self.graph.agent_count())
     }
 
     /// [`Framework::rigidity`] with a workspace allocated on the heap.
@@ -325,38 +348,32 @@ fn gram_into<T: Real, const D: usize, const N: usize, const E: usize>(
     Ok(())
 }
 
-/// Eigen-decomposes the Gram matrix in `a[..m²]` (destroying it) and reads
-/// off rank and margin.
-fn report_from_gram<T: Real>(
+/// The default rank tolerance of a `rows × cols` matrix, relative to its
+/// largest singular value (dimensionless): `max(rows, cols) · ε`, as
+/// numpy's `matrix_rank`. A singular value `σ ≤ tol · σ_max` counts as
+/// zero; for `R(x)` (entries in m) both sides are in m.
+pub fn default_rank_tol<T: Real>(rows: usize, cols: usize) -> T {
+    T::of_f64(rows.max(cols) as f64) * T::EPSILON
+}
+
+/// Reads rank and margin off the singular values `sigma` (m, ascending)
+/// of `R`: rank counts `σ > tol · σ_max`.
+fn report_from_singular<T: Real>(
     n: usize,
     d: usize,
     edges: usize,
     tol: T,
-    a: &mut [T],
+    sigma: &[T],
 ) -> RigidityReport<T> {
-    let m = d * n;
+    let m = sigma.len();
     let full = full_rank(n, d);
-    if m == 0 {
-        return RigidityReport {
-            rank: 0,
-            full_rank: full,
-            infinitesimally_rigid: true,
-            minimally_rigid: edges == 0,
-            margin: T::zero(),
-            lambda_max: T::zero(),
-        };
-    }
-    let eig = symmetric_eigenvalues(m, &mut a[..m * m]);
-    let lambda_max = eig.iter().copied().fold(T::zero(), |acc, v| acc.max(v));
-    let threshold = tol * lambda_max;
-    let rank = eig.iter().filter(|&&v| v > threshold).count();
-    // Eigenvalues come back sorted ascending.
-    let margin = eig
-        .get(m - full.min(m))
-        .copied()
-        .unwrap_or(T::zero())
-        .max(T::zero());
-    let margin = if full == 0 { T::zero() } else { margin };
+    let sigma_max = sigma.last().copied().unwrap_or(T::zero());
+    let threshold = tol * sigma_max;
+    let rank = sigma.iter().filter(|&&v| v > threshold).count();
+    // The rigidity eigenvalue of RᵀR is the square of the singular value
+    // of rank `full` from the top.
+    let s = sigma.get(m - full.min(m)).copied().unwrap_or(T::zero());
+    let margin = if full == 0 || m == 0 { T::zero() } else { s * s };
     let rigid = rank >= full;
     RigidityReport {
         rank,
@@ -364,7 +381,152 @@ fn report_from_gram<T: Real>(
         infinitesimally_rigid: rigid,
         minimally_rigid: rigid && edges == full,
         margin,
-        lambda_max,
+        lambda_max: sigma_max * sigma_max,
+    }
+}
+
+/// `√(a² + b²)` without overflow or underflow of the squares.
+fn hypot<T: Real>(a: T, b: T) -> T {
+    let s = a.abs().max(b.abs());
+    if s == T::zero() {
+        return T::zero();
+    }
+    let (a, b) = (a / s, b / s);
+    s * (a * a + b * b).sqrt_fast()
+}
+
+/// The singular values of `R` (m, ascending) for positions `pos(agent)`, in
+/// the first `D n` entries of `ws` (`(D n)²` scalars). `R` is first reduced
+/// row by row to an upper-triangular `U` with `R = QU` by Givens rotations,
+/// then `U`'s columns are orthogonalised by one-sided Jacobi: both steps
+/// are orthogonal, so each `σ` is found to an absolute error of a few `ε
+/// σ_max`, where the eigenvalues of `RᵀR` would lose half the digits of
+/// the small ones.
+fn singular_values<'w, T: Real, const D: usize, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    pos: impl Fn(usize) -> SVector<T, D>,
+    ws: &'w mut [T],
+) -> &'w mut [T] {
+    let m = D * graph.agent_count();
+    ws.fill(T::zero());
+    if m < 3 {
+        // Below three columns the packed triangle and the row do not fit;
+        // `R` is then one edge of one coordinate, `σ = √2 |z|`.
+        for e in graph.edges() {
+            let z = pos(e.i) - pos(e.j);
+            ws[m.saturating_sub(1)] = hypot(z[0], z[0]);
+        }
+        return &mut ws[..m];
+    }
+    givens_rows(graph, &pos, m, ws);
+    unpack_upper(m, ws);
+    one_sided_jacobi(m, ws);
+    let sigma = &mut ws[..m];
+    sigma.sort_unstable_by(|x, y| x.partial_cmp(y).unwrap_or(core::cmp::Ordering::Equal));
+    sigma
+}
+
+/// Index of `(r, c)`, `c ≥ r`, in the row-packed upper triangle of order `m`.
+fn packed(m: usize, r: usize, c: usize) -> usize {
+    r * m - r * r.saturating_sub(1) / 2 + (c - r)
+}
+
+/// Folds every row of `R` into the packed triangle `U` in `ws[..m(m+1)/2]`
+/// by Givens rotations, the incoming row held just after it.
+fn givens_rows<T: Real, const D: usize, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    pos: &impl Fn(usize) -> SVector<T, D>,
+    m: usize,
+    ws: &mut [T],
+) {
+    let p = m * (m + 1) / 2;
+    for e in graph.edges() {
+        let z = pos(e.i) - pos(e.j);
+        let (u, row) = ws.split_at_mut(p);
+        let row = &mut row[..m];
+        row.fill(T::zero());
+        for d in 0..D {
+            row[D * e.i + d] = z[d];
+            row[D * e.j + d] = -z[d];
+        }
+        for c in 0..m {
+            if row[c] == T::zero() {
+                continue;
+            }
+            let diag = u[packed(m, c, c)];
+            let r = hypot(diag, row[c]);
+            let (cs, sn) = (diag / r, row[c] / r);
+            for col in c..m {
+                let k = packed(m, c, col);
+                let (a, b) = (u[k], row[col]);
+                u[k] = cs * a + sn * b;
+                row[col] = cs * b - sn * a;
+            }
+        }
+    }
+}
+
+/// Unpacks the triangle in `ws` to a full row-major `m × m` matrix in
+/// place, last entry first (each destination lies at or after its source,
+/// so nothing is overwritten before it is moved).
+fn unpack_upper<T: Real>(m: usize, ws: &mut [T]) {
+    for r in (0..m).rev() {
+        for c in (r..m).rev() {
+            ws[r * m + c] = ws[packed(m, r, c)];
+        }
+        for c in 0..r {
+            ws[r * m + c] = T::zero();
+        }
+    }
+}
+
+/// One-sided Jacobi (Hestenes) on the columns of the `m × m` matrix in
+/// `ws`: rotates column pairs until every pair is orthogonal to `ε` of the
+/// product of their norms (at most 60 sweeps), then writes the column
+/// norms, the singular values, to `ws[..m]`.
+fn one_sided_jacobi<T: Real>(m: usize, ws: &mut [T]) {
+    let col = |ws: &[T], p: usize, q: usize| {
+        (0..m).fold([T::zero(); 3], |[a, b, g], k| {
+            let (x, y) = (ws[k * m + p], ws[k * m + q]);
+            [a + x * x, b + y * y, g + x * y]
+        })
+    };
+    for _sweep in 0..60 {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let [a, b, g] = col(ws, p, q);
+                // Orthogonal to rounding already (a column whose squared
+                // norm underflows to zero counts as orthogonal to all).
+                if g.abs() <= T::EPSILON * a.sqrt_fast() * b.sqrt_fast() {
+                    continue;
+                }
+                let zeta = (b - a) / (c::<T>(2.0) * g);
+                if !zeta.finite() {
+                    continue;
+                }
+                rotated = true;
+                let sign = if zeta < T::zero() { -T::one() } else { T::one() };
+                let t = sign / (zeta.abs() + hypot(T::one(), zeta));
+                let cs = T::one() / hypot(T::one(), t);
+                let sn = cs * t;
+                for k in 0..m {
+                    let (x, y) = (ws[k * m + p], ws[k * m + q]);
+                    ws[k * m + p] = cs * x - sn * y;
+                    ws[k * m + q] = sn * x + cs * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    for j in 0..m {
+        let n2 = (0..m).fold(T::zero(), |s, k| {
+            let v = ws[k * m + j];
+            s + v * v
+        });
+        ws[j] = n2.sqrt_fast();
     }
 }
 
@@ -574,16 +736,18 @@ fn random_coordinate(seed: u64, index: u64) -> f64 {
 ///
 /// Generic rigidity is a property of the graph, so this computes in `f64`
 /// whatever scalar the rest of the program uses: `f32` cannot separate a
-/// small genuine eigenvalue from rounding on larger graphs. A graph that is
+/// small genuine singular value from rounding on larger graphs. A graph that is
 /// generically rigid is infinitesimally rigid at almost all positions, so the
 /// answer is right with probability one; an unlucky draw (positions close to
-/// a degenerate configuration, where an eigenvalue falls below the
+/// a degenerate configuration, where a singular value falls below the
 /// tolerance) can only under-report the rank, never over-report it. So when
 /// the rank falls short of `min(|E|, r_full)`, the test is repeated at up to
 /// [`GENERIC_RIGIDITY_DRAWS`]` − 1` further positions derived from `seed`,
 /// and the report of the highest rank is returned. `tol` is as in
-/// [`Framework::rigidity`] ([`Real::RANK_TOL`] of `f64`, `1e-9`, is a good
-/// choice); `workspace` needs `(D n)²` entries.
+/// [`Framework::rigidity`] (relative to `σ_max`; `1e-9`, far above the
+/// `f64` floor [`default_rank_tol`] and far below the smallest non-zero
+/// `σ / σ_max` of random positions, is a good choice); `workspace` needs
+/// `(D n)²` entries.
 ///
 /// # Errors
 /// [`FrameworkError::BufferTooSmall`] when `workspace` is too short.
@@ -599,8 +763,10 @@ pub fn generic_rigidity<const D: usize, const N: usize, const E: usize>(
         let s = seed ^ k.wrapping_mul(0xD1B5_4A32_D192_ED03);
         let pos =
             |a: usize| SVector::<f64, D>::from_fn(|r, _| random_coordinate(s, (a * D + r) as u64));
-        gram_into(graph, pos, "workspace", workspace)?;
-        Ok(report_from_gram(n, D, m, tol, workspace))
+        let dn = D * n;
+        check_len("workspace", dn * dn, workspace.len())?;
+        let sigma = singular_values(graph, pos, &mut workspace[..dn * dn]);
+        Ok(report_from_singular(n, D, m, tol, sigma))
     };
     let mut best = draw(0)?;
     for k in 1..GENERIC_RIGIDITY_DRAWS {

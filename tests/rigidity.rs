@@ -51,6 +51,23 @@ fn generic<const D: usize, const N: usize, const E: usize>(
     generic_rigidity::<D, N, E>(g, 42, 1e-9, &mut ws).unwrap()
 }
 
+/// Distances (m) of `g` at random positions in `[0, 1.5]^D`: a shape that
+/// some configuration meets (random distances on triangles and tetrahedra
+/// would mostly be impossible and are refused by `Formation`).
+fn realisable<const D: usize, const N: usize, const E: usize>(
+    rng: &mut Rng,
+    g: &Graph<N, E>,
+) -> Vec<f64> {
+    loop {
+        let p: Vec<SVector<f64, D>> = (0..g.agent_count())
+            .map(|_| SVector::from_fn(|_, _| 1.5 * rng.unit().abs()))
+            .collect();
+        if let Ok(f) = Formation::from_reference(g.clone(), &p) {
+            return f.distances().to_vec();
+        }
+    }
+}
+
 /// The 3D double banana: two 5-vertex bananas (K5 minus the hinge edge)
 /// sharing the hinge poles 0 and 1. 8 agents, 18 = 3·8 − 6 edges, yet each
 /// banana can turn about the axis through the poles.
@@ -331,7 +348,10 @@ fn invariance<T: Real>(
 ) -> Result<(), TestCaseError> {
     let mut rng = Rng(seed);
     let g = Graph::<7, 15>::tetrahedral_strip(7).unwrap();
-    let d: Vec<T> = (0..15).map(|_| T::of_f64(0.5 + rng.unit().abs())).collect();
+    let d: Vec<T> = realisable::<3, 7, 15>(&mut rng, &g)
+        .into_iter()
+        .map(T::of_f64)
+        .collect();
     let f = Formation::from_distances(g.clone(), &d).unwrap();
     let x64: Vec<Vector3<f64>> = (0..7)
         .map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit()))
@@ -390,7 +410,7 @@ proptest! {
         shift in prop::array::uniform2(-5.0..5.0f64)) {
         let mut rng = Rng(seed);
         let g = Graph::<6, 9>::triangulated_strip(6).unwrap();
-        let d: Vec<f64> = (0..9).map(|_| 0.5 + rng.unit().abs()).collect();
+        let d = realisable::<2, 6, 9>(&mut rng, &g);
         let f = Formation::from_distances(g.clone(), &d).unwrap();
         let x: Vec<Vector2<f64>> = (0..6).map(|_| Vector2::new(rng.unit(), rng.unit())).collect();
         let rot = Rotation2::new(angle);
@@ -405,7 +425,7 @@ proptest! {
     fn gradient_matches_finite_differences(seed in any::<u64>()) {
         let mut rng = Rng(seed);
         let g = Graph::<6, 12>::tetrahedral_strip(6).unwrap();
-        let d: Vec<f64> = (0..g.edge_count()).map(|_| 0.5 + rng.unit().abs()).collect();
+        let d = realisable::<3, 6, 12>(&mut rng, &g);
         let f = Formation::from_distances(g, &d).unwrap();
         let x: Vec<Vector3<f64>> = (0..6).map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit())).collect();
         let mut grad = vec![Vector3::zeros(); 6];
@@ -448,4 +468,62 @@ proptest! {
             }
         }
     }
+}
+
+/// The labelled reference set: 75 random graphs on 2 to 8 agents
+/// (Henneberg, Henneberg with extra edges, independent edges), labelled by
+/// the pebble game (exact), at seeded positions in the unit square (generic
+/// with probability one, so the label is also the rank there). Returns how
+/// many of them `T` gets right at the default tolerance: rank, rigid and
+/// minimally rigid all equal to the label.
+fn reference_set_right<T: Real>() -> usize {
+    let mut right = 0;
+    for k in 0..75u64 {
+        let n = 2 + (k as usize % 7);
+        let g = random_graph(0xF3A1 ^ k, n, (k % 3) as u8);
+        let label = pebble_game_2d(&g);
+        let mut rng = Rng(0x5EED ^ k);
+        let x: Vec<Vector2<T>> = (0..n).map(|_| v2(rng.unit(), rng.unit())).collect();
+        let fw = Framework::try_new(&g, &x).unwrap();
+        let r = fw.rigidity_report(fw.default_tol());
+        if r.rank == label.independent
+            && r.infinitesimally_rigid == label.rigid
+            && r.minimally_rigid == label.minimally_rigid
+        {
+            right += 1;
+        }
+    }
+    right
+}
+
+/// `f64` decides every reference framework; `f32` at least the measured
+/// count (see the `framework` module docs for what limits it).
+#[test]
+fn reference_set_at_the_default_tolerance() {
+    assert_eq!(reference_set_right::<f64>(), 75);
+    let f32_right = reference_set_right::<f32>();
+    eprintln!("f32: {f32_right} of 75 reference frameworks right");
+    assert!(f32_right >= 75, "f32: {f32_right} of 75");
+}
+
+/// The tolerance has one meaning, relative to `σ_max`: a collinear
+/// triangle is rank 2 at the default, and a scaled copy (metres to
+/// kilometres) has the same rank and margin ratio.
+#[test]
+fn default_tolerance_is_relative_to_sigma_max() {
+    let tri = Graph::<3, 3>::triangle().unwrap();
+    for s in [1e-3, 1.0, 1e3] {
+        let line = [v2::<f64>(0., 0.), v2(s, 0.), v2(2.5 * s, 0.)];
+        let fw = Framework::try_new(&tri, &line).unwrap();
+        assert_eq!(fw.rigidity_report(fw.default_tol()).rank, 2);
+        let bent = [v2::<f64>(0., 0.), v2(s, 1e-6 * s), v2(2.5 * s, 0.)];
+        let fw = Framework::try_new(&tri, &bent).unwrap();
+        let r = fw.rigidity_report(fw.default_tol());
+        assert_eq!(r.rank, 3, "scale {s}");
+        assert!(r.margin / r.lambda_max < 1e-11 && r.margin / r.lambda_max > 1e-14);
+    }
+    assert_eq!(
+        hitl_formation::framework::default_rank_tol::<f64>(3, 6),
+        6.0 * f64::EPSILON
+    );
 }

@@ -114,3 +114,4 @@ fn check_tetrahedra<T: Real, const N: usize, const E: usize>(
     }
     Ok(())
 }
+
