@@ -30,6 +30,13 @@ fn modified<T: Real, const D: usize>(
         .iter()
         .map(|&v| T::of_f64(v * eta_scale))
         .collect();
+    // The cases draw shapes and gains at random, many of them unstable when
+    // sampled with a filtered rate; these tests compare outputs, not
+    // stability (tests/certificate.rs does that), so they opt out.
+    let rate = match rate {
+        RateSource::Filtered(f) => RateSource::Filtered(f.allow_unstable()),
+        r => r,
+    };
     ModifiedLaw::try_new(f, &d, &e, rate).unwrap()
 }
 

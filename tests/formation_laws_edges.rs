@@ -200,8 +200,11 @@ fn filter_behaviour<T: Real>() {
         (DifferenceFilter::raw(t(period)).unwrap(), 2),
         (DifferenceFilter::try_new(t(period), t(200.0)).unwrap(), 60),
     ] {
-        let m =
-            ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Filtered(filt)).unwrap();
+        // The loop closed at these settings is unstable (2ημ = 4 > 2 for the
+        // raw difference); this checks the filter on a prescribed ramp, with
+        // no loop closed, so it opts out of the construction check.
+        let rate = RateSource::Filtered(filt.allow_unstable());
+        let m = ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), rate).unwrap();
         let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
         let mut st = ModifiedState::<T, 2, 2, 1>::new();
         let (mut u, mut u6) = ([Vector2::zeros(); 2], [Vector2::zeros(); 2]);
@@ -500,7 +503,10 @@ fn bad_gains_f32() {
 fn bad_positions<T: Real>() {
     // Agent 3 is isolated: its NaN would not reach any output by itself.
     let g = Graph::<4, 3>::from_edges(4, &[(0, 1), (1, 2), (0, 2)]).unwrap();
-    let f = Formation::from_distances(g, &[t::<T>(1.0); 3]).unwrap();
+    // Flexible on purpose (agent 3 is free): opted out.
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 3])
+        .unwrap()
+        .allow_flexible();
     let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
     let laws = [
         RateSource::Measured,
@@ -614,7 +620,10 @@ fn bad_positions<T: Real>() {
 fn bad_inputs_every_agent_linked<T: Real>() {
     // A triangle and a pendant agent 3 on agent 0.
     let g = Graph::<4, 4>::from_edges(4, &[(0, 1), (1, 2), (0, 2), (0, 3)]).unwrap();
-    let f = Formation::from_distances(g, &[t::<T>(1.0); 4]).unwrap();
+    // Flexible on purpose (agent 3 swings about agent 0): opted out.
+    let f = Formation::from_distances(g, &[t::<T>(1.0); 4])
+        .unwrap()
+        .allow_flexible();
     let filt = DifferenceFilter::try_new(t(0.01), t(50.0)).unwrap();
     let good = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(0.0, 1.0), v2(-1.0, 0.0)];
     // Agents 1 and 2 coincide: edge (1, 2) has z = 0.

@@ -491,12 +491,17 @@ fn construction_errors() {
         Some(HitlError::PeriodMismatch("impedance"))
     );
     // The law's derivative filter at 10 ms in a 1 ms loop: its rates would
-    // be ten times off.
+    // be ten times off. (At its own 10 ms the loop is unstable too; the
+    // filter opts out so that the period check is the one exercised.)
     let slow_filter = ModifiedLaw::uniform(
         law.formation().clone(),
         200.0,
         60.0,
-        RateSource::Filtered(DifferenceFilter::try_new(1e-2, 50.0).unwrap()),
+        RateSource::Filtered(
+            DifferenceFilter::try_new(1e-2, 50.0)
+                .unwrap()
+                .allow_unstable(),
+        ),
     )
     .unwrap()
     .with_leaders(&[0])
@@ -624,9 +629,12 @@ fn reference_overflow_faults<T: Real>() {
         .force_limit(f(10.0))
         .build()
         .unwrap();
+    // A 1000 s tick is far beyond the stable period of (6); the test is
+    // about overflow, so the loop opts out of the stability check.
     let hitl = Hitl::<T, _, 3, 3>::builder(law, *r.hitl.master(), r.hitl.followers(), imp)
         .period(period)
         .leak(f(if is_f32::<T>() { 1e36 } else { 1e306 }))
+        .allow_unstable()
         .build()
         .unwrap();
     let mut s = hitl.new_state();

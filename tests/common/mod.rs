@@ -48,6 +48,22 @@ pub fn case(d: usize) -> impl Strategy<Value = Case> {
             rot,
             trans,
         })
+        // `Formation` refuses a reference with a collinear triangle (to the
+        // rounding of the type): such draws are no shape to test against.
+        .prop_filter("a reference with no collinear triangle", move |c| {
+            if d == 2 {
+                proper::<2>(c)
+            } else {
+                proper::<3>(c)
+            }
+        })
+}
+
+/// The case's reference is accepted in both float types.
+fn proper<const D: usize>(c: &Case) -> bool {
+    let g = graph::<D>(c.n);
+    Formation::<f32, NC, EC>::from_reference(g.clone(), &points::<f32, D>(&c.xref, c.n)).is_ok()
+        && Formation::<f64, NC, EC>::from_reference(g, &points::<f64, D>(&c.xref, c.n)).is_ok()
 }
 
 /// The rigid test graph of `n` agents in dimension `D`.
