@@ -357,12 +357,11 @@ pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
 }
 
 /// `u_i = 0` for every entry. For a small output at full capacity
-/// (`u.len() == N`, at most 64 bytes: the firmware's formations) the zeros
-/// are stored one scalar at a time, inline: the zero is passed through
-/// [`black_box`](core::hint::black_box), which keeps the compiler from
-/// turning the stores back into a call to `memset` (for 36 bytes on the
-/// Cortex-M4, `__aeabi_memclr4`: 40-odd instructions instead of 9 stores).
-/// Otherwise `fill` (`memset`).
+/// (`u.len() == N`, the small fixed-size outputs of the firmware's
+/// formations) the zeros are stored one scalar at a time, inline: the zero
+/// is passed through [`black_box`](core::hint::black_box), which keeps the
+/// compiler from turning the stores back into a call to `memset`, whose
+/// set-up outweighs a handful of stores. Otherwise `fill` (`memset`).
 #[inline(always)]
 fn zero_out<T: Real, const D: usize, const N: usize>(u: &mut [SVector<T, D>]) {
     let small = core::mem::size_of::<[SVector<T, D>; N]>() <= 64;
@@ -493,8 +492,8 @@ fn finish_cold<T: Real, const D: usize>(
 ///
 /// `δ_k` and `η_k` are not neighbours, nor are `d_k²` and `θ_k`: LLVM's SLP
 /// vectorizer packs two products (or differences) of adjacent loads into
-/// shuffled SSE2 lanes at a cost (`δ_k e_k + η_k r_k` of the filtered law:
-/// 3 instructions per edge more on x86-64).
+/// shuffled SSE2 lanes, and the shuffles cost more than the packing saves
+/// (`δ_k e_k + η_k r_k` of the filtered law on x86-64).
 ///
 /// `repr(C)` keeps the fields in their declared order, which is the point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -541,8 +540,9 @@ pub(crate) fn edge_terms<T: Real, const N: usize, const E: usize>(
 /// **Collapse test.** The sign of `t_k = |z_k|² − θ_k` with the threshold
 /// `θ_k = 2ρ² d_k²` precomputed per edge ([`EdgeTerm`]): one subtraction
 /// on `|z_k|²`, which the law computes anyway, and the sign bits OR-ed
-/// together (no comparison: on the Cortex-M4 a float comparison is a
-/// compare, a flag transfer and a conditional move). A rounded difference
+/// together (no comparison: the Cortex-M4 has no float `min`, and a float
+/// comparison there must move the FPU flags to the core before it can
+/// select). A rounded difference
 /// has the sign of the exact one, and `t_k` is never `−0` (`|z_k|²` is a
 /// sum of squares, `+0` at least), so a set sign bit means
 /// `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the same
@@ -602,10 +602,10 @@ pub(crate) fn edge_pass<T: Real, const D: usize, M>(
 }
 
 /// The collapse flag of [`edge_pass`]: whether some `t_k < 0`. On the
-/// Cortex-M4 (no float `min`, and a float comparison is a compare, a flag
-/// transfer and a conditional move) the sign bits of the `t_k` OR-ed
-/// together ([`SignFlag`]); elsewhere the running minimum ([`MinFlag`], on
-/// x86-64 one `minsd`). Both are compiled, and tested against each other,
+/// Cortex-M4 (no float `min`, and a float comparison must move the FPU
+/// flags to the core) the sign bits of the `t_k` OR-ed together
+/// ([`SignFlag`]); elsewhere the running minimum ([`MinFlag`], a native
+/// float `min` on x86-64). Both are compiled, and tested against each other,
 /// on every target.
 #[cfg(target_arch = "arm")]
 type CollapseFlag<T> = SignFlag<T>;
@@ -689,7 +689,7 @@ pub(crate) fn report<T: Real, const D: usize>(
 /// `Ok(report(collapsed, …))`, with the `Ok` built on each side of the
 /// test: the clean report is then stored straight into the caller's
 /// result, where one `Ok` of the merged report is built on the stack and
-/// copied (per call 5 instructions fewer on the Cortex-M4, 15 on x86-64).
+/// copied, which the two-sided form avoids.
 #[inline]
 pub(crate) fn reported<T: Real, const D: usize>(
     collapsed: bool,

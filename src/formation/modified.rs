@@ -730,8 +730,8 @@ type FilterEdge<'a, T> = (&'a mut T, &'a mut T);
 /// The grouping `η_k · (2 zᵀ(ẋ_i − ẋ_j))` is the same number as
 /// `(2 η_k) · zᵀ(ẋ_i − ẋ_j)` (doubling is exact short of overflow), but it
 /// keeps LLVM's SLP vectorizer from packing this dot product with `|z_k|²`
-/// into shuffled SSE2 lanes: 60 instead of 68 instructions per edge in the
-/// loop on x86-64 (`D = 3`, `f64`).
+/// into shuffled SSE2 lanes, whose shuffles cost more than the packing
+/// saves in the edge loop on x86-64 (`D = 3`, `f64`).
 fn measured_coef<'v, T: Real, const D: usize>(
     v: &'v [SVector<T, D>],
 ) -> impl FnMut(&EdgeTerm<T>, (), &Edge, &SVector<T, D>, T) -> T + 'v {

@@ -1,4 +1,4 @@
-//! The discrete-time step bound: how large may `δ·T` be?
+//! The discrete-time step bound of law (6): how large may `δ·T` be?
 
 use nalgebra::SVector;
 
@@ -25,9 +25,15 @@ use crate::math::{Real, c};
 /// product is `(δT)_max = 2 / λ_max(2RᵀR) = 1 / λ_max(RᵀR)` in m⁻²
 /// ([`StepBound::max_delta_period`]).
 ///
-/// For the exact closed loop of (9), `u = −(I + 2RᵀHR)⁻¹∇V_δ`, the
-/// linearisation is `I − T P⁻¹∇²V_δ` with `P ⪰ I`, whose eigenvalues lie in
-/// `[0, λ_max]`: the same bound is sufficient (not necessary) there.
+/// **It is the bound of law (6) only.** Law (9) as it runs, with `ė`
+/// measured or from a filtered difference, can diverge well inside it (the
+/// filtered-rate loop needs, among others, `α (1 + η μ_max) < 2`): its
+/// stability is decided by [`Certificate`](crate::formation::Certificate)
+/// ([`ModifiedLaw::certify`](crate::formation::ModifiedLaw::certify)),
+/// which every `ModifiedLaw` with a filtered source passes at construction.
+/// Only for the exact source of (9), a simulation device
+/// (`u = −(I + 2RᵀHR)⁻¹∇V_δ`, linearisation `I − T P⁻¹∇²V_δ` with
+/// `P ⪰ I`), is this bound sufficient.
 ///
 /// `λ_max` depends on the shape and its scale (`∝ d²`), so compute it at a
 /// realisation, e.g. the reference configuration the distances came from;
@@ -68,9 +74,11 @@ pub struct GainCheck<T> {
 }
 
 impl<T: Real> StepBound<T> {
-    /// The exact bound: `λ_max` of `2R(x*)ᵀΔR(x*)` by Jacobi eigenvalues,
-    /// with gains and formation from `law` (for law (9), pass
-    /// [`ModifiedLaw::gradient`](crate::formation::ModifiedLaw::gradient)).
+    /// The exact bound of law (6): `λ_max` of `2R(x*)ᵀΔR(x*)` by Jacobi
+    /// eigenvalues, with gains and formation from `law`. (For law (9) use
+    /// [`ModifiedLaw::certify`](crate::formation::ModifiedLaw::certify):
+    /// this bound on its [`gradient`](crate::formation::ModifiedLaw::gradient)
+    /// does not cover the derivative term.)
     /// `workspace` needs `(D n)²` scalars. `O((D n)³)`: a set-up call.
     ///
     /// # Errors
