@@ -52,66 +52,58 @@ fn tolerance<T: Real>() -> T {
 
 /// Refuses distances `d` (m, by edge label) that no configuration meets on
 /// a triangle or tetrahedron of `graph`, or that make a triangle collinear.
+/// Each triangle `i < j < k` is found once from its edge `(i, j)` and the
+/// neighbours `k > j` of `i`, and each tetrahedron from its triangle and
+/// the neighbours `l > k` of `i`: `O(|E| · deg · |E|)` edge look-ups, a
+/// set-up cost.
 pub(crate) fn check_realisable<T: Real, const N: usize, const E: usize>(
     graph: &Graph<N, E>,
     d: &[T],
 ) -> Result<(), FormationError> {
-    let n = graph.agent_count();
     let dist = |i: usize, j: usize| graph.edge_between(i, j).and_then(|k| d.get(k).copied());
-    for i in 0..n {
-        for j in (i + 1)..n {
-            let Some(dij) = dist(i, j) else { continue };
-            for k in (j + 1)..n {
-                let (Some(dik), Some(djk)) = (dist(i, k), dist(j, k)) else {
-                    continue;
-                };
-                let q = triangle_measure([dij, dik, djk]);
-                let agents = [i, j, k];
-                if q < -tolerance::<T>() {
-                    return Err(FormationError::ImpossibleTriangle { agents });
-                }
-                if q <= tolerance::<T>() {
-                    return Err(FormationError::DegenerateTriangle { agents });
-                }
+    for (kij, e) in graph.edges().iter().enumerate() {
+        let (i, j) = (e.i.min(e.j), e.i.max(e.j));
+        let dij = d.get(kij).copied().unwrap_or(T::zero());
+        for nk in graph.neighbours(i).filter(|nb| nb.agent > j) {
+            let k = nk.agent;
+            let Some(djk) = dist(j, k) else { continue };
+            let dik = d.get(nk.edge).copied().unwrap_or(T::zero());
+            let q = triangle_measure([dij, dik, djk]);
+            let agents = [i, j, k];
+            if q < -tolerance::<T>() {
+                return Err(FormationError::ImpossibleTriangle { agents });
             }
-        }
-    }
-    check_tetrahedra(graph, d)
-}
-
-/// The tetrahedra of [`check_realisable`], once every triangle passed.
-fn check_tetrahedra<T: Real, const N: usize, const E: usize>(
-    graph: &Graph<N, E>,
-    d: &[T],
-) -> Result<(), FormationError> {
-    let n = graph.agent_count();
-    let d2 = |i: usize, j: usize| {
-        graph
-            .edge_between(i, j)
-            .and_then(|k| d.get(k).copied())
-            .map(|v| v * v)
-    };
-    for i in 0..n {
-        for j in (i + 1)..n {
-            for k in (j + 1)..n {
-                for l in (k + 1)..n {
-                    let sq = [d2(i, j), d2(i, k), d2(i, l), d2(j, k), d2(j, l), d2(k, l)];
-                    let mut v = [T::zero(); 6];
-                    if sq.iter().zip(v.iter_mut()).any(|(s, o)| {
-                        *o = s.unwrap_or(T::zero());
-                        s.is_none()
-                    }) {
-                        continue;
-                    }
-                    if tetrahedron_measure(v) < -tolerance::<T>() {
-                        return Err(FormationError::ImpossibleTetrahedron {
-                            agents: [i, j, k, l],
-                        });
-                    }
-                }
+            if q <= tolerance::<T>() {
+                return Err(FormationError::DegenerateTriangle { agents });
             }
+            check_apexes(graph, d, agents, [dij, dik, djk])?;
         }
     }
     Ok(())
 }
 
+/// The tetrahedra on the triangle `[i, j, k]` (`i < j < k`, sides
+/// `d_ij, d_ik, d_jk`) with a fourth agent `l > k` adjacent to all three.
+fn check_apexes<T: Real, const N: usize, const E: usize>(
+    graph: &Graph<N, E>,
+    d: &[T],
+    [i, j, k]: [usize; 3],
+    [dij, dik, djk]: [T; 3],
+) -> Result<(), FormationError> {
+    let dist = |a: usize, b: usize| graph.edge_between(a, b).and_then(|e| d.get(e).copied());
+    for nl in graph.neighbours(i).filter(|nb| nb.agent > k) {
+        let l = nl.agent;
+        let (Some(djl), Some(dkl)) = (dist(j, l), dist(k, l)) else {
+            continue;
+        };
+        let dil = d.get(nl.edge).copied().unwrap_or(T::zero());
+        // From vertex i: edges to j, k, l, then jk, jl, kl.
+        let sq = [dij, dik, dil, djk, djl, dkl].map(|v| v * v);
+        if tetrahedron_measure(sq) < -tolerance::<T>() {
+            return Err(FormationError::ImpossibleTetrahedron {
+                agents: [i, j, k, l],
+            });
+        }
+    }
+    Ok(())
+}
