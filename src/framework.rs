@@ -456,11 +456,12 @@ fn givens_rows<T: Real, const D: usize, const N: usize, const E: usize>(
             let diag = u[packed(m, c, c)];
             let r = hypot(diag, row[c]);
             let (cs, sn) = (diag / r, row[c] / r);
-            for col in c..m {
-                let k = packed(m, c, col);
-                let (a, b) = (u[k], row[col]);
-                u[k] = cs * a + sn * b;
-                row[col] = cs * b - sn * a;
+            // Row c of the triangle is contiguous from its diagonal.
+            let start = packed(m, c, c);
+            for (a, b) in u[start..start + m - c].iter_mut().zip(&mut row[c..]) {
+                let (x, y) = (*a, *b);
+                *a = cs * x + sn * y;
+                *b = cs * y - sn * x;
             }
         }
     }
