@@ -18,6 +18,29 @@ use super::{Hitl, HitlError, HitlParams};
 /// leak, no speed limit, the default resolved-rate damping
 /// ([`RateOptions::default`]), readings stale after 10 ticks, master and
 /// follower jumps above `5 m/s · T`, a freeze after 50 ticks.
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// use hitl_formation::hitl::HitlError;
+///
+/// // The impedance runs at 1 ms: a 2 ms tick would filter at the wrong rate.
+/// let r = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp)
+///     .period(2e-3)
+///     .build();
+/// assert_eq!(r.err(), Some(HitlError::PeriodMismatch("impedance")));
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 #[must_use = "a builder does nothing until `build`"]
 pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
@@ -30,21 +53,19 @@ pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
     unstable_allowed: bool,
 }
 
-impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
+impl<'a, T, L, const N: usize, const E: usize> HitlBuilder<'a, T, L, N, E>
 where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
-    /// A builder of the loop of `law`, whose agent 0 is the `master` arm
-    /// and agent `i` the arm `followers[i − 1]`, rendering the force of
-    /// `impedance` on the master.
-    pub fn builder(
+    /// The builder of [`Hitl::builder`], with every option at its default.
+    pub(super) fn new(
         law: L,
         master: Arm3<T>,
-        followers: &[Arm3<T>],
+        followers: &'a [Arm3<T>],
         impedance: Impedance<T>,
-    ) -> HitlBuilder<'_, T, L, N, E> {
-        HitlBuilder {
+    ) -> Self {
+        Self {
             law,
             master,
             followers,
@@ -54,13 +75,7 @@ where
             unstable_allowed: false,
         }
     }
-}
 
-impl<'a, T, L, const N: usize, const E: usize> HitlBuilder<'a, T, L, N, E>
-where
-    T: Real,
-    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
-{
     /// The tick period `T` (s), `> 0`; by default the impedance's. The
     /// impedance's and the law's rate filter's periods must match it.
     pub fn period(mut self, period: T) -> Self {
