@@ -434,3 +434,59 @@ fn issue_cases_f64() {
 fn issue_cases_f32() {
     issue_cases::<f32>();
 }
+
+/// The largest stable `η`, cut-off and period of the paper's law agree with
+/// the closed forms of `docs/design.md#the-sampled-law-9` (one mode decides:
+/// `2 a η μ < (2 − a)(2 − T δ μ)` at `μ_max`), and each limit is a boundary:
+/// stable 1% below it, unstable 1% above.
+#[test]
+fn stability_report_matches_the_closed_forms() {
+    use hitl_formation::formation::StableLimit;
+    let (_, x) = paper_triangle::<f64>();
+    let (period, cutoff, delta, eta) = (1e-3, 50.0, 200.0, 60.0);
+    let law = paper_law(RateSource::Filtered(filtered::<f64>(period, Some(cutoff)))).unwrap();
+    let lp = SampledLoop::try_new(period, law.rate()).unwrap();
+    let report = law.stability_report(&lp, &x).unwrap();
+    assert!(report.certificate.stable && report.certificate.margin() > 0.0);
+    let g = Graph::<N, E>::triangle().unwrap();
+    let mu = mu_max(&g, &x);
+    let a = filtered::<f64>(period, Some(cutoff)).alpha();
+    let p = period * delta * mu;
+    let eta_max = (2.0 - a) * (2.0 - p) / (2.0 * a * mu);
+    let a_max = 2.0 * (2.0 - p) / (2.0 - p + 2.0 * eta * mu);
+    let cutoff_max = a_max / (period * (1.0 - a_max));
+    let limit = |l: StableLimit<f64>| match l {
+        StableLimit::UpTo(v) => v,
+        other => panic!("{other:?}"),
+    };
+    let got_eta = limit(report.max_eta);
+    let got_cutoff = limit(report.max_cutoff.unwrap());
+    assert!(
+        (got_eta / eta_max - 1.0).abs() < 1e-6,
+        "{got_eta} vs {eta_max}"
+    );
+    assert!(
+        (got_cutoff / cutoff_max - 1.0).abs() < 1e-6,
+        "{got_cutoff} vs {cutoff_max}"
+    );
+    // The period: a boundary of the certificate, the filter re-made there.
+    let t_max = limit(report.max_period);
+    eprintln!(
+        "paper law: rho {:.6}, max eta {got_eta:.3} 1/m^2, max cut-off {got_cutoff:.2} rad/s, max period {t_max:.6} s",
+        report.certificate.spectral_radius
+    );
+    let at = |t: f64| {
+        let f = DifferenceFilter::try_new(t, cutoff)
+            .unwrap()
+            .allow_unstable();
+        let l = SampledLoop::try_new(t, RateSource::Filtered(f)).unwrap();
+        law.certify_at(&l, &x).unwrap().stable
+    };
+    assert!(at(0.99 * t_max) && !at(1.01 * t_max), "{t_max}");
+    let with_eta = |h: f64| {
+        let rate = RateSource::Filtered(filtered::<f64>(period, Some(cutoff)).allow_unstable());
+        let l = ModifiedLaw::uniform(paper_triangle::<f64>().0, delta, h, rate).unwrap();
+        l.certify_at(&lp, &x).unwrap().stable
+    };
+    assert!(with_eta(0.99 * got_eta) && !with_eta(1.01 * got_eta));
+}
