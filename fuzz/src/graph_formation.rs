@@ -236,6 +236,18 @@ fn check_distances<T: Real>(d: &[T], m: usize, r: &Result<Formation<T, N, E>, Fo
         .position(|&v| !v.finite() || v <= T::zero() || !(v * v).finite() || v * v <= T::zero());
     match (first_bad, r) {
         (None, Ok(_)) => {}
+        // Each distance is fine by itself but a triangle or tetrahedron of
+        // them is impossible or collinear: named by ascending agents.
+        (
+            None,
+            Err(
+                FormationError::ImpossibleTriangle { agents: [i, j, k] }
+                | FormationError::DegenerateTriangle { agents: [i, j, k] },
+            ),
+        ) => assert!(i < j && j < k),
+        (None, Err(FormationError::ImpossibleTetrahedron { agents: [i, j, k, l] })) => {
+            assert!(i < j && j < k && k < l)
+        }
         (Some(k), Err(FormationError::NonFiniteDistance { edge })) => {
             assert_eq!(*edge, k);
             assert!(!d[k].finite());

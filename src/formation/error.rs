@@ -149,6 +149,24 @@ pub enum LawError {
     Formation(FormationError),
 }
 
+impl LawError {
+    /// The messages of the set-up checks of the sampled loop and the shape.
+    fn fmt_setup(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Unstable { spectral_radius } => write!(
+                f,
+                "sampled loop unstable at its period: spectral radius {spectral_radius} must be < 1"
+            ),
+            Self::Flexible => write!(f, "the formation's graph is flexible (not rigid)"),
+            Self::RealisationNeeded => {
+                write!(f, "the distances do not determine the shape's linearisation")
+            }
+            // Only the three above are passed here.
+            _ => fmt::Debug::fmt(self, f),
+        }
+    }
+}
+
 impl fmt::Display for LawError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -222,14 +240,7 @@ impl fmt::Display for LawError {
                 f,
                 "{requested} neighbours asked for, the controller holds at most {capacity}"
             ),
-            Self::Unstable { spectral_radius } => write!(
-                f,
-                "sampled loop unstable at its period: spectral radius {spectral_radius} must be < 1"
-            ),
-            Self::Flexible => write!(f, "the formation's graph is flexible (not rigid)"),
-            Self::RealisationNeeded => {
-                write!(f, "the distances do not determine the shape's linearisation")
-            }
+            Self::Unstable { .. } | Self::Flexible | Self::RealisationNeeded => self.fmt_setup(f),
             Self::Formation(e) => fmt::Display::fmt(&e, f),
         }
     }
