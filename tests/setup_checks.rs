@@ -201,3 +201,31 @@ fn hitl_refuses_an_unstable_sampled_loop_f64() {
 fn hitl_refuses_an_unstable_sampled_loop_f32() {
     hitl_refuses::<f32>();
 }
+
+/// The checks hold at any scale the type represents: a 1, 1, 5 triangle and
+/// a collinear one are refused, and a proper one accepted, in millimetres
+/// and in units of 10⁹ m (where `d⁴` would overflow `f32`).
+fn scales<T: Real>() {
+    for s in [1e-3, 1e9] {
+        let tri = |d: [f64; 3]| triangle::<T>(d.map(|v| v * s));
+        assert!(matches!(
+            tri([1.0, 1.0, 5.0]),
+            Err(FormationError::ImpossibleTriangle { .. })
+        ));
+        assert!(matches!(
+            tri([1.0, 2.0, 3.0]),
+            Err(FormationError::DegenerateTriangle { .. })
+        ));
+        assert!(tri([3.0, 4.0, 5.0]).is_ok(), "scale {s}");
+    }
+}
+
+#[test]
+fn checks_hold_at_every_scale_f64() {
+    scales::<f64>();
+}
+
+#[test]
+fn checks_hold_at_every_scale_f32() {
+    scales::<f32>();
+}

@@ -19,27 +19,33 @@ use crate::math::{Real, c};
 /// The squared-area measure `16 A² / (4 a⁴)` (dimensionless, `= (h_a/a)²`
 /// for a real triangle, `h_a` its height on the longest side `a`), from the
 /// side lengths (m) by Kahan's ordering of Heron's formula, which keeps its
-/// sign right to rounding even for needle-like triangles.
+/// sign right to rounding even for needle-like triangles. The sides are
+/// first divided by `a` (one more rounding of `ε` each), so that no power
+/// of a large distance overflows.
 fn triangle_measure<T: Real>(s: [T; 3]) -> T {
     let mut s = s;
     s.sort_unstable_by(|x, y| y.partial_cmp(x).unwrap_or(core::cmp::Ordering::Equal));
     let [a, b, cc] = s;
+    let (b, cc) = (b / a, cc / a);
+    let a = T::one();
     let p = (a + (b + cc)) * (cc - (a - b)) * (cc + (a - b)) * (a + (b - cc));
-    p / (c::<T>(4.0) * a * a * a * a)
+    p / c::<T>(4.0)
 }
 
 /// `det` of the Gram of a tetrahedron's edge vectors from vertex 0, over
 /// `d_max⁶` (dimensionless): `(6V)² / d_max⁶`. `d2[..3]` are the squared
 /// distances 01, 02, 03 and `d2[3..]` 12, 13, 23 (m²).
 fn tetrahedron_measure<T: Real>(d2: [T; 6]) -> T {
+    // Scaled by the largest first, so that no product overflows.
+    let m = d2.iter().fold(T::zero(), |m, &v| m.max(v));
+    let d2 = d2.map(|v| v / m);
     let half: T = c(0.5);
     let g = |a: usize, b: usize, ab: usize| (d2[a] + d2[b] - d2[ab]) * half;
     let (g11, g22, g33) = (d2[0], d2[1], d2[2]);
     let (g12, g13, g23) = (g(0, 1, 3), g(0, 2, 4), g(1, 2, 5));
     let det = g11 * (g22 * g33 - g23 * g23) - g12 * (g12 * g33 - g23 * g13)
         + g13 * (g12 * g23 - g22 * g13);
-    let m = d2.iter().fold(T::zero(), |m, &v| m.max(v));
-    det / (m * m * m)
+    det
 }
 
 /// How far from zero a measure must be to count as non-zero: each distance
