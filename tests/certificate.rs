@@ -317,7 +317,7 @@ fn sweep<const D: usize>(seed: u64, count: usize) -> ([usize; 2], usize) {
 #[test]
 fn sweep_2d_agrees_with_simulation() {
     let (agreed, exempt) = sweep::<2>(0x2D, 250);
-    eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
+    eprintln!("2D: agreed (stable, unstable) {agreed:?}, exempt {exempt}");
     assert!(
         agreed[0] >= 60 && agreed[1] >= 60,
         "agreed {agreed:?}, exempt {exempt}"
@@ -327,7 +327,7 @@ fn sweep_2d_agrees_with_simulation() {
 #[test]
 fn sweep_3d_agrees_with_simulation() {
     let (agreed, exempt) = sweep::<3>(0x3D, 250);
-    eprintln!("agreed (stable, unstable) {agreed:?}, exempt {exempt}");
+    eprintln!("3D: agreed (stable, unstable) {agreed:?}, exempt {exempt}");
     assert!(
         agreed[0] >= 60 && agreed[1] >= 60,
         "agreed {agreed:?}, exempt {exempt}"

@@ -33,7 +33,8 @@ fn triangle_measure<T: Real>(s: [T; 3]) -> T {
 }
 
 /// `det` of the Gram of a tetrahedron's edge vectors from vertex 0, over
-/// `d_max⁶` (dimensionless): `(6V)² / d_max⁶`. `d2[..3]` are the squared
+/// `d_max⁶` (dimensionless): `(6V)² / d_max⁶`, computed on the squared
+/// distances over `d_max²`. `d2[..3]` are the squared
 /// distances 01, 02, 03 and `d2[3..]` 12, 13, 23 (m²).
 fn tetrahedron_measure<T: Real>(d2: [T; 6]) -> T {
     // Scaled by the largest first, so that no product overflows.
@@ -43,9 +44,7 @@ fn tetrahedron_measure<T: Real>(d2: [T; 6]) -> T {
     let g = |a: usize, b: usize, ab: usize| (d2[a] + d2[b] - d2[ab]) * half;
     let (g11, g22, g33) = (d2[0], d2[1], d2[2]);
     let (g12, g13, g23) = (g(0, 1, 3), g(0, 2, 4), g(1, 2, 5));
-    let det = g11 * (g22 * g33 - g23 * g23) - g12 * (g12 * g33 - g23 * g13)
-        + g13 * (g12 * g23 - g22 * g13);
-    det
+    g11 * (g22 * g33 - g23 * g23) - g12 * (g12 * g33 - g23 * g13) + g13 * (g12 * g23 - g22 * g13)
 }
 
 /// How far from zero a measure must be to count as non-zero: each distance
