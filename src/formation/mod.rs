@@ -20,16 +20,21 @@
 //! Euler step / gain).
 
 mod agent;
+mod certificate;
 mod error;
 mod gradient;
 mod law;
 mod modified;
+mod realise;
 mod saturation;
 mod shape;
 mod stability;
 
 pub use agent::{
     AgentController, AgentOutput, AgentRate, AgentState, NeighbourGains, NeighbourReading,
+};
+pub use certificate::{
+    Certificate, Method, SampledLoop, StabilityReport, StableLimit,
 };
 pub use error::LawError;
 pub use gradient::GradientLaw;
