@@ -1,9 +1,12 @@
 //! Integration and property tests of the impedance law (13).
 //!
-//! Every check is a generic function instantiated for `f32` and `f64` by
-//! `scalar_tests!` at the bottom, with looser tolerances for `f32`.
+//! Every check is a generic function run for `f32` and `f64` by the runners
+//! of `tests/common` at the bottom, with looser tolerances for `f32`.
 //! Measured figures are printed (`cargo test --test impedance -- --nocapture`).
 
+mod common;
+
+use common::{for_both_floats, prop_for_both_floats, t, to64, tol, v3};
 use hitl_formation::Real;
 use hitl_formation::impedance::{
     Fault, Impedance, ImpedanceError, ImpedanceState, Status, TorqueLimitMode,
@@ -11,25 +14,23 @@ use hitl_formation::impedance::{
 use nalgebra::{Complex, Matrix3, Vector3};
 use proptest::prelude::*;
 
-fn t<T: Real>(x: f64) -> T {
-    T::of_f64(x)
+/// The tolerance of the law's checks: the rounding of a few steps of the
+/// law in the scalar type, relative to its outputs.
+fn law_tol<T: Real>() -> f64 {
+    tol::<T>(1e-4, 1e-9)
 }
-fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(t(x), t(y), t(z))
-}
+
 fn m3<T: Real>(a: [[f64; 3]; 3]) -> Matrix3<T> {
     Matrix3::from_fn(|i, j| t(a[i][j]))
-}
-fn to64<T: Real>(v: &Vector3<T>) -> Vector3<f64> {
-    v.map(|x| x.as_f64())
 }
 
 // ---------------------------------------------------------------- bad input
 
-fn bad_inputs<T: Real>() {
+/// A bad period or cut-off is an error naming it; the cut-off may reach
+/// `2/T`.
+fn bad_period_and_cutoff<T: Real>() {
     use ImpedanceError::*;
     let b = |p: f64, w: f64| Impedance::<T>::builder(t(p), t(w));
-    let ok = |p: f64| b(p, 1.0 / p);
     assert_eq!(b(0.0, 10.0).build(), Err(NotPositive("period")));
     assert_eq!(b(-1e-3, 10.0).build(), Err(NotPositive("period")));
     assert_eq!(b(f64::NAN, 10.0).build(), Err(NonFinite("period")));
@@ -40,7 +41,18 @@ fn bad_inputs<T: Real>() {
     assert_eq!(b(1e-3, 3000.0).build(), Err(OutOfRange("cutoff")));
     assert!(b(1e-3, 2000.0).build().is_ok(), "cutoff = 2/T is allowed");
     assert!(b(1e-4, 2.0 / 1e-4).build().is_ok());
+}
 
+/// A builder with a valid period `p` and cut-off `1/p`.
+fn ok<T: Real>(p: f64) -> hitl_formation::impedance::ImpedanceBuilder<T> {
+    Impedance::<T>::builder(t(p), t(1.0 / p))
+}
+
+/// Negative, non-finite, asymmetric or indefinite gain matrices are errors
+/// naming the matrix; rank-deficient PSD and near-symmetric ones are taken.
+fn bad_gain_matrices<T: Real>() {
+    use ImpedanceError::*;
+    let ok = ok::<T>;
     let neg = ok(1e-3).stiffness_diagonal(v3(100.0, -1.0, 100.0)).build();
     assert_eq!(neg, Err(Negative("stiffness")));
     let neg = ok(1e-3).damping_diagonal(v3(-0.1, 0.0, 0.0)).build();
@@ -79,7 +91,18 @@ fn bad_inputs<T: Real>() {
     near[(0, 1)] += t::<T>(1e-12);
     let cfg = ok(1e-3).damping(near).build().expect("near-symmetric");
     assert_eq!(cfg.damping()[(0, 1)], cfg.damping()[(1, 0)]);
+    // try_new is the same validation.
+    assert_eq!(
+        Impedance::try_new(t(1e-3), t(100.0), Matrix3::zeros(), Matrix3::zeros(), indef),
+        Err(NotPositiveSemidefinite("stiffness"))
+    );
+}
 
+/// Bad force, torque, torque-rate and passivity limits are errors naming
+/// the limit; errors display the parameter's name.
+fn bad_limits<T: Real>() {
+    use ImpedanceError::*;
+    let ok = ok::<T>;
     assert_eq!(
         ok(1e-3).force_limit(t(0.0)).build(),
         Err(NotPositive("force_limit"))
@@ -104,11 +127,6 @@ fn bad_inputs<T: Real>() {
         ok(1e-3).require_passive(v3(1.0, f64::NAN, 1.0)).build(),
         Err(NonFinite("device_damping"))
     );
-    // try_new is the same validation.
-    assert_eq!(
-        Impedance::try_new(t(1e-3), t(100.0), Matrix3::zeros(), Matrix3::zeros(), indef),
-        Err(NotPositiveSemidefinite("stiffness"))
-    );
     // Display names the parameter.
     assert!(NotPositive("period").to_string().contains("period"));
     assert!(Fault::NonFiniteInput("error").to_string().contains("error"));
@@ -116,12 +134,20 @@ fn bad_inputs<T: Real>() {
 
 // ---------------------------------------------------------------- faults
 
-fn faults_and_recovery<T: Real>() {
-    let cfg = Impedance::<T>::builder(t(1e-3), t(200.0))
+/// The law of the fault tests: 1 ms, 200 rad/s, `K` = 100 N/m, `D` =
+/// 1 N·s/m on each axis.
+fn fault_cfg<T: Real>() -> Impedance<T> {
+    Impedance::<T>::builder(t(1e-3), t(200.0))
         .stiffness_diagonal(v3(100.0, 100.0, 100.0))
         .damping_diagonal(v3(1.0, 1.0, 1.0))
         .build()
-        .expect("valid");
+        .expect("valid")
+}
+
+/// A non-finite error: zero force and torque, a latched fault until reset,
+/// then no derivative kick.
+fn faults_and_recovery<T: Real>() {
+    let cfg = fault_cfg::<T>();
     let j = Matrix3::<T>::identity();
     let mut st = ImpedanceState::new();
     let good = v3::<T>(0.01, 0.0, -0.02);
@@ -149,8 +175,14 @@ fn faults_and_recovery<T: Real>() {
         (out.force, out.torque),
         (Vector3::zeros(), Vector3::zeros())
     );
-    st.reset();
-    // Non-finite Jacobian and gravity.
+}
+
+/// A non-finite Jacobian or gravity torque: a fault naming the input.
+fn non_finite_jacobian_and_gravity<T: Real>() {
+    let cfg = fault_cfg::<T>();
+    let j = Matrix3::<T>::identity();
+    let mut st = ImpedanceState::new();
+    let good = v3::<T>(0.01, 0.0, -0.02);
     let mut jn = j;
     jn[(2, 1)] = t(f64::NAN);
     let out = cfg.step(&mut st, &good, &jn, None);
@@ -163,7 +195,15 @@ fn faults_and_recovery<T: Real>() {
     let g = v3::<T>(0.0, f64::INFINITY, 0.0);
     let out = cfg.step(&mut st, &good, &j, Some(&g));
     assert_eq!(out.status.fault, Some(Fault::NonFiniteInput("gravity")));
-    st.reset();
+}
+
+/// Finite inputs whose force or torque overflows: a fault naming the
+/// output; reset recovers.
+fn overflow_faults<T: Real>() {
+    let cfg = fault_cfg::<T>();
+    let j = Matrix3::<T>::identity();
+    let mut st = ImpedanceState::new();
+    let good = v3::<T>(0.01, 0.0, -0.02);
     // Finite but overflowing: K e = inf.
     let big = v3::<T>(1e300, 0.0, 0.0);
     let huge = if big.x.finite() {
@@ -189,7 +229,8 @@ fn faults_and_recovery<T: Real>() {
 
 // ---------------------------------------------------------------- steady state
 
-fn steady_state_is_k_e<T: Real>(tol: f64) {
+fn steady_state_is_k_e<T: Real>() {
+    let tol = law_tol::<T>();
     // Full SPD matrices.
     let k = m3::<T>([
         [300.0, 50.0, 0.0],
@@ -290,7 +331,8 @@ fn rk4_msd(
 /// order. Stated bound: `max_t |e_k − e(t_k)| ≤ c_bound · (T / 1 s) · F0/k`
 /// over 1 s (measured ≈ 14 T for the step and ≈ 33 T for the sine; the
 /// tests use `c_bound = 40`), and halving `T` must cut the error by > 40 %.
-fn convergence_to_continuous<T: Real>(c_bound: f64, periods: &[f64]) {
+fn convergence_to_continuous<T: Real>() {
+    let (c_bound, periods): (f64, &[f64]) = (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4]);
     // m ë + d ė + k e = F: ω_n = 20 rad/s, ζ = 0.25, over 1 s.
     let (m, d, k): (f64, f64, f64) = (0.5, 5.0, 200.0);
     let (wn, zeta) = ((k / m).sqrt(), d / (2.0 * (k * m).sqrt()));
@@ -349,7 +391,8 @@ fn convergence_to_continuous<T: Real>(c_bound: f64, periods: &[f64]) {
 /// Fixed cutoff: the sampled law's force for a sinusoidal error converges
 /// to the continuous filtered law `K e + D h e + M h² s e` as T shrinks
 /// (Tustin: second order), after the transients die out.
-fn fixed_cutoff_sine<T: Real>(tol_scale: f64) {
+fn fixed_cutoff_sine<T: Real>() {
+    let tol_scale = 1e-2;
     let (m, d, k, wc, om) = (0.2, 4.0, 300.0, 200.0, 30.0);
     let amp = 0.01;
     let mut prev = None;
@@ -443,20 +486,13 @@ fn wall<T: Real>(cfg: &Impedance<T>, mass: f64, b: f64, push: f64, x0: f64, dur:
     }
 }
 
+/// The passivity margin `b − K T/2 − D` decides: the builder takes device
+/// damping above it and refuses the one below.
 fn virtual_wall_passivity<T: Real>() {
-    // T = 1 ms, K = 20 kN/m: K T/2 = 10 N·s/m.
-    let (p, kw, dw, mass) = (1e-3, 2.0e4, 0.5, 0.5);
-    let build = |b: Option<f64>| {
-        let mut bld = Impedance::<T>::builder(t(p), t(2.0 / p))
-            .stiffness_diagonal(v3(kw, 0.0, 0.0))
-            .damping_diagonal(v3(dw, 0.0, 0.0));
-        if let Some(b) = b {
-            bld = bld.require_passive(v3(b, 1.0, 1.0));
-        }
-        bld.build()
-    };
+    let (p, kw, dw, _) = WALL;
+    let build = wall_cfg::<T>;
     let cfg = build(None).expect("valid");
-    let (b_ok, b_bad) = (11.0, 1.0);
+    let (b_ok, b_bad) = WALL_DEVICE_DAMPING;
     // The margin is exactly b − K T/2 − D here (ω_c = 2/T, M = 0).
     let rep = cfg.passivity(v3(b_ok, 1.0, 1.0));
     assert!((rep.margin.x.as_f64() - (b_ok - kw * p / 2.0 - dw)).abs() < 1e-3);
@@ -464,8 +500,35 @@ fn virtual_wall_passivity<T: Real>() {
     assert!(build(Some(b_ok)).is_ok());
     assert!(!cfg.passivity(v3(b_bad, 1.0, 1.0)).is_passive());
     assert_eq!(build(Some(b_bad)), Err(ImpedanceError::NotPassive("x")));
+}
 
-    // A hand leaning with 5 N, starting 5 mm in front of the wall: bounces.
+/// The wall: period `T` = 1 ms, stiffness `K` = 20 kN/m (`K T/2` =
+/// 10 N·s/m), damping 0.5 N·s/m, and a hand of 0.5 kg.
+const WALL: (f64, f64, f64, f64) = (1e-3, 2.0e4, 0.5, 0.5);
+
+/// Device damping (N·s/m) above and below `K T/2 + D`.
+const WALL_DEVICE_DAMPING: (f64, f64) = (11.0, 1.0);
+
+/// The wall's law along x, checked passive for the device damping `b` if
+/// given.
+fn wall_cfg<T: Real>(b: Option<f64>) -> Result<Impedance<T>, ImpedanceError> {
+    let (p, kw, dw, _) = WALL;
+    let mut bld = Impedance::<T>::builder(t(p), t(2.0 / p))
+        .stiffness_diagonal(v3(kw, 0.0, 0.0))
+        .damping_diagonal(v3(dw, 0.0, 0.0));
+    if let Some(b) = b {
+        bld = bld.require_passive(v3(b, 1.0, 1.0));
+    }
+    bld.build()
+}
+
+/// A hand leaning with 5 N, starting 5 mm in front of the wall, bounces:
+/// with enough device damping it never leaves with more energy than it
+/// came in with; without, every bounce gains energy.
+fn virtual_wall_energy<T: Real>() {
+    let (_, _, _, mass) = WALL;
+    let cfg = wall_cfg::<T>(None).expect("valid");
+    let (b_ok, b_bad) = WALL_DEVICE_DAMPING;
     let (push, x0, dur) = (5.0, -0.005, 1.0);
     let good = wall(&cfg, mass, b_ok, push, x0, dur);
     let bad = wall(&cfg, mass, b_bad, push, x0, dur);
@@ -560,7 +623,8 @@ fn passivity_matrix_margin<T: Real>() {
 
 // ---------------------------------------------------------------- bumpless
 
-fn bumpless_gain_change<T: Real>(tol: f64) {
+fn bumpless_gain_change<T: Real>() {
+    let tol = 10.0 * law_tol::<T>();
     let base = Impedance::<T>::builder(t(1e-3), t(150.0))
         .stiffness_diagonal(v3(200.0, 200.0, 200.0))
         .damping_diagonal(v3(2.0, 2.0, 2.0))
@@ -662,7 +726,12 @@ fn torque_modes<T: Real>() {
         assert!((out.torque[i].as_f64() - expect).abs() < 1e-6);
         assert_eq!(out.status.torque_limited[i], full[i].abs() > lim[i]);
     }
-    // Force saturation keeps direction.
+}
+
+/// Force saturation keeps the force's direction.
+fn force_saturation<T: Real>() {
+    let e = v3::<T>(0.01, 0.02, 0.01);
+    let mut st = ImpedanceState::new();
     let cfg_f = Impedance::<T>::builder(t(1e-3), t(100.0))
         .stiffness_diagonal(v3(1000.0, 500.0, 100.0))
         .force_limit(t(5.0))
@@ -694,20 +763,26 @@ fn any_vec() -> impl Strategy<Value = [f64; 3]> {
     [any_f64(), any_f64(), any_f64()]
 }
 
-fn limits_always_hold<T: Real>(
-    steps: &[([f64; 3], [f64; 9], [f64; 3])],
-    clamp_mode: bool,
-) -> Result<(), TestCaseError> {
-    let f_max = 7.0;
-    let tau_max = v3::<T>(1.5, 0.8, 2.0);
-    let rho = v3::<T>(200.0, 100.0, 400.0);
-    let p = 1e-3;
+/// The bounded law's force limit (N).
+const LIMITS_FORCE: f64 = 7.0;
+/// The bounded law's period (s).
+const LIMITS_PERIOD: f64 = 1e-3;
+
+/// The bounded law's torque limits (N·m) and torque-rate limits (N·m/s).
+fn limits_torque<T: Real>() -> (Vector3<T>, Vector3<T>) {
+    (v3(1.5, 0.8, 2.0), v3(200.0, 100.0, 400.0))
+}
+
+/// The law with every limit, torques clamped per joint or scaled.
+fn limits_cfg<T: Real>(clamp_mode: bool) -> Impedance<T> {
+    let (f_max, p) = (LIMITS_FORCE, LIMITS_PERIOD);
+    let (tau_max, rho) = limits_torque::<T>();
     let mode = if clamp_mode {
         TorqueLimitMode::ClampPerJoint
     } else {
         TorqueLimitMode::ScaleUniform
     };
-    let cfg = Impedance::<T>::builder(t(p), t(300.0))
+    Impedance::<T>::builder(t(p), t(300.0))
         .stiffness(m3([
             [500.0, 100.0, 0.0],
             [100.0, 300.0, 0.0],
@@ -720,7 +795,18 @@ fn limits_always_hold<T: Real>(
         .torque_limit_mode(mode)
         .torque_rate_limit(rho)
         .build()
-        .expect("valid");
+        .expect("valid")
+}
+
+/// Whatever the error, Jacobian and gravity torque, the force, torque and
+/// torque-rate limits hold, the outputs stay finite and a fault zeroes them.
+fn limits_always_hold<T: Real>(
+    steps: &[([f64; 3], [f64; 9], [f64; 3])],
+    clamp_mode: bool,
+) -> Result<(), TestCaseError> {
+    let (f_max, p) = (LIMITS_FORCE, LIMITS_PERIOD);
+    let (tau_max, rho) = limits_torque::<T>();
+    let cfg = limits_cfg::<T>(clamp_mode);
     let mut st = ImpedanceState::new();
     let mut prev = Vector3::<T>::zeros();
     let eps = T::EPSILON.as_f64();
@@ -780,89 +866,56 @@ fn virtual_work<T: Real>(
     Ok(())
 }
 
-macro_rules! scalar_tests {
-    ($name:ident, $t:ty, $tol:expr, $conv:expr, $cut:expr) => {
-        mod $name {
-            use super::*;
-
-            #[test]
-            fn bad_inputs_name_the_parameter() {
-                bad_inputs::<$t>();
-            }
-            #[test]
-            fn faults_latch_and_recover() {
-                faults_and_recovery::<$t>();
-            }
-            #[test]
-            fn steady_state_under_constant_error_is_k_e() {
-                steady_state_is_k_e::<$t>($tol);
-            }
-            #[test]
-            fn discrete_response_converges_to_continuous() {
-                let (c, periods) = $conv;
-                convergence_to_continuous::<$t>(c, periods);
-            }
-            #[test]
-            fn fixed_cutoff_converges_to_continuous_filtered_law() {
-                fixed_cutoff_sine::<$t>($cut);
-            }
-            #[test]
-            fn virtual_wall_energy() {
-                virtual_wall_passivity::<$t>();
-            }
-            #[test]
-            fn passivity_margins_of_full_matrices() {
-                passivity_matrix_margin::<$t>();
-            }
-            #[test]
-            fn gain_change_is_bumpless() {
-                bumpless_gain_change::<$t>($tol * 10.0);
-            }
-            #[test]
-            fn torque_limit_modes_and_force_saturation() {
-                torque_modes::<$t>();
-            }
-
-            proptest! {
-                #![proptest_config(ProptestConfig::with_cases(192))]
-                #[test]
-                fn limits_always_hold_scaled(
-                    steps in proptest::collection::vec(
-                        (any_vec(), [any_f64(), any_f64(), any_f64(), any_f64(), any_f64(),
-                                     any_f64(), any_f64(), any_f64(), any_f64()], any_vec()),
-                        1..12),
-                    clamp in any::<bool>(),
-                ) {
-                    limits_always_hold::<$t>(&steps, clamp)?;
-                }
-
-                #[test]
-                fn torque_is_jt_f_by_virtual_work(
-                    e in [-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64],
-                    jf in [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
-                           -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64],
-                    qd in [-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64],
-                ) {
-                    virtual_work::<$t>(e, jf, qd, $tol)?;
-                }
-            }
-        }
-    };
-}
-
-scalar_tests!(
-    f64_law,
-    f64,
-    1e-9,
-    (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4][..]),
-    1e-2
+for_both_floats!(
+    bad_period_and_cutoff,
+    bad_gain_matrices,
+    bad_limits,
+    faults_and_recovery,
+    non_finite_jacobian_and_gravity,
+    overflow_faults,
+    steady_state_is_k_e,
+    convergence_to_continuous,
+    fixed_cutoff_sine,
+    virtual_wall_passivity,
+    virtual_wall_energy,
+    passivity_matrix_margin,
+    bumpless_gain_change,
+    torque_modes,
+    force_saturation,
 );
-scalar_tests!(
-    f32_law,
-    f32,
-    1e-4,
-    (40.0, &[2e-3, 1e-3, 5e-4, 2.5e-4][..]),
-    1e-2
+
+prop_for_both_floats!(
+    limits_always_hold_scaled,
+    192,
+    (
+        steps in proptest::collection::vec(
+            (
+                any_vec(),
+                [
+                    any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any_f64(), any_f64(),
+                    any_f64(), any_f64(),
+                ],
+                any_vec(),
+            ),
+            1..12,
+        ),
+        clamp in any::<bool>(),
+    ),
+    limits_always_hold::<T>(&steps, clamp)
+);
+
+prop_for_both_floats!(
+    torque_is_jt_f_by_virtual_work,
+    192,
+    (
+        e in [-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64],
+        jf in [
+            -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
+            -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64,
+        ],
+        qd in [-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64],
+    ),
+    virtual_work::<T>(e, jf, qd, law_tol::<T>())
 );
 
 #[test]

@@ -1,6 +1,9 @@
 //! Rigidity of graphs and frameworks: the classic cases, pebble game against
 //! numeric rank, invariances, and the gradient of the potential.
 
+mod common;
+
+use common::{for_both_floats, from64, prop_for_both_floats, tol, v2, v3};
 use hitl_formation::framework::{FrameworkError, full_rank, generic_rigidity_report};
 use hitl_formation::{
     Real, formation::Formation, framework::Framework, framework::generic_rigidity,
@@ -27,13 +30,6 @@ impl Rng {
     }
 }
 
-fn v2<T: Real>(x: f64, y: f64) -> Vector2<T> {
-    Vector2::new(T::of_f64(x), T::of_f64(y))
-}
-fn v3<T: Real>(x: f64, y: f64, z: f64) -> Vector3<T> {
-    Vector3::new(T::of_f64(x), T::of_f64(y), T::of_f64(z))
-}
-
 fn report<T: Real, const D: usize, const N: usize, const E: usize>(
     g: &Graph<N, E>,
     x: &[SVector<T, D>],
@@ -49,6 +45,23 @@ fn generic<const D: usize, const N: usize, const E: usize>(
     let m = D * g.agent_count();
     let mut ws = vec![0.0; m * m];
     generic_rigidity::<D, N, E>(g, 42, 1e-9, &mut ws).unwrap()
+}
+
+/// Distances (m) of `g` at random positions in `[0, 1.5]^D`: a shape that
+/// some configuration meets (random distances on triangles and tetrahedra
+/// would mostly be impossible and are refused by `Formation`).
+fn realisable<const D: usize, const N: usize, const E: usize>(
+    rng: &mut Rng,
+    g: &Graph<N, E>,
+) -> Vec<f64> {
+    loop {
+        let p: Vec<SVector<f64, D>> = (0..g.agent_count())
+            .map(|_| SVector::from_fn(|_, _| 1.5 * rng.unit().abs()))
+            .collect();
+        if let Ok(f) = Formation::from_reference(g.clone(), &p) {
+            return f.distances().to_vec();
+        }
+    }
 }
 
 /// The 3D double banana: two 5-vertex bananas (K5 minus the hinge edge)
@@ -69,6 +82,8 @@ fn double_banana() -> Graph<8, 18> {
     Graph::from_edges(8, &edges).unwrap()
 }
 
+/// The classic frameworks at positions: triangle, square with and without
+/// a diagonal, tetrahedron, K3,3.
 fn classic_cases<T: Real>() {
     // Triangle, 2D and 3D: rigid and minimally rigid.
     let tri = Graph::<3, 3>::triangle().unwrap();
@@ -110,7 +125,15 @@ fn classic_cases<T: Real>() {
     let x: Vec<Vector2<T>> = (0..6).map(|_| v2(rng.unit(), rng.unit())).collect();
     let r = report(&k33, &x);
     assert!(r.infinitesimally_rigid && r.minimally_rigid, "{r:?}");
+}
 
+for_both_floats!(classic_cases);
+
+/// Where the count misleads: the double banana, a collinear triangle, a
+/// planar strip in space; and the strips minimally rigid in their own
+/// dimension.
+fn degenerate_and_generic_cases<T: Real>() {
+    let tri = Graph::<3, 3>::triangle().unwrap();
     // Double banana: the right count for 3D, not rigid, generically or here.
     let db = double_banana();
     assert_eq!(db.edge_count(), full_rank(8, 3));
@@ -135,15 +158,7 @@ fn classic_cases<T: Real>() {
     assert!(generic::<3, 12, 30>(&s3).minimally_rigid);
 }
 
-#[test]
-fn classic_cases_f64() {
-    classic_cases::<f64>();
-}
-
-#[test]
-fn classic_cases_f32() {
-    classic_cases::<f32>();
-}
+for_both_floats!(degenerate_and_generic_cases);
 
 #[test]
 fn k33_counts() {
@@ -318,10 +333,6 @@ fn rotation3(axis: [f64; 3], angle: f64) -> Rotation3<f64> {
     }
 }
 
-fn cast3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
-    v3(v.x, v.y, v.z)
-}
-
 fn invariance<T: Real>(
     seed: u64,
     axis: [f64; 3],
@@ -331,7 +342,10 @@ fn invariance<T: Real>(
 ) -> Result<(), TestCaseError> {
     let mut rng = Rng(seed);
     let g = Graph::<7, 15>::tetrahedral_strip(7).unwrap();
-    let d: Vec<T> = (0..15).map(|_| T::of_f64(0.5 + rng.unit().abs())).collect();
+    let d: Vec<T> = realisable::<3, 7, 15>(&mut rng, &g)
+        .into_iter()
+        .map(T::of_f64)
+        .collect();
     let f = Formation::from_distances(g.clone(), &d).unwrap();
     let x64: Vec<Vector3<f64>> = (0..7)
         .map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit()))
@@ -339,8 +353,8 @@ fn invariance<T: Real>(
     let rot = rotation3(axis, angle);
     let t = Vector3::new(shift[0], shift[1], shift[2]);
     let y64: Vec<Vector3<f64>> = x64.iter().map(|p| rot * p + t).collect();
-    let x: Vec<Vector3<T>> = x64.iter().map(cast3).collect();
-    let y: Vec<Vector3<T>> = y64.iter().map(cast3).collect();
+    let x: Vec<Vector3<T>> = x64.iter().map(from64).collect();
+    let y: Vec<Vector3<T>> = y64.iter().map(from64).collect();
     let (mut ex, mut ey) = (vec![T::zero(); 15], vec![T::zero(); 15]);
     f.errors(&x, &mut ex).unwrap();
     f.errors(&y, &mut ey).unwrap();
@@ -367,30 +381,31 @@ fn invariance<T: Real>(
     Ok(())
 }
 
+// Errors, potential, rank and margin do not change when the whole
+// configuration is rotated and translated.
+prop_for_both_floats!(
+    invariant_under_rigid_motions,
+    128,
+    (
+        seed in any::<u64>(),
+        axis in prop::array::uniform3(-1.0..1.0f64),
+        angle in -3.2..3.2f64,
+        shift in prop::array::uniform3(-5.0..5.0f64),
+    ),
+    invariance::<T>(seed, axis, angle, shift, tol::<T>(2e-4, 1e-9))
+);
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
 
-    /// Errors, potential, rank and margin do not change when the whole
+    /// Errors, potential, rank and margin do not change when the plane
     /// configuration is rotated and translated.
-    #[test]
-    fn invariant_under_rigid_motions_f64(seed in any::<u64>(), axis in prop::array::uniform3(-1.0..1.0f64),
-        angle in -3.2..3.2f64, shift in prop::array::uniform3(-5.0..5.0f64)) {
-        invariance::<f64>(seed, axis, angle, shift, 1e-9)?;
-    }
-
-    #[test]
-    fn invariant_under_rigid_motions_f32(seed in any::<u64>(), axis in prop::array::uniform3(-1.0..1.0f64),
-        angle in -3.2..3.2f64, shift in prop::array::uniform3(-5.0..5.0f64)) {
-        invariance::<f32>(seed, axis, angle, shift, 2e-4)?;
-    }
-
-    /// The same in the plane.
     #[test]
     fn invariant_under_rigid_motions_2d(seed in any::<u64>(), angle in -3.2..3.2f64,
         shift in prop::array::uniform2(-5.0..5.0f64)) {
         let mut rng = Rng(seed);
         let g = Graph::<6, 9>::triangulated_strip(6).unwrap();
-        let d: Vec<f64> = (0..9).map(|_| 0.5 + rng.unit().abs()).collect();
+        let d = realisable::<2, 6, 9>(&mut rng, &g);
         let f = Formation::from_distances(g.clone(), &d).unwrap();
         let x: Vec<Vector2<f64>> = (0..6).map(|_| Vector2::new(rng.unit(), rng.unit())).collect();
         let rot = Rotation2::new(angle);
@@ -405,7 +420,7 @@ proptest! {
     fn gradient_matches_finite_differences(seed in any::<u64>()) {
         let mut rng = Rng(seed);
         let g = Graph::<6, 12>::tetrahedral_strip(6).unwrap();
-        let d: Vec<f64> = (0..g.edge_count()).map(|_| 0.5 + rng.unit().abs()).collect();
+        let d = realisable::<3, 6, 12>(&mut rng, &g);
         let f = Formation::from_distances(g, &d).unwrap();
         let x: Vec<Vector3<f64>> = (0..6).map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit())).collect();
         let mut grad = vec![Vector3::zeros(); 6];
@@ -448,4 +463,62 @@ proptest! {
             }
         }
     }
+}
+
+/// The labelled reference set: 75 random graphs on 2 to 8 agents
+/// (Henneberg, Henneberg with extra edges, independent edges), labelled by
+/// the pebble game (exact), at seeded positions in the unit square (generic
+/// with probability one, so the label is also the rank there). Returns how
+/// many of them `T` gets right at the default tolerance: rank, rigid and
+/// minimally rigid all equal to the label.
+fn reference_set_right<T: Real>() -> usize {
+    let mut right = 0;
+    for k in 0..75u64 {
+        let n = 2 + (k as usize % 7);
+        let g = random_graph(0xF3A1 ^ k, n, (k % 3) as u8);
+        let label = pebble_game_2d(&g);
+        let mut rng = Rng(0x5EED ^ k);
+        let x: Vec<Vector2<T>> = (0..n).map(|_| v2(rng.unit(), rng.unit())).collect();
+        let fw = Framework::try_new(&g, &x).unwrap();
+        let r = fw.rigidity_report(fw.default_tol());
+        if r.rank == label.independent
+            && r.infinitesimally_rigid == label.rigid
+            && r.minimally_rigid == label.minimally_rigid
+        {
+            right += 1;
+        }
+    }
+    right
+}
+
+/// `f64` decides every reference framework; `f32` at least the measured
+/// count (see the `framework` module docs for what limits it).
+#[test]
+fn reference_set_at_the_default_tolerance() {
+    assert_eq!(reference_set_right::<f64>(), 75);
+    let f32_right = reference_set_right::<f32>();
+    eprintln!("f32: {f32_right} of 75 reference frameworks right");
+    assert!(f32_right >= 75, "f32: {f32_right} of 75");
+}
+
+/// The tolerance has one meaning, relative to `σ_max`: a collinear
+/// triangle is rank 2 at the default, and a scaled copy (metres to
+/// kilometres) has the same rank and margin ratio.
+#[test]
+fn default_tolerance_is_relative_to_sigma_max() {
+    let tri = Graph::<3, 3>::triangle().unwrap();
+    for s in [1e-3, 1.0, 1e3] {
+        let line = [v2::<f64>(0., 0.), v2(s, 0.), v2(2.5 * s, 0.)];
+        let fw = Framework::try_new(&tri, &line).unwrap();
+        assert_eq!(fw.rigidity_report(fw.default_tol()).rank, 2);
+        let bent = [v2::<f64>(0., 0.), v2(s, 1e-6 * s), v2(2.5 * s, 0.)];
+        let fw = Framework::try_new(&tri, &bent).unwrap();
+        let r = fw.rigidity_report(fw.default_tol());
+        assert_eq!(r.rank, 3, "scale {s}");
+        assert!(r.margin / r.lambda_max < 1e-11 && r.margin / r.lambda_max > 1e-14);
+    }
+    assert_eq!(
+        hitl_formation::framework::default_rank_tol::<f64>(3, 6),
+        6.0 * f64::EPSILON
+    );
 }

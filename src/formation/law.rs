@@ -106,6 +106,39 @@ impl<T> LawReport<T> {
 /// **Never panics.** Wrong lengths or non-finite inputs return an error and
 /// leave `u[..n]` zeroed (when `u` is long enough); a successful call never
 /// writes NaN or ±∞.
+///
+/// One simulation for either law: a follower pushed off a triangle, the
+/// two followers single integrators `ẋ_i = u_i` (eq. 5), Euler at 10 ms.
+///
+/// ```
+/// use hitl_formation::nalgebra::Vector2;
+/// use hitl_formation::prelude::*;
+///
+/// fn settle<L: FormationLaw<f64, 2>>(law: &L, x: &mut [Vector2<f64>; 3]) -> Result<(), Error> {
+///     let (mut state, mut u) = (law.new_state(), [Vector2::zeros(); 3]);
+///     for _ in 0..2_000 {
+///         law.compute(&mut state, LawInput::positions(x), &mut u)?;
+///         for i in (0..3).filter(|&i| !law.is_leader(i)) {
+///             x[i] += 0.01 * u[i];
+///         }
+///     }
+///     Ok(())
+/// }
+///
+/// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from); // m
+/// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
+/// let law6 = GradientLaw::uniform(shape.clone(), 1.0)?.with_leaders(&[0])?;
+/// let rate = RateSource::Filtered(DifferenceFilter::try_new(0.01, 20.0)?);
+/// let law9 = ModifiedLaw::uniform(shape.clone(), 1.0, 0.5, rate)?.with_leaders(&[0])?;
+/// let (mut a, mut b) = (x_ref, x_ref);
+/// a[1].x += 0.2; // 20 cm out
+/// b[1].x += 0.2;
+/// settle(&law6, &mut a)?;
+/// settle(&law9, &mut b)?;
+/// assert!(shape.potential(&a)? < 1e-12 && shape.potential(&b)? < 1e-12); // m⁴
+/// assert_eq!(a[0], x_ref[0]); // the leader was not moved
+/// # Ok::<(), Error>(())
+/// ```
 pub trait FormationLaw<T: Real, const D: usize> {
     /// Per-simulation mutable state (`()` for memoryless laws).
     type State;
@@ -127,6 +160,24 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// [`HitlBuilder::build`](crate::hitl::HitlBuilder::build) refuses it.
     fn sample_period(&self) -> Option<T> {
         None
+    }
+
+    /// The set-up check of a loop that calls the law every `period`
+    /// seconds on single integrators, leaders held still: `Err` with
+    /// [`LawError::Unstable`] when the linearised sampled loop is unstable
+    /// at that period ([`Certificate`](crate::formation::Certificate)),
+    /// `Ok(())` otherwise. When the distances alone do not determine the
+    /// linearisation, only what is unstable at every realisation is
+    /// refused (see [`ModifiedLaw::try_new`](crate::formation::ModifiedLaw::try_new)).
+    /// The provided default accepts every period, for laws without a
+    /// certificate.
+    ///
+    /// # Errors
+    /// [`LawError::Unstable`]; [`LawError::InvalidParameter`] (`"period"`)
+    /// unless `period` and `1/period` are finite and positive.
+    fn check_sampled(&self, period: T) -> Result<(), LawError> {
+        let _ = period;
+        Ok(())
     }
 
     /// Computes the inputs into `u[..n]`.
@@ -339,12 +390,11 @@ pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
 }
 
 /// `u_i = 0` for every entry. For a small output at full capacity
-/// (`u.len() == N`, at most 64 bytes: the firmware's formations) the zeros
-/// are stored one scalar at a time, inline: the zero is passed through
-/// [`black_box`](core::hint::black_box), which keeps the compiler from
-/// turning the stores back into a call to `memset` (for 36 bytes on the
-/// Cortex-M4, `__aeabi_memclr4`: 40-odd instructions instead of 9 stores).
-/// Otherwise `fill` (`memset`).
+/// (`u.len() == N`, the small fixed-size outputs of the firmware's
+/// formations) the zeros are stored one scalar at a time, inline: the zero
+/// is passed through [`black_box`](core::hint::black_box), which keeps the
+/// compiler from turning the stores back into a call to `memset`, whose
+/// set-up outweighs a handful of stores. Otherwise `fill` (`memset`).
 #[inline(always)]
 fn zero_out<T: Real, const D: usize, const N: usize>(u: &mut [SVector<T, D>]) {
     let small = core::mem::size_of::<[SVector<T, D>; N]>() <= 64;
@@ -469,8 +519,8 @@ fn finish_cold<T: Real, const D: usize>(
 ///
 /// `δ_k` and `η_k` are not neighbours, nor are `d_k²` and `θ_k`: LLVM's SLP
 /// vectorizer packs two products (or differences) of adjacent loads into
-/// shuffled SSE2 lanes at a cost (`δ_k e_k + η_k r_k` of the filtered law:
-/// 3 instructions per edge more on x86-64).
+/// shuffled SSE2 lanes, and the shuffles cost more than the packing saves
+/// (`δ_k e_k + η_k r_k` of the filtered law on x86-64).
 ///
 /// `repr(C)` keeps the fields in their declared order, which is the point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -517,8 +567,9 @@ pub(crate) fn edge_terms<T: Real, const N: usize, const E: usize>(
 /// **Collapse test.** The sign of `t_k = |z_k|² − θ_k` with the threshold
 /// `θ_k = 2ρ² d_k²` precomputed per edge ([`EdgeTerm`]): one subtraction
 /// on `|z_k|²`, which the law computes anyway, and the sign bits OR-ed
-/// together (no comparison: on the Cortex-M4 a float comparison is a
-/// compare, a flag transfer and a conditional move). A rounded difference
+/// together (no comparison: the Cortex-M4 has no float `min`, and a float
+/// comparison there must move the FPU flags to the core before it can
+/// select). A rounded difference
 /// has the sign of the exact one, and `t_k` is never `−0` (`|z_k|²` is a
 /// sum of squares, `+0` at least), so a set sign bit means
 /// `fl(|z_k|²) < θ_k`. The exact count ([`report`]) tests the same
@@ -578,10 +629,10 @@ pub(crate) fn edge_pass<T: Real, const D: usize, M>(
 }
 
 /// The collapse flag of [`edge_pass`]: whether some `t_k < 0`. On the
-/// Cortex-M4 (no float `min`, and a float comparison is a compare, a flag
-/// transfer and a conditional move) the sign bits of the `t_k` OR-ed
-/// together ([`SignFlag`]); elsewhere the running minimum ([`MinFlag`], on
-/// x86-64 one `minsd`). Both are compiled, and tested against each other,
+/// Cortex-M4 (no float `min`, and a float comparison must move the FPU
+/// flags to the core) the sign bits of the `t_k` OR-ed together
+/// ([`SignFlag`]); elsewhere the running minimum ([`MinFlag`], a native
+/// float `min` on x86-64). Both are compiled, and tested against each other,
 /// on every target.
 #[cfg(target_arch = "arm")]
 type CollapseFlag<T> = SignFlag<T>;
@@ -665,7 +716,7 @@ pub(crate) fn report<T: Real, const D: usize>(
 /// `Ok(report(collapsed, …))`, with the `Ok` built on each side of the
 /// test: the clean report is then stored straight into the caller's
 /// result, where one `Ok` of the merged report is built on the stack and
-/// copied (per call 5 instructions fewer on the Cortex-M4, 15 on x86-64).
+/// copied, which the two-sided form avoids.
 #[inline]
 pub(crate) fn reported<T: Real, const D: usize>(
     collapsed: bool,

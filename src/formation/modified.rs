@@ -9,8 +9,11 @@ use crate::formation::law::{
     check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
 };
 use crate::error::{Limit, Value};
+#[cfg(doc)]
+use crate::formation::Certificate;
+use crate::formation::certificate::refuse_unstable;
 use crate::formation::{
-    Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SolverReport,
+    Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SampledLoop, SolverReport,
 };
 use crate::graph::Edge;
 use crate::math::stacked::{amax, axpy, aypx, copy, div, dot, scal};
@@ -26,9 +29,11 @@ use crate::math::{Real, all_finite, c, sqrt};
 /// r_n = r_{n−1} + α · ((e_n − e_{n−1}) / T − r_{n−1}),    α = ω_c T / (1 + ω_c T)
 /// ```
 ///
-/// `0 < α ≤ 1` for every `ω_c T > 0`, so the filter is stable at any loop
-/// rate; `α = 1` ([`DifferenceFilter::raw`], `ω_c = ∞`) is the plain
-/// backward difference. A ramp `e = a t` is tracked exactly in steady state
+/// `0 < α ≤ 1` for every `ω_c T > 0`, so the filter by itself is stable at
+/// any rate; the loop it closes with law (9) is not: it needs, among
+/// others, `α (1 + η μ_max) < 2` (see [`Certificate`]), which a high
+/// cut-off or the raw difference breaks. `α = 1` ([`DifferenceFilter::raw`],
+/// `ω_c = ∞`) is the plain backward difference. A ramp `e = a t` is tracked exactly in steady state
 /// (`r → a`); the estimate lags by about `T/2 + 1/ω_c`.
 ///
 /// **First call, no derivative kick.** The first sample after creation or
@@ -42,6 +47,8 @@ pub struct DifferenceFilter<T> {
     alpha: T,
     /// `1/T` (1/s).
     inv_period: T,
+    /// Set by [`DifferenceFilter::allow_unstable`].
+    unstable_allowed: bool,
 }
 
 /// A positive, finite period whose reciprocal (the filter's `1/T`) is
@@ -80,6 +87,7 @@ impl<T: Real> DifferenceFilter<T> {
             cutoff: Some(cutoff),
             alpha,
             inv_period: T::one() / period,
+            unstable_allowed: false,
         })
     }
 
@@ -95,6 +103,7 @@ impl<T: Real> DifferenceFilter<T> {
             cutoff: None,
             alpha: T::one(),
             inv_period: T::one() / period,
+            unstable_allowed: false,
         })
     }
 
@@ -111,6 +120,20 @@ impl<T: Real> DifferenceFilter<T> {
     /// The smoothing factor `α = ω_c T / (1 + ω_c T)`.
     pub fn alpha(&self) -> T {
         self.alpha
+    }
+
+    /// Opts out of the stability check: a [`ModifiedLaw`] built with this
+    /// filter is accepted even when its sampled loop is unstable at the
+    /// filter's period. For studying instability, never for running a
+    /// robot.
+    pub fn allow_unstable(mut self) -> Self {
+        self.unstable_allowed = true;
+        self
+    }
+
+    /// `true` after [`DifferenceFilter::allow_unstable`].
+    pub fn unstable_allowed(&self) -> bool {
+        self.unstable_allowed
     }
 
     /// One filter step on `(e_{n−1}, r_{n−1})` in place; returns `r_n`
@@ -206,6 +229,39 @@ impl<T: Real> Default for ExactSolver<T> {
 }
 
 /// Where the edge rates `ė_k` of law (9) come from.
+///
+/// A follower 10 cm off a triangle, every agent at rest: measured rates
+/// give `ė = 0`, so law (9) is law (6); the exact closed loop solves
+/// `(I + 2RᵀHR) u = −RᵀΔe`, whose solution is never longer than law (6)'s
+/// `−RᵀΔe`, since `I + 2RᵀHR ⪰ I`.
+///
+/// ```
+/// use hitl_formation::formation::ExactSolver;
+/// use hitl_formation::nalgebra::Vector2;
+/// use hitl_formation::prelude::*;
+///
+/// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from); // m
+/// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
+/// let mut x = x_ref;
+/// x[2].y += 0.1;
+/// let (rest, zero) = ([Vector2::zeros(); 3], [Vector2::zeros(); 3]);
+/// let norm = |u: &[Vector2<f64>; 3]| u.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+///
+/// let law6 = GradientLaw::uniform(shape.clone(), 1.0)?;
+/// let mut u6 = zero;
+/// law6.compute(&mut (), LawInput::positions(&x), &mut u6)?; // law (6) has no state
+///
+/// let measured = ModifiedLaw::uniform(shape.clone(), 1.0, 0.5, RateSource::Measured)?;
+/// let mut u = zero;
+/// let input = LawInput::with_velocities(&x, &rest); // m, m/s
+/// measured.compute(&mut measured.new_state(), input, &mut u)?;
+/// assert!((0..3).all(|i| (u[i] - u6[i]).norm() < 1e-15));
+///
+/// let exact = ModifiedLaw::uniform(shape, 1.0, 0.5, RateSource::Exact(ExactSolver::default()))?;
+/// exact.compute(&mut exact.new_state(), LawInput::positions(&x), &mut u)?;
+/// assert!(u[2].y < 0.0 && norm(&u) <= norm(&u6)); // pulled down, more gently
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RateSource<T> {
     /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
@@ -285,7 +341,7 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// edge that is too long and still lengthening pulls harder. With `η = 0`
 /// it is exactly (6). `ė_k` comes from a [`RateSource`].
 ///
-/// **Stability (exact closed loop).** For single integrators `ẋ = u`,
+/// **Stability (exact closed loop, continuous time).** For single integrators `ẋ = u`,
 /// `ė = 2R u`, so (9) reads `u = −RᵀΔe − 2RᵀHR u`, i.e.
 ///
 /// ```text
@@ -304,7 +360,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// include the prescribed shape). For per-edge `δ` the same holds for
 /// `V_δ = ¼ Σ δ_k e_k²`. The derivative term slows the approach along stiff
 /// directions (it damps the fast edge modes) but never reverses the descent.
-/// With measured or filtered `ė` this holds up to the measurement error.
+/// That argument is for continuous time: sampled, with measured or filtered
+/// `ė`, the loop can diverge at gains where it holds, and
+/// [`Certificate`] says where it does not.
 ///
 /// Cost: measured and filtered sources are one pass over the edges; the
 /// exact source is one pass for the right-hand side plus one per CG
@@ -312,9 +370,9 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// are leaders.
 ///
 /// ```
-/// use hitl_formation::formation::{DifferenceFilter, RateSource};
 /// use hitl_formation::nalgebra::Vector2;
-/// use hitl_formation::{formation::Formation, formation::FormationLaw, graph::Graph, formation::LawInput, formation::ModifiedLaw};
+/// use hitl_formation::prelude::*;
+///
 /// // A unit triangle, agent 0 the leader; ė filtered at 20 rad/s, 100 Hz.
 /// let x_ref = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]].map(Vector2::from);
 /// let shape = Formation::from_reference(Graph::<3, 3>::triangle()?, &x_ref)?;
@@ -344,10 +402,20 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// The law with per-edge gains `delta[k]` (1/(m²·s)) and `eta[k]`
     /// (1/m²), in edge-label order, and edge rates from `rate`.
     ///
+    /// With a filtered source, the sampled loop at the filter's period must
+    /// be stable ([`ModifiedLaw::certify`]) unless the filter
+    /// [allows otherwise](DifferenceFilter::allow_unstable). When the
+    /// distances do not determine the linearisation (some two edges at an
+    /// agent close no triangle of the graph), the check refuses, for
+    /// uniform gains, what is unstable at every realisation; the rest it
+    /// accepts, and [`ModifiedLaw::certify_at`] decides at the realisation.
+    /// Leaders named later only shrink the modes of the loop (`G_F ⪯ G`),
+    /// which, without lag, keeps a stable loop stable.
+    ///
     /// # Errors
     /// [`LawError::GainCount`], or [`LawError::InvalidGain`] naming the
     /// first bad edge (`δ_k` must be finite and `> 0`, `η_k` finite and
-    /// `≥ 0`).
+    /// `≥ 0`); [`LawError::Unstable`].
     pub fn try_new(
         formation: Formation<T, N, E>,
         delta: &[T],
@@ -361,14 +429,15 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for &v in eta {
             let _ = e.push(v);
         }
-        Ok(Self::assemble(gradient, e, rate))
+        Self::assemble(gradient, e, rate).refuse_unstable()
     }
 
     /// The law with the same `delta` (1/(m²·s)) and `eta` (1/m²) on every
     /// edge.
     ///
     /// # Errors
-    /// As [`ModifiedLaw::try_new`] (edge 0 is named).
+    /// As [`ModifiedLaw::try_new`] (edge 0 is named), including the
+    /// stability check.
     pub fn uniform(
         formation: Formation<T, N, E>,
         delta: T,
@@ -381,7 +450,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         for _ in 0..gradient.formation().graph().edge_count() {
             let _ = e.push(eta);
         }
-        Ok(Self::assemble(gradient, e, rate))
+        Self::assemble(gradient, e, rate).refuse_unstable()
     }
 
     /// The law from its validated parts, with its edge table.
@@ -695,8 +764,8 @@ type FilterEdge<'a, T> = (&'a mut T, &'a mut T);
 /// The grouping `η_k · (2 zᵀ(ẋ_i − ẋ_j))` is the same number as
 /// `(2 η_k) · zᵀ(ẋ_i − ẋ_j)` (doubling is exact short of overflow), but it
 /// keeps LLVM's SLP vectorizer from packing this dot product with `|z_k|²`
-/// into shuffled SSE2 lanes: 60 instead of 68 instructions per edge in the
-/// loop on x86-64 (`D = 3`, `f64`).
+/// into shuffled SSE2 lanes, whose shuffles cost more than the packing
+/// saves in the edge loop on x86-64 (`D = 3`, `f64`).
 fn measured_coef<'v, T: Real, const D: usize>(
     v: &'v [SVector<T, D>],
 ) -> impl FnMut(&EdgeTerm<T>, (), &Edge, &SVector<T, D>, T) -> T + 'v {
@@ -766,6 +835,13 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
             RateSource::Filtered(f) => Some(f.period()),
             RateSource::Measured | RateSource::Exact(_) => None,
         }
+    }
+
+    fn check_sampled(&self, period: T) -> Result<(), LawError> {
+        let lp = SampledLoop::try_new(period, self.rate)?;
+        let f = self.gradient.formation();
+        let follower = |i| !self.gradient.leader_set().contains(i);
+        refuse_unstable(f, follower, self.delta(), self.eta(), &lp)
     }
 
     /// Computes (9) into `u[..n]` (m/s). See [`FormationLaw`] for the output

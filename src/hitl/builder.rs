@@ -3,7 +3,7 @@
 use heapless::Vec;
 
 use crate::arm::{Arm3, GravityModel, RateOptions};
-use crate::formation::{Formation, FormationLaw};
+use crate::formation::{Formation, FormationLaw, LawError};
 use crate::impedance::Impedance;
 use crate::math::Real;
 
@@ -18,6 +18,29 @@ use super::{Hitl, HitlError, HitlParams};
 /// leak, no speed limit, the default resolved-rate damping
 /// ([`RateOptions::default`]), readings stale after 10 ticks, master and
 /// follower jumps above `5 m/s · T`, a freeze after 50 ticks.
+///
+/// ```
+/// # use hitl_formation::arm::CartesianDims;
+/// # use hitl_formation::nalgebra::{Isometry3, Vector3};
+/// # use hitl_formation::prelude::*;
+/// # let gantry = Arm3::try_new(
+/// #     Kinematics::Cartesian(CartesianDims { offset: Vector3::zeros() }),
+/// #     Isometry3::identity(),
+/// #     JointLimits::unbounded(),
+/// # )?;
+/// # let x0 = [Vector3::zeros(), Vector3::new(0.3, 0.0, 0.0), Vector3::new(0.0, 0.3, 0.0)];
+/// # let shape = Formation::from_reference(Graph::triangle()?, &x0)?;
+/// # let law = GradientLaw::uniform(shape, 1.0)?.with_leaders(&[0])?;
+/// # let imp = Impedance::builder(1e-3, 200.0).stiffness_diagonal(Vector3::repeat(100.0)).build()?;
+/// use hitl_formation::hitl::HitlError;
+///
+/// // The impedance runs at 1 ms: a 2 ms tick would filter at the wrong rate.
+/// let r = Hitl::<f64, _, 3, 3>::builder(law, gantry, &[gantry, gantry], imp)
+///     .period(2e-3)
+///     .build();
+/// assert_eq!(r.err(), Some(HitlError::PeriodMismatch("impedance")));
+/// # Ok::<(), hitl_formation::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 #[must_use = "a builder does nothing until `build`"]
 pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
@@ -27,31 +50,7 @@ pub struct HitlBuilder<'a, T: Real, L, const N: usize, const E: usize> {
     impedance: Impedance<T>,
     gravity: Option<GravityModel<T>>,
     params: RawParams<T>,
-}
-
-impl<T, L, const N: usize, const E: usize> Hitl<T, L, N, E>
-where
-    T: Real,
-    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
-{
-    /// A builder of the loop of `law`, whose agent 0 is the `master` arm
-    /// and agent `i` the arm `followers[i − 1]`, rendering the force of
-    /// `impedance` on the master.
-    pub fn builder(
-        law: L,
-        master: Arm3<T>,
-        followers: &[Arm3<T>],
-        impedance: Impedance<T>,
-    ) -> HitlBuilder<'_, T, L, N, E> {
-        HitlBuilder {
-            law,
-            master,
-            followers,
-            impedance,
-            gravity: None,
-            params: RawParams::new(),
-        }
-    }
+    unstable_allowed: bool,
 }
 
 impl<'a, T, L, const N: usize, const E: usize> HitlBuilder<'a, T, L, N, E>
@@ -59,6 +58,24 @@ where
     T: Real,
     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
 {
+    /// The builder of [`Hitl::builder`], with every option at its default.
+    pub(super) fn new(
+        law: L,
+        master: Arm3<T>,
+        followers: &'a [Arm3<T>],
+        impedance: Impedance<T>,
+    ) -> Self {
+        Self {
+            law,
+            master,
+            followers,
+            impedance,
+            gravity: None,
+            params: RawParams::new(),
+            unstable_allowed: false,
+        }
+    }
+
     /// The tick period `T` (s), `> 0`; by default the impedance's. The
     /// impedance's and the law's rate filter's periods must match it.
     pub fn period(mut self, period: T) -> Self {
@@ -123,6 +140,15 @@ where
         self
     }
 
+    /// Opts out of the stability check of [`build`](Self::build): the loop
+    /// is built even when the law's sampled loop is unstable at the tick
+    /// period. For studying instability on a simulated plant, never for
+    /// driving arms.
+    pub fn allow_unstable(mut self) -> Self {
+        self.unstable_allowed = true;
+        self
+    }
+
     /// Every parameter at once, from another loop's
     /// [`Hitl::params`](super::Hitl::params) (later calls override them).
     pub fn params(mut self, params: &HitlParams<T>) -> Self {
@@ -134,7 +160,10 @@ where
     /// count, the leaders, the follower count, each parameter (in the order
     /// of the methods above, `rate` after `max_follower_step` and
     /// `speed_limit` last), then the sample periods of the impedance and of
-    /// the law.
+    /// the law, then the law's sampled loop at the tick period
+    /// ([`FormationLaw::check_sampled`]: the followers as single
+    /// integrators, the master held still), unless
+    /// [`allow_unstable`](Self::allow_unstable).
     ///
     /// # Errors
     /// [`HitlError`] naming what does not fit.
@@ -167,6 +196,12 @@ where
         }
         if self.law.sample_period().is_some_and(differs) {
             return Err(HitlError::PeriodMismatch("law"));
+        }
+        if !self.unstable_allowed {
+            self.law.check_sampled(params.period).map_err(|e| match e {
+                LawError::Unstable { spectral_radius } => HitlError::Unstable { spectral_radius },
+                _ => HitlError::NotPositive("period"),
+            })?;
         }
         // `n − 1 < N` arms, checked above.
         let followers = Vec::from_slice(self.followers).map_err(|_| HitlError::TooManyAgents {

@@ -1,26 +1,31 @@
 //! The project's tooling: `cargo xtask <command>`.
 //!
 //! ```text
-//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, fuzz smoke
+//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, fuzz smoke
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
+//! cargo xtask count-peers [--no-gate] [--write-docs]
 //! cargo xtask footprint [--opt LEVEL] [--list]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
+//! cargo xtask downstream
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
-//! binutils from Debian, valgrind, the rustup target, cargo-fuzz). The
+//! binutils from Debian, valgrind, g++, the rustup target, cargo-fuzz,
+//! Pinocchio from PyPI into the target directory). The
 //! budgets the gates enforce are in `budget.rs`.
 
 mod budget;
 mod docs;
+mod downstream;
 mod elf;
 mod firmware;
 mod footprint;
 mod fuzz;
 mod host;
 mod m4count;
+mod peers;
 mod util;
 
 use std::process::{Command, ExitCode};
@@ -33,7 +38,8 @@ usage: cargo xtask <command> [options]
 commands:
   ci [--fuzz-seconds N]
       firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4 and count-host with their gates, fuzz fmt and smoke (20 s each)
+      count-m4, count-host and count-peers with their gates, downstream,
+      fuzz fmt and smoke (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
       link it with panic-never (must link) and with a deliberate panic (must not)
@@ -43,10 +49,17 @@ commands:
   count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
       instructions per call and per unit of host workloads under callgrind
       (PATTERN: name or glob with *); gates: elbow FK+J, law (6) per edge
+  count-peers [--no-gate] [--write-docs]
+      the elbow FK+J of k and of Pinocchio (installed from PyPI) under
+      callgrind, each checked against ours first; gates: their counts over
+      ours at least the floors
   footprint [--opt LEVEL] [--list]
       flash, RAM, code by crate and by workload, library share, control path
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
+  downstream
+      a user's crates written from the docs (downstream/): the no_std one
+      built for the host and thumbv7em-none-eabihf, the host one run
 ";
 
 /// The command line, split into flags (with their values) and positionals.
@@ -147,8 +160,10 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
             args,
             &["--iters", "--annotate", "--no-gate", "--write-docs"],
         )?),
+        "count-peers" => count_peers(&Args::parse(args, &["--no-gate", "--write-docs"])?),
         "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
+        "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())
@@ -183,7 +198,7 @@ fn count_m4(a: &Args) -> Result {
     firmware::ensure_tools()?;
     let c = firmware::count_m4(&a.firmware(), a.value("--profile"), a.has("--list"))?;
     if a.has("--write-docs") {
-        docs::write("count-m4", &docs::m4_tables(&c))?;
+        docs::write(docs::M4, &docs::m4_tables(&c))?;
     }
     if gated(a) {
         step("gates (Cortex-M4)");
@@ -203,13 +218,37 @@ fn count_host(a: &Args) -> Result {
     let gate = !a.has("--no-gate") && o.iters.is_none();
     let counts = host::count(&o, gate)?;
     if a.has("--write-docs") {
-        docs::write("count-host", &docs::host_table(&counts, &host::tools()))?;
+        docs::write(docs::HOST, &docs::host_table(&counts, &host::tools()))?;
     }
     if gate {
         step("gates (host)");
         budget::gate(&host::gates(&counts))?;
     }
     Ok(())
+}
+
+fn count_peers(a: &Args) -> Result {
+    let ours = host::count(&fkj_only(), false)?;
+    let p = peers::count()?;
+    let gates = peers::ratios(&ours, &p);
+    if a.has("--write-docs") {
+        let ours = peers::ours(&ours).ok_or("count-peers: our FK+J was not counted")?;
+        let tools = format!("{}, {}", host::tools(), peers::tools());
+        docs::write(docs::PEERS, &docs::peers_table(ours, &p, &tools))?;
+    }
+    if !a.has("--no-gate") {
+        step("gates (peers)");
+        budget::gate(&gates)?;
+    }
+    Ok(())
+}
+
+/// Our elbow FK+J alone, the count the peer ratios divide by.
+fn fkj_only() -> host::Options {
+    host::Options {
+        patterns: vec![budget::HOST[0].0.to_string()],
+        ..host::Options::default()
+    }
 }
 
 fn footprint_cmd(a: &Args) -> Result {
@@ -287,10 +326,13 @@ fn ci(a: &Args) -> Result {
         ..host::Options::default()
     };
     let counts = host::count(&gated_only, true)?;
+    let p = peers::count()?;
     step("gates");
     let mut all = firmware::gates(&m4);
     all.extend(host::gates(&counts));
+    all.extend(peers::ratios(&counts, &p));
     budget::gate(&all)?;
+    downstream::run()?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
     fuzz::run(&fuzz::Options {
