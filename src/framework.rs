@@ -120,7 +120,16 @@ pub fn check_positions<T: Real, const D: usize>(
     }
 }
 
-fn check_len(buffer: &'static str, needed: usize, got: usize) -> Result<(), FrameworkError> {
+/// Checks that a buffer named `buffer` of length `got` holds `needed`
+/// entries.
+///
+/// # Errors
+/// [`FrameworkError::BufferTooSmall`] when `got < needed`.
+pub(crate) fn check_len(
+    buffer: &'static str,
+    needed: usize,
+    got: usize,
+) -> Result<(), FrameworkError> {
     if got < needed {
         Err(FrameworkError::BufferTooSmall {
             buffer,

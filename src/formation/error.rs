@@ -253,3 +253,23 @@ impl From<FormationError> for LawError {
         Self::Formation(e)
     }
 }
+
+/// The framework's position and buffer checks, as the laws report them
+/// (the same variants, the same words).
+impl From<FrameworkError> for LawError {
+    fn from(e: FrameworkError) -> Self {
+        match e {
+            FrameworkError::PositionCount { expected, got } => Self::PositionCount { expected, got },
+            FrameworkError::NonFinitePosition { agent } => Self::NonFinitePosition { agent },
+            FrameworkError::BufferTooSmall {
+                buffer,
+                needed,
+                got,
+            } => Self::BufferTooSmall {
+                buffer,
+                needed,
+                got,
+            },
+        }
+    }
+}

@@ -71,18 +71,7 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     pub fn try_new(formation: Formation<T, N, E>, delta: &[T]) -> Result<Self, LawError> {
         check_gains("delta", delta, formation.graph().edge_count(), Limit::Positive)?;
         check_rigid(&formation)?;
-        let mut d = Vec::new();
-        for &v in delta {
-            // Length checked against the edge count, which is at most E.
-            let _ = d.push(v);
-        }
-        Ok(Self {
-            terms: edge_terms(&formation, d.iter().map(|&dk| (dk, T::zero()))),
-            linked: every_agent_linked(formation.graph()),
-            formation,
-            delta: d,
-            leaders: Leaders::none(),
-        })
+        Ok(Self::with_gains(formation, delta.iter().copied()))
     }
 
     /// The law with the same gain `delta` (1/(m²·s)) on every edge.
@@ -92,17 +81,24 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     pub fn uniform(formation: Formation<T, N, E>, delta: T) -> Result<Self, LawError> {
         check_gain("delta", delta, 0, Limit::Positive)?;
         check_rigid(&formation)?;
-        let mut d = Vec::new();
-        for _ in 0..formation.graph().edge_count() {
-            let _ = d.push(delta);
+        let edges = formation.graph().edge_count();
+        Ok(Self::with_gains(formation, core::iter::repeat_n(delta, edges)))
+    }
+
+    /// The law of validated gains `delta`, one per edge.
+    fn with_gains(formation: Formation<T, N, E>, gains: impl Iterator<Item = T>) -> Self {
+        let mut delta = Vec::new();
+        for dk in gains {
+            // As many as the edges, which are at most E: the push fits.
+            let _ = delta.push(dk);
         }
-        Ok(Self {
-            terms: edge_terms(&formation, d.iter().map(|&dk| (dk, T::zero()))),
+        Self {
+            terms: edge_terms(&formation, delta.iter().map(|&dk| (dk, T::zero()))),
             linked: every_agent_linked(formation.graph()),
             formation,
-            delta: d,
+            delta,
             leaders: Leaders::none(),
-        })
+        }
     }
 
     /// The same law with `leaders` as leader agents (replacing any earlier

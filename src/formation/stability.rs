@@ -3,6 +3,7 @@
 use nalgebra::SVector;
 
 use crate::formation::{GradientLaw, LawError};
+use crate::framework::{check_len, check_positions};
 use crate::math::{Real, c, symmetric_eigenvalues};
 
 /// The Euler step bound of the gradient law at a realisation `x*` of the
@@ -90,15 +91,9 @@ impl<T: Real> StepBound<T> {
     ) -> Result<Self, LawError> {
         let g = law.formation().graph();
         let n = g.agent_count();
-        check(n, x_star)?;
+        check_positions(n, x_star)?;
         let m = D * n;
-        if workspace.len() < m * m {
-            return Err(LawError::BufferTooSmall {
-                buffer: "workspace",
-                needed: m * m,
-                got: workspace.len(),
-            });
-        }
+        check_len("workspace", m * m, workspace.len())?;
         let a = &mut workspace[..m * m];
         a.fill(T::zero());
         let two: T = c(2.0);
@@ -142,14 +137,8 @@ impl<T: Real> StepBound<T> {
     ) -> Result<Self, LawError> {
         let g = law.formation().graph();
         let n = g.agent_count();
-        check(n, x_star)?;
-        if workspace.len() < n {
-            return Err(LawError::BufferTooSmall {
-                buffer: "workspace",
-                needed: n,
-                got: workspace.len(),
-            });
-        }
+        check_positions(n, x_star)?;
+        check_len("workspace", n, workspace.len())?;
         let s = &mut workspace[..n];
         s.fill(T::zero());
         for (e, &dk) in g.edges().iter().zip(law.delta()) {
@@ -225,19 +214,6 @@ impl<T: Real> StepBound<T> {
             gain_headroom,
             max_period: self.max_period(),
         }
-    }
-}
-
-fn check<T: Real, const D: usize>(n: usize, x: &[SVector<T, D>]) -> Result<(), LawError> {
-    if x.len() != n {
-        return Err(LawError::PositionCount {
-            expected: n,
-            got: x.len(),
-        });
-    }
-    match x.iter().position(|p| p.iter().any(|v| !v.finite())) {
-        Some(agent) => Err(LawError::NonFinitePosition { agent }),
-        None => Ok(()),
     }
 }
 
