@@ -127,8 +127,44 @@ pub enum LawError {
         /// The capacity `K`.
         capacity: usize,
     },
+    /// The law's sampled loop is unstable at its own period: the
+    /// linearised loop's spectral radius is at least 1 (see
+    /// [`Certificate`](crate::formation::Certificate)). Opt out with
+    /// [`DifferenceFilter::allow_unstable`](crate::formation::DifferenceFilter::allow_unstable).
+    Unstable {
+        /// The spectral radius `ρ ≥ 1` (dimensionless).
+        spectral_radius: Value,
+    },
+    /// The formation's graph is flexible
+    /// ([`Formation::is_flexible`](crate::formation::Formation::is_flexible)):
+    /// the distances do not pin the shape down. Opt out with
+    /// [`Formation::allow_flexible`](crate::formation::Formation::allow_flexible).
+    Flexible,
+    /// The prescribed distances do not determine the linearisation the
+    /// certificate needs (some two edges at a follower do not close a
+    /// triangle of the graph): a realisation of the shape must be given
+    /// ([`ModifiedLaw::certify_at`](crate::formation::ModifiedLaw::certify_at)).
+    RealisationNeeded,
     /// A formation error (positions, distances, buffers), shown as it is.
     Formation(FormationError),
+}
+
+impl LawError {
+    /// The messages of the set-up checks of the sampled loop and the shape.
+    fn fmt_setup(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Unstable { spectral_radius } => write!(
+                f,
+                "sampled loop unstable at its period: spectral radius {spectral_radius} must be < 1"
+            ),
+            Self::Flexible => write!(f, "the formation's graph is flexible (not rigid)"),
+            Self::RealisationNeeded => {
+                write!(f, "the distances do not determine the shape's linearisation")
+            }
+            // Only the three above are passed here.
+            _ => fmt::Debug::fmt(self, f),
+        }
+    }
 }
 
 impl fmt::Display for LawError {
@@ -204,6 +240,7 @@ impl fmt::Display for LawError {
                 f,
                 "{requested} neighbours asked for, the controller holds at most {capacity}"
             ),
+            Self::Unstable { .. } | Self::Flexible | Self::RealisationNeeded => self.fmt_setup(f),
             Self::Formation(e) => fmt::Display::fmt(&e, f),
         }
     }
