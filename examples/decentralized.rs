@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn core::error::Error>> {
             max_age: 0.05,
         }
         .run()?;
-        let pk = |w: &hitl_sim::WindowedStats<f64>| w.transient.peak().max(w.steady.peak()) * 1e3;
+        let pk = |w: &hitl_sim::WindowedStats<f64>| w.first.peak().max(w.later.peak()) * 1e3;
         println!(
             "{:>9} {:>8.2} {:>16.3e} {:>18.2} {:>18.2} {:>9}",
             delay as f64 * base.config.period * 1e3,

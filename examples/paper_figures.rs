@@ -100,21 +100,21 @@ fn main() -> Result<(), Box<dyn Error>> {
     for (title, stem, law, feedback) in runs {
         let (s, tr) = run(law, feedback)?;
         let rot = s.error_rotated[0]
-            .transient
+            .first
             .rms()
-            .max(s.error_rotated[1].transient.rms());
-        let dist_peak = s.distance.transient.peak().max(s.distance.steady.peak());
+            .max(s.error_rotated[1].first.rms());
+        let dist_peak = s.distance.first.peak().max(s.distance.later.peak());
         println!(
             "{:<28} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>11.2} {:>10.2} {:>9.3} {:>9.3}",
             title,
-            s.transient_rms() * 1e3,
-            s.transient_peak() * 1e3,
-            s.steady_rms() * 1e3,
-            s.steady_peak() * 1e3,
+            s.first_rms() * 1e3,
+            s.first_peak() * 1e3,
+            s.later_rms() * 1e3,
+            s.later_peak() * 1e3,
             rot * 1e3,
             dist_peak * 1e3,
-            s.force.transient.rms().max(s.force.steady.rms()),
-            s.force.transient.peak().max(s.force.steady.peak()),
+            s.force.first.rms().max(s.force.later.rms()),
+            s.force.first.peak().max(s.force.later.peak()),
         );
         for i in 0..2 {
             plot::tracking_figure(

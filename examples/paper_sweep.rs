@@ -1,106 +1,106 @@
-//! Where do the paper's claims hold? One parameter at a time is moved away
-//! from the documented scenario (`PaperScenario::paper`): the leader's
-//! amplitude and frequency, the followers' joint-rate limit (saturation)
-//! and actuator lag. For each point the three runs are repeated and the
-//! claims checked on the followers' transient error (RMS and peak, shape
-//! placed at the leader by translation, as in the paper) and on the peak
-//! distance error `|z_k| − d_k` (blind to the formation's free rotation):
+//! The paper's claims, measured fairly (`docs/design.md#the-fair-comparison`).
 //!
-//! * A: law (9) gives less error than law (6);
-//! * B: law (9) with haptic feedback gives less error than law (9) alone.
+//! At each point of a sweep (the documented scenario `PaperScenario::paper`,
+//! then one parameter moved: the leader's amplitude and frequency, the
+//! followers' joint-rate limit, and two points where the formation is
+//! held), each law runs at its best gains from a grid, under the same
+//! constraint: the stability margin `1 − ρ` of the linearised sampled loop
+//! at least that of the paper's law (9) gains, and the same rate limits.
+//! The score is the followers' whole-run RMS error (the shape placed at the
+//! leader by translation, the paper's measure). Law (9) at its tuned gains
+//! then runs again with haptic feedback. Every row shows the hand's
+//! deviation from its intended path and the leader's speed beside the
+//! follower errors.
 //!
 //! ```text
 //! cargo run --release --example paper_sweep
 //! ```
+//!
+//! Prints Markdown tables (the README's results section is this output).
 
-use hitl_sim::{LawKind, PaperScenario, Summary};
+use hitl_sim::{LawKind, PaperScenario, SimError, Summary, Tuned};
 
-fn runs(p: &PaperScenario<f64>) -> Result<[Summary<f64>; 3], hitl_sim::SimError> {
-    let mut a = *p;
-    a.law = LawKind::Gradient;
-    a.feedback = false;
-    let mut b = *p;
-    b.law = LawKind::Modified;
-    b.feedback = false;
-    let mut c = *p;
-    c.law = LawKind::Modified;
-    c.feedback = true;
-    Ok([a.run(|_| {})?, b.run(|_| {})?, c.run(|_| {})?])
+/// The gain grids: `δ` (1/(m²·s)) for both laws, `η` (1/m²) for law (9).
+const DELTAS: [f64; 6] = [100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0];
+const ETAS: [f64; 4] = [15.0, 30.0, 60.0, 120.0];
+
+/// The sweep's points: a name and the scenario.
+fn points() -> Vec<(String, PaperScenario<f64>)> {
+    let base = PaperScenario::<f64>::paper(LawKind::Modified, false);
+    let mut v = vec![("nominal".to_string(), base)];
+    for k in [1.5, 2.0] {
+        let mut p = base;
+        p.amplitude *= k;
+        v.push((format!("amplitude x{k}"), p));
+    }
+    for k in [1.5, 2.0] {
+        let mut p = base;
+        p.omega *= k;
+        v.push((format!("frequency x{k}"), p));
+    }
+    let mut p = base;
+    p.config.joint_rate_limit = 0.25;
+    v.push(("rate limit 0.25 rad/s".into(), p));
+    let mut p = base;
+    p.omega *= 0.25;
+    // One period of the slowest motion, 4 × (2π/1.5) s.
+    p.periodic_window *= 2.0;
+    p.duration = 40.0;
+    v.push(("frequency x0.25, 40 s".into(), p));
+    p.config.joint_rate_limit = 4.0;
+    p.actuator_lag = 0.02;
+    v.push(("frequency x0.25, 40 s, rate limit 4 rad/s, lag 20 ms".into(), p));
+    v
 }
 
-fn yn(b: bool) -> &'static str {
-    if b { "yes" } else { "NO" }
+/// The best gains of `law` at point `p` under the common margin.
+fn tuned(p: &PaperScenario<f64>, law: LawKind, min_margin: f64) -> Result<Tuned<f64>, SimError> {
+    let mut sc = *p;
+    sc.law = law;
+    sc.tune(&DELTAS, &ETAS, min_margin, |s| s.worst(|w| w.whole.rms()))?
+        .ok_or(SimError::NonFinite("no gain on the grid qualifies"))
+}
+
+fn row(name: &str, run: &str, t: &Tuned<f64>, s: &Summary<f64>) {
+    let c = &t.scenario.config;
+    let lengths = [0.156, 0.156, 0.24];
+    let mm = 1e3;
+    println!(
+        "| {name} | {run} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} / {:.1} | {:.3} |",
+        c.delta,
+        c.eta,
+        t.margin * mm,
+        s.worst(|w| w.whole.rms()) * mm,
+        s.worst(|w| w.first.rms()) * mm,
+        s.worst(|w| w.periodic.rms()) * mm,
+        s.worst_rotated(|w| w.whole.rms()) * mm,
+        s.peak_relative_distance_error(&lengths) * 100.0,
+        s.rate_limited_fraction() * 100.0,
+        s.hand_deviation.whole.rms() * mm,
+        s.hand_deviation.whole.peak() * mm,
+        s.leader_speed_ratio(),
+    );
 }
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
-    let base = PaperScenario::<f64>::paper(LawKind::Modified, true);
-    let mut points: Vec<(String, PaperScenario<f64>)> = vec![("documented".into(), base)];
-    for k in [0.5, 1.5, 2.0] {
-        let mut p = base;
-        p.amplitude *= k;
-        points.push((format!("amplitude ×{k}"), p));
-    }
-    for k in [0.5, 1.5, 2.0] {
-        let mut p = base;
-        p.omega *= k;
-        points.push((format!("frequency ×{k}"), p));
-    }
-    for r in [0.25, 1.0, 4.0] {
-        let mut p = base;
-        p.config.joint_rate_limit = r;
-        points.push((format!("rate limit {r} rad/s"), p));
-    }
-    for lag in [0.0, 0.05, 0.2] {
-        let mut p = base;
-        p.actuator_lag = lag;
-        points.push((format!("lag {} ms", lag * 1e3), p));
-    }
-
+    let min_margin = PaperScenario::<f64>::paper(LawKind::Modified, false).loop_margin()?;
+    println!("common constraint: loop margin 1 − ρ ≥ {:.3e} per tick", min_margin);
+    println!();
     println!(
-        "{:<22} | {:>26} | {:>26} | {:>20} | {:>5} {:>5}",
-        "point",
-        "transient RMS (6)/(9)/HITL",
-        "transient peak (6)/(9)/HITL",
-        "dist peak (6)/(9)/H",
-        "A",
-        "B"
+        "| point | run | δ / η | margin (1e-3) | whole RMS (mm) | 0–5 s RMS (mm) | periodic RMS (mm) | shape RMS (mm) | peak dist. err. / edge (%) | rate-limited ticks (%) | hand dev. RMS / peak (mm) | leader speed |"
     );
-    println!(
-        "{:<22} | {:>26} | {:>26} | {:>20} |",
-        "", "[mm]", "[mm]", "[mm]"
-    );
-    let mut held = [0usize; 2];
-    for (name, p) in &points {
-        let [l6, l9, h] = runs(p)?;
-        let rms = [l6.transient_rms(), l9.transient_rms(), h.transient_rms()].map(|v| v * 1e3);
-        let pk = [l6.transient_peak(), l9.transient_peak(), h.transient_peak()].map(|v| v * 1e3);
-        let dist = [&l6, &l9, &h].map(|s| s.distance.transient.peak() * 1e3);
-        let a = rms[1] < rms[0] && pk[1] < pk[0] && dist[1] < dist[0];
-        let b = rms[2] < rms[1] && pk[2] < pk[1] && dist[2] < dist[1];
-        held[0] += usize::from(a);
-        held[1] += usize::from(b);
-        println!(
-            "{:<22} | {:>8.1} {:>8.1} {:>8.1} | {:>8.1} {:>8.1} {:>8.1} | {:>6.1} {:>6.1} {:>6.1} | {:>5} {:>5}",
-            name,
-            rms[0],
-            rms[1],
-            rms[2],
-            pk[0],
-            pk[1],
-            pk[2],
-            dist[0],
-            dist[1],
-            dist[2],
-            yn(a),
-            yn(b)
-        );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, p) in points() {
+        let t6 = tuned(&p, LawKind::Gradient, min_margin)?;
+        let t9 = tuned(&p, LawKind::Modified, min_margin)?;
+        let mut felt = t9;
+        felt.scenario.feedback = true;
+        let s6 = t6.scenario.run(|_| {})?;
+        let s9 = t9.scenario.run(|_| {})?;
+        let sf = felt.scenario.run(|_| {})?;
+        row(&name, "(6)", &t6, &s6);
+        row(&name, "(9)", &t9, &s9);
+        row(&name, "(9) + feedback", &felt, &sf);
     }
-    println!(
-        "claim A held at {}/{} points, claim B at {}/{}",
-        held[0],
-        points.len(),
-        held[1],
-        points.len()
-    );
     Ok(())
 }

@@ -878,21 +878,21 @@ fn paper_claims_hold_in_the_documented_scenario() {
     }
     let rot = |s: &Summary<f64>| {
         s.error_rotated[0]
-            .transient
+            .first
             .rms()
-            .max(s.error_rotated[1].transient.rms())
+            .max(s.error_rotated[1].first.rms())
     };
-    let dist = |s: &Summary<f64>| s.distance.transient.peak();
-    assert!(l9.transient_rms() < l6.transient_rms());
-    assert!(l9.transient_peak() < l6.transient_peak());
-    assert!(hitl.transient_rms() < l9.transient_rms());
-    assert!(hitl.transient_peak() < l9.transient_peak());
+    let dist = |s: &Summary<f64>| s.distance.first.peak();
+    assert!(l9.first_rms() < l6.first_rms());
+    assert!(l9.first_peak() < l6.first_peak());
+    assert!(hitl.first_rms() < l9.first_rms());
+    assert!(hitl.first_peak() < l9.first_peak());
     assert!(rot(&l9) < rot(&l6) && rot(&hitl) < rot(&l9));
     assert!(dist(&l9) < dist(&l6) && dist(&hitl) < dist(&l9));
     // The motion constraints are active in this scenario.
     assert!(l6.rate_limited_ticks > 0);
     // Feedback is felt: a force of newtons, within the limit.
-    assert!(hitl.force.transient.peak() > 0.5 && hitl.force.transient.peak() <= 10.0 + 1e-9);
+    assert!(hitl.force.first.peak() > 0.5 && hitl.force.first.peak() <= 10.0 + 1e-9);
 }
 
 /// With the leader at rest after moving, the haptic force decays to about
@@ -902,7 +902,7 @@ fn force_decays_and_formation_converges_at_rest() {
     let mut s = PaperScenario::<f64>::paper(LawKind::Modified, true);
     s.rest_after = Some(6.0);
     s.duration = 30.0;
-    s.transient_end = 25.0;
+    s.first_end = 25.0;
     let mut last_dist = [f64::NAN; 3];
     let sum = s
         .run(|x| {
@@ -915,8 +915,8 @@ fn force_decays_and_formation_converges_at_rest() {
         assert!(d.abs() < 5e-4, "distance error {d} m");
     }
     // The last 5 s: small and steady.
-    assert!(sum.distance.steady.peak() < 2e-3);
-    assert!(sum.force.steady.peak() < 0.5);
+    assert!(sum.distance.later.peak() < 2e-3);
+    assert!(sum.force.later.peak() < 0.5);
 }
 
 /// A 60 s run stays bounded.
@@ -924,14 +924,14 @@ fn force_decays_and_formation_converges_at_rest() {
 fn long_run_stays_bounded() {
     let mut s = PaperScenario::<f64>::paper(LawKind::Modified, true);
     s.duration = 60.0;
-    s.transient_end = 10.0;
+    s.first_end = 10.0;
     let sum = s.run(|_| {}).unwrap();
     eprintln!(
         "60 s: steady peak {:.4} m (rotated {:.4} / {:.4}), distance {:.4} m, offset {:.4} m",
-        sum.steady_peak(),
-        sum.error_rotated[0].steady.peak(),
-        sum.error_rotated[1].steady.peak(),
-        sum.distance.steady.peak(),
+        sum.later_peak(),
+        sum.error_rotated[0].later.peak(),
+        sum.error_rotated[1].later.peak(),
+        sum.distance.later.peak(),
         sum.peak_reference_offset
     );
     assert_eq!(sum.faults, 0);
@@ -939,11 +939,11 @@ fn long_run_stays_bounded() {
     // about the leader, which a distance-based law does not control, so it
     // is bounded by the shape's size; the rotation-fitted error and the
     // distance errors measure the shape itself.
-    assert!(sum.steady_peak().is_finite() && sum.steady_peak() < 0.4);
+    assert!(sum.later_peak().is_finite() && sum.later_peak() < 0.4);
     for r in &sum.error_rotated {
-        assert!(r.steady.peak() < 0.05);
+        assert!(r.later.peak() < 0.05);
     }
-    assert!(sum.distance.steady.peak() < 0.05);
+    assert!(sum.distance.later.peak() < 0.05);
     assert!(sum.peak_reference_offset < 0.1);
 }
 

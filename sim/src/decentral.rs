@@ -213,7 +213,7 @@ impl<T: Real> Robot<T> {
 impl<T: Real> DecentralizedSummary<T> {
     /// An empty comparison over the scenario's windows.
     fn new(sc: &PaperScenario<T>) -> Result<Self, SimError> {
-        let w = WindowedStats::try_new(T::zero(), sc.transient_end, sc.duration)?;
+        let w = WindowedStats::try_new(T::zero(), sc.first_end, sc.duration)?;
         Ok(Self {
             max_divergence: T::zero(),
             central_distance: w,

@@ -13,6 +13,9 @@
 //! - [`PaperScenario`]: the paper's experiment as one run, the loop built
 //!   from the paper configuration [`hitl_workloads::PaperConfig`] (defined
 //!   once there, shared with the firmware and the counters);
+//! - [`PaperScenario::loop_margin`], [`PaperScenario::tune`]: the stability
+//!   margin of a run's sampled loop and the grid search of each law's best
+//!   gains under a common margin (the fair comparison);
 //! - [`DecentralizedScenario`]: the same experiment with a per-robot
 //!   controller on each follower, beside the centralised loop.
 //!
@@ -28,13 +31,13 @@
 //! let run = |feedback| {
 //!     let mut sc = PaperScenario::<f64>::paper(LawKind::Modified, feedback);
 //!     sc.duration = 3.0; // s
-//!     sc.transient_end = 2.0; // s
+//!     sc.first_end = 2.0; // s
 //!     sc.run(|_| {})
 //! };
 //! let (open, felt) = (run(false)?, run(true)?);
 //! assert_eq!(felt.faults, 0);
 //! // The followers' error against the shape placed at the leader (m).
-//! assert!(felt.transient_rms() < open.transient_rms());
+//! assert!(felt.first_rms() < open.first_rms());
 //! # Ok::<(), hitl_sim::SimError>(())
 //! ```
 
@@ -47,6 +50,7 @@ mod metrics;
 mod plant;
 mod run;
 mod scenario;
+mod tuning;
 
 pub use decentral::{DecentralizedScenario, DecentralizedSummary};
 pub use error::SimError;
@@ -56,3 +60,4 @@ pub use leader::Sinusoid;
 pub use metrics::{ErrorStats, WindowedStats, best_fit_rotation};
 pub use plant::{JointRatePlant, JointState};
 pub use scenario::{LawKind, PaperScenario, Sample, Summary};
+pub use tuning::Tuned;

@@ -63,21 +63,34 @@ impl<T: Real> ErrorStats<T> {
     }
 }
 
-/// [`ErrorStats`] over two time windows: a transient `[t0, t1)` and a steady
-/// `[t1, t2]` (s). Samples outside both are ignored.
+/// [`ErrorStats`] over the windows of a run (s): the first `[t0, t1)`, the
+/// later `[t1, t2]`, the whole run `[t0, t2]`, and the periodic window
+/// `[tp, t2]`, the last whole periods of the leader's motion, where the
+/// forced response has settled into its periodic steady state
+/// (`docs/design.md#the-fair-comparison`). Samples outside `[t0, t2]` are
+/// ignored.
+///
+/// The first window is named by its span, not "transient": in the paper's
+/// scenario it holds the forced oscillation growing from rest, not a decay.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WindowedStats<T: Real> {
     t0: T,
     t1: T,
+    tp: T,
     t2: T,
-    /// Statistics over the transient window.
-    pub transient: ErrorStats<T>,
-    /// Statistics over the steady window.
-    pub steady: ErrorStats<T>,
+    /// Statistics over the first window `[t0, t1)`.
+    pub first: ErrorStats<T>,
+    /// Statistics over the later window `[t1, t2]`.
+    pub later: ErrorStats<T>,
+    /// Statistics over the whole run `[t0, t2]`.
+    pub whole: ErrorStats<T>,
+    /// Statistics over the periodic window `[tp, t2]`.
+    pub periodic: ErrorStats<T>,
 }
 
 impl<T: Real> WindowedStats<T> {
-    /// Windows `[t0, t1)` and `[t1, t2]` (s).
+    /// Windows `[t0, t1)` and `[t1, t2]` (s), the periodic window the later
+    /// one (see [`with_periodic_from`](Self::with_periodic_from)).
     ///
     /// # Errors
     /// [`SimError::NonFinite`] naming the first bound that is not finite,
@@ -88,33 +101,62 @@ impl<T: Real> WindowedStats<T> {
                 return Err(SimError::NonFinite(name));
             }
         }
-        let empty = |name, start: T, end: T| SimError::EmptyWindow {
-            name,
-            start: start.as_f64(),
-            end: end.as_f64(),
-        };
         if t0 >= t1 {
-            return Err(empty("transient", t0, t1));
+            return Err(empty("first", t0, t1));
         }
         if t1 >= t2 {
-            return Err(empty("steady", t1, t2));
+            return Err(empty("later", t1, t2));
         }
         Ok(Self {
             t0,
             t1,
+            tp: t1,
             t2,
-            transient: ErrorStats::default(),
-            steady: ErrorStats::default(),
+            first: ErrorStats::default(),
+            later: ErrorStats::default(),
+            whole: ErrorStats::default(),
+            periodic: ErrorStats::default(),
         })
+    }
+
+    /// The same windows with the periodic one starting at `tp` (s).
+    ///
+    /// # Errors
+    /// [`SimError::NonFinite`] (`"tp"`), [`SimError::EmptyWindow`] unless
+    /// `t0 <= tp < t2`.
+    pub fn with_periodic_from(mut self, tp: T) -> Result<Self, SimError> {
+        if !tp.finite() {
+            return Err(SimError::NonFinite("tp"));
+        }
+        if tp < self.t0 || tp >= self.t2 {
+            return Err(empty("periodic", tp, self.t2));
+        }
+        self.tp = tp;
+        Ok(self)
     }
 
     /// Adds the sample `e` taken at time `t`.
     pub fn push(&mut self, t: T, e: &Vector3<T>) {
-        if t >= self.t0 && t < self.t1 {
-            self.transient.push(e);
-        } else if t >= self.t1 && t <= self.t2 {
-            self.steady.push(e);
+        if t < self.t0 || t > self.t2 {
+            return;
         }
+        self.whole.push(e);
+        if t < self.t1 {
+            self.first.push(e);
+        } else {
+            self.later.push(e);
+        }
+        if t >= self.tp {
+            self.periodic.push(e);
+        }
+    }
+}
+
+fn empty<T: Real>(name: &'static str, start: T, end: T) -> SimError {
+    SimError::EmptyWindow {
+        name,
+        start: start.as_f64(),
+        end: end.as_f64(),
     }
 }
 
@@ -177,12 +219,21 @@ mod tests {
         w.push(0.5, &Vector3::new(1.0, 0.0, 0.0));
         w.push(1.5, &Vector3::new(0.0, 2.0, 0.0));
         w.push(3.0, &Vector3::new(9.0, 0.0, 0.0));
-        assert_eq!(w.transient.peak(), 1.0);
-        assert_eq!(w.steady.peak(), 2.0);
+        assert_eq!(w.first.peak(), 1.0);
+        assert_eq!(w.later.peak(), 2.0);
+        assert_eq!(w.whole.count(), 2);
+        let mut p = WindowedStats::try_new(0.0f32, 1.0, 2.0)
+            .unwrap()
+            .with_periodic_from(1.6)
+            .unwrap();
+        p.push(1.5, &Vector3::new(0.0, 2.0, 0.0));
+        p.push(1.7, &Vector3::new(0.0, 1.0, 0.0));
+        assert_eq!((p.periodic.count(), p.periodic.peak()), (1, 1.0));
+        assert!(p.with_periodic_from(2.0).is_err());
         assert_eq!(
             WindowedStats::try_new(1.0f32, 1.0, 2.0),
             Err(SimError::EmptyWindow {
-                name: "transient",
+                name: "first",
                 start: 1.0,
                 end: 1.0
             })

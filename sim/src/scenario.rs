@@ -55,8 +55,12 @@ pub struct PaperScenario<T: Real> {
     pub config: PaperConfig<T>,
     /// Simulated time (s).
     pub duration: T,
-    /// End of the transient window (s); the steady window runs to the end.
-    pub transient_end: T,
+    /// End of the first window (s); the later window runs to the end.
+    pub first_end: T,
+    /// Length of the periodic window at the end of the run (s): a whole
+    /// number of the leader's periods, so that its statistics are those of
+    /// the periodic steady state.
+    pub periodic_window: T,
     /// The leader stops (its intention holds still) from this time on (s).
     pub rest_after: Option<T>,
     /// Leader amplitude `A` (m).
@@ -75,7 +79,10 @@ impl<T: Real> PaperScenario<T> {
     /// the leader moves with `A = (50, 50, 30)` mm, `ω = (1.5, 1.5, 3)` rad/s
     /// for 20 s; the followers' actuators lag by 100 ms behind their
     /// joint-rate limit (the motion constraints are active); the hand is
-    /// 1.5 kg, 300 N/m, 10 N·s/m; the transient window is the first 5 s.
+    /// 1.5 kg, 300 N/m, 10 N·s/m. The first window is the first 5 s; the
+    /// periodic window the last `4π/1.5 ≈ 8.38` s, two periods of the
+    /// motion (the common period of 1.5 and 3 rad/s is `2π/1.5`), and a
+    /// whole number of periods at 0.5, 1.5 and 2 times these frequencies.
     pub fn paper(law: LawKind, feedback: bool) -> Self {
         let f = T::of_f64;
         Self {
@@ -83,7 +90,8 @@ impl<T: Real> PaperScenario<T> {
             feedback,
             config: PaperConfig::paper(),
             duration: f(20.0),
-            transient_end: f(5.0),
+            first_end: f(5.0),
+            periodic_window: f(4.0 * core::f64::consts::PI / 1.5),
             rest_after: None,
             amplitude: Vector3::new(f(0.05), f(0.05), f(0.03)),
             omega: Vector3::new(f(1.5), f(1.5), f(3.0)),
@@ -100,8 +108,12 @@ pub struct Sample<T: Real> {
     pub t: T,
     /// The human's intention `x_des` (m).
     pub intention: Vector3<T>,
+    /// The intention's velocity `ẋ_des` (m/s).
+    pub intention_velocity: Vector3<T>,
     /// The hand = master end-effector `x_h` (m).
     pub leader: Vector3<T>,
+    /// The hand's velocity `ẋ_h` (m/s).
+    pub leader_velocity: Vector3<T>,
     /// The master reference `x_m` (m).
     pub reference: Vector3<T>,
     /// Follower end-effector positions (m).
@@ -133,6 +145,13 @@ pub struct Summary<T: Real> {
     pub distance: WindowedStats<T>,
     /// The haptic force.
     pub force: WindowedStats<T>,
+    /// The hand's deviation from the intended path, `x_h − x_des`: what
+    /// the feedback costs the human.
+    pub hand_deviation: WindowedStats<T>,
+    /// The hand's velocity `ẋ_h`: its RMS is the leader's RMS speed.
+    pub leader_velocity: WindowedStats<T>,
+    /// The intention's velocity `ẋ_des`, the speed the human meant.
+    pub intention_velocity: WindowedStats<T>,
     /// `|F|` at the last tick (N).
     pub final_force: T,
     /// Largest `|x_m − x_h|` over the run (m).
@@ -144,42 +163,77 @@ pub struct Summary<T: Real> {
 }
 
 impl<T: Real> Summary<T> {
-    /// Largest transient RMS error of the two followers (m).
-    pub fn transient_rms(&self) -> T {
+    /// Largest RMS error of the two followers over the first window (m).
+    pub fn first_rms(&self) -> T {
         self.error[0]
-            .transient
+            .first
             .rms()
-            .max(self.error[1].transient.rms())
+            .max(self.error[1].first.rms())
     }
 
-    /// Largest transient peak error of the two followers (m).
-    pub fn transient_peak(&self) -> T {
+    /// Largest peak error of the two followers over the first window (m).
+    pub fn first_peak(&self) -> T {
         self.error[0]
-            .transient
+            .first
             .peak()
-            .max(self.error[1].transient.peak())
+            .max(self.error[1].first.peak())
     }
 
-    /// Largest steady RMS error of the two followers (m).
-    pub fn steady_rms(&self) -> T {
-        self.error[0].steady.rms().max(self.error[1].steady.rms())
+    /// Largest RMS error of the two followers over the later window (m).
+    pub fn later_rms(&self) -> T {
+        self.error[0].later.rms().max(self.error[1].later.rms())
     }
 
-    /// Largest steady peak error of the two followers (m).
-    pub fn steady_peak(&self) -> T {
-        self.error[0].steady.peak().max(self.error[1].steady.peak())
+    /// Largest peak error of the two followers over the later window (m).
+    pub fn later_peak(&self) -> T {
+        self.error[0].later.peak().max(self.error[1].later.peak())
+    }
+
+    /// Largest statistic `f` of the two followers' errors (m).
+    pub fn worst(&self, f: impl Fn(&WindowedStats<T>) -> T) -> T {
+        f(&self.error[0]).max(f(&self.error[1]))
+    }
+
+    /// Largest statistic `f` of the two followers' errors with the
+    /// best-fitting rotation (m).
+    pub fn worst_rotated(&self, f: impl Fn(&WindowedStats<T>) -> T) -> T {
+        f(&self.error_rotated[0]).max(f(&self.error_rotated[1]))
+    }
+
+    /// The leader's RMS speed over the intention's over the whole run: below
+    /// one when the hand is held back.
+    pub fn leader_speed_ratio(&self) -> T {
+        self.leader_velocity.whole.rms() / self.intention_velocity.whole.rms()
+    }
+
+    /// The fraction of ticks in which a follower's rates were scaled to the
+    /// rate limits.
+    pub fn rate_limited_fraction(&self) -> T {
+        let n = self.force.whole.count().max(1);
+        T::of_f64(self.rate_limited_ticks as f64 / n as f64)
+    }
+
+    /// Peak distance error over the whole run relative to the edge's length,
+    /// the largest over the edges (dimensionless).
+    pub fn peak_relative_distance_error(&self, lengths: &[T; 3]) -> T {
+        let p = self.distance.whole.peak_axis();
+        (0..3).fold(T::zero(), |m, k| m.max(p[k] / lengths[k]))
     }
 }
 
 impl<T: Real> Summary<T> {
     /// An empty summary over the scenario's windows.
     fn new(sc: &PaperScenario<T>) -> Result<Self, SimError> {
-        let w = WindowedStats::try_new(T::zero(), sc.transient_end, sc.duration)?;
+        let w = WindowedStats::try_new(T::zero(), sc.first_end, sc.duration)?
+            .with_periodic_from(sc.duration - sc.periodic_window)?;
         Ok(Self {
             error: [w; 2],
             error_rotated: [w; 2],
             distance: w,
             force: w,
+            hand_deviation: w,
+            leader_velocity: w,
+            intention_velocity: w,
             final_force: T::zero(),
             peak_reference_offset: T::zero(),
             faults: 0,
@@ -202,6 +256,9 @@ impl<T: Real> Summary<T> {
         let de = s.distance_errors;
         self.distance.push(s.t, &Vector3::new(de[0], de[1], de[2]));
         self.force.push(s.t, &s.force);
+        self.hand_deviation.push(s.t, &(s.leader - s.intention));
+        self.leader_velocity.push(s.t, &s.leader_velocity);
+        self.intention_velocity.push(s.t, &s.intention_velocity);
         self.final_force = s.force.norm();
         self.peak_reference_offset = self
             .peak_reference_offset
@@ -210,10 +267,16 @@ impl<T: Real> Summary<T> {
 }
 
 impl<T: Real> Sample<T> {
-    /// The sample of a tick at time `t` (s) with intention `x_des` (m): the
+    /// The sample of a tick at time `t` (s) with intention `x_des` (m) moving
+    /// at `ẋ_des` (m/s), the hand moving at `ẋ_h` (m/s): the
     /// follower errors against the shape placed at the leader, by
     /// translation and with the best-fitting rotation.
-    fn of_tick(t: T, intention: Vector3<T>, out: &HitlOutput<T, 3, 3>) -> Self {
+    fn of_tick(
+        t: T,
+        (intention, intention_velocity): (Vector3<T>, Vector3<T>),
+        leader_velocity: Vector3<T>,
+        out: &HitlOutput<T, 3, 3>,
+    ) -> Self {
         let offs = PaperConfig::<T>::shape_offsets();
         let x_h = out.positions[0];
         let xf = [out.positions[1], out.positions[2]];
@@ -224,7 +287,9 @@ impl<T: Real> Sample<T> {
         Self {
             t,
             intention,
+            intention_velocity,
             leader: x_h,
+            leader_velocity,
             reference: out.reference,
             followers: xf,
             desired,
@@ -286,7 +351,8 @@ impl<T: Real> PaperScenario<T> {
             let t = T::of_f64(step as f64) * dt;
             let (x_des, v_des) = self.intention_at(&models, t);
             let (out, j_m) = tick(&hitl, &mut state, &mut bodies, t)?;
-            let sample = Sample::of_tick(t, x_des, &out);
+            let v_h = bodies.hand.velocity;
+            let sample = Sample::of_tick(t, (x_des, v_des), v_h, &out);
             summary.push(&sample);
             observer(&sample);
             let force_on_hand = if self.feedback {

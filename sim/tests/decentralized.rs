@@ -6,7 +6,7 @@ use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
 fn scenario(delay_ticks: usize, dropout: f64) -> DecentralizedScenario<f64> {
     let mut base = PaperScenario::<f64>::paper(LawKind::Modified, false);
     base.duration = 8.0;
-    base.transient_end = 4.0;
+    base.first_end = 4.0;
     DecentralizedScenario {
         base,
         delay_ticks,
@@ -25,8 +25,8 @@ fn equals_centralised_without_delay_or_dropouts() {
         s.max_divergence
     );
     let (c, d) = (
-        s.central_distance.transient.peak(),
-        s.decentral_distance.transient.peak(),
+        s.central_distance.first.peak(),
+        s.decentral_distance.first.peak(),
     );
     assert!((c - d).abs() < 1e-9);
 }
@@ -36,7 +36,7 @@ fn keeps_the_formation_with_delay_and_dropouts() {
     let clean = scenario(0, 0.0).run().unwrap();
     let s = scenario(20, 0.3).run().unwrap();
     assert!(s.dropped > 0);
-    let pk = |w: &hitl_sim::WindowedStats<f64>| w.transient.peak().max(w.steady.peak());
+    let pk = |w: &hitl_sim::WindowedStats<f64>| w.first.peak().max(w.later.peak());
     // Degraded, but held: the distance errors stay within twice the
     // centralised ones and below 5 cm.
     let (c, d) = (pk(&clean.central_distance), pk(&s.decentral_distance));
@@ -51,5 +51,5 @@ fn stale_readings_are_dropped() {
     let s = scenario(60, 0.0).run().unwrap();
     let ticks = (8.0f64 / 1e-3).round() as u64 + 1;
     assert_eq!(s.dropped, 4 * ticks);
-    assert!(s.decentral_distance.steady.peak() > 0.05);
+    assert!(s.decentral_distance.later.peak() > 0.05);
 }
