@@ -70,6 +70,8 @@ pub enum SimError {
         /// The library's error.
         error: hitl_formation::Error,
     },
+    /// A gain search found no gain of its grid that meets its constraint.
+    NoCandidate,
 }
 
 impl fmt::Display for SimError {
@@ -100,6 +102,7 @@ impl fmt::Display for SimError {
             }
             Self::Setup(e) => write!(f, "set-up refused: {e}"),
             Self::Step { t, error } => write!(f, "at t = {t} s: {error}"),
+            Self::NoCandidate => write!(f, "no gain of the grid meets the constraint"),
         }
     }
 }

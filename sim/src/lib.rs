@@ -60,4 +60,4 @@ pub use leader::Sinusoid;
 pub use metrics::{ErrorStats, WindowedStats, best_fit_rotation};
 pub use plant::{JointRatePlant, JointState};
 pub use scenario::{LawKind, PaperScenario, Sample, Summary};
-pub use tuning::Tuned;
+pub use tuning::{FAIR_DELTAS, FAIR_ETAS, Tuned, fair_sweep};

@@ -14,6 +14,46 @@ use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource, Sampl
 
 use crate::{LawKind, PaperScenario, SimError, Summary};
 
+/// The grid of `δ` (1/(m²·s)) the fair comparison searches, for both laws.
+pub const FAIR_DELTAS: [f64; 6] = [100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0];
+
+/// The grid of `η` (1/m²) the fair comparison searches for law (9).
+pub const FAIR_ETAS: [f64; 4] = [15.0, 30.0, 60.0, 120.0];
+
+/// The points of the fair comparison, named: the documented scenario
+/// (`PaperScenario::paper`, law (9), no feedback), then one parameter moved
+/// (the leader's amplitude and frequency, the followers' joint-rate limit),
+/// then a slow leader (a quarter of the frequencies, run 40 s) alone and
+/// with fast followers (4 rad/s, 20 ms lag). The slow points' periodic
+/// window is one period of their slowest motion, `4 · 2π/1.5` s.
+pub fn fair_sweep<T: Real>() -> [(&'static str, PaperScenario<T>); 8] {
+    let f = T::of_f64;
+    let base = PaperScenario::<T>::paper(LawKind::Modified, false);
+    let (mut a15, mut a2, mut w15, mut w2, mut r) = (base, base, base, base, base);
+    a15.amplitude *= f(1.5);
+    a2.amplitude *= f(2.0);
+    w15.omega *= f(1.5);
+    w2.omega *= f(2.0);
+    r.config.joint_rate_limit = f(0.25);
+    let mut slow = base;
+    slow.omega *= f(0.25);
+    slow.periodic_window *= f(2.0);
+    slow.duration = f(40.0);
+    let mut held = slow;
+    held.config.joint_rate_limit = f(4.0);
+    held.actuator_lag = f(0.02);
+    [
+        ("nominal", base),
+        ("amplitude x1.5", a15),
+        ("amplitude x2", a2),
+        ("frequency x1.5", w15),
+        ("frequency x2", w2),
+        ("rate limit 0.25 rad/s", r),
+        ("frequency x0.25", slow),
+        ("frequency x0.25, fast followers", held),
+    ]
+}
+
 /// The gains of one law and what the grid search found for them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tuned<T: Real> {
@@ -102,5 +142,37 @@ impl<T: Real> PaperScenario<T> {
             }
         }
         Ok(best)
+    }
+
+    /// The common constraint of the fair comparison: the loop margin of
+    /// the documented law (9) gains (`δ = 200`, `η = 60`) at this point.
+    ///
+    /// # Errors
+    /// As [`loop_margin`](Self::loop_margin).
+    pub fn fair_margin(&self) -> Result<T, SimError> {
+        let mut sc = *self;
+        sc.law = LawKind::Modified;
+        let paper = hitl_workloads::PaperConfig::<T>::paper();
+        sc.config.delta = paper.delta;
+        sc.config.eta = paper.eta;
+        sc.loop_margin()
+    }
+
+    /// [`tune`](Self::tune) on [`FAIR_DELTAS`] × [`FAIR_ETAS`] with
+    /// [`fair_margin`](Self::fair_margin), scoring the followers' whole-run
+    /// RMS shape error (the shape placed at the leader with the
+    /// best-fitting rotation): what a distance-based law controls, which
+    /// the error by translation mixes with the formation's free rotation.
+    ///
+    /// # Errors
+    /// As [`tune`](Self::tune); [`SimError::NoCandidate`] when no gain of
+    /// the grid qualifies.
+    pub fn tune_fairly(&self) -> Result<Tuned<T>, SimError> {
+        let deltas = FAIR_DELTAS.map(T::of_f64);
+        let etas = FAIR_ETAS.map(T::of_f64);
+        self.tune(&deltas, &etas, self.fair_margin()?, |s| {
+            s.worst_rotated(|w| w.whole.rms())
+        })?
+        .ok_or(SimError::NoCandidate)
     }
 }
