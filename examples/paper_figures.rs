@@ -7,8 +7,10 @@
 //! ```
 //!
 //! Writes PNG figures in the manner of Figs. 5–11 to `target/figures/` (or
-//! `OUT_DIR`) and prints a table of transient and steady errors in mm and the
-//! force felt. The scenario is `PaperScenario::paper`; its docs list every
+//! `OUT_DIR`) and prints two Markdown tables: the followers' errors over
+//! the first 5 s and the rest of the run and the force, then the whole-run
+//! and periodic steady-state errors, how much of the run was rate-limited,
+//! the hand's deviation from its intended path and the leader's speed. The scenario is `PaperScenario::paper`; its docs list every
 //! parameter.
 
 #[path = "common/plot.rs"]
@@ -82,40 +84,25 @@ fn main() -> Result<(), Box<dyn Error>> {
         ),
     ];
     println!(
-        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>9} {:>9}",
-        "run",
-        "trans RMS",
-        "trans peak",
-        "steady RMS",
-        "steady pk",
-        "rot. trans",
-        "dist peak",
-        "F RMS",
-        "F peak"
+        "| run | 0–5 s RMS (mm) | 0–5 s peak (mm) | 5–20 s RMS (mm) | 5–20 s peak (mm) | shape 0–5 s RMS (mm) | peak distance error (mm) | force RMS (N) | force peak (N) |"
     );
-    println!(
-        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>9} {:>9}",
-        "", "[mm]", "[mm]", "[mm]", "[mm]", "RMS [mm]", "[mm]", "[N]", "[N]"
-    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
         let (s, tr) = run(law, feedback)?;
-        let rot = s.error_rotated[0]
-            .first
-            .rms()
-            .max(s.error_rotated[1].first.rms());
-        let dist_peak = s.distance.first.peak().max(s.distance.later.peak());
+        let dist_peak = s.distance.whole.peak();
         println!(
-            "{:<28} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>11.2} {:>10.2} {:>9.3} {:>9.3}",
-            title,
+            "| {title} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
             s.first_rms() * 1e3,
             s.first_peak() * 1e3,
             s.later_rms() * 1e3,
             s.later_peak() * 1e3,
-            rot * 1e3,
+            s.worst_rotated(|w| w.first.rms()) * 1e3,
             dist_peak * 1e3,
-            s.force.first.rms().max(s.force.later.rms()),
-            s.force.first.peak().max(s.force.later.peak()),
+            s.force.whole.rms(),
+            s.force.whole.peak(),
         );
+        summaries.push((title, s));
         for i in 0..2 {
             plot::tracking_figure(
                 &out.join(format!("{stem}_follower{}.png", i + 1)),
@@ -157,6 +144,25 @@ fn main() -> Result<(), Box<dyn Error>> {
                 &[("|F|", &tr.force[..], RED)],
             )?;
         }
+    }
+    println!();
+    println!(
+        "| run | whole-run RMS (mm) | periodic RMS (mm) | shape whole-run RMS (mm) | peak distance error / edge (%) | rate-limited ticks (%) | hand deviation RMS / peak (mm) | leader speed / intended |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let lengths = [0.156, 0.156, 0.24];
+    for (title, s) in &summaries {
+        println!(
+            "| {title} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} / {:.2} | {:.3} |",
+            s.worst(|w| w.whole.rms()) * 1e3,
+            s.worst(|w| w.periodic.rms()) * 1e3,
+            s.worst_rotated(|w| w.whole.rms()) * 1e3,
+            s.peak_relative_distance_error(&lengths) * 100.0,
+            s.rate_limited_fraction() * 100.0,
+            s.hand_deviation.whole.rms() * 1e3,
+            s.hand_deviation.whole.peak() * 1e3,
+            s.leader_speed_ratio(),
+        );
     }
     println!("figures written to {}", out.display());
     Ok(())
