@@ -165,18 +165,12 @@ pub struct Summary<T: Real> {
 impl<T: Real> Summary<T> {
     /// Largest RMS error of the two followers over the first window (m).
     pub fn first_rms(&self) -> T {
-        self.error[0]
-            .first
-            .rms()
-            .max(self.error[1].first.rms())
+        self.error[0].first.rms().max(self.error[1].first.rms())
     }
 
     /// Largest peak error of the two followers over the first window (m).
     pub fn first_peak(&self) -> T {
-        self.error[0]
-            .first
-            .peak()
-            .max(self.error[1].first.peak())
+        self.error[0].first.peak().max(self.error[1].first.peak())
     }
 
     /// Largest RMS error of the two followers over the later window (m).

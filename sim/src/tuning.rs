@@ -9,8 +9,8 @@
 //! `ν = −μ (δ e + η ė̂)` and `β = 1 − e^{−T/τ_a}`.
 
 use hitl_formation::formation::LawError;
-use hitl_formation::{Error, Real};
 use hitl_formation::formation::{DifferenceFilter, ModifiedLaw, RateSource, SampledLoop};
+use hitl_formation::{Error, Real};
 
 use crate::{LawKind, PaperScenario, SimError, Summary};
 
