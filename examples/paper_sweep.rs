@@ -2,7 +2,7 @@
 //!
 //! At each point of a sweep (the documented scenario `PaperScenario::paper`,
 //! then one parameter moved: the leader's amplitude and frequency, the
-//! followers' joint-rate limit, and two points where the formation is
+//! followers' joint-rate limit, and a slow leader, where the formation is
 //! held), each law runs at its best gains from a grid, under the same
 //! constraint: the stability margin `1 − ρ` of the linearised sampled loop
 //! at least that of the paper's law (9) gains, and the same rate limits.
@@ -25,7 +25,7 @@ fn row(name: &str, run: &str, t: &Tuned<f64>, s: &Summary<f64>) {
     let lengths = [0.156, 0.156, 0.24];
     let mm = 1e3;
     println!(
-        "| {name} | {run} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.0} | {:.2} / {:.1} | {:.3} |",
+        "| {name} | {run} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.2} / {:.1} | {:.3} |",
         c.delta,
         c.eta,
         t.margin * mm,

@@ -23,10 +23,9 @@ pub const FAIR_ETAS: [f64; 4] = [15.0, 30.0, 60.0, 120.0];
 /// The points of the fair comparison, named: the documented scenario
 /// (`PaperScenario::paper`, law (9), no feedback), then one parameter moved
 /// (the leader's amplitude and frequency, the followers' joint-rate limit),
-/// then a slow leader (a quarter of the frequencies, run 40 s) alone and
-/// with fast followers (4 rad/s, 20 ms lag). The slow points' periodic
-/// window is one period of their slowest motion, `4 · 2π/1.5` s.
-pub fn fair_sweep<T: Real>() -> [(&'static str, PaperScenario<T>); 8] {
+/// then a slow leader (a quarter of the frequencies, run 40 s), whose
+/// periodic window is one period of its motion, `4 · 2π/1.5` s.
+pub fn fair_sweep<T: Real>() -> [(&'static str, PaperScenario<T>); 7] {
     let f = T::of_f64;
     let base = PaperScenario::<T>::paper(LawKind::Modified, false);
     let (mut a15, mut a2, mut w15, mut w2, mut r) = (base, base, base, base, base);
@@ -39,9 +38,6 @@ pub fn fair_sweep<T: Real>() -> [(&'static str, PaperScenario<T>); 8] {
     slow.omega *= f(0.25);
     slow.periodic_window *= f(2.0);
     slow.duration = f(40.0);
-    let mut held = slow;
-    held.config.joint_rate_limit = f(4.0);
-    held.actuator_lag = f(0.02);
     [
         ("nominal", base),
         ("amplitude x1.5", a15),
@@ -50,7 +46,6 @@ pub fn fair_sweep<T: Real>() -> [(&'static str, PaperScenario<T>); 8] {
         ("frequency x2", w2),
         ("rate limit 0.25 rad/s", r),
         ("frequency x0.25", slow),
-        ("frequency x0.25, fast followers", held),
     ]
 }
 
