@@ -65,6 +65,48 @@ fn run(law: LawKind, feedback: bool) -> Result<(Summary<f64>, Trace), Box<dyn Er
     Ok((summary, tr))
 }
 
+/// A row of the first table: the errors over the first 5 s and the rest
+/// of the run, the peak distance error and the force.
+fn print_row(title: &str, s: &Summary<f64>) {
+    let dist_peak = s.distance.whole.peak();
+    println!(
+        "| {title} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
+        s.first_rms() * 1e3,
+        s.first_peak() * 1e3,
+        s.later_rms() * 1e3,
+        s.later_peak() * 1e3,
+        s.worst_rotated(|w| w.first.rms()) * 1e3,
+        dist_peak * 1e3,
+        s.force.whole.rms(),
+        s.force.whole.peak(),
+    );
+}
+
+/// The second table: whole-run and periodic errors, the formation's
+/// distance errors relative to its edges, the rate-limited ticks, and what
+/// the run asked of the hand.
+fn print_whole_run(summaries: &[(&str, Summary<f64>)]) {
+    println!();
+    println!(
+        "| run | whole-run RMS (mm) | periodic RMS (mm) | shape whole-run RMS (mm) | peak distance error / edge (%) | rate-limited ticks (%) | hand deviation RMS / peak (mm) | leader speed / intended |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let lengths = [0.156, 0.156, 0.24];
+    for (title, s) in summaries {
+        println!(
+            "| {title} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} / {:.2} | {:.3} |",
+            s.worst(|w| w.whole.rms()) * 1e3,
+            s.worst(|w| w.periodic.rms()) * 1e3,
+            s.worst_rotated(|w| w.whole.rms()) * 1e3,
+            s.peak_relative_distance_error(&lengths) * 100.0,
+            s.rate_limited_fraction() * 100.0,
+            s.hand_deviation.whole.rms() * 1e3,
+            s.hand_deviation.whole.peak() * 1e3,
+            s.leader_speed_ratio(),
+        );
+    }
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let out: PathBuf = std::env::args()
         .nth(1)
@@ -90,18 +132,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
         let (s, tr) = run(law, feedback)?;
-        let dist_peak = s.distance.whole.peak();
-        println!(
-            "| {title} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
-            s.first_rms() * 1e3,
-            s.first_peak() * 1e3,
-            s.later_rms() * 1e3,
-            s.later_peak() * 1e3,
-            s.worst_rotated(|w| w.first.rms()) * 1e3,
-            dist_peak * 1e3,
-            s.force.whole.rms(),
-            s.force.whole.peak(),
-        );
+        print_row(title, &s);
         summaries.push((title, s));
         for i in 0..2 {
             plot::tracking_figure(
@@ -145,25 +176,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             )?;
         }
     }
-    println!();
-    println!(
-        "| run | whole-run RMS (mm) | periodic RMS (mm) | shape whole-run RMS (mm) | peak distance error / edge (%) | rate-limited ticks (%) | hand deviation RMS / peak (mm) | leader speed / intended |"
-    );
-    println!("|---|---|---|---|---|---|---|---|");
-    let lengths = [0.156, 0.156, 0.24];
-    for (title, s) in &summaries {
-        println!(
-            "| {title} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} / {:.2} | {:.3} |",
-            s.worst(|w| w.whole.rms()) * 1e3,
-            s.worst(|w| w.periodic.rms()) * 1e3,
-            s.worst_rotated(|w| w.whole.rms()) * 1e3,
-            s.peak_relative_distance_error(&lengths) * 100.0,
-            s.rate_limited_fraction() * 100.0,
-            s.hand_deviation.whole.rms() * 1e3,
-            s.hand_deviation.whole.peak() * 1e3,
-            s.leader_speed_ratio(),
-        );
-    }
+    print_whole_run(&summaries);
     println!("figures written to {}", out.display());
     Ok(())
 }

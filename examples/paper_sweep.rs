@@ -18,7 +18,7 @@
 //!
 //! Prints Markdown tables (the README's results section is this output).
 
-use hitl_sim::{LawKind, PaperScenario, Summary, Tuned, fair_sweep};
+use hitl_sim::{LawKind, Summary, Tuned, fair_sweep};
 
 fn row(name: &str, run: &str, t: &Tuned<f64>, s: &Summary<f64>) {
     let c = &t.scenario.config;

@@ -864,10 +864,11 @@ fn run(law: LawKind, feedback: bool) -> Summary<f64> {
     s.run(|_| {}).unwrap()
 }
 
-/// Law (9) lowers the followers' transient error against law (6)
-/// (Figs. 5–10), and haptic feedback lowers it further (Fig. 11): peak and
-/// RMS, by translation and with the best-fitting rotation, and the distance
-/// errors.
+/// At the documented gains, law (9) lowers the followers' error over the
+/// first 5 s against law (6) (Figs. 5–10), and haptic feedback lowers it
+/// further (Fig. 11): peak and RMS, by translation and with the
+/// best-fitting rotation, and the distance errors. The comparison at fair
+/// gains is `sim/tests/claims.rs`.
 #[test]
 fn paper_claims_hold_in_the_documented_scenario() {
     let l6 = run(LawKind::Gradient, false);
@@ -927,7 +928,7 @@ fn long_run_stays_bounded() {
     s.first_end = 10.0;
     let sum = s.run(|_| {}).unwrap();
     eprintln!(
-        "60 s: steady peak {:.4} m (rotated {:.4} / {:.4}), distance {:.4} m, offset {:.4} m",
+        "60 s: later peak {:.4} m (rotated {:.4} / {:.4}), distance {:.4} m, offset {:.4} m",
         sum.later_peak(),
         sum.error_rotated[0].later.peak(),
         sum.error_rotated[1].later.peak(),

@@ -8,8 +8,8 @@
 //!   first-order actuator lag;
 //! - [`rk4_step`], [`semi_implicit_euler_step`]: fixed-step integrators;
 //! - [`ErrorStats`], [`WindowedStats`], [`best_fit_rotation`]: the error
-//!   metrics (RMS and peak over a transient and a steady window, the
-//!   shape's best-fitting rotation);
+//!   metrics (RMS and peak over the first, later, whole and periodic
+//!   windows, the shape's best-fitting rotation);
 //! - [`PaperScenario`]: the paper's experiment as one run, the loop built
 //!   from the paper configuration [`hitl_workloads::PaperConfig`] (defined
 //!   once there, shared with the firmware and the counters);
