@@ -59,7 +59,8 @@ pub struct PaperScenario<T: Real> {
     pub first_end: T,
     /// Length of the periodic window at the end of the run (s): a whole
     /// number of the leader's periods, so that its statistics are those of
-    /// the periodic steady state.
+    /// the periodic steady state. A run shorter than it has the whole run
+    /// as its periodic window.
     pub periodic_window: T,
     /// The leader stops (its intention holds still) from this time on (s).
     pub rest_after: Option<T>,
@@ -219,7 +220,7 @@ impl<T: Real> Summary<T> {
     /// An empty summary over the scenario's windows.
     fn new(sc: &PaperScenario<T>) -> Result<Self, SimError> {
         let w = WindowedStats::try_new(T::zero(), sc.first_end, sc.duration)?
-            .with_periodic_from(sc.duration - sc.periodic_window)?;
+            .with_periodic_from((sc.duration - sc.periodic_window).max(T::zero()))?;
         Ok(Self {
             error: [w; 2],
             error_rotated: [w; 2],
