@@ -7,8 +7,10 @@
 //! ```
 //!
 //! Writes PNG figures in the manner of Figs. 5–11 to `target/figures/` (or
-//! `OUT_DIR`) and prints a table of transient and steady errors in mm and the
-//! force felt. The scenario is `PaperScenario::paper`; its docs list every
+//! `OUT_DIR`) and prints two Markdown tables: the followers' errors over
+//! the first 5 s and the rest of the run and the force, then the whole-run
+//! and periodic steady-state errors, how much of the run was rate-limited,
+//! the hand's deviation from its intended path and the leader's speed. The scenario is `PaperScenario::paper`; its docs list every
 //! parameter.
 
 #[path = "common/plot.rs"]
@@ -63,6 +65,48 @@ fn run(law: LawKind, feedback: bool) -> Result<(Summary<f64>, Trace), Box<dyn Er
     Ok((summary, tr))
 }
 
+/// A row of the first table: the errors over the first 5 s and the rest
+/// of the run, the peak distance error and the force.
+fn print_row(title: &str, s: &Summary<f64>) {
+    let dist_peak = s.distance.whole.peak();
+    println!(
+        "| {title} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
+        s.first_rms() * 1e3,
+        s.first_peak() * 1e3,
+        s.later_rms() * 1e3,
+        s.later_peak() * 1e3,
+        s.worst_rotated(|w| w.first.rms()) * 1e3,
+        dist_peak * 1e3,
+        s.force.whole.rms(),
+        s.force.whole.peak(),
+    );
+}
+
+/// The second table: whole-run and periodic errors, the formation's
+/// distance errors relative to its edges, the rate-limited ticks, and what
+/// the run asked of the hand.
+fn print_whole_run(summaries: &[(&str, Summary<f64>)]) {
+    println!();
+    println!(
+        "| run | whole-run RMS (mm) | periodic RMS (mm) | shape whole-run RMS (mm) | peak distance error / edge (%) | rate-limited ticks (%) | hand deviation RMS / peak (mm) | leader speed / intended |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let lengths = [0.156, 0.156, 0.24];
+    for (title, s) in summaries {
+        println!(
+            "| {title} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2} / {:.2} | {:.3} |",
+            s.worst(|w| w.whole.rms()) * 1e3,
+            s.worst(|w| w.periodic.rms()) * 1e3,
+            s.worst_rotated(|w| w.whole.rms()) * 1e3,
+            s.peak_relative_distance_error(&lengths) * 100.0,
+            s.rate_limited_fraction() * 100.0,
+            s.hand_deviation.whole.rms() * 1e3,
+            s.hand_deviation.whole.peak() * 1e3,
+            s.leader_speed_ratio(),
+        );
+    }
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let out: PathBuf = std::env::args()
         .nth(1)
@@ -82,40 +126,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         ),
     ];
     println!(
-        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>9} {:>9}",
-        "run",
-        "trans RMS",
-        "trans peak",
-        "steady RMS",
-        "steady pk",
-        "rot. trans",
-        "dist peak",
-        "F RMS",
-        "F peak"
+        "| run | 0–5 s RMS (mm) | 0–5 s peak (mm) | 5–20 s RMS (mm) | 5–20 s peak (mm) | shape 0–5 s RMS (mm) | peak distance error (mm) | force RMS (N) | force peak (N) |"
     );
-    println!(
-        "{:<28} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>9} {:>9}",
-        "", "[mm]", "[mm]", "[mm]", "[mm]", "RMS [mm]", "[mm]", "[N]", "[N]"
-    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
         let (s, tr) = run(law, feedback)?;
-        let rot = s.error_rotated[0]
-            .transient
-            .rms()
-            .max(s.error_rotated[1].transient.rms());
-        let dist_peak = s.distance.transient.peak().max(s.distance.steady.peak());
-        println!(
-            "{:<28} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>11.2} {:>10.2} {:>9.3} {:>9.3}",
-            title,
-            s.transient_rms() * 1e3,
-            s.transient_peak() * 1e3,
-            s.steady_rms() * 1e3,
-            s.steady_peak() * 1e3,
-            rot * 1e3,
-            dist_peak * 1e3,
-            s.force.transient.rms().max(s.force.steady.rms()),
-            s.force.transient.peak().max(s.force.steady.peak()),
-        );
+        print_row(title, &s);
+        summaries.push((title, s));
         for i in 0..2 {
             plot::tracking_figure(
                 &out.join(format!("{stem}_follower{}.png", i + 1)),
@@ -158,6 +176,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             )?;
         }
     }
+    print_whole_run(&summaries);
     println!("figures written to {}", out.display());
     Ok(())
 }

@@ -1,106 +1,64 @@
-//! Where do the paper's claims hold? One parameter at a time is moved away
-//! from the documented scenario (`PaperScenario::paper`): the leader's
-//! amplitude and frequency, the followers' joint-rate limit (saturation)
-//! and actuator lag. For each point the three runs are repeated and the
-//! claims checked on the followers' transient error (RMS and peak, shape
-//! placed at the leader by translation, as in the paper) and on the peak
-//! distance error `|z_k| − d_k` (blind to the formation's free rotation):
+//! The paper's claims, measured fairly (`docs/design.md#the-fair-comparison`).
 //!
-//! * A: law (9) gives less error than law (6);
-//! * B: law (9) with haptic feedback gives less error than law (9) alone.
+//! At each point of a sweep (the documented scenario `PaperScenario::paper`,
+//! then one parameter moved: the leader's amplitude and frequency, the
+//! followers' joint-rate limit, and a slow leader, where the formation is
+//! held), each law runs at its best gains from a grid, under the same
+//! constraint: the stability margin `1 − ρ` of the linearised sampled loop
+//! at least that of the paper's law (9) gains, and the same rate limits.
+//! The score is the followers' whole-run RMS shape error (the shape placed
+//! at the leader with the best-fitting rotation). Law (9) at its tuned gains
+//! then runs again with haptic feedback. Every row shows the hand's
+//! deviation from its intended path and the leader's speed beside the
+//! follower errors.
 //!
 //! ```text
 //! cargo run --release --example paper_sweep
 //! ```
+//!
+//! Prints Markdown tables (the README's results section is this output).
 
-use hitl_sim::{LawKind, PaperScenario, Summary};
+use hitl_sim::{LawKind, Summary, Tuned, fair_sweep};
 
-fn runs(p: &PaperScenario<f64>) -> Result<[Summary<f64>; 3], hitl_sim::SimError> {
-    let mut a = *p;
-    a.law = LawKind::Gradient;
-    a.feedback = false;
-    let mut b = *p;
-    b.law = LawKind::Modified;
-    b.feedback = false;
-    let mut c = *p;
-    c.law = LawKind::Modified;
-    c.feedback = true;
-    Ok([a.run(|_| {})?, b.run(|_| {})?, c.run(|_| {})?])
-}
-
-fn yn(b: bool) -> &'static str {
-    if b { "yes" } else { "NO" }
+fn row(name: &str, run: &str, t: &Tuned<f64>, s: &Summary<f64>) {
+    let c = &t.scenario.config;
+    let lengths = [0.156, 0.156, 0.24];
+    let mm = 1e3;
+    println!(
+        "| {name} | {run} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.2} / {:.1} | {:.3} |",
+        c.delta,
+        c.eta,
+        t.margin * mm,
+        s.worst(|w| w.whole.rms()) * mm,
+        s.worst(|w| w.first.rms()) * mm,
+        s.worst(|w| w.periodic.rms()) * mm,
+        s.worst_rotated(|w| w.whole.rms()) * mm,
+        s.peak_relative_distance_error(&lengths) * 100.0,
+        s.rate_limited_fraction() * 100.0,
+        s.hand_deviation.whole.rms() * mm,
+        s.hand_deviation.whole.peak() * mm,
+        s.leader_speed_ratio(),
+    );
 }
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
-    let base = PaperScenario::<f64>::paper(LawKind::Modified, true);
-    let mut points: Vec<(String, PaperScenario<f64>)> = vec![("documented".into(), base)];
-    for k in [0.5, 1.5, 2.0] {
-        let mut p = base;
-        p.amplitude *= k;
-        points.push((format!("amplitude ×{k}"), p));
-    }
-    for k in [0.5, 1.5, 2.0] {
-        let mut p = base;
-        p.omega *= k;
-        points.push((format!("frequency ×{k}"), p));
-    }
-    for r in [0.25, 1.0, 4.0] {
-        let mut p = base;
-        p.config.joint_rate_limit = r;
-        points.push((format!("rate limit {r} rad/s"), p));
-    }
-    for lag in [0.0, 0.05, 0.2] {
-        let mut p = base;
-        p.actuator_lag = lag;
-        points.push((format!("lag {} ms", lag * 1e3), p));
-    }
-
     println!(
-        "{:<22} | {:>26} | {:>26} | {:>20} | {:>5} {:>5}",
-        "point",
-        "transient RMS (6)/(9)/HITL",
-        "transient peak (6)/(9)/HITL",
-        "dist peak (6)/(9)/H",
-        "A",
-        "B"
+        "| point | run | δ / η | margin (1e-3) | whole RMS (mm) | 0–5 s RMS (mm) | periodic RMS (mm) | shape RMS (mm) | peak dist. err. / edge (%) | rate-limited ticks (%) | hand dev. RMS / peak (mm) | leader speed |"
     );
-    println!(
-        "{:<22} | {:>26} | {:>26} | {:>20} |",
-        "", "[mm]", "[mm]", "[mm]"
-    );
-    let mut held = [0usize; 2];
-    for (name, p) in &points {
-        let [l6, l9, h] = runs(p)?;
-        let rms = [l6.transient_rms(), l9.transient_rms(), h.transient_rms()].map(|v| v * 1e3);
-        let pk = [l6.transient_peak(), l9.transient_peak(), h.transient_peak()].map(|v| v * 1e3);
-        let dist = [&l6, &l9, &h].map(|s| s.distance.transient.peak() * 1e3);
-        let a = rms[1] < rms[0] && pk[1] < pk[0] && dist[1] < dist[0];
-        let b = rms[2] < rms[1] && pk[2] < pk[1] && dist[2] < dist[1];
-        held[0] += usize::from(a);
-        held[1] += usize::from(b);
-        println!(
-            "{:<22} | {:>8.1} {:>8.1} {:>8.1} | {:>8.1} {:>8.1} {:>8.1} | {:>6.1} {:>6.1} {:>6.1} | {:>5} {:>5}",
-            name,
-            rms[0],
-            rms[1],
-            rms[2],
-            pk[0],
-            pk[1],
-            pk[2],
-            dist[0],
-            dist[1],
-            dist[2],
-            yn(a),
-            yn(b)
-        );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, p) in fair_sweep::<f64>() {
+        let tuned = |law| {
+            let mut sc = p;
+            sc.law = law;
+            sc.tune_fairly()
+        };
+        let t6 = tuned(LawKind::Gradient)?;
+        let t9 = tuned(LawKind::Modified)?;
+        let mut felt = t9;
+        felt.scenario.feedback = true;
+        row(name, "(6)", &t6, &t6.scenario.run(|_| {})?);
+        row(name, "(9)", &t9, &t9.scenario.run(|_| {})?);
+        row(name, "(9) + feedback", &felt, &felt.scenario.run(|_| {})?);
     }
-    println!(
-        "claim A held at {}/{} points, claim B at {}/{}",
-        held[0],
-        points.len(),
-        held[1],
-        points.len()
-    );
     Ok(())
 }
