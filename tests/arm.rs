@@ -1345,3 +1345,241 @@ fn tiny_arm_norms_do_not_underflow() {
         ),
     }
 }
+
+// ------------------------------------------------------------ tool point
+
+/// Tool components in `[-0.3, 0.3]` m, a quarter of them exactly zero (a
+/// tool along one or two flange axes only).
+fn tool3() -> impl Strategy<Value = [f64; 3]> {
+    prop::array::uniform3(prop_oneof![3 => -0.3f64..0.3, 1 => Just(0.0)])
+}
+
+/// The five presets on the tilted base, each with the tool `t`, and the
+/// general DH product of the same table with the same tool, built from the
+/// documented table (not from `as_dh`).
+fn tooled<T: Real>(t: [f64; 3]) -> Vec<(Arm3<T>, Arm3<T>)> {
+    kinematics::<T>()
+        .into_iter()
+        .map(|k| {
+            let arm = Arm3::try_new(k, base(), JointLimits::unbounded()).unwrap();
+            let chain = k.to_dh().with_tool(v(t)).unwrap();
+            let dh = Arm3::try_new(Kinematics::Dh(chain), base(), JointLimits::unbounded());
+            (arm.with_tool(v(t)).unwrap(), dh.unwrap())
+        })
+        .collect()
+}
+
+/// Closed form with a tool, eqs. (T1)–(T3) of `Arm3::with_tool`, against
+/// the general DH product of the same table and tool.
+fn check_tool_closed_vs_dh<T: Real>(u: [f64; 3], w: [f64; 3], t: [f64; 3]) -> Result<(), String> {
+    let tl = tol::<T>(2e-5, 1e-12);
+    for (arm, dh) in tooled::<T>(t) {
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let (p, j) = arm.fk_jacobian(&q);
+        let (p2, j2) = dh.fk_jacobian(&q);
+        close(&to64(&p), &to64(&p2), tl)?;
+        close_m(&m64(&j), &m64(&j2), tl)?;
+        close(&to64(&arm.as_dh().fk(&q)), &to64(&p2), tl)?;
+        close(
+            &to64(&arm.jdot_qdot(&q, &qd)),
+            &to64(&dh.jdot_qdot(&q, &qd)),
+            tl * 10.0,
+        )?;
+    }
+    Ok(())
+}
+prop_both!(
+    tool_closed_form_equals_dh_product,
+    256,
+    (u in unit3_singular(), w in unit3(), t in tool3()),
+    check_tool_closed_vs_dh
+);
+
+/// With a tool, `J` against central differences of `p` and `J̇q̇` against
+/// differences of `J` along `q̇`, for the presets and a general chain.
+fn check_tool_differences<T: Real>(u: [f64; 3], w: [f64; 3], t: [f64; 3]) -> Result<(), String> {
+    let h = tol::<T>(3e-3, 1e-6);
+    let (tj, ta) = (tol::<T>(5e-3, 1e-8), tol::<T>(1e-2, 1e-7));
+    let mut arms: Vec<Arm3<T>> = tooled::<T>(t).into_iter().map(|(a, _)| a).collect();
+    arms.push(standard_chain::<T>().with_tool(v(t)).unwrap());
+    for arm in arms {
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let j = arm.jacobian(&q);
+        for k in 0..3 {
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += r(h);
+            qm[k] -= r(h);
+            let fd = (to64(&arm.fk(&qp)) - to64(&arm.fk(&qm))) / (2.0 * h);
+            close(&to64(&j.column(k).into_owned()), &fd, tj)?;
+        }
+        let step = qd * r::<T>(h);
+        let dj = (m64(&arm.jacobian(&(q + step))) - m64(&arm.jacobian(&(q - step)))) / (2.0 * h);
+        close(&to64(&arm.jdot_qdot(&q, &qd)), &(dj * to64(&qd)), ta)?;
+    }
+    Ok(())
+}
+prop_both!(
+    tool_jacobian_and_jdot_match_differences,
+    128,
+    (u in unit3_singular(), w in unit3(), t in tool3()),
+    check_tool_differences
+);
+
+/// Setting the tool an arm has changes no bit: for a preset that is the
+/// zero tool (the flange point), for a DH chain its own tool. A tool
+/// survives a new base or new limits.
+fn check_zero_tool_bits<T: Real>(u: [f64; 3], w: [f64; 3]) -> Result<(), String> {
+    let bits = |x: &[T]| x.iter().map(|e| e.as_f64().to_bits()).collect::<Vec<_>>();
+    for (i, arm) in all_arms::<T>().into_iter().enumerate() {
+        let zero = arm.with_tool(arm.tool()).unwrap();
+        let preset = (1..=5).contains(&i);
+        if zero.tool() != arm.tool() || (preset && arm.tool() != Vector3::zeros()) {
+            return Err(format!("tool {:?} of {arm:?}", zero.tool()));
+        }
+        let q = joints(&arm, u);
+        let qd = v::<T>(w);
+        let (p, j) = arm.fk_jacobian(&q);
+        let (pz, jz) = zero.fk_jacobian(&q);
+        let a = arm.jdot_qdot(&q, &qd);
+        let az = zero.jdot_qdot(&q, &qd);
+        if bits(p.as_slice()) != bits(pz.as_slice())
+            || bits(j.as_slice()) != bits(jz.as_slice())
+            || bits(a.as_slice()) != bits(az.as_slice())
+        {
+            return Err(format!("{arm:?}: a zero tool changed the bits at {q:?}"));
+        }
+    }
+    let t = v::<T>([0.1, -0.05, 0.02]);
+    let arm = presets::<T>()[0].with_tool(t).unwrap();
+    let moved = arm.with_base(Isometry3::identity()).unwrap();
+    let limited = arm.with_limits(JointLimits::unbounded()).unwrap();
+    if moved.tool() != t || limited.tool() != t {
+        return Err("with_base or with_limits dropped the tool".into());
+    }
+    Ok(())
+}
+prop_both!(zero_tool_keeps_the_bits, 64, (u in unit3_singular(), w in unit3()), check_zero_tool_bits);
+
+/// Worked values: an elbow stretched along `x_0` with a tool 10 cm along
+/// the forearm and 2 cm along `z_3 = (s1, −c1, 0)`; a SCARA stretched along
+/// `x_0` with a tool along `y_3 = (s12, −c12, 0)` and `z_3 = −e_z`.
+fn tool_known_values<T: Real>() {
+    let tl = tol::<T>(1e-6, 1e-14);
+    let elbow = Arm3::<T>::try_new(
+        Kinematics::Elbow(elbow_dims()),
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap()
+    .with_tool(v([0.1, 0.0, 0.02]))
+    .unwrap();
+    let p = elbow.fk(&Vector3::zeros());
+    close(&to64(&p), &Vector3::new(0.85, -0.02, 0.3), tl).unwrap();
+    // q1 = π/2 turns the offset along z_3 = (1, 0, 0).
+    let p = elbow.fk(&v([FRAC_PI_2, 0.0, 0.0]));
+    close(&to64(&p), &Vector3::new(0.02, 0.85, 0.3), tl).unwrap();
+    let scara = Arm3::<T>::try_new(
+        kinematics::<T>()[1],
+        Isometry3::identity(),
+        JointLimits::unbounded(),
+    )
+    .unwrap()
+    .with_tool(v([0.0, 0.05, 0.1]))
+    .unwrap();
+    let p = scara.fk(&v([0.0, 0.0, 0.2]));
+    close(&to64(&p), &Vector3::new(0.6, -0.05, 0.2), tl).unwrap();
+}
+both!(tool_known_values);
+
+/// A non-finite tool is named, by the arm and by the chain.
+fn tool_must_be_finite<T: Real>() {
+    let nan = r::<T>(f64::NAN);
+    for arm in all_arms::<T>() {
+        assert_eq!(
+            arm.with_tool(Vector3::new(r(0.0), nan, r(0.0))),
+            Err(ArmError::NonFinite("tool"))
+        );
+    }
+    let chain = kinematics::<T>()[0].to_dh();
+    assert_eq!(
+        chain.with_tool(Vector3::new(r(0.0), r(0.0), nan)),
+        Err(ArmError::NonFinite("tool"))
+    );
+}
+both!(tool_must_be_finite);
+
+/// Closed-form IK of the tool point where it exists (elbow, SCARA,
+/// Cartesian): every branch reaches the target and the starting
+/// configuration is among them.
+fn check_tool_ik_roundtrip<T: Real>(u: [f64; 3], t: [f64; 3]) -> Result<(), String> {
+    let tl = tol::<T>(2e-4, 1e-9);
+    for (i, (arm, _)) in tooled::<T>(t).into_iter().enumerate() {
+        if i == 2 || i == 3 {
+            continue; // spherical and cylindrical: no closed form with a tool
+        }
+        let q = joints(&arm, u);
+        let target = arm.fk(&q);
+        let sols = match arm.ik(&target) {
+            Err(ArmError::NoClosedFormWithTool) if i != 4 => {
+                // Only a tool on the elbow (SCARA: outer) axis is refused.
+                continue;
+            }
+            s => s.map_err(|e| format!("{e} for q = {q:?}, tool {t:?}"))?,
+        };
+        for s in sols.iter() {
+            close(&to64(&arm.fk(s)), &to64(&target), tl)?;
+        }
+        let sing = Singularity::of(&arm.jacobian(&q));
+        if sing.sigma_min.as_f64() > 1e-2 {
+            let kinds = arm.kinematics().kinds();
+            let found = sols.iter().any(|s| {
+                (0..3).all(|k| match kinds[k] {
+                    JointKind::Revolute => angle_eq(s[k].as_f64(), q[k].as_f64(), 1e3 * tl),
+                    JointKind::Prismatic => (s[k] - q[k]).as_f64().abs() <= 1e3 * tl,
+                })
+            });
+            if !found {
+                return Err(format!("q = {q:?} not among {:?}", sols.as_slice()));
+            }
+        }
+    }
+    Ok(())
+}
+prop_both!(
+    tool_ik_round_trip_every_branch,
+    256,
+    (u in unit3_singular(), t in tool3()),
+    check_tool_ik_roundtrip
+);
+
+/// Without a closed form for the tool (spherical, cylindrical), `ik`
+/// refuses with a named error and `ik_nearest` falls back to damped least
+/// squares, which reaches the tool point.
+fn check_tool_ik_fallback<T: Real>(u: [f64; 3], t: [f64; 3]) -> Result<(), String> {
+    let mut t = t;
+    t[0] += 0.05; // a non-zero tool
+    let opts = DlsOptions::<T>::default();
+    for (arm, _) in tooled::<T>(t).into_iter().skip(2).take(2) {
+        let q = joints(&arm, u);
+        let target = arm.fk(&q);
+        if arm.ik(&target) != Err(ArmError::NoClosedFormWithTool) {
+            return Err(format!("{arm:?}: ik did not refuse the tool"));
+        }
+        // Seeded near the answer, as a control loop tracking it would be.
+        let seed = q + v::<T>([0.05, -0.05, 0.02]);
+        let qn = arm.ik_nearest(&target, &seed).map_err(|e| format!("{e}"))?;
+        let res = (to64(&arm.fk(&qn)) - to64(&target)).norm();
+        if res > opts.tol.as_f64() * 1.001 {
+            return Err(format!("residual {res:e} at {qn:?}"));
+        }
+    }
+    Ok(())
+}
+prop_both!(
+    tool_ik_falls_back_without_closed_form,
+    64,
+    (u in unit3(), t in tool3()),
+    check_tool_ik_fallback
+);

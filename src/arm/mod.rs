@@ -50,6 +50,7 @@ mod ik;
 mod presets;
 mod rate;
 mod singular;
+mod tool;
 
 pub use base::{BASE_ORTHONORMAL_TOL, isometry_from_homogeneous};
 pub use dh::{DhChain, DhConvention, DhJoint, JointKind};
@@ -65,6 +66,7 @@ use core::cmp::Ordering;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Vector3};
 
 use self::base::Base;
+use self::tool::Flange;
 use crate::Real;
 use crate::math::{all_finite, norm};
 
@@ -131,32 +133,76 @@ impl<T: Real> Kinematics<T> {
         }
     }
 
-    /// `(p(q), J(q))` in the world for the base `base`: the one evaluation
-    /// of FK+J. Each kind computes it in its base frame and the base pose is
-    /// applied after, except the elbow, which folds the base rotation into
-    /// its own trigonometry (see [`ElbowDims::fk_jacobian`]).
+    /// `(p(q), J(q))` in the base frame of the flange point (frame 3 of the
+    /// DH table; a DH chain's own tool point).
     #[inline]
-    fn fk_jacobian_world(&self, q: &Vector3<T>, base: &Base<T>) -> (Vector3<T>, Matrix3<T>) {
+    fn fk_jacobian_flange(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
         match self {
-            Self::Elbow(k) => k.fk_jacobian_world(q, base),
-            Self::Scara(k) => base.apply(k.fk_jacobian(q)),
-            Self::Spherical(k) => base.apply(k.fk_jacobian(q)),
-            Self::Cylindrical(k) => base.apply(k.fk_jacobian(q)),
-            Self::Cartesian(k) => base.apply(k.fk_jacobian(q)),
-            Self::Dh(k) => base.apply(k.fk_jacobian(q)),
+            Self::Elbow(k) => k.fk_jacobian(q),
+            Self::Scara(k) => k.fk_jacobian(q),
+            Self::Spherical(k) => k.fk_jacobian(q),
+            Self::Cylindrical(k) => k.fk_jacobian(q),
+            Self::Cartesian(k) => k.fk_jacobian(q),
+            Self::Dh(k) => k.fk_jacobian(q),
         }
     }
 
-    /// `J̇(q, q̇) q̇` in the base frame (m/s²).
+    /// The flange frame of a preset at `q` (`None` for a DH chain, which
+    /// carries its tool point itself).
     #[inline]
-    fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
+    fn flange(&self, q: &Vector3<T>) -> Option<Flange<T>> {
         match self {
+            Self::Elbow(k) => Some(k.flange(q)),
+            Self::Scara(k) => Some(k.flange(q)),
+            Self::Spherical(k) => Some(k.flange(q)),
+            Self::Cylindrical(k) => Some(k.flange(q)),
+            Self::Cartesian(k) => Some(k.flange()),
+            Self::Dh(_) => None,
+        }
+    }
+
+    /// `(p(q), J(q))` in the world for the base `base` and a preset's tool
+    /// point `tool` (`None`: the flange point itself): the one evaluation of
+    /// FK+J. Each kind computes it in its base frame, a tool adds eqs.
+    /// (T1)–(T2) of [`Arm3::with_tool`], and the base pose is applied after,
+    /// except for the elbow without a tool, which folds the base rotation
+    /// into its own trigonometry (see [`ElbowDims::fk_jacobian`]).
+    #[inline]
+    fn fk_jacobian_world(
+        &self,
+        q: &Vector3<T>,
+        base: &Base<T>,
+        tool: Option<&Vector3<T>>,
+    ) -> (Vector3<T>, Matrix3<T>) {
+        match (self, tool) {
+            (Self::Elbow(k), None) => k.fk_jacobian_world(q, base),
+            (_, None) => base.apply(self.fk_jacobian_flange(q)),
+            (_, Some(t)) => {
+                let at_flange = self.fk_jacobian_flange(q);
+                base.apply(match self.flange(q) {
+                    Some(f) => f.fk_jacobian(at_flange, t),
+                    None => at_flange,
+                })
+            }
+        }
+    }
+
+    /// `J̇(q, q̇) q̇` in the base frame (m/s²), with a preset's tool point as
+    /// in [`Kinematics::fk_jacobian_world`] (eq. (T3) of
+    /// [`Arm3::with_tool`]).
+    #[inline]
+    fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>, tool: Option<&Vector3<T>>) -> Vector3<T> {
+        let a = match self {
             Self::Elbow(k) => k.jdot_qdot(q, qd),
             Self::Scara(k) => k.jdot_qdot(q, qd),
             Self::Spherical(k) => k.jdot_qdot(q, qd),
             Self::Cylindrical(k) => k.jdot_qdot(q, qd),
             Self::Cartesian(k) => k.jdot_qdot(q, qd),
             Self::Dh(k) => k.jdot_qdot(q, qd),
+        };
+        match tool.and_then(|t| Some((t, self.flange(q)?))) {
+            Some((t, f)) => f.jdot_qdot(a, qd, t),
+            None => a,
         }
     }
 }
@@ -305,6 +351,9 @@ impl<T: Real> JointLimits<T> {
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,
     base: Base<T>,
+    /// A preset's tool point in its flange frame (m), `None` for the flange
+    /// point itself; always `None` for a DH chain, which holds its own.
+    tool: Option<Vector3<T>>,
     limits: JointLimits<T>,
     reach: T,
 }
@@ -321,13 +370,25 @@ impl<T: Real> Arm3<T> {
         kin.validate()?;
         limits.validate()?;
         let base = Base::try_new(base)?;
-        let reach = reach_bound(&kin.to_dh(), &limits);
-        Ok(Self {
+        Ok(Self::assemble(kin, base, None, limits))
+    }
+
+    /// The arm from validated parts, with its reach bound.
+    fn assemble(
+        kin: Kinematics<T>,
+        base: Base<T>,
+        tool: Option<Vector3<T>>,
+        limits: JointLimits<T>,
+    ) -> Self {
+        let mut arm = Self {
             kin,
             base,
+            tool,
             limits,
-            reach,
-        })
+            reach: T::zero(),
+        };
+        arm.reach = reach_bound(&arm.chain(), &limits);
+        arm
     }
 
     /// [`Arm3::try_new`] with the base pose given as a homogeneous 4×4
@@ -340,26 +401,113 @@ impl<T: Real> Arm3<T> {
         Self::try_new(kin, isometry_from_homogeneous(base)?, limits)
     }
 
-    /// The same arm with another base pose.
+    /// The same arm with another base pose (the tool is kept).
     pub fn with_base(self, base: Isometry3<T>) -> Result<Self, ArmError> {
-        Self::try_new(self.kin, base, self.limits)
+        let base = Base::try_new(base)?;
+        Ok(Self::assemble(self.kin, base, self.tool, self.limits))
     }
 
-    /// The same arm with other joint limits.
+    /// The same arm with other joint limits (the tool is kept).
     pub fn with_limits(self, limits: JointLimits<T>) -> Result<Self, ArmError> {
-        Self::try_new(self.kin, self.base.iso, limits)
+        limits.validate()?;
+        Ok(Self::assemble(self.kin, self.base, self.tool, limits))
+    }
+
+    /// The same arm with the tool point `tool` (m) in its flange frame: the
+    /// point that [`Arm3::fk`], the Jacobians, `J̇q̇`, inverse kinematics and
+    /// resolved rate are about. It replaces the previous tool (a zero tool
+    /// is the flange point itself, which every constructor starts with).
+    ///
+    /// The flange frame is frame 3 of the kinematics' standard DH table
+    /// (documented on [`ElbowDims`] and its siblings, and returned by
+    /// [`Kinematics::to_dh`]), with rotation `R_03(q)` in the base frame;
+    /// for a [`DhChain`] it is the chain's last frame and this sets the
+    /// chain's own tool ([`DhChain::with_tool`]). With `w = R_03 t`, in the
+    /// base frame (the base pose then maps every output into the world):
+    ///
+    /// ```text
+    /// p_tool     = p_3 + w                                      (T1)
+    /// J_tool     = J_p − [w]× J_ω,  column i: J_i + z_{i−1} × w  (T2)
+    /// (J̇q̇)_tool = J̇q̇ + α × w + ω × (ω × w)                    (T3)
+    /// ```
+    ///
+    /// `J_ω` holds the unit axes `z_{i−1}` of the revolute joints (zero
+    /// columns for prismatic ones), `ω = J_ω q̇` is the angular velocity of
+    /// the last link and `α = Σ_i q̇_i (ω_{<i} × z_{i−1})` its angular
+    /// acceleration at `q̈ = 0`. The presets evaluate `R_03` and `J_ω` in
+    /// closed form; the zero tool leaves their closed forms untouched.
+    ///
+    /// Closed-form IK ([`Arm3::ik`]) with a tool: solved for the elbow
+    /// (any tool with `(a3 + t_x, t_y) ≠ 0`), the SCARA (any tool) and the
+    /// Cartesian arm (any tool); [`ArmError::NoClosedFormWithTool`] for the
+    /// spherical and the cylindrical arm with a non-zero tool, where
+    /// [`Arm3::ik_nearest`] falls back to damped least squares.
+    ///
+    /// # Errors
+    /// [`ArmError::NonFinite`]`("tool")` for a non-finite component.
+    ///
+    /// ```
+    /// use hitl_formation::arm::{Arm3, ElbowDims, JointLimits, Kinematics};
+    /// use hitl_formation::nalgebra::{Isometry3, Vector3};
+    ///
+    /// let elbow = ElbowDims { d1: 0.3, a2: 0.4, a3: 0.35 };
+    /// let arm = Arm3::<f64>::try_new(
+    ///     Kinematics::Elbow(elbow),
+    ///     Isometry3::identity(),
+    ///     JointLimits::unbounded(),
+    /// )?;
+    /// // A gripper 10 cm along the forearm (x_3) and 2 cm off the arm plane
+    /// // (z_3 = (sin q1, −cos q1, 0)).
+    /// let gripper = arm.with_tool(Vector3::new(0.1, 0.0, 0.02))?;
+    /// let q = Vector3::zeros(); // stretched along x_0
+    /// assert!((gripper.fk(&q) - Vector3::new(0.85, -0.02, 0.3)).norm() < 1e-12);
+    /// // The same point as the general DH product with the same tool.
+    /// assert!((gripper.as_dh().fk(&q) - gripper.fk(&q)).norm() < 1e-12);
+    /// // Inverse kinematics reaches the tool point.
+    /// let target = Vector3::new(0.5, 0.2, 0.5);
+    /// for q in gripper.ik(&target)?.iter() {
+    ///     assert!((gripper.fk(q) - target).norm() < 1e-9);
+    /// }
+    /// # Ok::<(), hitl_formation::arm::ArmError>(())
+    /// ```
+    pub fn with_tool(self, tool: Vector3<T>) -> Result<Self, ArmError> {
+        if !all_finite(tool.as_slice()) {
+            return Err(ArmError::NonFinite("tool"));
+        }
+        let (kin, tool) = match self.kin {
+            Kinematics::Dh(chain) => (Kinematics::Dh(chain.with_tool(tool)?), None),
+            kin if tool == Vector3::zeros() => (kin, None),
+            kin => (kin, Some(tool)),
+        };
+        Ok(Self::assemble(kin, self.base, tool, self.limits))
+    }
+
+    /// The tool point `t` in the flange frame (m; see [`Arm3::with_tool`]).
+    pub fn tool(&self) -> Vector3<T> {
+        match &self.kin {
+            Kinematics::Dh(chain) => *chain.tool(),
+            _ => self.tool.unwrap_or_else(Vector3::zeros),
+        }
+    }
+
+    /// The kinematics as one DH chain, tool included.
+    fn chain(&self) -> DhChain<T> {
+        let chain = self.kin.to_dh();
+        DhChain::new_unchecked(chain.convention(), *chain.joints(), self.tool())
     }
 
     /// The same arm evaluated by the general DH product instead of its
-    /// closed form (for cross-checks; slower).
+    /// closed form, with the same tool (for cross-checks; slower).
     pub fn as_dh(&self) -> Self {
         Self {
-            kin: Kinematics::Dh(self.kin.to_dh()),
+            kin: Kinematics::Dh(self.chain()),
+            tool: None,
             ..*self
         }
     }
 
-    /// The kinematic model.
+    /// The kinematic model (its closed forms give the flange point; see
+    /// [`Arm3::tool`]).
     pub fn kinematics(&self) -> &Kinematics<T> {
         &self.kin
     }
@@ -402,7 +550,7 @@ impl<T: Real> Arm3<T> {
     /// trigonometry: the kinematics of a control tick.
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        self.kin.fk_jacobian_world(q, &self.base)
+        self.kin.fk_jacobian_world(q, &self.base, self.tool.as_ref())
     }
 
     /// [`Arm3::fk_jacobian`] written into `p` (m) and `j` (m/rad or m/m),
@@ -431,7 +579,8 @@ impl<T: Real> Arm3<T> {
     /// tool acceleration `p̈ = J q̈ + J̇ q̇`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        self.base.rotate(&self.kin.jdot_qdot(q, qd))
+        self.base
+            .rotate(&self.kin.jdot_qdot(q, qd, self.tool.as_ref()))
     }
 
     /// Singularity measures of a Jacobian (see [`Singularity`]).
