@@ -133,20 +133,6 @@ impl<T: Real> Kinematics<T> {
         }
     }
 
-    /// `(p(q), J(q))` in the base frame of the flange point (frame 3 of the
-    /// DH table; a DH chain's own tool point).
-    #[inline]
-    fn fk_jacobian_flange(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        match self {
-            Self::Elbow(k) => k.fk_jacobian(q),
-            Self::Scara(k) => k.fk_jacobian(q),
-            Self::Spherical(k) => k.fk_jacobian(q),
-            Self::Cylindrical(k) => k.fk_jacobian(q),
-            Self::Cartesian(k) => k.fk_jacobian(q),
-            Self::Dh(k) => k.fk_jacobian(q),
-        }
-    }
-
     /// The flange frame of a preset at `q` (`None` for a DH chain, which
     /// carries its tool point itself).
     #[inline]
@@ -163,10 +149,10 @@ impl<T: Real> Kinematics<T> {
 
     /// `(p(q), J(q))` in the world for the base `base` and a preset's tool
     /// point `tool` (`None`: the flange point itself): the one evaluation of
-    /// FK+J. Each kind computes it in its base frame, a tool adds eqs.
-    /// (T1)–(T2) of [`Arm3::with_tool`], and the base pose is applied after,
-    /// except for the elbow without a tool, which folds the base rotation
-    /// into its own trigonometry (see [`ElbowDims::fk_jacobian`]).
+    /// FK+J. Each kind computes it in its base frame and the base pose is
+    /// applied after, except the elbow, which folds the base rotation into
+    /// its own trigonometry (see [`ElbowDims::fk_jacobian`]); a tool adds
+    /// eqs. (T1)–(T2) of [`Arm3::with_tool`] to the flange point.
     #[inline]
     fn fk_jacobian_world(
         &self,
@@ -176,14 +162,26 @@ impl<T: Real> Kinematics<T> {
     ) -> (Vector3<T>, Matrix3<T>) {
         match (self, tool) {
             (Self::Elbow(k), None) => k.fk_jacobian_world(q, base),
-            (_, None) => base.apply(self.fk_jacobian_flange(q)),
-            (_, Some(t)) => {
-                let at_flange = self.fk_jacobian_flange(q);
-                base.apply(match self.flange(q) {
-                    Some(f) => f.fk_jacobian(at_flange, t),
-                    None => at_flange,
-                })
-            }
+            (Self::Scara(k), None) => base.apply(k.fk_jacobian(q)),
+            (Self::Spherical(k), None) => base.apply(k.fk_jacobian(q)),
+            (Self::Cylindrical(k), None) => base.apply(k.fk_jacobian(q)),
+            (Self::Cartesian(k), None) => base.apply(k.fk_jacobian(q)),
+            (Self::Dh(k), _) => base.apply(k.fk_jacobian(q)),
+            (_, Some(t)) => base.apply(self.fk_jacobian_tool(q, t)),
+        }
+    }
+
+    /// `(p(q), J(q))` of a preset's tool point `tool` in the base frame: the
+    /// flange point's closed form and eqs. (T1)–(T2) of [`Arm3::with_tool`]
+    /// (a DH chain carries its own tool and ignores `tool`).
+    fn fk_jacobian_tool(&self, q: &Vector3<T>, tool: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+        match self {
+            Self::Elbow(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
+            Self::Scara(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
+            Self::Spherical(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
+            Self::Cylindrical(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
+            Self::Cartesian(k) => k.flange().fk_jacobian(k.fk_jacobian(q), tool),
+            Self::Dh(k) => k.fk_jacobian(q),
         }
     }
 
