@@ -1,4 +1,4 @@
-//! The discrete-time step bound: how large may `δ·T` be?
+//! The discrete-time step bound of law (6): how large may `δ·T` be?
 
 use nalgebra::SVector;
 
@@ -24,9 +24,15 @@ use crate::math::{Real, c, symmetric_eigenvalues};
 /// product is `(δT)_max = 2 / λ_max(2RᵀR) = 1 / λ_max(RᵀR)` in m⁻²
 /// ([`StepBound::max_delta_period`]).
 ///
-/// For the exact closed loop of (9), `u = −(I + 2RᵀHR)⁻¹∇V_δ`, the
-/// linearisation is `I − T P⁻¹∇²V_δ` with `P ⪰ I`, whose eigenvalues lie in
-/// `[0, λ_max]`: the same bound is sufficient (not necessary) there.
+/// **It is the bound of law (6) only.** Law (9) as it runs, with `ė`
+/// measured or from a filtered difference, can diverge well inside it (the
+/// filtered-rate loop needs, among others, `α (1 + η μ_max) < 2`): its
+/// stability is decided by [`Certificate`](crate::formation::Certificate)
+/// ([`ModifiedLaw::certify`](crate::formation::ModifiedLaw::certify)),
+/// which every `ModifiedLaw` with a filtered source passes at construction.
+/// Only for the exact source of (9), a simulation device
+/// (`u = −(I + 2RᵀHR)⁻¹∇V_δ`, linearisation `I − T P⁻¹∇²V_δ` with
+/// `P ⪰ I`), is this bound sufficient.
 ///
 /// `λ_max` depends on the shape and its scale (`∝ d²`), so compute it at a
 /// realisation, e.g. the reference configuration the distances came from;
@@ -35,7 +41,7 @@ use crate::math::{Real, c, symmetric_eigenvalues};
 /// ```
 /// use hitl_formation::{formation::Formation, graph::Graph};
 /// use hitl_formation::formation::{GradientLaw, StepBound};
-/// use nalgebra::Vector2;
+/// use hitl_formation::nalgebra::Vector2;
 /// let x = [Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.8)];
 /// let f = Formation::from_reference(Graph::<3, 3>::triangle().unwrap(), &x).unwrap();
 /// let law = GradientLaw::uniform(f, 5.0).unwrap();
@@ -67,9 +73,11 @@ pub struct GainCheck<T> {
 }
 
 impl<T: Real> StepBound<T> {
-    /// The exact bound: `λ_max` of `2R(x*)ᵀΔR(x*)` by Jacobi eigenvalues,
-    /// with gains and formation from `law` (for law (9), pass
-    /// [`ModifiedLaw::gradient`](crate::formation::ModifiedLaw::gradient)).
+    /// The exact bound of law (6): `λ_max` of `2R(x*)ᵀΔR(x*)` by Jacobi
+    /// eigenvalues, with gains and formation from `law`. (For law (9) use
+    /// [`ModifiedLaw::certify`](crate::formation::ModifiedLaw::certify):
+    /// this bound on its [`gradient`](crate::formation::ModifiedLaw::gradient)
+    /// does not cover the derivative term.)
     /// `workspace` needs `(D n)²` scalars. `O((D n)³)`: a set-up call.
     ///
     /// # Errors

@@ -3,8 +3,9 @@
 
 use nalgebra::Vector3;
 
-use super::error::{SimError, positive};
-use crate::math::Real;
+use hitl_formation::Real;
+
+use crate::error::{SimError, positive};
 
 /// The simulated human arm/hand holding the master's handle.
 ///
@@ -41,9 +42,9 @@ impl<T: Real> HumanHand<T> {
     /// [`SimError::NonFinite`] or [`SimError::NonPositive`] naming the
     /// parameter.
     pub fn try_new(mass: T, stiffness: T, damping: T) -> Result<Self, SimError> {
-        positive(mass, "hand mass")?;
-        positive(stiffness, "hand stiffness")?;
-        positive(damping, "hand damping")?;
+        positive(mass, "mass")?;
+        positive(stiffness, "stiffness")?;
+        positive(damping, "damping")?;
         Ok(Self {
             mass,
             stiffness,
@@ -103,11 +104,14 @@ mod tests {
     fn validates() {
         assert_eq!(
             HumanHand::try_new(0.0f32, 1.0, 1.0),
-            Err(SimError::NonPositive("hand mass"))
+            Err(SimError::NonPositive {
+                name: "mass",
+                value: 0.0
+            })
         );
         assert_eq!(
             HumanHand::try_new(1.0f32, f32::NAN, 1.0),
-            Err(SimError::NonFinite("hand stiffness"))
+            Err(SimError::NonFinite("stiffness"))
         );
     }
 }

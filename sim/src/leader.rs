@@ -2,8 +2,9 @@
 
 use nalgebra::Vector3;
 
-use super::error::{SimError, finite_vec};
-use crate::math::Real;
+use hitl_formation::Real;
+
+use crate::error::{SimError, finite_vec};
 
 /// A per-axis sinusoid `x_des(t) = x_offs + A ∘ sin(ω ∘ t + φ)` (m), the
 /// human leader's intended position in the paper's experiment (`∘` is the

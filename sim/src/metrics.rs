@@ -3,8 +3,9 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::error::SimError;
-use crate::math::Real;
+use hitl_formation::Real;
+
+use crate::error::SimError;
 
 /// Running RMS and peak of a stream of 3-vectors, per axis and in norm.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -79,16 +80,24 @@ impl<T: Real> WindowedStats<T> {
     /// Windows `[t0, t1)` and `[t1, t2]` (s).
     ///
     /// # Errors
-    /// [`SimError::BadWindow`] unless `t0 < t1 < t2`, all finite.
+    /// [`SimError::NonFinite`] naming the first bound that is not finite,
+    /// [`SimError::EmptyWindow`] unless `t0 < t1 < t2`.
     pub fn try_new(t0: T, t1: T, t2: T) -> Result<Self, SimError> {
-        if !(t0.finite() && t1.finite() && t2.finite()) {
-            return Err(SimError::NonFinite("window bounds"));
+        for (t, name) in [(t0, "t0"), (t1, "t1"), (t2, "t2")] {
+            if !t.finite() {
+                return Err(SimError::NonFinite(name));
+            }
         }
+        let empty = |name, start: T, end: T| SimError::EmptyWindow {
+            name,
+            start: start.as_f64(),
+            end: end.as_f64(),
+        };
         if t0 >= t1 {
-            return Err(SimError::BadWindow("transient window"));
+            return Err(empty("transient", t0, t1));
         }
         if t1 >= t2 {
-            return Err(SimError::BadWindow("steady window"));
+            return Err(empty("steady", t1, t2));
         }
         Ok(Self {
             t0,
@@ -172,7 +181,11 @@ mod tests {
         assert_eq!(w.steady.peak(), 2.0);
         assert_eq!(
             WindowedStats::try_new(1.0f32, 1.0, 2.0),
-            Err(SimError::BadWindow("transient window"))
+            Err(SimError::EmptyWindow {
+                name: "transient",
+                start: 1.0,
+                end: 1.0
+            })
         );
     }
 

@@ -2,8 +2,9 @@
 
 use nalgebra::Vector3;
 
-use super::error::{SimError, non_negative, positive};
-use crate::math::Real;
+use hitl_formation::Real;
+
+use crate::error::{SimError, non_negative, positive};
 
 /// A velocity-controlled 3-joint arm with the "dynamic effects" the paper
 /// blames for formation breakups (§II): each joint's rate follows the
@@ -42,13 +43,16 @@ impl<T: Real> JointRatePlant<T> {
     pub fn try_new(rate_limit: Vector3<T>, lag: T) -> Result<Self, SimError> {
         for &l in rate_limit.iter() {
             if l.partial_cmp(&T::zero()).is_none() {
-                return Err(SimError::NonFinite("joint rate limit"));
+                return Err(SimError::NonFinite("rate_limit"));
             }
             if l <= T::zero() {
-                return Err(SimError::NonPositive("joint rate limit"));
+                return Err(SimError::NonPositive {
+                    name: "rate_limit",
+                    value: l.as_f64(),
+                });
             }
         }
-        non_negative(lag, "actuator lag")?;
+        non_negative(lag, "lag")?;
         Ok(Self { rate_limit, lag })
     }
 
@@ -64,7 +68,7 @@ impl<T: Real> JointRatePlant<T> {
         dt: T,
         qd_cmd: &Vector3<T>,
     ) -> Result<JointState<T>, SimError> {
-        positive(dt, "time step")?;
+        positive(dt, "dt")?;
         let target = Vector3::from_fn(|i, _| {
             let c = qd_cmd[i];
             let c = if c.finite() { c } else { T::zero() };
@@ -118,16 +122,25 @@ mod tests {
     fn validates() {
         assert_eq!(
             JointRatePlant::try_new(Vector3::new(1.0f64, 0.0, 1.0), 0.0),
-            Err(SimError::NonPositive("joint rate limit"))
+            Err(SimError::NonPositive {
+                name: "rate_limit",
+                value: 0.0
+            })
         );
         assert_eq!(
             JointRatePlant::try_new(Vector3::repeat(1.0f64), -1.0),
-            Err(SimError::Negative("actuator lag"))
+            Err(SimError::Negative {
+                name: "lag",
+                value: -1.0
+            })
         );
         let p = JointRatePlant::try_new(Vector3::repeat(1.0f64), 0.0).unwrap();
         assert_eq!(
             p.step(&JointState::default(), 0.0, &Vector3::zeros()),
-            Err(SimError::NonPositive("time step"))
+            Err(SimError::NonPositive {
+                name: "dt",
+                value: 0.0
+            })
         );
     }
 }
