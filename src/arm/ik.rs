@@ -509,8 +509,10 @@ impl<T: Real> Arm3<T> {
     }
 
     /// The solution nearest `q_ref` (joint norm): the nearest analytic branch
-    /// for a preset, damped least squares seeded at `q_ref` (with default
-    /// [`DlsOptions`]) for a general chain. Errors as [`Arm3::ik`] and
+    /// where [`Arm3::ik`] has a closed form, damped least squares seeded at
+    /// `q_ref` (with default [`DlsOptions`]) for a general chain and for a
+    /// preset whose tool has no closed form
+    /// ([`ArmError::NoClosedFormWithTool`]). Errors as [`Arm3::ik`] and
     /// [`Arm3::ik_dls`].
     pub fn ik_nearest(
         &self,

@@ -10,6 +10,11 @@
 //! p_w(q) = R_b p(q) + t_b,   J_w(q) = R_b J(q),   (J̇q̇)_w = R_b J̇q̇
 //! ```
 //!
+//! The point `p` is the arm's tool point: the flange point (the origin of
+//! the last DH frame) unless [`Arm3::with_tool`] fixes a tool offset `t` in
+//! the flange frame, e.g. a gripper's tip; every output below, inverse
+//! kinematics and resolved rate included, is then about `p_3 + R_03 t`.
+//!
 //! Each kind of kinematics evaluates `(p, J)` once, in one function;
 //! [`Arm3::fk`], [`Arm3::jacobian`], [`Arm3::fk_jacobian`] and
 //! [`Arm3::fk_jacobian_into`] all derive from it, and [`Arm3::jdot_qdot`]
@@ -215,8 +220,11 @@ impl<T: Real> Kinematics<T> {
             Self::Cartesian(k) => k.jdot_qdot(q, qd),
             Self::Dh(k) => k.jdot_qdot(q, qd),
         };
-        match tool.and_then(|t| Some((t, self.flange(q)?))) {
-            Some((t, f)) => f.jdot_qdot(a, qd, t),
+        let Some(t) = tool else {
+            return a;
+        };
+        match self.flange(q) {
+            Some(f) => f.jdot_qdot(a, qd, t),
             None => a,
         }
     }
