@@ -570,6 +570,11 @@ pub fn pebble_game_2d<const N: usize, const E: usize>(graph: &Graph<N, E>) -> Pe
 
     for (k, e) in edges.iter().enumerate() {
         let (u, v) = (e.i, e.j);
+        // The graph keeps `u, v < n ≤ N` and `k < |E| ≤ E`; skipping what
+        // would be out of range keeps the game free of panics.
+        if u.max(v) >= N || k >= E || n > N {
+            continue;
+        }
         for &root in &[u, v] {
             while pebbles[root] < 2 {
                 visited[..n].fill(false);
@@ -618,35 +623,52 @@ fn find_pebble<const N: usize>(
     via: &mut [usize; N],
     stack: &mut [usize; N],
 ) -> bool {
-    let mut top = 1;
+    let mut top = 1usize;
     stack[0] = root;
-    while top > 0 {
+    while let Some(&x) = top.checked_sub(1).and_then(|t| stack.get(t)) {
         top -= 1;
-        let x = stack[top];
+        let mut found = None;
         for (k, e) in edges.iter().enumerate() {
-            if !accepted[k] || tail[k] != x {
+            let (Some(&true), Some(&owner)) = (accepted.get(k), tail.get(k)) else {
+                continue;
+            };
+            if owner != x {
                 continue;
             }
             let y = if e.i == x { e.j } else { e.i };
-            if visited[y] {
+            // `y < N` by the graph, and each agent is stacked at most once:
+            // the `get`s below always succeed, and keep the search free of
+            // panics.
+            let Some(seen) = visited.get_mut(y) else {
+                continue;
+            };
+            if *seen {
                 continue;
             }
-            visited[y] = true;
+            *seen = true;
             via[y] = k;
             if pebbles[y] > 0 {
-                // Move the pebble from y back to root: each edge on the path
-                // is re-covered by its head, so it reverses.
-                pebbles[y] -= 1;
-                let mut w = y;
-                while w != root {
-                    let kk = via[w];
-                    core::mem::swap(&mut tail[kk], &mut w);
-                }
-                pebbles[root] += 1;
-                return true;
+                found = Some(y);
+                break;
             }
-            stack[top] = y;
-            top += 1;
+            if let Some(slot) = stack.get_mut(top) {
+                *slot = y;
+                top += 1;
+            }
+        }
+        if let Some(y) = found {
+            // Move the pebble from y back to root: each edge on the path
+            // is re-covered by its head, so it reverses.
+            pebbles[y] -= 1;
+            let mut w = y;
+            while w != root {
+                let Some(owner) = via.get(w).and_then(|&k| tail.get_mut(k)) else {
+                    break;
+                };
+                core::mem::swap(owner, &mut w);
+            }
+            pebbles[root] += 1;
+            return true;
         }
     }
     false

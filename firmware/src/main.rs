@@ -104,7 +104,7 @@ fn run() -> bool {
     // One f32 `math::sin_cos` per region, over all the test angles.
     for &a in workloads::ANGLES.iter() {
         let x = a as f32;
-        let (s, c) = region!(sin_cos_fast, 2, black_box(sin_cos(black_box(x))));
+        let (s, c) = region!(sin_cos, 2, black_box(sin_cos(black_box(x))));
         ok &= trig_ok(s, c, a);
     }
 
@@ -120,7 +120,7 @@ fn run() -> bool {
     // libm's `sqrtf` (what nalgebra's `sqrt`/`norm` call without std).
     for &a in workloads::ANGLES.iter() {
         let x = (a * a + 0.01) as f32;
-        let s = region!(sqrt_fast, 11, black_box(sqrt(black_box(x))));
+        let s = region!(sqrt, 11, black_box(sqrt(black_box(x))));
         ok &= sqrt_ok(s, x);
     }
     #[cfg(not(feature = "f32-only"))]

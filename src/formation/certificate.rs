@@ -60,7 +60,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::{Limit, Value};
 use crate::formation::law::check_parameter;
 use crate::formation::{DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource};
-use crate::math::symmetric_eigenvalues;
+use crate::math::{Square, symmetric_eigenvalues};
 use crate::graph::Graph;
 use crate::math::{Real, c, sqrt};
 
@@ -249,8 +249,12 @@ impl<T: Real, const E: usize> EdgeGram<T, E> {
                         s += dot(v, a, b)?;
                     }
                 }
-                g[(k, l)] = two * s;
-                g[(l, k)] = two * s;
+                // `k, l < |E| ≤ E`: both entries exist.
+                for at in [(k, l), (l, k)] {
+                    if let Some(x) = g.get_mut(at) {
+                        *x = two * s;
+                    }
+                }
             }
         }
         Some(Self {
@@ -300,13 +304,13 @@ impl<T: Real, const E: usize> EdgeGram<T, E> {
     /// The eigenvalues `μ` of `G`, ascending, in `out[..m]`.
     fn eigenvalues<'a>(&self, out: &'a mut [[T; E]; E]) -> &'a [T] {
         let m = self.m;
-        let flat = out.as_flattened_mut();
+        let mut a = Square::new(m, out.as_flattened_mut());
         for r in 0..m {
             for s in 0..m {
-                flat[r * m + s] = self.g[(r, s)];
+                a.set(r, s, self.g.get((r, s)).copied().unwrap_or(T::zero()));
             }
         }
-        symmetric_eigenvalues(m, &mut flat[..m * m])
+        symmetric_eigenvalues(m, a.into_slice())
     }
 }
 
@@ -404,13 +408,15 @@ fn schur_stable<T: Real>(p: &Poly<T>) -> bool {
     let mut q = *p;
     let mut n = degree(&q);
     while n > 0 {
-        let k = q[0] / q[n];
+        // Coefficients beyond the degree are zero, and so beyond the array.
+        let at = |i: usize| q.get(i).copied().unwrap_or(T::zero());
+        let k = q[0] / at(n);
         if !k.finite() || k.abs() >= T::one() {
             return false;
         }
         let mut r = [T::zero(); 4];
         for (i, ri) in r.iter_mut().enumerate().take(n) {
-            *ri = q[i + 1] - k * q[n - 1 - i];
+            *ri = at(i + 1) - k * at(n - 1 - i);
         }
         q = r;
         n -= 1;
@@ -551,25 +557,25 @@ fn ker_projector<T: Real, const E: usize>(gram: &EdgeGram<T, E>) -> SMatrix<T, E
     let m = gram.m;
     let mut q = SMatrix::<T, E, E>::zeros();
     let mut rank = 0;
-    let scale = (0..m).fold(T::zero(), |s, k| s.max(gram.g.column(k).norm_squared()));
+    let columns = || gram.g.column_iter().take(m);
+    let scale = columns().fold(T::zero(), |s, g_k| s.max(g_k.norm_squared()));
     let tol2 = scale * T::RANK_TOL * T::RANK_TOL;
-    for k in 0..m {
-        let mut v = gram.g.column(k).into_owned();
+    for g_k in columns() {
+        let mut v = g_k.into_owned();
         for _ in 0..2 {
-            for r in 0..rank {
-                let qr = q.column(r).into_owned();
+            for qr in q.column_iter().take(rank) {
                 v -= qr * qr.dot(&v);
             }
         }
         let n2 = v.norm_squared();
-        if n2 > tol2 && scale > T::zero() {
-            q.set_column(rank, &(v / sqrt(n2)));
+        // `rank ≤ k < m ≤ E`: the column exists.
+        if let (true, Some(mut q_rank)) = (n2 > tol2 && scale > T::zero(), q.column_iter_mut().nth(rank)) {
+            q_rank.copy_from(&(v / sqrt(n2)));
             rank += 1;
         }
     }
     let mut p = SMatrix::<T, E, E>::from_fn(|i, j| if i == j && i < m { T::one() } else { T::zero() });
-    for r in 0..rank {
-        let qr = q.column(r).into_owned();
+    for qr in q.column_iter().take(rank) {
         p -= qr * qr.transpose();
     }
     p

@@ -55,6 +55,53 @@ pub(crate) fn rotation<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
 /// ends it long before this bound.
 const MAX_SWEEPS: usize = 60;
 
+/// A row-major `m × m` matrix over the first `m²` entries of a slice, with
+/// total indexing: the Jacobi loops only index with rows and columns below
+/// `m`, which [`Square::new`] makes fit, but the compiler cannot prove
+/// `r m + c < m²`; a read outside would give zero and a write outside would
+/// be dropped, so these routines have no panic path (they run when a
+/// controller is built, which must not panic either).
+pub(crate) struct Square<'a, T> {
+    m: usize,
+    a: &'a mut [T],
+}
+
+impl<'a, T: Real> Square<'a, T> {
+    /// The `m × m` matrix in `a`; with fewer than `m²` entries in `a`, the
+    /// largest `m'` with `m'² ≤ a.len()` instead of `m`.
+    pub(crate) fn new(m: usize, a: &'a mut [T]) -> Self {
+        let mut m = m;
+        while m.saturating_mul(m) > a.len() {
+            m -= 1;
+        }
+        Self { m, a }
+    }
+
+    /// The order `m`.
+    pub(crate) fn order(&self) -> usize {
+        self.m
+    }
+
+    /// Entry `(r, c)`.
+    #[inline]
+    pub(crate) fn at(&self, r: usize, c: usize) -> T {
+        self.a.get(r * self.m + c).copied().unwrap_or(T::zero())
+    }
+
+    /// Sets entry `(r, c)` to `v`.
+    #[inline]
+    pub(crate) fn set(&mut self, r: usize, c: usize, v: T) {
+        if let Some(x) = self.a.get_mut(r * self.m + c) {
+            *x = v;
+        }
+    }
+
+    /// The whole slice, the matrix first.
+    pub(crate) fn into_slice(self) -> &'a mut [T] {
+        self.a
+    }
+}
+
 /// Eigenvalues of the symmetric `m × m` matrix stored row-major in `a`, by
 /// cyclic Jacobi rotations ([`rotation`], applied in Rutishauser's form
 /// with `τ = s / (1 + c)`), until the squared off-diagonal mass is at most
@@ -66,71 +113,72 @@ const MAX_SWEEPS: usize = 60;
 /// symmetric. With fewer than `m²` entries in `a`, the largest `m'` with
 /// `m'² ≤ a.len()` is used instead of `m`.
 pub(crate) fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
-    let mut m = m;
-    while m.saturating_mul(m) > a.len() {
-        m -= 1;
-    }
-    let total: T = a.iter().take(m * m).fold(T::zero(), |s, &v| s + v * v);
+    let mut sq = Square::new(m, a);
+    let m = sq.order();
+    let total: T = sq.a.iter().take(m * m).fold(T::zero(), |s, &v| s + v * v);
     let stop = total * T::EPSILON * T::EPSILON;
     for _sweep in 0..MAX_SWEEPS {
-        if off_diagonal_mass(m, a) <= stop {
+        if off_diagonal_mass(&sq) <= stop {
             break;
         }
         for p in 0..m {
             for q in (p + 1)..m {
-                rotate_two_sided(m, a, p, q);
+                rotate_two_sided(&mut sq, p, q);
             }
         }
     }
     for i in 0..m {
-        a[i] = a[i * m + i];
+        let d = sq.at(i, i);
+        if let Some(x) = sq.a.get_mut(i) {
+            *x = d;
+        }
     }
-    let eig = &mut a[..m];
+    let eig = sq.into_slice().get_mut(..m).unwrap_or_default();
     insertion_sort(eig);
     eig
 }
 
-/// `Σ_{p<q} a_pq²` of the row-major `m × m` matrix `a`.
-fn off_diagonal_mass<T: Real>(m: usize, a: &[T]) -> T {
+/// `Σ_{p<q} a_pq²` of the square matrix `a`.
+fn off_diagonal_mass<T: Real>(a: &Square<'_, T>) -> T {
     let mut off = T::zero();
-    for p in 0..m {
-        for q in (p + 1)..m {
-            off += a[p * m + q] * a[p * m + q];
+    for p in 0..a.m {
+        for q in (p + 1)..a.m {
+            off += a.at(p, q) * a.at(p, q);
         }
     }
     off
 }
 
 /// `A ← Gᵀ A G` for the rotation [`rotation`] of the pair `(p, q)`, `p < q`,
-/// on the row-major `m × m` matrix `a`: `a_pq` becomes 0,
-/// `a_pp ← a_pp − t a_pq`, `a_qq ← a_qq + t a_pq`, and rows and columns
-/// `p`, `q` rotate (both triangles written).
+/// on the square matrix `a`: `a_pq` becomes 0, `a_pp ← a_pp − t a_pq`,
+/// `a_qq ← a_qq + t a_pq`, and rows and columns `p`, `q` rotate (both
+/// triangles written).
 #[inline]
-fn rotate_two_sided<T: Real>(m: usize, a: &mut [T], p: usize, q: usize) {
-    let apq = a[p * m + q];
+fn rotate_two_sided<T: Real>(a: &mut Square<'_, T>, p: usize, q: usize) {
+    let apq = a.at(p, q);
     if apq == T::zero() {
         return;
     }
-    let app = a[p * m + p];
-    let aqq = a[q * m + q];
+    let app = a.at(p, p);
+    let aqq = a.at(q, q);
     let (t, cs, sn) = rotation(app, aqq, apq);
     let tau = sn / (T::one() + cs);
-    a[p * m + p] = app - t * apq;
-    a[q * m + q] = aqq + t * apq;
-    a[p * m + q] = T::zero();
-    a[q * m + p] = T::zero();
-    for r in 0..m {
+    a.set(p, p, app - t * apq);
+    a.set(q, q, aqq + t * apq);
+    a.set(p, q, T::zero());
+    a.set(q, p, T::zero());
+    for r in 0..a.m {
         if r == p || r == q {
             continue;
         }
-        let g = a[r * m + p];
-        let h = a[r * m + q];
+        let g = a.at(r, p);
+        let h = a.at(r, q);
         let rp = g - sn * (h + g * tau);
         let rq = h + sn * (g - h * tau);
-        a[r * m + p] = rp;
-        a[p * m + r] = rp;
-        a[r * m + q] = rq;
-        a[q * m + r] = rq;
+        a.set(r, p, rp);
+        a.set(p, r, rp);
+        a.set(r, q, rq);
+        a.set(q, r, rq);
     }
 }
 
