@@ -46,10 +46,10 @@
 
 use core::fmt;
 
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector2};
 
 use crate::graph::Graph;
-use crate::math::{Real, c, sqrt};
+use crate::math::{self, Real, norm};
 
 /// What is wrong with a framework, its positions or a buffer passed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -387,18 +387,14 @@ fn report_from_singular<T: Real>(
 
 /// `√(a² + b²)` without overflow or underflow of the squares.
 fn hypot<T: Real>(a: T, b: T) -> T {
-    let s = a.abs().max(b.abs());
-    if s == T::zero() {
-        return T::zero();
-    }
-    let (a, b) = (a / s, b / s);
-    s * sqrt(a * a + b * b)
+    norm(&Vector2::new(a, b))
 }
 
 /// The singular values of `R` (m, ascending) for positions `pos(agent)`, in
 /// the first `D n` entries of `ws` (`(D n)²` scalars). `R` is first reduced
 /// row by row to an upper-triangular `U` with `R = QU` by Givens rotations,
-/// then `U`'s columns are orthogonalised by one-sided Jacobi: both steps
+/// then `U`'s columns are orthogonalised by one-sided Jacobi
+/// ([`math::singular_values`]): both steps
 /// are orthogonal, so each `σ` is found to an absolute error of a few `ε
 /// σ_max`, where the eigenvalues of `RᵀR` would lose half the digits of
 /// the small ones.
@@ -420,10 +416,7 @@ fn singular_values<'w, T: Real, const D: usize, const N: usize, const E: usize>(
     }
     givens_rows(graph, &pos, m, ws);
     unpack_upper(m, ws);
-    one_sided_jacobi(m, ws);
-    let sigma = &mut ws[..m];
-    sigma.sort_unstable_by(|x, y| x.partial_cmp(y).unwrap_or(core::cmp::Ordering::Equal));
-    sigma
+    math::singular_values(m, ws)
 }
 
 /// Index of `(r, c)`, `c ≥ r`, in the row-packed upper triangle of order `m`.
@@ -478,56 +471,6 @@ fn unpack_upper<T: Real>(m: usize, ws: &mut [T]) {
         for c in 0..r {
             ws[r * m + c] = T::zero();
         }
-    }
-}
-
-/// One-sided Jacobi (Hestenes) on the columns of the `m × m` matrix in
-/// `ws`: rotates column pairs until every pair is orthogonal to `ε` of the
-/// product of their norms (at most 60 sweeps), then writes the column
-/// norms, the singular values, to `ws[..m]`.
-fn one_sided_jacobi<T: Real>(m: usize, ws: &mut [T]) {
-    let col = |ws: &[T], p: usize, q: usize| {
-        (0..m).fold([T::zero(); 3], |[a, b, g], k| {
-            let (x, y) = (ws[k * m + p], ws[k * m + q]);
-            [a + x * x, b + y * y, g + x * y]
-        })
-    };
-    for _sweep in 0..60 {
-        let mut rotated = false;
-        for p in 0..m {
-            for q in (p + 1)..m {
-                let [a, b, g] = col(ws, p, q);
-                // Orthogonal to rounding already (a column whose squared
-                // norm underflows to zero counts as orthogonal to all).
-                if g.abs() <= T::EPSILON * sqrt(a) * sqrt(b) {
-                    continue;
-                }
-                let zeta = (b - a) / (c::<T>(2.0) * g);
-                if !zeta.finite() {
-                    continue;
-                }
-                rotated = true;
-                let sign = if zeta < T::zero() { -T::one() } else { T::one() };
-                let t = sign / (zeta.abs() + hypot(T::one(), zeta));
-                let cs = T::one() / hypot(T::one(), t);
-                let sn = cs * t;
-                for k in 0..m {
-                    let (x, y) = (ws[k * m + p], ws[k * m + q]);
-                    ws[k * m + p] = cs * x - sn * y;
-                    ws[k * m + q] = sn * x + cs * y;
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
-    }
-    for j in 0..m {
-        let n2 = (0..m).fold(T::zero(), |s, k| {
-            let v = ws[k * m + j];
-            s + v * v
-        });
-        ws[j] = sqrt(n2);
     }
 }
 

@@ -82,9 +82,10 @@ where
                 out.flags.rates_replaced |= bit;
             }
         }
-        for (x, v) in out.positions.iter_mut().zip(vel.iter_mut()).skip(n) {
+        // `n ≤ N` by construction: the tails exist (and are empty at `n = N`).
+        let unused = out.positions.get_mut(n..).into_iter().flatten();
+        for x in unused.chain(vel.get_mut(n..).into_iter().flatten()) {
             *x = Vector3::zeros();
-            *v = Vector3::zeros();
         }
         Ok(())
     }

@@ -6,8 +6,10 @@
 //!   `A ← Gᵀ A G`): [`symmetric_eigenvalues`] for any size (the rigidity
 //!   Gram matrix `RᵀR`), [`sym_eigenvalues3`] for a 3×3 (the impedance
 //!   gains);
-//! - one-sided (Hestenes) Jacobi on the columns of a 3×3 `J` (rotations
-//!   `J ← J G`): [`singular_values3`]. It is the two-sided iteration on
+//! - one-sided (Hestenes) Jacobi on the columns of a matrix `J`
+//!   (rotations `J ← J G`): [`singular_values`] for any size (the
+//!   triangular factor of the rigidity matrix), [`singular_values3`] for a
+//!   3×3 (the arms' singularity measures). It is the two-sided iteration on
 //!   `JᵀJ` without forming `JᵀJ`: the Gram entries of a column pair are
 //!   computed from the columns, which keeps small singular values accurate
 //!   (eigenvalues of an explicit `JᵀJ` give `σ_min` only to `~√ε σ_max`).
@@ -180,6 +182,62 @@ fn rotate_two_sided<T: Real>(a: &mut Square<'_, T>, p: usize, q: usize) {
         a.set(r, q, rq);
         a.set(q, r, rq);
     }
+}
+
+/// Singular values of the square matrix stored row-major in `a` (`m × m`,
+/// or the largest square that fits, as [`symmetric_eigenvalues`]), by
+/// one-sided (Hestenes) Jacobi on its columns: a column pair `(a_p, a_q)`
+/// with `α = |a_p|²`, `β = |a_q|²`, `γ = a_p·a_q` is the Gram matrix
+/// `[[α, γ], [γ, β]]`, and its [`rotation`] `(c, s)` makes the pair
+/// orthogonal, `(a_p, a_q) ← (c a_p − s a_q, s a_p + c a_q)`. This is the
+/// two-sided iteration on `AᵀA` without forming `AᵀA`, so small singular
+/// values keep their accuracy (a few `ε σ_max` absolute). A pair counts as
+/// orthogonal once `|γ| ≤ ε √α √β` (a column whose squared norm underflows
+/// to zero is orthogonal to all); the sweeps stop after one with no
+/// rotation, or after 60. Returns the column norms, the singular values,
+/// sorted ascending in the first `m` entries of `a`.
+pub(crate) fn singular_values<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
+    let mut sq = Square::new(m, a);
+    let m = sq.order();
+    let gram = |a: &Square<'_, T>, p: usize, q: usize| {
+        (0..m).fold([T::zero(); 3], |[al, be, ga], k| {
+            let (x, y) = (a.at(k, p), a.at(k, q));
+            [al + x * x, be + y * y, ga + x * y]
+        })
+    };
+    for _sweep in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let [al, be, ga] = gram(&sq, p, q);
+                if ga.abs() <= T::EPSILON * sqrt(al) * sqrt(be) {
+                    continue;
+                }
+                let (t, cs, sn) = rotation(al, be, ga);
+                // `t = 0`: `γ` too small against `β − α` to turn the pair.
+                if t == T::zero() {
+                    continue;
+                }
+                rotated = true;
+                for k in 0..m {
+                    let (x, y) = (sq.at(k, p), sq.at(k, q));
+                    sq.set(k, p, cs * x - sn * y);
+                    sq.set(k, q, sn * x + cs * y);
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    for j in 0..m {
+        let n2 = (0..m).fold(T::zero(), |s, k| s + sq.at(k, j) * sq.at(k, j));
+        // Into entry `(0, j)`, which the later columns' norms do not read.
+        sq.set(0, j, sqrt(n2));
+    }
+    let sigma = sq.into_slice().get_mut(..m).unwrap_or_default();
+    insertion_sort(sigma);
+    sigma
 }
 
 /// Ascending insertion sort by `<`: never panics, whatever the values

@@ -30,7 +30,7 @@ mod sqrt;
 pub(crate) mod stacked;
 mod trig;
 
-pub(crate) use eigen::{Square, singular_values3, sym_eigenvalues3, symmetric_eigenvalues};
+pub(crate) use eigen::{Square, singular_values, singular_values3, sym_eigenvalues3, symmetric_eigenvalues};
 pub use finite::{FiniteCheck, all_finite};
 pub(crate) use linalg::{adjugate, cholesky3, dls_solve, solve_scaled};
 pub(crate) use norm::{Scaled, norm};
