@@ -62,9 +62,10 @@ where
         n: usize,
     ) -> Result<(), HitlFault> {
         let Work { jac, vel, .. } = &mut s.work;
-        let slots = (out.positions.iter_mut().zip(jac.iter_mut()))
-            .zip(vel.iter_mut().zip(s.followers.iter_mut()))
-            .skip(1);
+        // Slot 0 is the master's.
+        let (x, j) = (out.positions.iter_mut().skip(1), jac.iter_mut().skip(1));
+        let (v, m) = (vel.iter_mut().skip(1), s.followers.iter_mut().skip(1));
+        let slots = x.zip(j).zip(v.zip(m));
         let agents = self.followers.iter().zip(input.followers).zip(slots);
         for (a, ((arm, r), ((x, j), (v, m)))) in (1..).zip(agents) {
             let reading = read_follower(arm, r, m, &self.params, a, (x, j))?;
