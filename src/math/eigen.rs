@@ -6,8 +6,10 @@
 //!   `A ← Gᵀ A G`): [`symmetric_eigenvalues`] for any size (the rigidity
 //!   Gram matrix `RᵀR`), [`sym_eigenvalues3`] for a 3×3 (the impedance
 //!   gains);
-//! - one-sided (Hestenes) Jacobi on the columns of a 3×3 `J` (rotations
-//!   `J ← J G`): [`singular_values3`]. It is the two-sided iteration on
+//! - one-sided (Hestenes) Jacobi on the columns of a matrix `J`
+//!   (rotations `J ← J G`): [`singular_values`] for any size (the
+//!   triangular factor of the rigidity matrix), [`singular_values3`] for a
+//!   3×3 (the arms' singularity measures). It is the two-sided iteration on
 //!   `JᵀJ` without forming `JᵀJ`: the Gram entries of a column pair are
 //!   computed from the columns, which keeps small singular values accurate
 //!   (eigenvalues of an explicit `JᵀJ` give `σ_min` only to `~√ε σ_max`).
@@ -55,6 +57,53 @@ pub(crate) fn rotation<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
 /// ends it long before this bound.
 const MAX_SWEEPS: usize = 60;
 
+/// A row-major `m × m` matrix over the first `m²` entries of a slice, with
+/// total indexing: the Jacobi loops only index with rows and columns below
+/// `m`, which [`Square::new`] makes fit, but the compiler cannot prove
+/// `r m + c < m²`; a read outside would give zero and a write outside would
+/// be dropped, so these routines have no panic path (they run when a
+/// controller is built, which must not panic either).
+pub(crate) struct Square<'a, T> {
+    m: usize,
+    a: &'a mut [T],
+}
+
+impl<'a, T: Real> Square<'a, T> {
+    /// The `m × m` matrix in `a`; with fewer than `m²` entries in `a`, the
+    /// largest `m'` with `m'² ≤ a.len()` instead of `m`.
+    pub(crate) fn new(m: usize, a: &'a mut [T]) -> Self {
+        let mut m = m;
+        while m.saturating_mul(m) > a.len() {
+            m -= 1;
+        }
+        Self { m, a }
+    }
+
+    /// The order `m`.
+    pub(crate) fn order(&self) -> usize {
+        self.m
+    }
+
+    /// Entry `(r, c)`.
+    #[inline]
+    pub(crate) fn at(&self, r: usize, c: usize) -> T {
+        self.a.get(r * self.m + c).copied().unwrap_or(T::zero())
+    }
+
+    /// Sets entry `(r, c)` to `v`.
+    #[inline]
+    pub(crate) fn set(&mut self, r: usize, c: usize, v: T) {
+        if let Some(x) = self.a.get_mut(r * self.m + c) {
+            *x = v;
+        }
+    }
+
+    /// The whole slice, the matrix first.
+    pub(crate) fn into_slice(self) -> &'a mut [T] {
+        self.a
+    }
+}
+
 /// Eigenvalues of the symmetric `m × m` matrix stored row-major in `a`, by
 /// cyclic Jacobi rotations ([`rotation`], applied in Rutishauser's form
 /// with `τ = s / (1 + c)`), until the squared off-diagonal mass is at most
@@ -66,72 +115,129 @@ const MAX_SWEEPS: usize = 60;
 /// symmetric. With fewer than `m²` entries in `a`, the largest `m'` with
 /// `m'² ≤ a.len()` is used instead of `m`.
 pub(crate) fn symmetric_eigenvalues<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
-    let mut m = m;
-    while m.saturating_mul(m) > a.len() {
-        m -= 1;
-    }
-    let total: T = a.iter().take(m * m).fold(T::zero(), |s, &v| s + v * v);
+    let mut sq = Square::new(m, a);
+    let m = sq.order();
+    let total: T = sq.a.iter().take(m * m).fold(T::zero(), |s, &v| s + v * v);
     let stop = total * T::EPSILON * T::EPSILON;
     for _sweep in 0..MAX_SWEEPS {
-        if off_diagonal_mass(m, a) <= stop {
+        if off_diagonal_mass(&sq) <= stop {
             break;
         }
         for p in 0..m {
             for q in (p + 1)..m {
-                rotate_two_sided(m, a, p, q);
+                rotate_two_sided(&mut sq, p, q);
             }
         }
     }
     for i in 0..m {
-        a[i] = a[i * m + i];
+        let d = sq.at(i, i);
+        if let Some(x) = sq.a.get_mut(i) {
+            *x = d;
+        }
     }
-    let eig = &mut a[..m];
+    let eig = sq.into_slice().get_mut(..m).unwrap_or_default();
     insertion_sort(eig);
     eig
 }
 
-/// `Σ_{p<q} a_pq²` of the row-major `m × m` matrix `a`.
-fn off_diagonal_mass<T: Real>(m: usize, a: &[T]) -> T {
+/// `Σ_{p<q} a_pq²` of the square matrix `a`.
+fn off_diagonal_mass<T: Real>(a: &Square<'_, T>) -> T {
     let mut off = T::zero();
-    for p in 0..m {
-        for q in (p + 1)..m {
-            off += a[p * m + q] * a[p * m + q];
+    for p in 0..a.m {
+        for q in (p + 1)..a.m {
+            off += a.at(p, q) * a.at(p, q);
         }
     }
     off
 }
 
 /// `A ← Gᵀ A G` for the rotation [`rotation`] of the pair `(p, q)`, `p < q`,
-/// on the row-major `m × m` matrix `a`: `a_pq` becomes 0,
-/// `a_pp ← a_pp − t a_pq`, `a_qq ← a_qq + t a_pq`, and rows and columns
-/// `p`, `q` rotate (both triangles written).
+/// on the square matrix `a`: `a_pq` becomes 0, `a_pp ← a_pp − t a_pq`,
+/// `a_qq ← a_qq + t a_pq`, and rows and columns `p`, `q` rotate (both
+/// triangles written).
 #[inline]
-fn rotate_two_sided<T: Real>(m: usize, a: &mut [T], p: usize, q: usize) {
-    let apq = a[p * m + q];
+fn rotate_two_sided<T: Real>(a: &mut Square<'_, T>, p: usize, q: usize) {
+    let apq = a.at(p, q);
     if apq == T::zero() {
         return;
     }
-    let app = a[p * m + p];
-    let aqq = a[q * m + q];
+    let app = a.at(p, p);
+    let aqq = a.at(q, q);
     let (t, cs, sn) = rotation(app, aqq, apq);
     let tau = sn / (T::one() + cs);
-    a[p * m + p] = app - t * apq;
-    a[q * m + q] = aqq + t * apq;
-    a[p * m + q] = T::zero();
-    a[q * m + p] = T::zero();
-    for r in 0..m {
+    a.set(p, p, app - t * apq);
+    a.set(q, q, aqq + t * apq);
+    a.set(p, q, T::zero());
+    a.set(q, p, T::zero());
+    for r in 0..a.m {
         if r == p || r == q {
             continue;
         }
-        let g = a[r * m + p];
-        let h = a[r * m + q];
+        let g = a.at(r, p);
+        let h = a.at(r, q);
         let rp = g - sn * (h + g * tau);
         let rq = h + sn * (g - h * tau);
-        a[r * m + p] = rp;
-        a[p * m + r] = rp;
-        a[r * m + q] = rq;
-        a[q * m + r] = rq;
+        a.set(r, p, rp);
+        a.set(p, r, rp);
+        a.set(r, q, rq);
+        a.set(q, r, rq);
     }
+}
+
+/// Singular values of the square matrix stored row-major in `a` (`m × m`,
+/// or the largest square that fits, as [`symmetric_eigenvalues`]), by
+/// one-sided (Hestenes) Jacobi on its columns: a column pair `(a_p, a_q)`
+/// with `α = |a_p|²`, `β = |a_q|²`, `γ = a_p·a_q` is the Gram matrix
+/// `[[α, γ], [γ, β]]`, and its [`rotation`] `(c, s)` makes the pair
+/// orthogonal, `(a_p, a_q) ← (c a_p − s a_q, s a_p + c a_q)`. This is the
+/// two-sided iteration on `AᵀA` without forming `AᵀA`, so small singular
+/// values keep their accuracy (a few `ε σ_max` absolute). A pair counts as
+/// orthogonal once `|γ| ≤ ε √α √β` (a column whose squared norm underflows
+/// to zero is orthogonal to all); the sweeps stop after one with no
+/// rotation, or after 60. Returns the column norms, the singular values,
+/// sorted ascending in the first `m` entries of `a`.
+pub(crate) fn singular_values<T: Real>(m: usize, a: &mut [T]) -> &mut [T] {
+    let mut sq = Square::new(m, a);
+    let m = sq.order();
+    let gram = |a: &Square<'_, T>, p: usize, q: usize| {
+        (0..m).fold([T::zero(); 3], |[al, be, ga], k| {
+            let (x, y) = (a.at(k, p), a.at(k, q));
+            [al + x * x, be + y * y, ga + x * y]
+        })
+    };
+    for _sweep in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let [al, be, ga] = gram(&sq, p, q);
+                if ga.abs() <= T::EPSILON * sqrt(al) * sqrt(be) {
+                    continue;
+                }
+                let (t, cs, sn) = rotation(al, be, ga);
+                // `t = 0`: `γ` too small against `β − α` to turn the pair.
+                if t == T::zero() {
+                    continue;
+                }
+                rotated = true;
+                for k in 0..m {
+                    let (x, y) = (sq.at(k, p), sq.at(k, q));
+                    sq.set(k, p, cs * x - sn * y);
+                    sq.set(k, q, sn * x + cs * y);
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    for j in 0..m {
+        let n2 = (0..m).fold(T::zero(), |s, k| s + sq.at(k, j) * sq.at(k, j));
+        // Into entry `(0, j)`, which the later columns' norms do not read.
+        sq.set(0, j, sqrt(n2));
+    }
+    let sigma = sq.into_slice().get_mut(..m).unwrap_or_default();
+    insertion_sort(sigma);
+    sigma
 }
 
 /// Ascending insertion sort by `<`: never panics, whatever the values
