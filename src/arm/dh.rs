@@ -280,14 +280,6 @@ impl<T: Real> DhChain<T> {
         Ok(chain)
     }
 
-    /// The same chain with the tool point `tool` in frame 3 (m).
-    ///
-    /// # Errors
-    /// [`ArmError::NonFinite`]`("tool")` for a non-finite component.
-    pub fn with_tool(self, tool: Vector3<T>) -> Result<Self, ArmError> {
-        Self::try_new(self.convention, self.joints, tool)
-    }
-
     /// A chain whose parameters the caller checks (the presets' tables,
     /// validated with their dimensions).
     pub(crate) fn new_unchecked(

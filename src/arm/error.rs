@@ -41,11 +41,6 @@ pub enum ArmError {
     /// The arm has no closed-form inverse kinematics (a general DH chain):
     /// use the damped-least-squares solver instead.
     NoClosedForm,
-    /// The preset has a closed-form inverse kinematics for its flange point
-    /// but not for the tool point it was given (see
-    /// [`Arm3::with_tool`](super::Arm3::with_tool)): use the
-    /// damped-least-squares solver instead.
-    NoClosedFormWithTool,
     /// Damped least squares stopped at a stationary point of the distance to
     /// the target with the residual above tolerance: the target is
     /// unreachable from this seed (outside the workspace, beyond a joint
@@ -76,9 +71,6 @@ impl fmt::Display for ArmError {
             }
             Self::NoClosedForm => {
                 f.write_str("no closed-form inverse kinematics for a general DH chain")
-            }
-            Self::NoClosedFormWithTool => {
-                f.write_str("no closed-form inverse kinematics for this preset with its tool point")
             }
             Self::LocalMinimum { iterations } => write!(
                 f,

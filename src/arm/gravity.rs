@@ -10,9 +10,8 @@ use crate::math::c;
 ///
 /// Link `i` is the body moved by joint `i`; its frame is DH frame `i` of the
 /// arm's DH table ([`super::Kinematics::to_dh`]; for the presets the tables
-/// documented on their dimension types), so a point mass at the flange point
-/// of an elbow arm's forearm is `com = 0` on link 3, and one at its tool
-/// point ([`super::Arm3::with_tool`]) is `com = t` on link 3.
+/// documented on their dimension types), so a point mass at the tool of an
+/// elbow arm's forearm is `com = 0` on link 3.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinkMass<T> {
     /// Mass (kg), `≥ 0`.

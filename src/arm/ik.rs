@@ -241,91 +241,7 @@ impl<T: Real> ElbowDims<T> {
     }
 }
 
-impl<T: Real> ElbowDims<T> {
-    /// IK of a tool point `t` (in frame 3) of the elbow. From (T1) of
-    /// [`Arm3::with_tool`] and `R_03` of [`ElbowDims`]'s DH table, the tool
-    /// is a forearm of length `b` at the angle `φ` from `x_3` in the arm
-    /// plane, `(b cos φ, b sin φ) = (a3 + t_x, t_y)`, and an offset `t_z`
-    /// along the plane's normal `z_3 = (s1, −c1, 0)`:
-    ///
-    /// ```text
-    /// p = ( c1 r + s1 t_z,  s1 r − c1 t_z,  d1 + h ),
-    /// (r, h) = a2 (c2, s2) + b (cos(q2 + q3 + φ), sin(q2 + q3 + φ))
-    /// ```
-    ///
-    /// so `r = ±√(x² + y² − t_z²)`, `q1 = atan2(y, x) − atan2(−t_z, r)` and
-    /// `(q2, q3 + φ)` is the two-link planar solution for `(r, h)` with links
-    /// `a2`, `b`. `b = 0` (the tool on the elbow axis, `q3` free) is
-    /// [`ArmError::NoClosedFormWithTool`].
-    fn ik_tool(&self, p: &Vector3<T>, t: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
-        let forearm = nalgebra::Vector2::new(self.a3 + t.x, t.y);
-        let b = norm(&forearm);
-        if b == T::zero() {
-            return Err(ArmError::NoClosedFormWithTool);
-        }
-        let phi = atan2(forearm.y, forearm.x);
-        let mut out = IkSolutions::new();
-        let h = p.z - self.d1;
-        let rr = p.x * p.x + p.y * p.y;
-        let scale = sqrt(rr) + h.abs() + t.z.abs() + self.a2 + b;
-        let r2 = rr - t.z * t.z;
-        if r2 < -slack::<T>() * scale * scale {
-            return Err(ArmError::Unreachable);
-        }
-        let r0 = if r2 > T::zero() { sqrt(r2) } else { T::zero() };
-        let free = tiny(sqrt(rr), scale);
-        if free {
-            out.free = Some(0);
-        }
-        for sigma in [T::one(), -T::one()] {
-            let r = sigma * r0;
-            let q1 = if free {
-                T::zero()
-            } else {
-                wrap(atan2(p.y, p.x) - atan2(-t.z, r))
-            };
-            for (q2, q3) in planar2(r, h, self.a2, b).ok_or(ArmError::Unreachable)? {
-                out.push(Vector3::new(q1, q2, wrap(q3 - phi)));
-            }
-            if free || r0 == T::zero() {
-                break;
-            }
-        }
-        Ok(out)
-    }
-}
-
 impl<T: Real> ScaraDims<T> {
-    /// IK of a tool point `t` (in frame 3) of the SCARA. From (T1) of
-    /// [`Arm3::with_tool`] and `R_03 = Rz(q1 + q2) Rx(π)`, the tool makes the
-    /// outer link a vector of length `b` at the angle `−ψ` from `x_3`,
-    /// `(b cos ψ, b sin ψ) = (a2 + t_x, t_y)`, and lowers the point by `t_z`:
-    ///
-    /// ```text
-    /// p = ( a1 c1 + b cos(q1 + q2 − ψ),  a1 s1 + b sin(q1 + q2 − ψ),  d1 − q3 − t_z )
-    /// ```
-    ///
-    /// so `(q1, q2 − ψ)` is the two-link planar solution with links `a1`,
-    /// `b`, and `q3 = d1 − t_z − z`. `b = 0` is
-    /// [`ArmError::NoClosedFormWithTool`].
-    fn ik_tool(&self, p: &Vector3<T>, t: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
-        let outer = nalgebra::Vector2::new(self.a2 + t.x, t.y);
-        let b = norm(&outer);
-        if b == T::zero() {
-            return Err(ArmError::NoClosedFormWithTool);
-        }
-        let psi = atan2(outer.y, outer.x);
-        let mut out = IkSolutions::new();
-        if tiny(sqrt(p.x * p.x + p.y * p.y), self.a1 + b) {
-            out.free = Some(0);
-        }
-        let q3 = self.d1 - t.z - p.z;
-        for (q1, q2) in planar2(p.x, p.y, self.a1, b).ok_or(ArmError::Unreachable)? {
-            out.push(Vector3::new(q1, wrap(q2 + psi), q3));
-        }
-        Ok(out)
-    }
-
     fn ik(&self, p: &Vector3<T>) -> Result<IkSolutions<T>, ArmError> {
         let mut out = IkSolutions::new();
         let rho = sqrt(p.x * p.x + p.y * p.y);
@@ -406,15 +322,9 @@ impl<T: Real> CylindricalDims<T> {
 }
 
 impl<T: Real> CartesianDims<T> {
-    /// The one solution for the point `p` of the tool `t`: the flange point
-    /// is `p − R_03 t` with the constant `R_03` of the DH table.
-    fn ik(&self, p: &Vector3<T>, tool: Option<&Vector3<T>>) -> IkSolutions<T> {
+    fn ik(&self, p: &Vector3<T>) -> IkSolutions<T> {
         let mut out = IkSolutions::new();
-        let flange = match tool {
-            Some(t) => p - self.flange().rot * t,
-            None => *p,
-        };
-        let d = flange - self.offset;
+        let d = p - self.offset;
         out.push(Vector3::new(d.z, d.y, d.x));
         out
     }
@@ -432,10 +342,8 @@ impl<T: Real> Arm3<T> {
     /// outside the workspace (a slack of `4√ε` on the cosines accepts points
     /// on the boundary, which are then solved on the boundary);
     /// [`ArmError::OutOfLimits`] when every branch violates a limit;
-    /// [`ArmError::NoClosedForm`] for a general DH chain and
-    /// [`ArmError::NoClosedFormWithTool`] for a spherical or cylindrical arm
-    /// with a non-zero tool (see [`Arm3::with_tool`]; use [`Arm3::ik_dls`]
-    /// or [`Arm3::ik_nearest`]). A target farther from the base origin than
+    /// [`ArmError::NoClosedForm`] for a general DH chain (use
+    /// [`Arm3::ik_dls`]). A target farther from the base origin than
     /// [`Arm3::reach`] (plus the boundary slack), or farther than
     /// `√max / 4` (≈ `4.6·10¹⁸` m in `f32`, `3.4·10¹⁵³` m in `f64`, where
     /// the closed forms' squares would overflow), is
@@ -452,18 +360,13 @@ impl<T: Real> Arm3<T> {
         if !(dist <= self.reach() * (T::one() + slack::<T>()) + T::MIN_POSITIVE && dist <= far) {
             return Err(ArmError::Unreachable);
         }
-        let raw = match (self.kinematics(), self.tool.as_ref()) {
-            (Kinematics::Elbow(k), None) => k.ik(&p)?,
-            (Kinematics::Elbow(k), Some(t)) => k.ik_tool(&p, t)?,
-            (Kinematics::Scara(k), None) => k.ik(&p)?,
-            (Kinematics::Scara(k), Some(t)) => k.ik_tool(&p, t)?,
-            (Kinematics::Spherical(k), None) => k.ik(&p)?,
-            (Kinematics::Cylindrical(k), None) => k.ik(&p),
-            (Kinematics::Spherical(_) | Kinematics::Cylindrical(_), Some(_)) => {
-                return Err(ArmError::NoClosedFormWithTool);
-            }
-            (Kinematics::Cartesian(k), t) => k.ik(&p, t),
-            (Kinematics::Dh(_), _) => return Err(ArmError::NoClosedForm),
+        let raw = match self.kinematics() {
+            Kinematics::Elbow(k) => k.ik(&p)?,
+            Kinematics::Scara(k) => k.ik(&p)?,
+            Kinematics::Spherical(k) => k.ik(&p)?,
+            Kinematics::Cylindrical(k) => k.ik(&p),
+            Kinematics::Cartesian(k) => k.ik(&p),
+            Kinematics::Dh(_) => return Err(ArmError::NoClosedForm),
         };
         let kinds = self.kinematics().kinds();
         let lim = self.limits();
@@ -509,10 +412,8 @@ impl<T: Real> Arm3<T> {
     }
 
     /// The solution nearest `q_ref` (joint norm): the nearest analytic branch
-    /// where [`Arm3::ik`] has a closed form, damped least squares seeded at
-    /// `q_ref` (with default [`DlsOptions`]) for a general chain and for a
-    /// preset whose tool has no closed form
-    /// ([`ArmError::NoClosedFormWithTool`]). Errors as [`Arm3::ik`] and
+    /// for a preset, damped least squares seeded at `q_ref` (with default
+    /// [`DlsOptions`]) for a general chain. Errors as [`Arm3::ik`] and
     /// [`Arm3::ik_dls`].
     pub fn ik_nearest(
         &self,
@@ -524,7 +425,7 @@ impl<T: Real> Arm3<T> {
         }
         match self.ik(target) {
             Ok(s) => s.nearest(q_ref).ok_or(ArmError::OutOfLimits),
-            Err(ArmError::NoClosedForm | ArmError::NoClosedFormWithTool) => self
+            Err(ArmError::NoClosedForm) => self
                 .ik_dls(target, q_ref, &DlsOptions::default())
                 .map(|s| s.q),
             Err(e) => Err(e),

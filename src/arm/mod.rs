@@ -10,11 +10,6 @@
 //! p_w(q) = R_b p(q) + t_b,   J_w(q) = R_b J(q),   (J̇q̇)_w = R_b J̇q̇
 //! ```
 //!
-//! The point `p` is the arm's tool point: the flange point (the origin of
-//! the last DH frame) unless [`Arm3::with_tool`] fixes a tool offset `t` in
-//! the flange frame, e.g. a gripper's tip; every output below, inverse
-//! kinematics and resolved rate included, is then about `p_3 + R_03 t`.
-//!
 //! Each kind of kinematics evaluates `(p, J)` once, in one function;
 //! [`Arm3::fk`], [`Arm3::jacobian`], [`Arm3::fk_jacobian`] and
 //! [`Arm3::fk_jacobian_into`] all derive from it, and [`Arm3::jdot_qdot`]
@@ -55,7 +50,6 @@ mod ik;
 mod presets;
 mod rate;
 mod singular;
-mod tool;
 
 pub use base::{BASE_ORTHONORMAL_TOL, isometry_from_homogeneous};
 pub use dh::{DhChain, DhConvention, DhJoint, JointKind};
@@ -71,7 +65,6 @@ use core::cmp::Ordering;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Vector3};
 
 use self::base::Base;
-use self::tool::Flange;
 use crate::Real;
 use crate::math::{all_finite, norm};
 
@@ -155,77 +148,32 @@ impl<T: Real> Kinematics<T> {
         }
     }
 
-    /// The flange frame of a preset at `q` (`None` for a DH chain, which
-    /// carries its tool point itself).
-    #[inline]
-    fn flange(&self, q: &Vector3<T>) -> Option<Flange<T>> {
-        match self {
-            Self::Elbow(k) => Some(k.flange(q)),
-            Self::Scara(k) => Some(k.flange(q)),
-            Self::Spherical(k) => Some(k.flange(q)),
-            Self::Cylindrical(k) => Some(k.flange(q)),
-            Self::Cartesian(k) => Some(k.flange()),
-            Self::Dh(_) => None,
-        }
-    }
-
-    /// `(p(q), J(q))` in the world for the base `base` and a preset's tool
-    /// point `tool` (`None`: the flange point itself): the one evaluation of
-    /// FK+J. Each kind computes it in its base frame and the base pose is
+    /// `(p(q), J(q))` in the world for the base `base`: the one evaluation
+    /// of FK+J. Each kind computes it in its base frame and the base pose is
     /// applied after, except the elbow, which folds the base rotation into
-    /// its own trigonometry (see [`ElbowDims::fk_jacobian`]); a tool adds
-    /// eqs. (T1)–(T2) of [`Arm3::with_tool`] to the flange point.
+    /// its own trigonometry (see [`ElbowDims::fk_jacobian`]).
     #[inline]
-    fn fk_jacobian_world(
-        &self,
-        q: &Vector3<T>,
-        base: &Base<T>,
-        tool: Option<&Vector3<T>>,
-    ) -> (Vector3<T>, Matrix3<T>) {
-        match (self, tool) {
-            (Self::Elbow(k), None) => k.fk_jacobian_world(q, base),
-            (Self::Scara(k), None) => base.apply(k.fk_jacobian(q)),
-            (Self::Spherical(k), None) => base.apply(k.fk_jacobian(q)),
-            (Self::Cylindrical(k), None) => base.apply(k.fk_jacobian(q)),
-            (Self::Cartesian(k), None) => base.apply(k.fk_jacobian(q)),
-            (Self::Dh(k), _) => base.apply(k.fk_jacobian(q)),
-            (_, Some(t)) => base.apply(self.fk_jacobian_tool(q, t)),
-        }
-    }
-
-    /// `(p(q), J(q))` of a preset's tool point `tool` in the base frame: the
-    /// flange point's closed form and eqs. (T1)–(T2) of [`Arm3::with_tool`]
-    /// (a DH chain carries its own tool and ignores `tool`).
-    fn fk_jacobian_tool(&self, q: &Vector3<T>, tool: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
+    fn fk_jacobian_world(&self, q: &Vector3<T>, base: &Base<T>) -> (Vector3<T>, Matrix3<T>) {
         match self {
-            Self::Elbow(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
-            Self::Scara(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
-            Self::Spherical(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
-            Self::Cylindrical(k) => k.flange(q).fk_jacobian(k.fk_jacobian(q), tool),
-            Self::Cartesian(k) => k.flange().fk_jacobian(k.fk_jacobian(q), tool),
-            Self::Dh(k) => k.fk_jacobian(q),
+            Self::Elbow(k) => k.fk_jacobian_world(q, base),
+            Self::Scara(k) => base.apply(k.fk_jacobian(q)),
+            Self::Spherical(k) => base.apply(k.fk_jacobian(q)),
+            Self::Cylindrical(k) => base.apply(k.fk_jacobian(q)),
+            Self::Cartesian(k) => base.apply(k.fk_jacobian(q)),
+            Self::Dh(k) => base.apply(k.fk_jacobian(q)),
         }
     }
 
-    /// `J̇(q, q̇) q̇` in the base frame (m/s²), with a preset's tool point as
-    /// in [`Kinematics::fk_jacobian_world`] (eq. (T3) of
-    /// [`Arm3::with_tool`]).
+    /// `J̇(q, q̇) q̇` in the base frame (m/s²).
     #[inline]
-    fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>, tool: Option<&Vector3<T>>) -> Vector3<T> {
-        let a = match self {
+    fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
+        match self {
             Self::Elbow(k) => k.jdot_qdot(q, qd),
             Self::Scara(k) => k.jdot_qdot(q, qd),
             Self::Spherical(k) => k.jdot_qdot(q, qd),
             Self::Cylindrical(k) => k.jdot_qdot(q, qd),
             Self::Cartesian(k) => k.jdot_qdot(q, qd),
             Self::Dh(k) => k.jdot_qdot(q, qd),
-        };
-        let Some(t) = tool else {
-            return a;
-        };
-        match self.flange(q) {
-            Some(f) => f.jdot_qdot(a, qd, t),
-            None => a,
         }
     }
 }
@@ -391,9 +339,6 @@ impl<T: Real> JointLimits<T> {
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,
     base: Base<T>,
-    /// A preset's tool point in its flange frame (m), `None` for the flange
-    /// point itself; always `None` for a DH chain, which holds its own.
-    tool: Option<Vector3<T>>,
     limits: JointLimits<T>,
     reach: T,
 }
@@ -410,25 +355,13 @@ impl<T: Real> Arm3<T> {
         kin.validate()?;
         limits.validate()?;
         let base = Base::try_new(base)?;
-        Ok(Self::assemble(kin, base, None, limits))
-    }
-
-    /// The arm from validated parts, with its reach bound.
-    fn assemble(
-        kin: Kinematics<T>,
-        base: Base<T>,
-        tool: Option<Vector3<T>>,
-        limits: JointLimits<T>,
-    ) -> Self {
-        let mut arm = Self {
+        let reach = reach_bound(&kin.to_dh(), &limits);
+        Ok(Self {
             kin,
             base,
-            tool,
             limits,
-            reach: T::zero(),
-        };
-        arm.reach = reach_bound(&arm.chain(), &limits);
-        arm
+            reach,
+        })
     }
 
     /// [`Arm3::try_new`] with the base pose given as a homogeneous 4×4
@@ -441,113 +374,26 @@ impl<T: Real> Arm3<T> {
         Self::try_new(kin, isometry_from_homogeneous(base)?, limits)
     }
 
-    /// The same arm with another base pose (the tool is kept).
+    /// The same arm with another base pose.
     pub fn with_base(self, base: Isometry3<T>) -> Result<Self, ArmError> {
-        let base = Base::try_new(base)?;
-        Ok(Self::assemble(self.kin, base, self.tool, self.limits))
+        Self::try_new(self.kin, base, self.limits)
     }
 
-    /// The same arm with other joint limits (the tool is kept).
+    /// The same arm with other joint limits.
     pub fn with_limits(self, limits: JointLimits<T>) -> Result<Self, ArmError> {
-        limits.validate()?;
-        Ok(Self::assemble(self.kin, self.base, self.tool, limits))
-    }
-
-    /// The same arm with the tool point `tool` (m) in its flange frame: the
-    /// point that [`Arm3::fk`], the Jacobians, `J̇q̇`, inverse kinematics and
-    /// resolved rate are about. It replaces the previous tool (a zero tool
-    /// is the flange point itself, which every constructor starts with).
-    ///
-    /// The flange frame is frame 3 of the kinematics' standard DH table
-    /// (documented on [`ElbowDims`] and its siblings, and returned by
-    /// [`Kinematics::to_dh`]), with rotation `R_03(q)` in the base frame;
-    /// for a [`DhChain`] it is the chain's last frame and this sets the
-    /// chain's own tool ([`DhChain::with_tool`]). With `w = R_03 t`, in the
-    /// base frame (the base pose then maps every output into the world):
-    ///
-    /// ```text
-    /// p_tool     = p_3 + w                                      (T1)
-    /// J_tool     = J_p − [w]× J_ω,  column i: J_i + z_{i−1} × w  (T2)
-    /// (J̇q̇)_tool = J̇q̇ + α × w + ω × (ω × w)                    (T3)
-    /// ```
-    ///
-    /// `J_ω` holds the unit axes `z_{i−1}` of the revolute joints (zero
-    /// columns for prismatic ones), `ω = J_ω q̇` is the angular velocity of
-    /// the last link and `α = Σ_i q̇_i (ω_{<i} × z_{i−1})` its angular
-    /// acceleration at `q̈ = 0`. The presets evaluate `R_03` and `J_ω` in
-    /// closed form; the zero tool leaves their closed forms untouched.
-    ///
-    /// Closed-form IK ([`Arm3::ik`]) with a tool: solved for the elbow
-    /// (any tool with `(a3 + t_x, t_y) ≠ 0`), the SCARA (any tool) and the
-    /// Cartesian arm (any tool); [`ArmError::NoClosedFormWithTool`] for the
-    /// spherical and the cylindrical arm with a non-zero tool, where
-    /// [`Arm3::ik_nearest`] falls back to damped least squares.
-    ///
-    /// # Errors
-    /// [`ArmError::NonFinite`]`("tool")` for a non-finite component.
-    ///
-    /// ```
-    /// use hitl_formation::arm::{Arm3, ElbowDims, JointLimits, Kinematics};
-    /// use hitl_formation::nalgebra::{Isometry3, Vector3};
-    ///
-    /// let elbow = ElbowDims { d1: 0.3, a2: 0.4, a3: 0.35 };
-    /// let arm = Arm3::<f64>::try_new(
-    ///     Kinematics::Elbow(elbow),
-    ///     Isometry3::identity(),
-    ///     JointLimits::unbounded(),
-    /// )?;
-    /// // A gripper 10 cm along the forearm (x_3) and 2 cm off the arm plane
-    /// // (z_3 = (sin q1, −cos q1, 0)).
-    /// let gripper = arm.with_tool(Vector3::new(0.1, 0.0, 0.02))?;
-    /// let q = Vector3::zeros(); // stretched along x_0
-    /// assert!((gripper.fk(&q) - Vector3::new(0.85, -0.02, 0.3)).norm() < 1e-12);
-    /// // The same point as the general DH product with the same tool.
-    /// assert!((gripper.as_dh().fk(&q) - gripper.fk(&q)).norm() < 1e-12);
-    /// // Inverse kinematics reaches the tool point.
-    /// let target = Vector3::new(0.5, 0.2, 0.5);
-    /// for q in gripper.ik(&target)?.iter() {
-    ///     assert!((gripper.fk(q) - target).norm() < 1e-9);
-    /// }
-    /// # Ok::<(), hitl_formation::arm::ArmError>(())
-    /// ```
-    pub fn with_tool(self, tool: Vector3<T>) -> Result<Self, ArmError> {
-        if !all_finite(tool.as_slice()) {
-            return Err(ArmError::NonFinite("tool"));
-        }
-        let (kin, tool) = match self.kin {
-            Kinematics::Dh(chain) => (Kinematics::Dh(chain.with_tool(tool)?), None),
-            kin if tool == Vector3::zeros() => (kin, None),
-            kin => (kin, Some(tool)),
-        };
-        Ok(Self::assemble(kin, self.base, tool, self.limits))
-    }
-
-    /// The tool point `t` in the flange frame (m; see [`Arm3::with_tool`]).
-    pub fn tool(&self) -> Vector3<T> {
-        match &self.kin {
-            Kinematics::Dh(chain) => *chain.tool(),
-            _ => self.tool.unwrap_or_else(Vector3::zeros),
-        }
-    }
-
-    /// The kinematics as one DH chain, tool included.
-    fn chain(&self) -> DhChain<T> {
-        let chain = self.kin.to_dh();
-        DhChain::new_unchecked(chain.convention(), *chain.joints(), self.tool())
+        Self::try_new(self.kin, self.base.iso, limits)
     }
 
     /// The same arm evaluated by the general DH product instead of its
-    /// closed form, with the same tool (for cross-checks; slower).
+    /// closed form (for cross-checks; slower).
     pub fn as_dh(&self) -> Self {
         Self {
-            kin: Kinematics::Dh(self.chain()),
-            tool: None,
+            kin: Kinematics::Dh(self.kin.to_dh()),
             ..*self
         }
     }
 
-    /// The kinematic model (its closed forms give the flange point; see
-    /// [`Arm3::tool`]).
+    /// The kinematic model.
     pub fn kinematics(&self) -> &Kinematics<T> {
         &self.kin
     }
@@ -590,7 +436,7 @@ impl<T: Real> Arm3<T> {
     /// trigonometry: the kinematics of a control tick.
     #[inline]
     pub fn fk_jacobian(&self, q: &Vector3<T>) -> (Vector3<T>, Matrix3<T>) {
-        self.kin.fk_jacobian_world(q, &self.base, self.tool.as_ref())
+        self.kin.fk_jacobian_world(q, &self.base)
     }
 
     /// [`Arm3::fk_jacobian`] written into `p` (m) and `j` (m/rad or m/m),
@@ -619,8 +465,7 @@ impl<T: Real> Arm3<T> {
     /// tool acceleration `p̈ = J q̈ + J̇ q̇`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
-        self.base
-            .rotate(&self.kin.jdot_qdot(q, qd, self.tool.as_ref()))
+        self.base.rotate(&self.kin.jdot_qdot(q, qd))
     }
 
     /// Singularity measures of a Jacobian (see [`Singularity`]).

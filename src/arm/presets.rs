@@ -8,18 +8,12 @@
 //! DH table ([`ElbowDims::dh`] and siblings) which the tests compare against
 //! the general DH product. All positions are in the arm's base frame, before
 //! the base isometry.
-//!
-//! The closed forms give the *flange point*, the origin of frame 3 of each
-//! table. A tool point fixed in that frame (a gripper's tip) is added by
-//! [`Arm3::with_tool`](super::Arm3::with_tool), from the closed-form
-//! flange rotation `R_03` of each table.
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::base::{Base, BaseClass};
 use super::dh::{DhChain, DhConvention, DhJoint};
 use super::error::{finite, positive};
-use super::tool::Flange;
 use super::{ArmError, col};
 use crate::Real;
 use crate::math::{c, sin_cos, sin_cos3};
@@ -73,7 +67,7 @@ pub struct ElbowDims<T> {
     pub d1: T,
     /// Upper-arm length (m), `> 0`.
     pub a2: T,
-    /// Forearm length to the flange point, the origin of frame 3 (m), `> 0`.
+    /// Forearm length to the tool point (m), `> 0`.
     pub a3: T,
 }
 
@@ -153,7 +147,7 @@ pub struct CylindricalDims<T> {
 /// Never singular: `J` is a constant permutation, `|det J| = 1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianDims<T> {
-    /// Position `(ox, oy, oz)` of the flange point at `q = 0` (m).
+    /// Position `(ox, oy, oz)` of the tool at `q = 0` (m).
     pub offset: Vector3<T>,
 }
 
@@ -166,8 +160,7 @@ impl<T: Real> ElbowDims<T> {
         positive(self.a3, "a3")
     }
 
-    /// The equivalent standard DH chain (its tool at the flange point, the
-    /// origin of frame 3).
+    /// The equivalent standard DH chain (tool at the origin of frame 3).
     pub fn dh(&self) -> DhChain<T> {
         let z = T::zero();
         standard([
@@ -277,26 +270,6 @@ impl<T: Real> ElbowDims<T> {
         (p, j)
     }
 
-    /// The flange frame 3 of the DH table above:
-    /// `R_03 = Rz(q1) Rx(π/2) Rz(q2 + q3)`, so
-    /// `x_3 = (c1 c23, s1 c23, s23)`, `y_3 = (−c1 s23, −s1 s23, c23)`,
-    /// `z_3 = (s1, −c1, 0)`; the joint axes are `z_0 = e_z` and
-    /// `z_1 = z_2 = z_3`.
-    #[inline]
-    pub(crate) fn flange(&self, q: &Vector3<T>) -> Flange<T> {
-        let [s1, c1, _, _, s23, c23] = Self::trig(q);
-        let z = T::zero();
-        let side = Vector3::new(s1, -c1, z);
-        Flange {
-            rot: Matrix3::from_columns(&[
-                Vector3::new(c1 * c23, s1 * c23, s23),
-                Vector3::new(-c1 * s23, -s1 * s23, c23),
-                side,
-            ]),
-            spin: [Vector3::z(), side, side],
-        }
-    }
-
     /// `J̇ q̇` in the base frame (m/s²). With `ṙ`, `r̈ = −(a2 c2 q̇2² + a3 c23
     /// ω²)` and `ḧ = −(a2 s2 q̇2² + a3 s23 ω²)`, `ω = q̇2 + q̇3`:
     /// `(c1 (r̈ − r q̇1²) − 2 s1 q̇1 ṙ, s1 (r̈ − r q̇1²) + 2 c1 q̇1 ṙ, ḧ)`.
@@ -363,27 +336,6 @@ impl<T: Real> ScaraDims<T> {
         (p, j)
     }
 
-    /// The flange frame 3 of the DH table above:
-    /// `R_03 = Rz(q1 + q2) Rx(π)`, so `x_3 = (c12, s12, 0)`,
-    /// `y_3 = (s12, −c12, 0)`, `z_3 = (0, 0, −1)`; the revolute axes are
-    /// `z_0 = z_1 = e_z`.
-    #[inline]
-    pub(crate) fn flange(&self, q: &Vector3<T>) -> Flange<T> {
-        let (s1, c1) = sin_cos(q.x);
-        let (s2, c2) = sin_cos(q.y);
-        let s12 = s1 * c2 + c1 * s2;
-        let c12 = c1 * c2 - s1 * s2;
-        let z = T::zero();
-        Flange {
-            rot: Matrix3::from_columns(&[
-                Vector3::new(c12, s12, z),
-                Vector3::new(s12, -c12, z),
-                Vector3::new(z, z, -T::one()),
-            ]),
-            spin: [Vector3::z(), Vector3::z(), Vector3::zeros()],
-        }
-    }
-
     /// `J̇ q̇` (m/s²): `(−a1 c1 q̇1² − a2 c12 ω², −a1 s1 q̇1² − a2 s12 ω², 0)`,
     /// `ω = q̇1 + q̇2`.
     #[inline]
@@ -441,26 +393,6 @@ impl<T: Real> SphericalDims<T> {
              T::zero(), -rho, c2,
         );
         (p, j)
-    }
-
-    /// The flange frame 3 of the DH table above:
-    /// `R_03 = Rz(q1) Rx(−π/2) Rz(q2) Rx(π/2)`, so
-    /// `x_3 = (c1 c2, s1 c2, −s2)`, `y_3 = (−s1, c1, 0)`,
-    /// `z_3 = (c1 s2, s1 s2, c2)` (the extension direction); the revolute
-    /// axes are `z_0 = e_z` and `z_1 = y_3`.
-    #[inline]
-    pub(crate) fn flange(&self, q: &Vector3<T>) -> Flange<T> {
-        let (s1, c1) = sin_cos(q.x);
-        let (s2, c2) = sin_cos(q.y);
-        let side = Vector3::new(-s1, c1, T::zero());
-        Flange {
-            rot: Matrix3::from_columns(&[
-                Vector3::new(c1 * c2, s1 * c2, -s2),
-                side,
-                Vector3::new(c1 * s2, s1 * s2, c2),
-            ]),
-            spin: [Vector3::z(), side, Vector3::zeros()],
-        }
     }
 
     /// `J̇ q̇` (m/s²). With `ρ̇ = c2 q3 q̇2 + s2 q̇3`,
@@ -525,23 +457,6 @@ impl<T: Real> CylindricalDims<T> {
         (p, j)
     }
 
-    /// The flange frame 3 of the DH table above: `R_03 = Rz(q1) Rx(−π/2)`,
-    /// so `x_3 = (c1, s1, 0)`, `y_3 = (0, 0, −1)`, `z_3 = (−s1, c1, 0)` (the
-    /// extension direction); the revolute axis is `z_0 = e_z`.
-    #[inline]
-    pub(crate) fn flange(&self, q: &Vector3<T>) -> Flange<T> {
-        let (s1, c1) = sin_cos(q.x);
-        let z = T::zero();
-        Flange {
-            rot: Matrix3::from_columns(&[
-                Vector3::new(c1, s1, z),
-                Vector3::new(z, z, -T::one()),
-                Vector3::new(-s1, c1, z),
-            ]),
-            spin: [Vector3::z(), Vector3::zeros(), Vector3::zeros()],
-        }
-    }
-
     /// `J̇ q̇` (m/s²): `(s1 q3 q̇1² − 2 c1 q̇1 q̇3, −c1 q3 q̇1² − 2 s1 q̇1 q̇3, 0)`.
     #[inline]
     pub fn jdot_qdot(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Vector3<T> {
@@ -585,18 +500,6 @@ impl<T: Real> CartesianDims<T> {
             o, z, z,
         );
         (self.offset + Vector3::new(q.z, q.y, q.x), j)
-    }
-
-    /// The flange frame 3 of the DH table above, constant:
-    /// `R_03 = Rx(−π/2) Rz(−π/2) Rx(−π/2)`, so `x_3 = e_z`, `y_3 = −e_y`,
-    /// `z_3 = e_x`; no revolute axis.
-    #[inline]
-    pub(crate) fn flange(&self) -> Flange<T> {
-        let (z, o) = (T::zero(), T::one());
-        Flange {
-            rot: Matrix3::new(z, z, o, z, -o, z, o, z, z),
-            spin: [Vector3::zeros(); 3],
-        }
     }
 
     /// `J̇ q̇ = 0`: the Jacobian is constant.

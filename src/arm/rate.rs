@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::error::{finite, positive};
 use super::{Arm3, ArmError, singular_values};
 use crate::Real;
-use crate::math::{FiniteCheck, adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
+use crate::math::{adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
 
 /// Tuning of the damped resolved-rate solve and of damped least squares.
 ///
@@ -169,20 +169,16 @@ impl<T: Real> Arm3<T> {
         // The fast path reads every entry of `J` into `‖J‖²_F` and of `ẋ`
         // into `q̇*`, and takes only finite `‖J‖²_F`; so a finite `q̇*`
         // proves finite inputs, and the inputs are checked only on the slow
-        // path. One [`FiniteCheck`] tests the three rates and `λ_max`; when
-        // it fails (also when finite rates overflow its sum, or when
-        // `adj(J) ẋ` overflowed where `q̇*` is representable) the general
-        // path decides.
-        let fast = fast_solve(j, xd, opts.sigma0);
-        if let Some((qd, b)) = fast {
-            let mut check = FiniteCheck::new();
-            check.add_all(&qd);
-            check.add(lambda_check);
-            if check.all_finite() {
-                return Ok(self.limit_rates(qd, b, T::zero()));
+        // path (NaN and ±∞ survive the sums). One sum tests the three rates;
+        // when it is not finite (also when finite rates overflow it, or
+        // when `adj(J) ẋ` overflowed where `q̇*` is representable) the
+        // general path decides.
+        match fast_solve(j, xd, opts.sigma0) {
+            Some((qd, b)) if (qd.x + qd.y + qd.z + lambda_check).finite() => {
+                Ok(self.limit_rates(qd, b, T::zero()))
             }
+            fast => self.general_rate(j, xd, opts, fast),
         }
-        self.general_rate(j, xd, opts, fast)
     }
 
     /// [`Arm3::resolved_rate_with_jacobian`] past the fast path: the
