@@ -4,7 +4,8 @@
 //! |---|---|---|
 //! | Cortex-M4 tick (`Hitl::tick_into`, f32), instructions net of the harness | `count-m4`, region `tick` | ≤ 2,600 |
 //! | tick stack high-water mark, bytes | `count-m4`, stack painting | ≤ 2,048 (2 KiB) |
-//! | control path + construction (f32-only image), bytes | `count-m4`, call-graph closure | ≤ 36,864 (36 KiB) |
+//! | control path (f32-only image), bytes | `count-m4`, call-graph closure of the tick | ≤ 36,864 (36 KiB) |
+//! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 26,624 (26 KiB), provisional |
 //! | host elbow FK+J, f64, instructions per call (harness included) | `count-host`, `fkj/elbow/f64` | 208 + 10 % |
 //! | host law (6), 3D, f64, 10,000 agents, instructions per edge | `count-host`, `law6/3d/10000/f64` | 48.05 + 10 % |
 //! | elbow FK+J, `k`'s count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/k` | ≥ 24 |
@@ -13,9 +14,18 @@
 //! The host baselines are the counts when the budgets were set; the gate
 //! allows 10 % above them (a count below the baseline passes: the gates catch
 //! regressions). The peer floors are the ratios when they were set, rounded
-//! down to a whole number (`k` 24.9, Pinocchio 8.36): a peer's count on the same arm and joint vectors over ours, so our
-//! FK+J getting slower (or a peer getting faster) fails them. Change a
-//! budget here, and say why in the commit.
+//! down to a whole number (`k` 24.9, Pinocchio 8.36): a peer's count on the
+//! same arm and joint vectors over ours, so our FK+J getting slower (or a
+//! peer getting faster) fails them. Change a budget here, and say why in the
+//! commit.
+//!
+//! The flash budget was set as one figure, control path plus construction
+//! ≤ 36 KiB, when construction was about 6.8 KB. Construction now also
+//! certifies the sampled law (9) (the certificate refuses a loop unstable
+//! at its own period), about 25 KB of set-up code that the tick never
+//! runs, so the two are gated apart: the control path keeps the 36 KiB, and
+//! construction has a provisional ceiling just above what it measures, to
+//! catch regressions until its budget is decided.
 
 /// One gated figure.
 #[derive(Clone, Copy, Debug)]
@@ -58,11 +68,20 @@ pub const M4_STACK: Budget = Budget {
     bound: Bound::AtMost,
 };
 
-/// Control path plus construction, f32-only image.
+/// Control path (reachable from the tick), f32-only image.
 pub const M4_CONTROL_PATH: Budget = Budget {
-    figure: "Cortex-M4 control path + construction",
+    figure: "Cortex-M4 control path",
     unit: "bytes",
     limit: 36.0 * 1024.0,
+    bound: Bound::AtMost,
+};
+
+/// Construction (reachable from `build`, not from the tick), f32-only
+/// image: provisional (see the module docs).
+pub const M4_CONSTRUCTION: Budget = Budget {
+    figure: "Cortex-M4 construction",
+    unit: "bytes",
+    limit: 26.0 * 1024.0,
     bound: Bound::AtMost,
 };
 
@@ -192,7 +211,7 @@ mod tests {
     /// limit itself passes, one step beyond fails, one step inside passes.
     #[test]
     fn every_budget_passes_at_its_limit_and_fails_past_it() {
-        let mut all = vec![M4_TICK, M4_STACK, M4_CONTROL_PATH];
+        let mut all = vec![M4_TICK, M4_STACK, M4_CONTROL_PATH, M4_CONSTRUCTION];
         all.extend(HOST.iter().map(|g| g.2));
         all.extend(PEERS.iter().map(|g| g.1));
         for b in all {
@@ -237,7 +256,7 @@ mod tests {
         ]);
         let e = r.unwrap_err();
         assert!(e.contains("stack high-water mark: 4,096 bytes (limit 2,048)"));
-        assert!(e.contains("construction: 40,000 bytes (limit 36,864)"));
+        assert!(e.contains("control path: 40,000 bytes (limit 36,864)"));
         assert!(!e.contains("tick (Hitl"));
     }
 }

@@ -87,17 +87,17 @@ pub fn m4_tables(c: &M4Counts) -> String {
         (
             "control path (reachable from the f32 tick)",
             kib(c.control.tick),
-            String::new(),
+            limit(&budget::M4_CONTROL_PATH) + " B",
         ),
         (
             "construction (reachable from `build`, not the tick)",
             kib(c.control.construction),
-            String::new(),
+            limit(&budget::M4_CONSTRUCTION) + " B",
         ),
         (
             "control path + construction",
             kib(c.control.total()),
-            limit(&budget::M4_CONTROL_PATH) + " B",
+            String::new(),
         ),
         (
             "compiler-builtins reachable from either",

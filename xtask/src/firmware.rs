@@ -265,7 +265,8 @@ pub fn gates(c: &M4Counts) -> Vec<(Budget, f64)> {
     vec![
         (budget::M4_TICK, tick),
         (budget::M4_STACK, c.stack as f64),
-        (budget::M4_CONTROL_PATH, c.control.total() as f64),
+        (budget::M4_CONTROL_PATH, c.control.tick as f64),
+        (budget::M4_CONSTRUCTION, c.control.construction as f64),
     ]
 }
 
