@@ -527,8 +527,8 @@ pub fn pebble_game_2d<const N: usize, const E: usize>(graph: &Graph<N, E>) -> Pe
         if u.max(v) >= N || k >= E || n > N {
             continue;
         }
-        for &root in &[u, v] {
-            while pebbles[root] < 2 {
+        for root in [u, v] {
+            while pebbles.get(root).is_some_and(|&p| p < 2) {
                 visited[..n].fill(false);
                 visited[u] = true;
                 visited[v] = true;
