@@ -245,7 +245,12 @@ fn check_distances<T: Real>(d: &[T], m: usize, r: &Result<Formation<T, N, E>, Fo
                 | FormationError::DegenerateTriangle { agents: [i, j, k] },
             ),
         ) => assert!(i < j && j < k),
-        (None, Err(FormationError::ImpossibleTetrahedron { agents: [i, j, k, l] })) => {
+        (
+            None,
+            Err(FormationError::ImpossibleTetrahedron {
+                agents: [i, j, k, l],
+            }),
+        ) => {
             assert!(i < j && j < k && k < l)
         }
         (Some(k), Err(FormationError::NonFiniteDistance { edge })) => {
