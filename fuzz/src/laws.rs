@@ -115,8 +115,33 @@ fn run_typed<T: Real, const D: usize>(b: &mut Bytes) {
     };
     let delta_bad = dd.iter().any(bad_delta);
     let eta_bad = ee.iter().any(bad_eta);
-    assert_eq!(grad.is_err(), delta_bad, "{grad:?} for delta {dd:?}");
-    assert_eq!(modi.is_err(), delta_bad || eta_bad, "{modi:?}");
+    // A gain error exactly when a gain is bad; with good gains a law may
+    // still be refused, for a flexible shape or an unstable sampled loop.
+    let gain_error = |e: Option<&LawError>| {
+        matches!(
+            e,
+            Some(LawError::InvalidGain { .. } | LawError::GainCount { .. })
+        )
+    };
+    assert_eq!(
+        gain_error(grad.as_ref().err()),
+        delta_bad,
+        "{grad:?} for delta {dd:?}"
+    );
+    assert_eq!(
+        gain_error(modi.as_ref().err()),
+        delta_bad || eta_bad,
+        "{modi:?}"
+    );
+    for e in [grad.as_ref().err(), modi.as_ref().err()]
+        .into_iter()
+        .flatten()
+    {
+        assert!(
+            gain_error(Some(e)) || matches!(e, LawError::Flexible | LawError::Unstable { .. }),
+            "{e:?}"
+        );
+    }
     let lim = VelocityLimit::try_new(b.real::<T>()).ok();
     let ticks = 1 + b.below(4);
     if let Ok(law) = grad {
