@@ -377,6 +377,9 @@ fn build_and_drive<T, L>(
             assert_eq!(expected, None, "accepted, but expected {expected:?}");
             h
         }
+        // Valid parameters may still give a sampled loop the certificate
+        // refuses at the tick period (the only refusal not predicted here).
+        Err(HitlError::Unstable { .. }) if expected.is_none() => return,
         Err(e) => {
             assert_eq!(Some(e), expected, "rejected with {e:?}");
             return;
