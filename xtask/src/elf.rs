@@ -16,6 +16,19 @@ pub struct Symbol {
     pub name: String,
 }
 
+#[cfg(test)]
+impl Symbol {
+    /// A code symbol (`T`) for the tests' synthetic images.
+    pub fn text(addr: u32, size: u32, name: &str) -> Self {
+        Symbol {
+            addr,
+            size,
+            kind: 'T',
+            name: name.into(),
+        }
+    }
+}
+
 /// Splits off the first whitespace-separated field.
 fn field(s: &str) -> Option<(&str, &str)> {
     let s = s.trim_start();

@@ -416,15 +416,6 @@ fn truncate(s: &str, n: usize) -> &str {
 mod tests {
     use super::*;
 
-    fn sym(addr: u32, size: u32, name: &str) -> Symbol {
-        Symbol {
-            addr,
-            size,
-            kind: 'T',
-            name: name.into(),
-        }
-    }
-
     #[test]
     fn objdump_lines() {
         assert_eq!(
@@ -442,11 +433,11 @@ mod tests {
 
     fn graph() -> (Vec<Symbol>, String) {
         let syms = vec![
-            sym(0x100, 0x10, "hitl_workloads::tick_into::<f32>"),
-            sym(0x110, 0x10, "hitl_workloads::build::<f32>"),
-            sym(0x120, 0x20, "hitl_formation::law"),
-            sym(0x140, 0x08, "memcpy"),
-            sym(0x150, 0x40, "unreached"),
+            Symbol::text(0x100, 0x10, "hitl_workloads::tick_into::<f32>"),
+            Symbol::text(0x110, 0x10, "hitl_workloads::build::<f32>"),
+            Symbol::text(0x120, 0x20, "hitl_formation::law"),
+            Symbol::text(0x140, 0x08, "memcpy"),
+            Symbol::text(0x150, 0x40, "unreached"),
         ];
         let dis = "\
 00000100 <hitl_workloads::tick_into::<f32>>:
@@ -491,11 +482,11 @@ mod tests {
     #[test]
     fn crates_and_shares() {
         let syms = vec![
-            sym(0, 10, "hitl_formation::a"),
-            sym(10, 5, "<nalgebra::b as c>::d"),
-            sym(20, 7, "hitl_firmware::workloads::tick_into::<f32>"),
-            sym(30, 3, "__aeabi_memcpy"),
-            sym(40, 2, "main"),
+            Symbol::text(0, 10, "hitl_formation::a"),
+            Symbol::text(10, 5, "<nalgebra::b as c>::d"),
+            Symbol::text(20, 7, "hitl_firmware::workloads::tick_into::<f32>"),
+            Symbol::text(30, 3, "__aeabi_memcpy"),
+            Symbol::text(40, 2, "main"),
         ];
         let share = library_share(&syms);
         let get = |k: &str| share.iter().find(|p| p.0 == k).map(|p| p.1);

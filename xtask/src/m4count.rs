@@ -225,23 +225,14 @@ pub fn profile(
 mod tests {
     use super::*;
 
-    fn sym(addr: u32, size: u32, name: &str) -> Symbol {
-        Symbol {
-            addr,
-            size,
-            kind: 'T',
-            name: name.into(),
-        }
-    }
-
     fn markers() -> (Vec<Symbol>, Markers) {
         let syms = vec![
-            sym(0x100, 4, "mark_empty_begin"),
-            sym(0x104, 4, "mark_empty_end"),
-            sym(0x110, 4, "mark_tick_begin"),
-            sym(0x114, 4, "mark_tick_end"),
-            sym(0x120, 4, "mark_lonely_begin"),
-            sym(0x200, 0x40, "work"),
+            Symbol::text(0x100, 4, "mark_empty_begin"),
+            Symbol::text(0x104, 4, "mark_empty_end"),
+            Symbol::text(0x110, 4, "mark_tick_begin"),
+            Symbol::text(0x114, 4, "mark_tick_end"),
+            Symbol::text(0x120, 4, "mark_lonely_begin"),
+            Symbol::text(0x200, 0x40, "work"),
         ];
         let m = Markers::from_symbols(&syms);
         (syms, m)
@@ -262,8 +253,9 @@ mod tests {
     fn regions_count_between_the_markers_minus_the_harness() {
         let (_, m) = markers();
         assert_eq!(m.names, ["empty", "tick"]);
-        // empty: begin marker (2 instructions), 3 of harness, end marker.
-        // tick twice: 10 and 12 instructions between the markers.
+        // The synthetic trace: `empty` is its begin marker's two PCs, three
+        // harness PCs and its end marker; `tick` runs twice, with 10 and 12
+        // PCs between its markers.
         let mut pcs = vec![0x50, 0x100, 0x102, 0x60, 0x62, 0x64, 0x104, 0x106];
         for n in [10, 12] {
             pcs.extend([0x110, 0x112]);
