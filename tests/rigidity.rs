@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{for_both_floats, from64, prop_for_both_floats, tol, v2, v3};
+use common::{Rng, for_both_floats, from64, prop_for_both_floats, tol, v2, v3};
 use hitl_formation::framework::{FrameworkError, full_rank, generic_rigidity_report};
 use hitl_formation::{
     Real, formation::Formation, framework::Framework, framework::generic_rigidity,
@@ -11,24 +11,6 @@ use hitl_formation::{
 };
 use nalgebra::{Rotation2, Rotation3, SVector, Vector2, Vector3};
 use proptest::prelude::*;
-
-/// Tiny deterministic generator for test data (SplitMix64).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
 
 fn report<T: Real, const D: usize, const N: usize, const E: usize>(
     g: &Graph<N, E>,
@@ -56,7 +38,7 @@ fn realisable<const D: usize, const N: usize, const E: usize>(
 ) -> Vec<f64> {
     loop {
         let p: Vec<SVector<f64, D>> = (0..g.agent_count())
-            .map(|_| SVector::from_fn(|_, _| 1.5 * rng.unit().abs()))
+            .map(|_| SVector::from_fn(|_, _| 1.5 * rng.symmetric().abs()))
             .collect();
         if let Ok(f) = Formation::from_reference(g.clone(), &p) {
             return f.distances().to_vec();
@@ -122,7 +104,9 @@ fn classic_cases<T: Real>() {
     // K3,3 in 2D at generic positions: minimally rigid (9 = 2·6 − 3 edges).
     let k33 = Graph::<6, 9>::complete_bipartite(3, 3).unwrap();
     let mut rng = Rng(3);
-    let x: Vec<Vector2<T>> = (0..6).map(|_| v2(rng.unit(), rng.unit())).collect();
+    let x: Vec<Vector2<T>> = (0..6)
+        .map(|_| v2(rng.symmetric(), rng.symmetric()))
+        .collect();
     let r = report(&k33, &x);
     assert!(r.infinitesimally_rigid && r.minimally_rigid, "{r:?}");
 }
@@ -348,7 +332,7 @@ fn invariance<T: Real>(
         .collect();
     let f = Formation::from_distances(g.clone(), &d).unwrap();
     let x64: Vec<Vector3<f64>> = (0..7)
-        .map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit()))
+        .map(|_| Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()))
         .collect();
     let rot = rotation3(axis, angle);
     let t = Vector3::new(shift[0], shift[1], shift[2]);
@@ -407,7 +391,7 @@ proptest! {
         let g = Graph::<6, 9>::triangulated_strip(6).unwrap();
         let d = realisable::<2, 6, 9>(&mut rng, &g);
         let f = Formation::from_distances(g.clone(), &d).unwrap();
-        let x: Vec<Vector2<f64>> = (0..6).map(|_| Vector2::new(rng.unit(), rng.unit())).collect();
+        let x: Vec<Vector2<f64>> = (0..6).map(|_| Vector2::new(rng.symmetric(), rng.symmetric())).collect();
         let rot = Rotation2::new(angle);
         let y: Vec<Vector2<f64>> = x.iter().map(|p| rot * p + Vector2::new(shift[0], shift[1])).collect();
         let (vx, vy) = (f.potential(&x).unwrap(), f.potential(&y).unwrap());
@@ -422,7 +406,7 @@ proptest! {
         let g = Graph::<6, 12>::tetrahedral_strip(6).unwrap();
         let d = realisable::<3, 6, 12>(&mut rng, &g);
         let f = Formation::from_distances(g, &d).unwrap();
-        let x: Vec<Vector3<f64>> = (0..6).map(|_| Vector3::new(rng.unit(), rng.unit(), rng.unit())).collect();
+        let x: Vec<Vector3<f64>> = (0..6).map(|_| Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric())).collect();
         let mut grad = vec![Vector3::zeros(); 6];
         f.gradient(&x, &mut grad).unwrap();
         let h = 1e-5;
@@ -443,7 +427,7 @@ proptest! {
     fn rigidity_matrix_is_half_edge_function_jacobian(seed in any::<u64>()) {
         let mut rng = Rng(seed);
         let g = Graph::<5, 7>::triangulated_strip(5).unwrap();
-        let x: Vec<Vector2<f64>> = (0..5).map(|_| Vector2::new(rng.unit(), rng.unit())).collect();
+        let x: Vec<Vector2<f64>> = (0..5).map(|_| Vector2::new(rng.symmetric(), rng.symmetric())).collect();
         let fw = Framework::try_new(&g, &x).unwrap();
         let mut r = vec![0.0; 7 * 10];
         fw.rigidity_matrix(&mut r).unwrap();
@@ -478,7 +462,9 @@ fn reference_set_right<T: Real>() -> usize {
         let g = random_graph(0xF3A1 ^ k, n, (k % 3) as u8);
         let label = pebble_game_2d(&g);
         let mut rng = Rng(0x5EED ^ k);
-        let x: Vec<Vector2<T>> = (0..n).map(|_| v2(rng.unit(), rng.unit())).collect();
+        let x: Vec<Vector2<T>> = (0..n)
+            .map(|_| v2(rng.symmetric(), rng.symmetric()))
+            .collect();
         let fw = Framework::try_new(&g, &x).unwrap();
         let r = fw.rigidity_report(fw.default_tol());
         if r.rank == label.independent
