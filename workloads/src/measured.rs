@@ -266,31 +266,26 @@ pub fn setup<T: Real>() -> Option<Bench<T>> {
 /// 2 resolved-rate solves.
 #[inline(never)]
 pub fn tick<T: Real>(b: &Bench<T>, state: &mut LoopState<T>) -> TickOutput<T> {
-    b.hitl.tick(
-        state,
-        &HitlInput {
-            q_master: b.q_master,
-            qd_master: b.qd_master,
-            master_age: 0,
-            followers: &b.readings,
-        },
-    )
+    b.hitl.tick(state, &b.input())
 }
 
 /// The same tick through [`Hitl::tick_into`], which writes its output in
 /// place (what firmware calls: no copy of the output).
 #[inline(never)]
 pub fn tick_into<T: Real>(b: &Bench<T>, state: &mut LoopState<T>, out: &mut TickOutput<T>) {
-    b.hitl.tick_into(
-        state,
-        &HitlInput {
-            q_master: b.q_master,
-            qd_master: b.qd_master,
+    b.hitl.tick_into(state, &b.input(), out);
+}
+
+impl<T: Real> Bench<T> {
+    /// The tick's input: the bench's fresh master and follower readings.
+    fn input(&self) -> HitlInput<'_, T> {
+        HitlInput {
+            q_master: self.q_master,
+            qd_master: self.qd_master,
             master_age: 0,
-            followers: &b.readings,
-        },
-        out,
-    );
+            followers: &self.readings,
+        }
+    }
 }
 
 /// Elbow FK+J in the base frame ([`ElbowDims::fk_jacobian`]), follower 1's
