@@ -47,29 +47,29 @@ pub enum hitl_status {
 
 use hitl_status::*;
 
-impl hitl_status {
-    /// Every status, in code order.
-    pub const ALL: [hitl_status; 15] = [
-        HITL_OK,
-        HITL_ERR_NULL,
-        HITL_ERR_STORAGE_SIZE,
-        HITL_ERR_ALIGN,
-        HITL_ERR_LENGTH,
-        HITL_ERR_KIND,
-        HITL_ERR_GRAPH,
-        HITL_ERR_FORMATION,
-        HITL_ERR_FRAMEWORK,
-        HITL_ERR_LAW,
-        HITL_ERR_ARM,
-        HITL_ERR_IMPEDANCE,
-        HITL_ERR_HITL,
-        HITL_ERR_OTHER,
-        HITL_ERR_PANIC,
-    ];
+/// Every status, in code order.
+const ALL: [hitl_status; 15] = [
+    HITL_OK,
+    HITL_ERR_NULL,
+    HITL_ERR_STORAGE_SIZE,
+    HITL_ERR_ALIGN,
+    HITL_ERR_LENGTH,
+    HITL_ERR_KIND,
+    HITL_ERR_GRAPH,
+    HITL_ERR_FORMATION,
+    HITL_ERR_FRAMEWORK,
+    HITL_ERR_LAW,
+    HITL_ERR_ARM,
+    HITL_ERR_IMPEDANCE,
+    HITL_ERR_HITL,
+    HITL_ERR_OTHER,
+    HITL_ERR_PANIC,
+];
 
+impl hitl_status {
     /// The status of `code`, if it is one.
     pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.iter().copied().find(|s| *s as u32 == code)
+        ALL.iter().copied().find(|s| *s as u32 == code)
     }
 
     /// The message of [`hitl_error_message`].
@@ -211,13 +211,13 @@ mod tests {
 
     #[test]
     fn codes_round_trip_and_every_message_is_distinct() {
-        for (i, s) in hitl_status::ALL.iter().enumerate() {
+        for (i, s) in ALL.iter().enumerate() {
             assert_eq!(*s as u32, i as u32);
             assert_eq!(hitl_status::from_code(i as u32), Some(*s));
         }
-        assert_eq!(hitl_status::from_code(hitl_status::ALL.len() as u32), None);
-        for a in hitl_status::ALL {
-            for b in hitl_status::ALL {
+        assert_eq!(hitl_status::from_code(ALL.len() as u32), None);
+        for a in ALL {
+            for b in ALL {
                 assert_eq!(a == b, a.message() == b.message());
             }
         }
