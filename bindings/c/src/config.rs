@@ -126,7 +126,7 @@ pub struct hitl_arm_config<T> {
 /// A formation: the sensing graph and its prescribed distances.
 #[allow(non_camel_case_types)]
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct hitl_formation_config<T> {
     /// Agents, `≤ HITL_MAX_AGENTS`; agent 0 is the master in a loop.
     pub agent_count: u32,
@@ -147,7 +147,7 @@ pub struct hitl_formation_config<T> {
 /// A formation law, (6) or (9), on the formation it is built with.
 #[allow(non_camel_case_types)]
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct hitl_law_config<T> {
     /// `HITL_LAW_GRADIENT` (6) or `HITL_LAW_MODIFIED` (9).
     pub kind: u32,
@@ -195,7 +195,7 @@ pub struct hitl_impedance_config<T> {
 /// parameters. A zero in a parameter marked so takes the library's default.
 #[allow(non_camel_case_types)]
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct hitl_config<T> {
     /// The formation.
     pub formation: hitl_formation_config<T>,
