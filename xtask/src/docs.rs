@@ -115,6 +115,16 @@ pub fn m4_tables(c: &M4Counts) -> String {
             String::new(),
         ),
         (
+            "C ABI `f32` staticlib (`bindings/c`), linked from `hitl_loop_tick_f32` alone",
+            kib(c.c_abi.tick),
+            String::new(),
+        ),
+        (
+            "C ABI `f32` staticlib, linked from `hitl_loop_init_f32` and the tick",
+            kib(c.c_abi.init_and_tick),
+            String::new(),
+        ),
+        (
             "flash / static RAM of the measurement image",
             format!("{} B / {} B", thousands(c.flash), thousands(c.ram)),
             String::new(),

@@ -10,6 +10,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use crate::budget::{self, Budget};
+use crate::cabi;
 use crate::elf;
 use crate::footprint;
 use crate::m4count::{self, Markers, Region};
@@ -155,6 +156,7 @@ pub struct M4Counts {
     pub f32_only_flash: u64,
     pub library: u64,
     pub control: footprint::ControlPath,
+    pub c_abi: cabi::Footprint,
 }
 
 /// The QEMU flag for one instruction per translated block.
@@ -225,6 +227,7 @@ pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Coun
     let library = footprint::print_library_share(&elf::nm(&small, &["-C"])?);
     let control = footprint::print_control_path(&small, list)?;
     build(o, &[])?;
+    let c_abi = cabi::footprint()?;
     Ok(M4Counts {
         tools: format!("{qemu}, {}", util::rustc_version()),
         regions,
@@ -234,6 +237,7 @@ pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Coun
         f32_only_flash: small_sections.flash(),
         library,
         control,
+        c_abi,
     })
 }
 

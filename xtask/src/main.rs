@@ -17,6 +17,7 @@
 //! budgets the gates enforce are in `budget.rs`.
 
 mod budget;
+mod cabi;
 mod docs;
 mod downstream;
 mod elf;
@@ -45,7 +46,8 @@ commands:
       link it with panic-never (must link) and with a deliberate panic (must not)
   count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
       instructions per firmware region under QEMU, stack high-water mark,
-      footprint and control path; gates: tick, stack, control path
+      footprint and control path, the C ABI's f32 staticlib (bindings/c)
+      built and sized; gates: tick, stack, control path
   count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
       instructions per call and per unit of host workloads under callgrind
       (PATTERN: name or glob with *); gates: elbow FK+J, law (6) per edge
@@ -54,7 +56,8 @@ commands:
       callgrind, each checked against ours first; gates: their counts over
       ours at least the floors
   footprint [--opt LEVEL] [--list]
-      flash, RAM, code by crate and by workload, library share, control path
+      flash, RAM, code by crate and by workload, library share, control path,
+      the C ABI's f32 staticlib linked from its tick and init
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
   downstream
@@ -262,6 +265,7 @@ fn footprint_cmd(a: &Args) -> Result {
     footprint::print_sections(&elf::sections(&small)?);
     footprint::print_library_share(&elf::nm(&small, &["-C"])?);
     footprint::print_control_path(&small, a.has("--list"))?;
+    cabi::footprint()?;
     Ok(())
 }
 
