@@ -72,7 +72,7 @@ impl hitl_status {
         ALL.iter().copied().find(|s| *s as u32 == code)
     }
 
-    /// The message of [`hitl_error_message`].
+    /// The message of [`hitl_error_message`](crate::hitl_error_message).
     pub fn message(self) -> &'static CStr {
         match self {
             HITL_OK => c"ok",
