@@ -30,15 +30,10 @@ unsafe fn finish(r: Result<(), Failure>, detail: *mut hitl_error_detail) -> hitl
     let status = r.err().map_or(hitl_status::HITL_OK, |f| f.status);
     // SAFETY: the module's contract for `detail`.
     if let Ok(d) = unsafe { get_mut(detail, c"detail") } {
-        *d = match r {
-            Ok(()) => Failure::new(hitl_status::HITL_OK, c"").detail(),
-            Err(f) => f.detail(),
-        };
-        d.field = if status == hitl_status::HITL_OK {
-            core::ptr::null()
-        } else {
-            d.field
-        };
+        *d = r
+            .err()
+            .unwrap_or(Failure::bare(hitl_status::HITL_OK))
+            .detail();
     }
     status
 }

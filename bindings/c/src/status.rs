@@ -132,6 +132,15 @@ impl Failure {
         }
     }
 
+    /// `status` alone: no field, no library error.
+    pub fn bare(status: hitl_status) -> Self {
+        Self {
+            status,
+            field: None,
+            error: None,
+        }
+    }
+
     /// A required pointer is null.
     pub fn null(field: &'static CStr) -> Self {
         Self::new(HITL_ERR_NULL, field)

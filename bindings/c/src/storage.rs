@@ -154,7 +154,7 @@ fn guarded<H>(make: impl FnOnce() -> Result<H, Failure>) -> Result<H, Failure> {
         // and builds a fresh value: nothing half-changed is observable
         // after a caught panic.
         let caught = std::panic::catch_unwind(core::panic::AssertUnwindSafe(make));
-        caught.unwrap_or(Err(Failure::new(HITL_ERR_PANIC, c"")))
+        caught.unwrap_or(Err(Failure::bare(HITL_ERR_PANIC)))
     }
     #[cfg(not(feature = "std"))]
     make()
