@@ -18,6 +18,14 @@
 #define HITL_TARGET_32 1
 #endif
 
+/* Pointer contract of every function: each pointer argument is NULL, or
+ * aligned and valid for what the function reads or writes there, and not
+ * written by anything else during the call; storage given to an init is
+ * used by nothing else while the handle lives there. NULL (where a
+ * parameter may not be NULL), misaligned pointers, short storage and
+ * out-of-range counts are refused with a status. No function keeps a
+ * pointer it was given, except a handle's own storage. */
+
 /* Firmware builds (feature panic-handler) call this on a panic, which the
  * library's control path cannot raise: define it to reset the MCU or park
  * the actuators. It must not return. */
@@ -779,7 +787,7 @@ const char *hitl_fault_message(uint32_t fault);
 // drop, and the storage may be re-initialised or reused at any time.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_init_f64(void *storage,
                                size_t len,
                                const hitl_config_f64 *cfg,
@@ -789,7 +797,7 @@ hitl_status hitl_loop_init_f64(void *storage,
 // As `hitl_loop_init_f64`, in `float` (`HITL_LOOP_F32_SIZE`, `_ALIGN`).
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_init_f32(void *storage,
                                size_t len,
                                const hitl_config_f32 *cfg,
@@ -803,7 +811,7 @@ hitl_status hitl_loop_init_f32(void *storage,
 // (`output` then untouched). Allocates nothing, cannot panic.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_tick_f64(hitl_loop_f64 *lp,
                                const hitl_input_f64 *input,
                                hitl_output_f64 *output);
@@ -811,7 +819,7 @@ hitl_status hitl_loop_tick_f64(hitl_loop_f64 *lp,
 // As `hitl_loop_tick_f64`, in `float`.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_tick_f32(hitl_loop_f32 *lp,
                                const hitl_input_f32 *input,
                                hitl_output_f32 *output);
@@ -820,13 +828,13 @@ hitl_status hitl_loop_tick_f32(hitl_loop_f32 *lp,
 // init; the next tick syncs the reference to the hand.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_reset_f64(hitl_loop_f64 *lp);
 
 // As `hitl_loop_reset_f64`, in `float`.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_loop_reset_f32(hitl_loop_f32 *lp);
 
 // Validates `cfg` and writes its arm into `storage` (`len` bytes, at least
@@ -834,7 +842,7 @@ hitl_status hitl_loop_reset_f32(hitl_loop_f32 *lp);
 // `*out` is the arm. `detail` may be null.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_arm_init_f64(void *storage,
                               size_t len,
                               const hitl_arm_config_f64 *cfg,
@@ -844,7 +852,7 @@ hitl_status hitl_arm_init_f64(void *storage,
 // As `hitl_arm_init_f64`, in `float` (`HITL_ARM_F32_SIZE`, `_ALIGN`).
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_arm_init_f32(void *storage,
                               size_t len,
                               const hitl_arm_config_f32 *cfg,
@@ -857,7 +865,7 @@ hitl_status hitl_arm_init_f32(void *storage,
 // nothing, cannot panic.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_arm_fk_jacobian_f64(const hitl_arm_f64 *arm,
                                      const double *q,
                                      double *p,
@@ -866,7 +874,7 @@ hitl_status hitl_arm_fk_jacobian_f64(const hitl_arm_f64 *arm,
 // As `hitl_arm_fk_jacobian_f64`, in `float`.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_arm_fk_jacobian_f32(const hitl_arm_f32 *arm, const float *q, float *p, float *j);
 
 // Validates the formation and the law (6) or (9) on it and writes the law,
@@ -875,7 +883,7 @@ hitl_status hitl_arm_fk_jacobian_f32(const hitl_arm_f32 *arm, const float *q, fl
 // `detail` may be null.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_init_f64(void *storage,
                               size_t len,
                               const hitl_formation_config_f64 *formation,
@@ -886,7 +894,7 @@ hitl_status hitl_law_init_f64(void *storage,
 // As `hitl_law_init_f64`, in `float` (`HITL_LAW_F32_SIZE`, `_ALIGN`).
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_init_f32(void *storage,
                               size_t len,
                               const hitl_formation_config_f32 *formation,
@@ -904,7 +912,7 @@ hitl_status hitl_law_init_f32(void *storage,
 // Allocates nothing, cannot panic.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_compute_f64(hitl_law_f64 *law,
                                  const double *positions,
                                  const double *velocities,
@@ -915,7 +923,7 @@ hitl_status hitl_law_compute_f64(hitl_law_f64 *law,
 // As `hitl_law_compute_f64`, in `float`.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_compute_f32(hitl_law_f32 *law,
                                  const float *positions,
                                  const float *velocities,
@@ -926,13 +934,13 @@ hitl_status hitl_law_compute_f32(hitl_law_f32 *law,
 // Restarts the law's state (law (9)'s filter memory).
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_reset_f64(hitl_law_f64 *law);
 
 // As `hitl_law_reset_f64`, in `float`.
 //
 // # Safety
-// See the module's contract.
+// The pointer contract (the crate docs, and the top of the header).
 hitl_status hitl_law_reset_f32(hitl_law_f32 *law);
 
 #ifdef __cplusplus

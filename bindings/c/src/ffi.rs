@@ -251,7 +251,7 @@ pub extern "C" fn hitl_fault_message(fault: u32) -> *const c_char {
 /// drop, and the storage may be re-initialised or reused at any time.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_init_f64(
     storage: *mut c_void,
@@ -267,7 +267,7 @@ pub unsafe extern "C" fn hitl_loop_init_f64(
 /// As `hitl_loop_init_f64`, in `float` (`HITL_LOOP_F32_SIZE`, `_ALIGN`).
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_init_f32(
     storage: *mut c_void,
@@ -287,7 +287,7 @@ pub unsafe extern "C" fn hitl_loop_init_f32(
 /// (`output` then untouched). Allocates nothing, cannot panic.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_tick_f64(
     lp: *mut hitl_loop<f64>,
@@ -301,7 +301,7 @@ pub unsafe extern "C" fn hitl_loop_tick_f64(
 /// As `hitl_loop_tick_f64`, in `float`.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_tick_f32(
     lp: *mut hitl_loop<f32>,
@@ -316,7 +316,7 @@ pub unsafe extern "C" fn hitl_loop_tick_f32(
 /// init; the next tick syncs the reference to the hand.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_reset_f64(lp: *mut hitl_loop<f64>) -> hitl_status {
     // SAFETY: this function's contract is the body's.
@@ -326,7 +326,7 @@ pub unsafe extern "C" fn hitl_loop_reset_f64(lp: *mut hitl_loop<f64>) -> hitl_st
 /// As `hitl_loop_reset_f64`, in `float`.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_loop_reset_f32(lp: *mut hitl_loop<f32>) -> hitl_status {
     // SAFETY: this function's contract is the body's.
@@ -338,7 +338,7 @@ pub unsafe extern "C" fn hitl_loop_reset_f32(lp: *mut hitl_loop<f32>) -> hitl_st
 /// `*out` is the arm. `detail` may be null.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_arm_init_f64(
     storage: *mut c_void,
@@ -354,7 +354,7 @@ pub unsafe extern "C" fn hitl_arm_init_f64(
 /// As `hitl_arm_init_f64`, in `float` (`HITL_ARM_F32_SIZE`, `_ALIGN`).
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_arm_init_f32(
     storage: *mut c_void,
@@ -373,7 +373,7 @@ pub unsafe extern "C" fn hitl_arm_init_f32(
 /// nothing, cannot panic.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_arm_fk_jacobian_f64(
     arm: *const hitl_arm<f64>,
@@ -388,7 +388,7 @@ pub unsafe extern "C" fn hitl_arm_fk_jacobian_f64(
 /// As `hitl_arm_fk_jacobian_f64`, in `float`.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_arm_fk_jacobian_f32(
     arm: *const hitl_arm<f32>,
@@ -406,7 +406,7 @@ pub unsafe extern "C" fn hitl_arm_fk_jacobian_f32(
 /// `detail` may be null.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_init_f64(
     storage: *mut c_void,
@@ -423,7 +423,7 @@ pub unsafe extern "C" fn hitl_law_init_f64(
 /// As `hitl_law_init_f64`, in `float` (`HITL_LAW_F32_SIZE`, `_ALIGN`).
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_init_f32(
     storage: *mut c_void,
@@ -447,7 +447,7 @@ pub unsafe extern "C" fn hitl_law_init_f32(
 /// Allocates nothing, cannot panic.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_compute_f64(
     law: *mut hitl_law<f64>,
@@ -464,7 +464,7 @@ pub unsafe extern "C" fn hitl_law_compute_f64(
 /// As `hitl_law_compute_f64`, in `float`.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_compute_f32(
     law: *mut hitl_law<f32>,
@@ -481,7 +481,7 @@ pub unsafe extern "C" fn hitl_law_compute_f32(
 /// Restarts the law's state (law (9)'s filter memory).
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_reset_f64(law: *mut hitl_law<f64>) -> hitl_status {
     // SAFETY: this function's contract is the body's.
@@ -491,7 +491,7 @@ pub unsafe extern "C" fn hitl_law_reset_f64(law: *mut hitl_law<f64>) -> hitl_sta
 /// As `hitl_law_reset_f64`, in `float`.
 ///
 /// # Safety
-/// See the module's contract.
+/// The pointer contract (the crate docs, and the top of the header).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn hitl_law_reset_f32(law: *mut hitl_law<f32>) -> hitl_status {
     // SAFETY: this function's contract is the body's.

@@ -26,6 +26,13 @@
 //! compile time. Config, input and output structs are plain values owned
 //! by the caller; no function keeps a pointer it was given.
 //!
+//! **Pointer contract** of every function: each pointer argument is null,
+//! or aligned and valid for what the function reads or writes there, and
+//! not written by anything else during the call; storage given to an init
+//! is used by nothing else while the handle lives there. Null pointers
+//! (where a parameter may not be null), misaligned pointers, short storage
+//! and out-of-range counts are refused with a status.
+//!
 //! **Errors.** Every fallible function returns a [`hitl_status`] (`HITL_OK`
 //! is 0); [`hitl_error_message`] gives a static message for each, and the
 //! init functions fill an optional [`hitl_error_detail`]: the config field

@@ -3,7 +3,6 @@
 //! every arm kind, laws (6) and (9)), every refusal with its status and
 //! field, storage checks on both sides of their limits, and the tick's
 //! handling of bad readings.
-#![allow(unsafe_code)]
 
 #[path = "../../../tests/common/mod.rs"]
 mod common;
