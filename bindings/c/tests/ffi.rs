@@ -806,3 +806,60 @@ fn every_code_has_its_message() {
     assert_eq!(statuses[15], "unknown status");
     assert_eq!(faults[12], "unknown fault");
 }
+
+/// A loop under law (6) ticks as the library's loop of
+/// `PaperConfig::gradient_law`, bit for bit, with followers integrating
+/// their commands.
+fn gradient_loop_matches_the_library<T: Abi>() {
+    let mut cfg = paper::<T>();
+    cfg.law.kind = HITL_LAW_GRADIENT;
+    let (st, d, _s, lp) = init_loop(&cfg);
+    assert_eq!(st, hitl_status::HITL_OK, "{:?}", shown(&d));
+    let paper = hitl_workloads::PaperConfig::<T>::paper();
+    let hitl = paper
+        .hitl(paper.gradient_law().expect("law (6)"))
+        .expect("the loop");
+    let mut state = hitl.new_state();
+    let mut q = Q.map(|a| a.map(t::<T>));
+    let mut out = hitl_output::<T>::default();
+    for _ in 0..50 {
+        let v = |a: [T; 3]| Vector3::new(a[0], a[1], a[2]);
+        let readings = [
+            hitl_formation::hitl::FollowerReading::fresh(v(q[1])),
+            hitl_formation::hitl::FollowerReading::fresh(v(q[2])),
+        ];
+        let want = hitl.tick(
+            &mut state,
+            &hitl_formation::hitl::HitlInput {
+                q_master: v(q[0]),
+                qd_master: Vector3::zeros(),
+                master_age: 0,
+                followers: &readings,
+            },
+        );
+        let mut i = input::<T>([[0.0; 3]; 3]);
+        i.q_master = q[0];
+        i.followers[0].q = q[1];
+        i.followers[1].q = q[2];
+        // SAFETY: `lp` is a live loop; `i` and `out` are valid.
+        let st = unsafe { T::loop_tick(lp, &i, &mut out) };
+        assert_eq!(st, hitl_status::HITL_OK);
+        for a in 0..3 {
+            let r = want.follower_rates[a];
+            assert_eq!(out.follower_rates[a], [r.x, r.y, r.z]);
+        }
+        let f = want.force;
+        assert_eq!(
+            (out.force, out.potential),
+            ([f.x, f.y, f.z], want.potential)
+        );
+        for (qj, rate) in q.iter_mut().zip(&out.follower_rates).skip(1) {
+            for (x, r) in qj.iter_mut().zip(rate) {
+                *x += *r * t(1e-3);
+            }
+        }
+    }
+    assert!(out.follower_rates[1].iter().any(|v| *v != T::zero()));
+}
+
+for_both_floats!(gradient_loop_matches_the_library);
