@@ -42,15 +42,18 @@
 //! Rust loop does.
 //!
 //! **Panics.** No panic may cross the boundary, and the control path (tick,
-//! FK+J, the laws) cannot panic on any input: every pointer and length is
-//! checked here, and the library's tick is panic-free by its own link
-//! check. Construction is guarded too: on `std` builds each init runs under
-//! `catch_unwind`, so a panic (a bug) becomes `HITL_ERR_PANIC`, never an
-//! unwind into C. Without `std` there is no unwinding: the firmware build
-//! (feature `firmware`, which enables `panic-handler`) aborts through
-//! `hitl_panic`, a `void hitl_panic(void)` that never returns, defined by
-//! the integrator (reset, or park the actuators), as any `panic = "abort"`
-//! firmware does.
+//! FK+J, the laws) has no reachable panic: every pointer and length is
+//! checked here before use, and the library's control path is panic-free
+//! (its firmware image links with `panic-never`). One bounds check of law
+//! (9)'s exact solver (`RateSource::Exact`, which this ABI never builds)
+//! stays linked into the tick of the staticlib, unreachable. Construction
+//! is guarded too: on `std` builds each init runs under `catch_unwind`, so
+//! a panic (a bug) becomes `HITL_ERR_PANIC` rather than an abort of the
+//! process (which is what an unwind out of an `extern "C"` function does).
+//! Without `std` there is no unwinding: the firmware build (feature
+//! `firmware`, which enables `panic-handler`) aborts through `hitl_panic`,
+//! a `void hitl_panic(void)` that never returns, defined by the integrator
+//! (reset, or park the actuators), as any `panic = "abort"` firmware does.
 #![no_std]
 
 #[cfg(feature = "std")]
