@@ -772,6 +772,69 @@ fn per_robot_reacquires_without_kick<T: Real>() {
 
 for_both_floats!(per_robot_reacquires_without_kick);
 
+/// A neighbour whose filter was primed, then dropped for a tick, comes back
+/// with no derivative kick: dropping it restarts its filter, so the first
+/// tick back is the proportional term alone, exactly as for a neighbour
+/// never seen. (Keeping the old filter memory would difference the error
+/// across the gap: `ė ≈ (9 − 0.2)/0.01 ≈ 900 m²/s`, a kick of hundreds.)
+fn per_robot_reacquires_a_primed_neighbour_without_kick<T: Real>() {
+    let (_, x, _, ctl) = agent_zero::<T>();
+    let reading = |j: usize, age: f64| reading_of(&x, j, age);
+    let far = Some(NeighbourReading {
+        offset: v2::<T>(0.0, 3.0),
+        velocity: None,
+        age: t(0.0),
+    });
+    // Prime both filters over a few ticks, then lose neighbour 2.
+    let mut st = AgentState::new();
+    for _ in 0..3 {
+        ctl.compute(&mut st, &[reading(1, 0.0), reading(2, 0.0)])
+            .unwrap();
+    }
+    let gap = ctl.compute(&mut st, &[reading(1, 0.0), None]).unwrap();
+    assert_eq!((gap.used, gap.dropped), (1, 0b10));
+    let back = ctl.compute(&mut st, &[reading(1, 0.0), far]).unwrap();
+    // The same tick from memory where neighbour 2 was never seen.
+    let mut fresh2 = AgentState::new();
+    for _ in 0..4 {
+        ctl.compute(&mut fresh2, &[reading(1, 0.0), None]).unwrap();
+    }
+    let want = ctl.compute(&mut fresh2, &[reading(1, 0.0), far]).unwrap();
+    assert_eq!(back.u, want.u);
+    // The proportional term of neighbour 2 is what changed; no more.
+    let p = v2::<T>(0.0, 3.0);
+    let prop2 = p * (p.norm_squared() - t(1.0));
+    let only1 = ctl
+        .compute(&mut AgentState::new(), &[reading(1, 0.0), None])
+        .unwrap();
+    assert!(((back.u - only1.u) - prop2).norm().as_f64() < 1e-3);
+}
+
+for_both_floats!(per_robot_reacquires_a_primed_neighbour_without_kick);
+
+/// The controller's `max_age` (20 ms here) is inclusive: a reading exactly
+/// that old is used, the next representable age above it is stale.
+fn per_robot_age_limit_is_inclusive<T: Real>() {
+    let (_, x, _, ctl) = agent_zero::<T>();
+    let limit = t::<T>(0.02);
+    let above = if is_f32::<T>() {
+        T::of_f64(f64::from(0.02f32.next_up()))
+    } else {
+        T::of_f64(0.02f64.next_up())
+    };
+    assert!(above > limit);
+    for (age, dropped) in [(limit, 0), (above, 0b10)] {
+        let r2 = reading_of(&x, 2, 0.0).map(|r| NeighbourReading { age, ..r });
+        let out = ctl
+            .compute(&mut AgentState::new(), &[reading_of(&x, 1, 0.0), r2])
+            .unwrap();
+        assert_eq!(out.dropped, dropped, "age {age:?}");
+        assert_eq!(out.used, if dropped == 0 { 2 } else { 1 });
+    }
+}
+
+for_both_floats!(per_robot_age_limit_is_inclusive);
+
 /// The per-robot controller's errors: reading count, a centralised rate,
 /// agent and capacity out of range, bad age limit and gains.
 fn per_robot_errors<T: Real>() {

@@ -243,6 +243,52 @@ fn stale_followers_hold<T: Real>() {
 
 for_both_floats!(stale_followers_hold);
 
+/// `max_age` is inclusive: a reading exactly `max_age` ticks old (10 by
+/// default) is used, one tick older is stale, for the master (a fault) and
+/// for a follower (held, flagged) alike.
+fn age_limit_is_inclusive<T: Real>() {
+    let r = rig::<T>();
+    let max_age = r.hitl.params().max_age();
+    let q1 = r.q0[1] + v3(0.05, 0.02, 0.0);
+    let aged = |age: u32| {
+        [
+            FollowerReading {
+                age,
+                ..FollowerReading::fresh(q1)
+            },
+            FollowerReading::fresh(r.q0[2]),
+        ]
+    };
+    for (age, stale) in [(max_age, false), (max_age + 1, true)] {
+        // The master at the age limit, or one tick past it.
+        let mut s = r.hitl.new_state();
+        let followers = aged(0);
+        let master = HitlInput {
+            master_age: age,
+            ..input(r.q0[0], Vector3::zeros(), &followers)
+        };
+        let out = r.hitl.tick(&mut s, &master);
+        let want = stale.then_some(HitlFault::MasterStale);
+        assert_eq!(out.flags.fault, want, "master age {age}");
+        // Follower 1 at the limit, or past it: used, or held and flagged.
+        let mut s = r.hitl.new_state();
+        r.hitl
+            .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &aged(0)));
+        let out = r
+            .hitl
+            .tick(&mut s, &input(r.q0[0], Vector3::zeros(), &aged(age)));
+        assert_eq!(out.flags.fault, None, "follower age {age}");
+        assert_eq!(out.flags.stale, if stale { 0b010 } else { 0 }, "age {age}");
+        assert_eq!(
+            out.follower_rates[1] == Vector3::zeros(),
+            stale,
+            "age {age}"
+        );
+    }
+}
+
+for_both_floats!(age_limit_is_inclusive);
+
 /// The rig's state, of law (9) on three agents in 3D.
 type State<T> = HitlState<T, ModifiedState<T, 3, 3, 3>, 3>;
 
