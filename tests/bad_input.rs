@@ -188,14 +188,50 @@ fn exact_solver_report_finite<T: Real>() {
         .unwrap();
         let mut st = ModifiedState::<T, 2, 3, 3>::new();
         let mut u = [Vector2::zeros(); 3];
-        if let Ok(rep) = law.compute(&mut st, LawInput::positions(&x), &mut u) {
-            let s = rep.solver.unwrap();
-            assert!(s.relative_residual.finite(), "{s:?}");
-            assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
-        }
+        let rep = law
+            .compute(&mut st, LawInput::positions(&x), &mut u)
+            .unwrap();
+        let s = rep.solver.unwrap();
+        assert!(s.relative_residual.finite(), "{s:?}");
+        assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
     }
 }
 for_both_floats!(exact_solver_report_finite);
+
+/// A solve that truly runs out of iterations is `Ok`, reported as not
+/// converged (so the report is not clean), with the last iterate: one CG
+/// step on a 6-unknown system leaves a residual far above the tolerance.
+fn exact_solver_out_of_iterations<T: Real>() {
+    let (f, x) = law_fixture::<T>();
+    let run = |max_iterations: usize| {
+        let solver = ExactSolver::try_new(t(1e-6), max_iterations).unwrap();
+        let law =
+            ModifiedLaw::uniform(f.clone(), t(1.0), t(0.5), RateSource::Exact(solver)).unwrap();
+        let mut st = ModifiedState::<T, 2, 3, 3>::new();
+        let mut u = [Vector2::zeros(); 3];
+        let rep = law
+            .compute(&mut st, LawInput::positions(&x), &mut u)
+            .unwrap();
+        (rep, u)
+    };
+    let (short, u1) = run(1);
+    let s = short.solver.unwrap();
+    assert!(!s.converged && s.iterations == 1, "{s:?}");
+    assert!(s.relative_residual > t(1e-3), "{s:?}");
+    assert!(!short.is_clean());
+    let (full, u) = run(500);
+    let s = full.solver.unwrap();
+    assert!(s.converged && s.relative_residual <= t(1e-6), "{s:?}");
+    assert!(full.is_clean());
+    // The short solve returned its one-step iterate, not the solution.
+    let gap = u1
+        .iter()
+        .zip(&u)
+        .map(|(a, b)| (a - b).amax())
+        .fold(T::zero(), T::max);
+    assert!(gap > t(1e-3) && u1.iter().all(|p| p.iter().all(|c| c.finite())));
+}
+for_both_floats!(exact_solver_out_of_iterations);
 
 /// Bug (fuzz `laws`): `VelocityLimit::try_new` accepted a `v_max` whose
 /// square overflowed, so `|u|² ≤ v_max²` held for every vector, infinite
@@ -306,6 +342,20 @@ fn step_bound_bad_inputs<T: Real>() {
         StepBound::try_new(&law, &x, &mut ws[..10]),
         Err(LawError::BufferTooSmall { .. })
     ));
+    // The conservative estimate checks the same things first.
+    assert_eq!(
+        StepBound::estimate(&law, &bad, &mut ws),
+        Err(LawError::NonFinitePosition { agent: 2 })
+    );
+    assert!(matches!(
+        StepBound::estimate(&law, &x, &mut ws[..2]),
+        Err(LawError::BufferTooSmall {
+            needed: 3,
+            got: 2,
+            ..
+        })
+    ));
+    assert!(StepBound::estimate(&law, &x, &mut ws[..3]).is_ok());
     let b = StepBound::try_new(&law, &x, &mut ws).unwrap();
     for p in [f64::NAN, f64::INFINITY, 0.0, -1.0] {
         assert!(!b.check(t(p)).stable, "period {p}");

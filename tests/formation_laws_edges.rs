@@ -210,10 +210,19 @@ fn saturation<T: Real>() {
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
     assert_eq!((rep.count, rep.first), (1, Some(1)));
     assert_eq!(u[0], v2(3.0, -4.0));
-    assert!(matches!(
-        lim.apply(&mut u, Some(&mut [false; 1])),
-        Err(LawError::BufferTooSmall { .. })
-    ));
+    // A short flag buffer is refused with nothing changed: `u[0]` is over
+    // the limit and stays as it was, and so does the flag.
+    let before = u;
+    let mut flags = [true; 1];
+    assert_eq!(
+        lim.apply(&mut u, Some(&mut flags)),
+        Err(LawError::BufferTooSmall {
+            buffer: "flags",
+            needed: 2,
+            got: 1
+        })
+    );
+    assert_eq!((u, flags), (before, [true]));
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(
             VelocityLimit::try_new(t::<T>(bad)),
