@@ -494,6 +494,77 @@ fn check_agent_output<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
     Ok(())
 }
 
+/// Law (9) with the filtered rate, over five ticks of a moving formation,
+/// against an `f64` oracle written from the formulas and fed the same
+/// (rounded) inputs:
+/// `u_i = −Σ_{k=(i,j)} (δ_k e_k + η_k r_k)(x_i − x_j)` (and `+` at `j`),
+/// `e_k = |x_i − x_j|² − d_k²`, `r_n = r_{n−1} + α((e_n − e_{n−1})/T − r_{n−1})`,
+/// `α = ω_c T/(1 + ω_c T)`, `r = 0` on the priming tick. The tolerance is
+/// the rounding of each term, a few units `ε` of the type: on the
+/// proportional term, and on the rate `ε |e|` amplified by the difference's
+/// `2/T`, times `η |z|`. So it sees an error of a few per cent in the rate
+/// term in `f32` as well as in `f64`.
+fn check_filtered_reference<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseError> {
+    let (period, cutoff) = (0.01, 30.0);
+    let filt = DifferenceFilter::try_new(T::of_f64(period), T::of_f64(cutoff)).unwrap();
+    let m = modified::<T, D>(c, 1.0, RateSource::Filtered(filt));
+    let g = m.formation().graph();
+    let rounded = |v: f64| T::of_f64(v).as_f64();
+    let delta: Vec<f64> = c.delta.iter().map(|&v| rounded(v)).collect();
+    let eta: Vec<f64> = c.eta.iter().map(|&v| rounded(v)).collect();
+    let d2: Vec<f64> = m
+        .formation()
+        .distances_squared()
+        .iter()
+        .map(|v| v.as_f64())
+        .collect();
+    let alpha = cutoff * period / (1.0 + cutoff * period);
+    let x0 = points::<f64, D>(&c.x, c.n);
+    let vel = points::<f64, D>(&c.v, c.n);
+    let (mut e_prev, mut r) = (vec![0.0; g.edge_count()], vec![0.0; g.edge_count()]);
+    let mut st = State::<T, D>::new();
+    let mut u = zeros::<T, D>(c.n);
+    for tick in 0..5 {
+        let xt: Vec<SVector<T, D>> = x0
+            .iter()
+            .zip(&vel)
+            .map(|(p, w)| from64(&(p + w * (tick as f64 * period))))
+            .collect();
+        m.compute(&mut st, LawInput::positions(&xt), &mut u)
+            .unwrap();
+        let x: Vec<SVector<f64, D>> = xt.iter().map(to64).collect();
+        let mut want = zeros::<f64, D>(c.n);
+        let mut tol = vec![0.0; c.n];
+        for (k, ed) in g.edges().iter().enumerate() {
+            let z = x[ed.i] - x[ed.j];
+            let e = z.norm_squared() - d2[k];
+            r[k] = if tick == 0 {
+                0.0
+            } else {
+                r[k] + alpha * ((e - e_prev[k]) / period - r[k])
+            };
+            e_prev[k] = e;
+            let term = z * (delta[k] * e + eta[k] * r[k]);
+            want[ed.i] -= term;
+            want[ed.j] += term;
+            let size = (z.norm_squared() + d2[k]) * z.norm();
+            let t = delta[k] * size + eta[k] * (r[k].abs() * z.norm() + 2.0 / period * size);
+            tol[ed.i] += t;
+            tol[ed.j] += t;
+        }
+        for i in 0..c.n {
+            let err = (to64(&u[i]) - want[i]).amax();
+            prop_assert!(
+                err <= 16.0 * T::EPSILON.as_f64() * tol[i] + 1e-30,
+                "tick {tick} agent {i}: {} vs {want:?}, error {err}, tolerance scale {}",
+                to64(&u[i]),
+                tol[i]
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Runs a property check in 2D and 3D, each for `f32` and `f64`.
 macro_rules! prop_all {
     ($name:ident, $check:ident, $cases:expr) => {
@@ -513,4 +584,9 @@ prop_all!(eta_zero_equals_gradient, check_eta_zero, 64);
 prop_all!(potential_never_increases, check_descent, 32);
 prop_all!(exact_closed_loop_solves_nine, check_exact, 64);
 prop_all!(per_robot_matches_whole_formation, check_per_robot, 32);
+prop_all!(
+    filtered_law_matches_f64_oracle,
+    check_filtered_reference,
+    64
+);
 prop_all!(agent_output_is_entry_of_whole_call, check_agent_output, 32);
