@@ -633,10 +633,15 @@ fn bad_inputs_every_agent_linked<T: Real>() {
 
 for_both_floats!(bad_inputs_every_agent_linked);
 
-/// Coincident agents: finite output, the collapsed edge flagged.
+/// Coincident agents: the collapsed edge is flagged and adds nothing, and
+/// the other edges still act. Agents 1 and 2 coincide 1.5 m from agent 0
+/// (edge 2 collapsed; edges 0 and 1 too long, `e = 1.25 m²`), so (6) gives
+/// `u_0 = −Σ e z = (3.75, 0)` and `u_1 = u_2 = (−1.875, 0)` m/s. With every
+/// agent coincident, every edge is collapsed and `u = 0` is all that is
+/// left to check: finite, flagged.
 fn coincident<T: Real>() {
     let (f, _) = triangle::<T>();
-    let x = [v2::<T>(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.0)]; // 1 and 2 coincide: edge 2
+    let x = [v2::<T>(0.0, 0.0), v2(1.5, 0.0), v2(1.5, 0.0)];
     let g6 = GradientLaw::uniform(f.clone(), t(1.0)).unwrap();
     let mut u = [Vector2::zeros(); 3];
     let rep = g6
@@ -644,7 +649,10 @@ fn coincident<T: Real>() {
         .unwrap();
     assert_eq!((rep.collapsed_edges, rep.first_collapsed), (1, Some(2)));
     assert!(!rep.is_clean());
-    assert!(u.iter().all(|p| p.iter().all(|c| c.finite())));
+    let want = [v2::<T>(3.75, 0.0), v2(-1.875, 0.0), v2(-1.875, 0.0)];
+    for (a, b) in u.iter().zip(&want) {
+        assert!((a - b).amax() <= t(1e-6), "{a} vs {b}");
+    }
     let x_all = [v2::<T>(0.5, 0.5); 3];
     for r in [
         RateSource::Measured,

@@ -571,13 +571,23 @@ fn virtual_wall_energy<T: Real>() {
 }
 
 /// The passivity report rests on `g_D`, `g_M` peaking at `ωT = π`: check
-/// the Colgate–Schenkel integrand on a dense grid for several `ω_c T`.
+/// the Colgate–Schenkel integrand on a dense grid for several `ω_c T`,
+/// with the filter coefficients `(β, γ)` the library computed, which must
+/// be Tustin's `β = (2 − ω_cT)/(2 + ω_cT)`, `γ = 2ω_c/(2 + ω_cT)`.
 fn passivity_peak_at_nyquist() {
     let p = 1e-3;
     for wt in [0.01, 0.2, 0.7, 1.0, 1.5, 1.9, 2.0] {
         let wc = wt / p;
-        let beta = (2.0 - wt) / (2.0 + wt);
-        let gamma = 2.0 * wc / (2.0 + wt);
+        let cfg = Impedance::<f64>::builder(p, wc).build().expect("valid");
+        let (beta, gamma) = cfg.filter_coefficients();
+        assert!(
+            (beta - (2.0 - wt) / (2.0 + wt)).abs() <= 1e-15,
+            "β {beta} at {wt}"
+        );
+        assert!(
+            (gamma - 2.0 * wc / (2.0 + wt)).abs() <= 1e-12 * gamma,
+            "γ {gamma} at {wt}"
+        );
         let n = 4000;
         for i in 1..=n {
             let th = core::f64::consts::PI * i as f64 / n as f64;
