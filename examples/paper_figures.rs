@@ -68,18 +68,8 @@ fn run(law: LawKind, feedback: bool) -> Result<(Summary<f64>, Trace), Box<dyn Er
 /// A row of the first table: the errors over the first 5 s and the rest
 /// of the run, the peak distance error and the force.
 fn print_row(title: &str, s: &Summary<f64>) {
-    let dist_peak = s.distance.whole.peak();
-    println!(
-        "| {title} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} |",
-        s.first_rms() * 1e3,
-        s.first_peak() * 1e3,
-        s.later_rms() * 1e3,
-        s.later_peak() * 1e3,
-        s.worst_rotated(|w| w.first.rms()) * 1e3,
-        dist_peak * 1e3,
-        s.force.whole.rms(),
-        s.force.whole.peak(),
-    );
+    let [a, b, c, d, e, f, g, h] = s.paper_row();
+    println!("| {title} | {a:.2} | {b:.2} | {c:.2} | {d:.2} | {e:.2} | {f:.2} | {g:.3} | {h:.3} |");
 }
 
 /// The second table: whole-run and periodic errors, the formation's

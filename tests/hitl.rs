@@ -983,15 +983,17 @@ fn long_run_stays_bounded() {
     );
     assert_eq!(sum.faults, 0);
     // The translation-only error includes the formation's free rotation
-    // about the leader, which a distance-based law does not control, so it
-    // is bounded by the shape's size; the rotation-fitted error and the
-    // distance errors measure the shape itself.
-    assert!(sum.later_peak().is_finite() && sum.later_peak() < 0.4);
+    // about the leader, which a distance-based law does not control; the
+    // rotation-fitted error and the distance errors measure the shape
+    // itself. Each bound is about 20-30 % above what the run measures
+    // (later peak 0.211 m, rotated 0.021 / 0.027 m, distance 0.019 m,
+    // offset 0.019 m), so a loop that slowly drifts or grows fails it.
+    assert!(sum.later_peak().is_finite() && sum.later_peak() < 0.25);
     for r in &sum.error_rotated {
-        assert!(r.later.peak() < 0.05);
+        assert!(r.later.peak() < 0.035);
     }
-    assert!(sum.distance.later.peak() < 0.05);
-    assert!(sum.peak_reference_offset < 0.1);
+    assert!(sum.distance.later.peak() < 0.025);
+    assert!(sum.peak_reference_offset < 0.025);
 }
 
 /// `tick_into` is `tick` writing in place: the same outputs and states tick

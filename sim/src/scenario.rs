@@ -195,6 +195,25 @@ impl<T: Real> Summary<T> {
         f(&self.error_rotated[0]).max(f(&self.error_rotated[1]))
     }
 
+    /// The row of the paper's table (the README's first table), in its
+    /// units: the followers' error RMS and peak over the first window and
+    /// over the later one (mm), the rotation-fitted (shape) error RMS over
+    /// the first window (mm), the peak distance error (mm), and the haptic
+    /// force's RMS and peak (N), each the worse of the two followers.
+    pub fn paper_row(&self) -> [T; 8] {
+        let mm = T::of_f64(1e3);
+        [
+            self.first_rms() * mm,
+            self.first_peak() * mm,
+            self.later_rms() * mm,
+            self.later_peak() * mm,
+            self.worst_rotated(|w| w.first.rms()) * mm,
+            self.distance.whole.peak() * mm,
+            self.force.whole.rms(),
+            self.force.whole.peak(),
+        ]
+    }
+
     /// The leader's RMS speed over the intention's over the whole run: below
     /// one when the hand is held back.
     pub fn leader_speed_ratio(&self) -> T {

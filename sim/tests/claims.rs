@@ -139,3 +139,45 @@ fn a_slow_leader_keeps_the_formation() {
         assert_eq!(s.rate_limited_ticks, 0, "{law:?}");
     }
 }
+
+/// The README's first table (the paper's, at the documented gains) is what
+/// the scenario computes: every figure within 2 % of a fresh run. A change
+/// that moves the table fails here until the README is updated.
+#[test]
+fn the_readme_table_is_what_the_scenario_gives() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
+        .expect("README.md");
+    let row = |title: &str| -> Vec<f64> {
+        let table = readme
+            .split("| run | 0–5 s RMS (mm)")
+            .nth(1)
+            .expect("README has the paper table");
+        let line = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {title} |")))
+            .unwrap_or_else(|| panic!("README has no row {title:?}"));
+        line.split('|')
+            .skip(2)
+            .filter(|c| !c.trim().is_empty())
+            .map(|c| c.trim().parse().expect("a number"))
+            .collect()
+    };
+    for (title, law, feedback) in [
+        ("law (6), no feedback", LawKind::Gradient, false),
+        ("law (9), no feedback", LawKind::Modified, false),
+        ("law (9) + haptic feedback", LawKind::Modified, true),
+    ] {
+        let want = row(title);
+        let got = PaperScenario::<f64>::paper(law, feedback)
+            .run(|_| {})
+            .unwrap()
+            .paper_row();
+        assert_eq!(want.len(), got.len(), "{title}");
+        for (col, (w, g)) in want.iter().zip(&got).enumerate() {
+            assert!(
+                (g / w - 1.0).abs() <= 0.02,
+                "{title}, column {col}: README {w}, run {g}"
+            );
+        }
+    }
+}

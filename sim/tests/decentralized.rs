@@ -37,10 +37,10 @@ fn keeps_the_formation_with_delay_and_dropouts() {
     let s = scenario(20, 0.3).run().unwrap();
     assert!(s.dropped > 0);
     let pk = |w: &hitl_sim::WindowedStats<f64>| w.first.peak().max(w.later.peak());
-    // Degraded, but held: the distance errors stay within twice the
-    // centralised ones and below 5 cm.
+    // Degraded, but held: 20 ms of delay and 30 % loss cost the distance
+    // errors about 12 % (30.5 mm against 27.2 mm); the bound allows 25 %.
     let (c, d) = (pk(&clean.central_distance), pk(&s.decentral_distance));
-    assert!(d.is_finite() && d < 2.0 * c && d < 0.05, "{d} vs {c}");
+    assert!(d.is_finite() && d > c && d < 1.25 * c, "{d} vs {c}");
 }
 
 #[test]
