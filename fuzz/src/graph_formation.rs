@@ -207,16 +207,53 @@ fn formation<T: Real, const D: usize>(b: &mut Bytes, g: Graph<N, E>) {
         let mut ws = vec![T::zero(); (D * n) * (D * n)];
         if n <= 6 {
             if let Ok(sb) = StepBound::try_new(&law, &x, &mut ws) {
-                let tol = if is_f32::<T>() { 1e30 } else { 1e300 };
-                if x.iter().all(|p| p.iter().all(|v| v.as_f64().abs() < 1e3)) {
-                    assert!(sb.lambda_max().finite() && sb.lambda_max().as_f64() < tol);
-                }
+                check_lambda_bracket(&law, &x, sb.lambda_max());
                 let period: T = b.real();
                 let _ = sb.check(period);
             }
         }
         let _ = StepBound::estimate(&law, &x, &mut ws);
     }
+}
+
+/// The exact `λ_max = 2δ λ_max(RᵀR)` lies between two bounds computed here
+/// in f64 from the edges alone: `4δ max_k |z_k|²` below (a diagonal entry
+/// of `RRᵀ` is `2|z_k|²`, and `λ_max(RᵀR) = λ_max(RRᵀ)`), and the
+/// conservative `4δ max_i Σ_{k∋i} |z_k|²` above (Gershgorin on `RᵀR`), each
+/// widened by the rounding of the type. Only for moderate positions, where
+/// nothing overflows.
+fn check_lambda_bracket<T: Real, const D: usize>(
+    law: &GradientLaw<T, N, E>,
+    x: &[SVector<T, D>],
+    lambda: T,
+) {
+    if !x.iter().all(|p| p.iter().all(|v| v.as_f64().abs() < 1e3)) {
+        return;
+    }
+    let g = law.formation().graph();
+    // Uniform gains: one δ for every edge (none without edges: λ_max = 0).
+    let delta = law.delta().first().map_or(0.0, |d| d.as_f64());
+    let mut row = vec![0.0f64; g.agent_count()];
+    let mut edge_max = 0.0f64;
+    for e in g.edges() {
+        let z2: f64 = (0..D)
+            .map(|r| (x[e.i][r].as_f64() - x[e.j][r].as_f64()).powi(2))
+            .sum();
+        edge_max = edge_max.max(z2);
+        row[e.i] += z2;
+        row[e.j] += z2;
+    }
+    let (lo, hi) = (
+        4.0 * delta * edge_max,
+        4.0 * delta * row.iter().fold(0.0f64, |a, &b| a.max(b)),
+    );
+    let eps = if is_f32::<T>() { 1e-4 } else { 1e-10 };
+    let l = lambda.as_f64();
+    assert!(l.is_finite(), "λ_max {l}");
+    assert!(
+        l >= lo * (1.0 - eps) - 1e-30 && l <= hi * (1.0 + eps) + 1e-30,
+        "λ_max {l} outside [{lo}, {hi}]"
+    );
 }
 
 /// The documented errors of [`Formation::from_distances`].
