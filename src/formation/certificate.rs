@@ -488,8 +488,82 @@ fn modal<T: Real, const E: usize>(
     (stable, rho, Method::Modal { modes })
 }
 
-/// A `3 × 3` block matrix of `E × E` blocks: the full map on `(e, s, ζ)`.
-type Blocks<T, const E: usize> = [[SMatrix<T, E, E>; 3]; 3];
+/// The full map on `(e, s, ζ)`: a `3 × 3` block matrix of `E × E` blocks,
+/// live in the first `m` rows and columns of each block (zero beyond), so
+/// that its products cost `O(m³)` for the `m` edges of the graph, not for
+/// the capacity `E`.
+#[derive(Clone)]
+struct FullMap<T: Real, const E: usize> {
+    blocks: [[SMatrix<T, E, E>; 3]; 3],
+    m: usize,
+}
+
+impl<T: Real, const E: usize> FullMap<T, E> {
+    fn zeros(m: usize) -> Self {
+        Self {
+            blocks: [[SMatrix::zeros(); 3]; 3],
+            m,
+        }
+    }
+
+    /// `‖A‖_F²`.
+    fn frob2(&self) -> T {
+        let mut s = T::zero();
+        for b in self.blocks.iter().flatten() {
+            let mut sb = T::zero();
+            for c in 0..self.m {
+                for r in 0..self.m {
+                    let v = b.get((r, c)).copied().unwrap_or(T::zero());
+                    sb += v * v;
+                }
+            }
+            s += sb;
+        }
+        s
+    }
+
+    /// `A ← k A`.
+    fn scale(&mut self, k: T) {
+        for b in self.blocks.iter_mut().flatten() {
+            for c in 0..self.m {
+                for r in 0..self.m {
+                    if let Some(v) = b.get_mut((r, c)) {
+                        *v *= k;
+                    }
+                }
+            }
+        }
+    }
+
+    /// `out ← A²`: block `(i, j)` is `Σ_k A_ik A_kj`, each product over the
+    /// live `m × m` (entries read by `get`: `m ≤ E`).
+    fn square_into(&self, out: &mut Self) {
+        let m = self.m;
+        let at = |b: &SMatrix<T, E, E>, r: usize, c: usize| {
+            b.get((r, c)).copied().unwrap_or(T::zero())
+        };
+        for (a_row, out_row) in self.blocks.iter().zip(out.blocks.iter_mut()) {
+            for (j, o) in out_row.iter_mut().enumerate() {
+                for r in 0..m {
+                    for c in 0..m {
+                        let mut s = T::zero();
+                        let column = self.blocks.iter().filter_map(|row_k| row_k.get(j));
+                        for (a_ik, a_kj) in a_row.iter().zip(column) {
+                            let mut p = T::zero();
+                            for l in 0..m {
+                                p += at(a_ik, r, l) * at(a_kj, l, c);
+                            }
+                            s += p;
+                        }
+                        if let Some(x) = o.get_mut((r, c)) {
+                            *x = s;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
 
 /// Per-edge gains: the full map and its spectral radius (Gelfand).
 fn full_map<T: Real, const E: usize>(
@@ -508,44 +582,75 @@ fn full_map<T: Real, const E: usize>(
 
 /// The map `(e, s, ζ) ↦ (e⁺, s⁺, ζ⁺)` of the module docs, with the neutral
 /// directions `P` (the kernel of `G`, which no `e = 2R_F δx` reaches)
-/// mapped to zero: `e⁺ = (I − P) e + T ζ⁺`, `ζ⁺ = (1 − β)(I − P) ζ + β ν`.
+/// mapped to zero: `e⁺ = (I − P) e + T ζ⁺`, `ζ⁺ = (1 − β)(I − P) ζ + β ν`,
+/// `s⁺ = f_e e + f_s s`. The gains are diagonal, so each term of
+/// `ν = −K (c_e ∘ e) − G (c_s ∘ s) − G (c_z ∘ ζ)` scales the columns of `K`
+/// or `G`:
+///
+/// | source | `K` | `c_e` | `c_s` | `c_z` | `f_e` | `f_s` |
+/// |---|---|---|---|---|---|---|
+/// | measured | `G` | `δ` | 0 | `η` | 0 | 0 |
+/// | filtered (`α`, `g = α/T_f`) | `G` | `δ + g η` | `η` | 0 | `−α g` | `1 − α` |
+/// | exact | `G (I + HG)⁻¹` | `δ` | 0 | 0 | 0 | 0 |
+///
 /// `None` when `I + HG` (exact source) is not invertible in the type.
 fn build_map<T: Real, const E: usize>(
     gram: &EdgeGram<T, E>,
     model: &Model<T>,
     delta: &[T],
     eta: &[T],
-) -> Option<Blocks<T, E>> {
+) -> Option<FullMap<T, E>> {
     let (t, b, m) = (model.t, model.beta, gram.m);
-    let z = SMatrix::<T, E, E>::zeros();
-    let diag = |v: &dyn Fn(usize) -> T| SMatrix::<T, E, E>::from_fn(|i, j| {
-        if i == j && i < m { v(i) } else { T::zero() }
-    });
-    let id = diag(&|_| T::one());
-    let dd = diag(&|k| delta.get(k).copied().unwrap_or(T::zero()));
-    let hh = diag(&|k| eta.get(k).copied().unwrap_or(T::zero()));
+    let (zero, one) = (T::zero(), T::one());
+    let gain = |v: &[T], k: usize| v.get(k).copied().unwrap_or(zero);
     let g = &gram.g;
-    // ν = n_e e + n_s s + n_z ζ, and the filter row (s⁺ = f_e e + f_s s).
-    let (n_e, n_s, n_z, f_e, f_s) = match model.rate {
-        Rate::Measured => (-(g * dd), z, -(g * hh), z, z),
-        Rate::Filtered { a, g: ag } => (
-            -(g * (dd + hh * ag)),
-            -(g * hh),
-            z,
-            id * (-(a * ag)),
-            id * (T::one() - a),
-        ),
+    let (k, f_e, f_s) = match model.rate {
+        Rate::Measured => (*g, zero, zero),
+        Rate::Filtered { a, g: ag } => (*g, -(a * ag), one - a),
         Rate::Exact => {
-            // Padded with the identity beyond m, so it stays invertible.
-            let s = SMatrix::<T, E, E>::identity() + hh * g;
-            let k = g * s.try_inverse()?;
-            (-(k * dd), z, z, z, z)
+            // `I + HG`, padded with the identity beyond m so that it stays
+            // invertible.
+            let s = SMatrix::<T, E, E>::from_fn(|r, c| {
+                let i = if r == c { one } else { zero };
+                let g_rc = g.get((r, c)).copied().unwrap_or(zero);
+                i + if r < m { gain(eta, r) * g_rc } else { zero }
+            });
+            (g * s.try_inverse()?, zero, zero)
         }
     };
-    let keep = id - ker_projector(gram);
-    let z_row = [n_e * b, n_s * b, keep * (T::one() - b) + n_z * b];
-    let e_row = [keep + z_row[0] * t, z_row[1] * t, z_row[2] * t];
-    Some([e_row, [f_e, f_s, z], z_row])
+    // (c_e, c_s, c_z) of column `l`.
+    let scales = |l: usize| {
+        let (d, h) = (gain(delta, l), gain(eta, l));
+        match model.rate {
+            Rate::Measured => [d, zero, h],
+            Rate::Filtered { g: ag, .. } => [d + h * ag, h, zero],
+            Rate::Exact => [d, zero, zero],
+        }
+    };
+    let p = ker_projector(gram);
+    let entry = |x: &SMatrix<T, E, E>, r: usize, c: usize| {
+        x.get((r, c)).copied().unwrap_or(zero)
+    };
+    let mut a = FullMap::<T, E>::zeros(m);
+    for r in 0..m {
+        for c in 0..m {
+            let [c_e, c_s, c_z] = scales(c);
+            let keep = if r == c { one } else { zero } - entry(&p, r, c);
+            let g_rc = entry(g, r, c);
+            let nu = [-(entry(&k, r, c) * c_e), -(g_rc * c_s), -(g_rc * c_z)];
+            let z_row = [nu[0] * b, nu[1] * b, keep * (one - b) + nu[2] * b];
+            let e_row = [keep + z_row[0] * t, z_row[1] * t, z_row[2] * t];
+            let s_row = if r == c { [f_e, f_s, zero] } else { [zero; 3] };
+            for (row, values) in a.blocks.iter_mut().zip([e_row, s_row, z_row]) {
+                for (block, v) in row.iter_mut().zip(values) {
+                    if let Some(x) = block.get_mut((r, c)) {
+                        *x = v;
+                    }
+                }
+            }
+        }
+    }
+    Some(a)
 }
 
 /// The orthogonal projector onto the kernel of `G` (within the first `m`
@@ -581,42 +686,22 @@ fn ker_projector<T: Real, const E: usize>(gram: &EdgeGram<T, E>) -> SMatrix<T, E
     p
 }
 
-/// `‖A‖_F²` of a block matrix.
-fn frob2<T: Real, const E: usize>(a: &Blocks<T, E>) -> T {
-    a.iter().flatten().fold(T::zero(), |s, b| s + b.norm_squared())
-}
-
-/// `A²`, rescaled to unit Frobenius norm; returns the norm it had.
-fn square_normalised<T: Real, const E: usize>(a: &Blocks<T, E>, out: &mut Blocks<T, E>) -> T {
-    for (i, row) in out.iter_mut().enumerate() {
-        for (j, o) in row.iter_mut().enumerate() {
-            *o = a[i][0] * a[0][j] + a[i][1] * a[1][j] + a[i][2] * a[2][j];
-        }
-    }
-    let n = sqrt(frob2(out));
-    if n > T::zero() && n.finite() {
-        let inv = T::one() / n;
-        out.iter_mut().flatten().for_each(|b| *b *= inv);
-    }
-    n
-}
-
 /// Gelfand's formula by repeated squaring: after `j` squarings of `A`
 /// (rescaled to unit norm each time, the scales `s_i` kept), the estimate is
 /// `‖A^{2^j}‖_F^{1/2^j} = ‖A‖ · Π_i s_i^{1/2^i}`, an upper bound on `ρ`
 /// that converges to it.
-fn gelfand<T: Real, const E: usize>(mut a: Blocks<T, E>) -> T {
-    let n0 = sqrt(frob2(&a));
+fn gelfand<T: Real, const E: usize>(mut a: FullMap<T, E>) -> T {
+    let n0 = sqrt(a.frob2());
     if n0 <= T::zero() || !n0.finite() {
         return n0;
     }
-    let inv = T::one() / n0;
-    a.iter_mut().flatten().for_each(|b| *b *= inv);
+    a.scale(T::one() / n0);
     let squarings = if T::EPSILON < c(1e-10) { 40 } else { 24 };
     let mut est = n0;
-    let mut b = a;
+    let mut b = a.clone();
     for j in 0..squarings {
-        let s = square_normalised(&a, &mut b);
+        a.square_into(&mut b);
+        let s = sqrt(b.frob2());
         if s <= T::zero() {
             // Nilpotent to the type's precision.
             return T::zero();
@@ -624,6 +709,7 @@ fn gelfand<T: Real, const E: usize>(mut a: Blocks<T, E>) -> T {
         if !s.finite() {
             return s;
         }
+        b.scale(T::one() / s);
         let mut f = s;
         for _ in 0..=j {
             f = sqrt(f);
