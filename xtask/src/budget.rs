@@ -5,7 +5,7 @@
 //! | Cortex-M4 tick (`Hitl::tick_into`, f32), instructions net of the harness | `count-m4`, region `tick` | ≤ 2,600 |
 //! | tick stack high-water mark, bytes | `count-m4`, stack painting | ≤ 2,048 (2 KiB) |
 //! | control path (f32-only image), bytes | `count-m4`, call-graph closure of the tick | ≤ 36,864 (36 KiB) |
-//! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 26,624 (26 KiB), provisional |
+//! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 22,528 (22 KiB) |
 //! | host elbow FK+J, f64, instructions per call (harness included) | `count-host`, `fkj/elbow/f64` | 208 + 10 % |
 //! | host law (6), 3D, f64, 1,000 agents, instructions per edge | `count-host`, `law6/3d/1000/f64` | 48.05 + 10 % |
 //! | elbow FK+J, `k`'s count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/k` | ≥ 24 |
@@ -22,10 +22,14 @@
 //! The flash budget was set as one figure, control path plus construction
 //! ≤ 36 KiB, when construction was about 6.8 KB. Construction now also
 //! certifies the sampled law (9) (the certificate refuses a loop unstable
-//! at its own period), about 25 KB of set-up code that the tick never
-//! runs, so the two are gated apart: the control path keeps the 36 KiB, and
-//! construction has a provisional ceiling just above what it measures, to
-//! catch regressions until its budget is decided.
+//! at its own period) and checks the shape (realisability, the pebble
+//! game), set-up code that the tick never runs, so the two are gated apart:
+//! the control path keeps the 36 KiB, and construction has a ceiling just
+//! above what it measures (22,216 B), to catch regressions. One combined
+//! 36 KiB gate would leave construction about 4.5 KB beside today's control
+//! path (32,370 B), less than the validating constructors of the arms, the
+//! impedance law and the formation take without any certificate (see
+//! `docs/performance.md#flash`).
 
 /// One gated figure.
 #[derive(Clone, Copy, Debug)]
@@ -77,11 +81,11 @@ pub const M4_CONTROL_PATH: Budget = Budget {
 };
 
 /// Construction (reachable from `build`, not from the tick), f32-only
-/// image: provisional (see the module docs).
+/// image (see the module docs).
 pub const M4_CONSTRUCTION: Budget = Budget {
     figure: "Cortex-M4 construction",
     unit: "bytes",
-    limit: 26.0 * 1024.0,
+    limit: 22.0 * 1024.0,
     bound: Bound::AtMost,
 };
 
