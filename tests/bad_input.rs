@@ -17,6 +17,7 @@ use hitl_formation::formation::{
     LawInput, ModifiedLaw, ModifiedState, NeighbourGains, NeighbourReading, RateSource, StepBound,
     VelocityLimit,
 };
+use hitl_formation::framework::FrameworkError;
 use hitl_formation::impedance::{Fault, Impedance, ImpedanceError, ImpedanceState};
 use hitl_formation::{Real, formation::Formation, formation::FormationError, graph::Graph};
 use nalgebra::{Isometry3, Matrix3, Vector2, Vector3};
@@ -300,11 +301,13 @@ fn step_bound_bad_inputs<T: Real>() {
     bad[2].x = t(f64::NAN);
     assert_eq!(
         StepBound::try_new(&law, &bad, &mut ws),
-        Err(LawError::NonFinitePosition { agent: 2 })
+        Err(LawError::Framework(FrameworkError::NonFinitePosition {
+            agent: 2
+        }))
     );
     assert!(matches!(
         StepBound::try_new(&law, &x, &mut ws[..10]),
-        Err(LawError::BufferTooSmall { .. })
+        Err(LawError::Framework(FrameworkError::BufferTooSmall { .. }))
     ));
     let b = StepBound::try_new(&law, &x, &mut ws).unwrap();
     for p in [f64::NAN, f64::INFINITY, 0.0, -1.0] {

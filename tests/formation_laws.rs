@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use hitl_formation::formation::*;
+use hitl_formation::framework::FrameworkError;
 use hitl_formation::{Real, formation::Formation};
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
@@ -489,7 +490,9 @@ fn check_agent_output<T: Real, const D: usize>(c: &Case) -> Result<(), TestCaseE
     bad[e.j][0] = T::of_f64(f64::NAN);
     prop_assert_eq!(
         g.compute_agent(&mut (), LawInput::positions(&bad), e.i, &mut scratch),
-        Err(LawError::NonFinitePosition { agent: e.j })
+        Err(LawError::Framework(FrameworkError::NonFinitePosition {
+            agent: e.j
+        }))
     );
     Ok(())
 }

@@ -7,6 +7,7 @@ mod common;
 use common::{for_both_floats, is_f32, strip, t, tet_strip, triangle, v2};
 use hitl_formation::error::{Limit, Value};
 use hitl_formation::formation::*;
+use hitl_formation::framework::FrameworkError;
 use hitl_formation::{Real, formation::Formation, graph::Graph};
 use nalgebra::{SVector, Vector2};
 
@@ -111,19 +112,21 @@ fn gain_check_answers<T: Real>() {
     assert!(!b.check(t(f64::NAN)).stable && !b.check(t(-1.0)).stable);
     assert!(matches!(
         StepBound::try_new(&law, &x, &mut ws[..35]),
-        Err(LawError::BufferTooSmall { .. })
+        Err(LawError::Framework(FrameworkError::BufferTooSmall { .. }))
     ));
     let bad = [x[0], v2(f64::NAN, 0.0), x[2]];
     assert_eq!(
         StepBound::try_new(&law, &bad, &mut ws),
-        Err(LawError::NonFinitePosition { agent: 1 })
+        Err(LawError::Framework(FrameworkError::NonFinitePosition {
+            agent: 1
+        }))
     );
     assert_eq!(
         StepBound::estimate(&law, &x[..2], &mut ws),
-        Err(LawError::PositionCount {
+        Err(LawError::Framework(FrameworkError::PositionCount {
             expected: 3,
             got: 2
-        })
+        }))
     );
 }
 
@@ -212,7 +215,7 @@ fn saturation<T: Real>() {
     assert_eq!(u[0], v2(3.0, -4.0));
     assert!(matches!(
         lim.apply(&mut u, Some(&mut [false; 1])),
-        Err(LawError::BufferTooSmall { .. })
+        Err(LawError::Framework(FrameworkError::BufferTooSmall { .. }))
     ));
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         assert_eq!(
@@ -424,7 +427,9 @@ fn bad_positions<T: Real>() {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             let mut x = good;
             x[agent].y = t(bad);
-            let want = Err(LawError::NonFinitePosition { agent });
+            let want = Err(LawError::Framework(FrameworkError::NonFinitePosition {
+                agent,
+            }));
             let mut u = [v2::<T>(7.0, 7.0); 4];
             assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
@@ -485,18 +490,18 @@ fn bad_counts_and_buffers<T: Real>() {
     let mut u = [Vector2::zeros(); 4];
     assert_eq!(
         g6.compute(&mut (), LawInput::positions(&good[..3]), &mut u),
-        Err(LawError::PositionCount {
+        Err(LawError::Framework(FrameworkError::PositionCount {
             expected: 4,
             got: 3
-        })
+        }))
     );
     assert!(matches!(
         g6.compute(&mut (), LawInput::positions(&good), &mut u[..3]),
-        Err(LawError::BufferTooSmall {
+        Err(LawError::Framework(FrameworkError::BufferTooSmall {
             needed: 4,
             got: 3,
             ..
-        })
+        }))
     ));
     let mut st = ModifiedState::<T, 2, 4, 3>::new();
     assert_eq!(
@@ -529,7 +534,8 @@ fn overflowing_positions<T: Real>() {
         Err(e) => {
             assert!(matches!(
                 e,
-                LawError::NonFiniteOutput { .. } | LawError::NonFinitePosition { .. }
+                LawError::NonFiniteOutput { .. }
+                    | LawError::Framework(FrameworkError::NonFinitePosition { .. })
             ));
             assert!(u.iter().all(|p| *p == Vector2::zeros()));
         }
@@ -591,7 +597,9 @@ fn bad_inputs_every_agent_linked<T: Real>() {
                     for axis in 0..2 {
                         let mut x = base;
                         x[agent][axis] = t(bad);
-                        let want = Err(LawError::NonFinitePosition { agent });
+                        let want = Err(LawError::Framework(FrameworkError::NonFinitePosition {
+                            agent,
+                        }));
                         let mut u = [v2::<T>(7.0, 7.0); 4];
                         assert_eq!(g6.compute(&mut (), LawInput::positions(&x), &mut u), want);
                         assert!(u.iter().all(|p| *p == Vector2::zeros()));

@@ -12,6 +12,7 @@ use hitl_formation::formation::{
     GradientLaw, LawError, LawInput, LawReport, ModifiedLaw, ModifiedState, NeighbourGains,
     NeighbourReading, RateSource, VelocityLimit,
 };
+use hitl_formation::framework::FrameworkError;
 use hitl_formation::{Real, formation::Formation, graph::Graph};
 use nalgebra::SVector;
 
@@ -262,7 +263,13 @@ fn drive<T: Real, const D: usize, L: FormationLaw<T, D>>(
                         "output not zeroed on {e:?}"
                     );
                 } else {
-                    assert!(matches!(e, LawError::BufferTooSmall { .. }), "{e:?}");
+                    assert!(
+                        matches!(
+                            e,
+                            LawError::Framework(FrameworkError::BufferTooSmall { .. })
+                        ),
+                        "{e:?}"
+                    );
                 }
                 if ulen >= n && x.len() == n && finite_slice(&x) {
                     // Then the error is about velocities or overflow.

@@ -60,6 +60,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::{Limit, Value};
 use crate::formation::law::check_parameter;
 use crate::formation::{DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource};
+use crate::framework::check_positions;
 use crate::math::{Square, symmetric_eigenvalues};
 use crate::graph::Graph;
 use crate::math::{Real, c, sqrt};
@@ -768,15 +769,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// The edge Gram at `x_star`, checked.
     fn gram_at<const D: usize>(&self, x_star: &[SVector<T, D>]) -> Result<EdgeGram<T, E>, LawError> {
         let n = self.formation().graph().agent_count();
-        if x_star.len() != n {
-            return Err(LawError::PositionCount {
-                expected: n,
-                got: x_star.len(),
-            });
-        }
-        if let Some(agent) = x_star.iter().position(|p| p.iter().any(|v| !v.finite())) {
-            return Err(LawError::NonFinitePosition { agent });
-        }
+        check_positions(n, x_star)?;
         Ok(EdgeGram::at(self.formation().graph(), self.follower(), x_star))
     }
 
@@ -810,7 +803,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// of Gelfand's formula): a set-up call.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::NonFinitePosition`].
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)).
     pub fn certify_at<const D: usize>(
         &self,
         lp: &SampledLoop<T>,

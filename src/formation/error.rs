@@ -63,27 +63,6 @@ pub enum LawError {
         /// The agent.
         agent: usize,
     },
-    /// The number of positions differs from the number of agents.
-    PositionCount {
-        /// Agents in the formation.
-        expected: usize,
-        /// Positions given.
-        got: usize,
-    },
-    /// A position has a NaN or infinite coordinate.
-    NonFinitePosition {
-        /// The agent.
-        agent: usize,
-    },
-    /// An output buffer or workspace is too short.
-    BufferTooSmall {
-        /// The buffer's parameter name.
-        buffer: &'static str,
-        /// Length needed.
-        needed: usize,
-        /// Length given.
-        got: usize,
-    },
     /// The call needs velocities (measured edge rates, or the exact closed
     /// loop with leaders) and none were given.
     MissingVelocities,
@@ -145,8 +124,13 @@ pub enum LawError {
     /// triangle of the graph): a realisation of the shape must be given
     /// ([`ModifiedLaw::certify_at`](crate::formation::ModifiedLaw::certify_at)).
     RealisationNeeded,
-    /// A formation error (positions, distances, buffers), shown as it is.
+    /// A formation error (distances, triangles, the graph), shown as it is.
     Formation(FormationError),
+    /// A position or buffer error, the framework's checks
+    /// ([`FrameworkError::PositionCount`],
+    /// [`FrameworkError::NonFinitePosition`],
+    /// [`FrameworkError::BufferTooSmall`]), shown as it is.
+    Framework(FrameworkError),
 }
 
 impl LawError {
@@ -197,22 +181,6 @@ impl fmt::Display for LawError {
                 )
             }
             Self::DuplicateLeader { agent } => write!(f, "agent {agent} named leader twice"),
-            // The position and buffer errors are the framework's, worded
-            // as there.
-            Self::PositionCount { expected, got } => {
-                FrameworkError::PositionCount { expected, got }.fmt(f)
-            }
-            Self::NonFinitePosition { agent } => FrameworkError::NonFinitePosition { agent }.fmt(f),
-            Self::BufferTooSmall {
-                buffer,
-                needed,
-                got,
-            } => FrameworkError::BufferTooSmall {
-                buffer,
-                needed,
-                got,
-            }
-            .fmt(f),
             Self::MissingVelocities => write!(f, "this law needs velocities and none were given"),
             Self::VelocityCount { expected, got } => {
                 write!(f, "{got} velocities given for {expected} agents")
@@ -242,34 +210,49 @@ impl fmt::Display for LawError {
             ),
             Self::Unstable { .. } | Self::Flexible | Self::RealisationNeeded => self.fmt_setup(f),
             Self::Formation(e) => fmt::Display::fmt(&e, f),
+            Self::Framework(e) => fmt::Display::fmt(&e, f),
         }
     }
 }
 
 impl core::error::Error for LawError {}
 
+/// A formation error that is the framework's position or buffer check
+/// becomes [`LawError::Framework`], so that each error has one form.
 impl From<FormationError> for LawError {
     fn from(e: FormationError) -> Self {
-        Self::Formation(e)
+        match e {
+            FormationError::Framework(e) => Self::Framework(e),
+            e => Self::Formation(e),
+        }
     }
 }
 
-/// The framework's position and buffer checks, as the laws report them
-/// (the same variants, the same words).
 impl From<FrameworkError> for LawError {
     fn from(e: FrameworkError) -> Self {
-        match e {
-            FrameworkError::PositionCount { expected, got } => Self::PositionCount { expected, got },
-            FrameworkError::NonFinitePosition { agent } => Self::NonFinitePosition { agent },
-            FrameworkError::BufferTooSmall {
-                buffer,
-                needed,
-                got,
-            } => Self::BufferTooSmall {
-                buffer,
-                needed,
-                got,
-            },
-        }
+        Self::Framework(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate alloc;
+    use alloc::format;
+
+    /// A framework error reaches a law error in one form, whether it comes
+    /// straight from the framework's checks or through a formation's, and
+    /// shows the framework's words with no prefix of its own.
+    #[test]
+    fn framework_errors_have_one_form_and_their_own_words() {
+        let inner = FrameworkError::NonFinitePosition { agent: 3 };
+        let direct = LawError::from(inner);
+        let via_formation = LawError::from(FormationError::Framework(inner));
+        assert_eq!(direct, LawError::Framework(inner));
+        assert_eq!(via_formation, direct);
+        assert_eq!(format!("{direct}"), format!("{inner}"));
+        assert_eq!(format!("{direct}"), "position of agent 3 must be finite");
+        let shape = FormationError::NonFiniteDistance { edge: 1 };
+        assert_eq!(LawError::from(shape), LawError::Formation(shape));
     }
 }

@@ -181,8 +181,10 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     /// output layout and error behaviour.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::NonFiniteOutput`].
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)),
+    /// [`LawError::NonFiniteOutput`].
     fn compute(
         &self,
         _state: &mut (),

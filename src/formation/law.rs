@@ -5,6 +5,7 @@ use nalgebra::SVector;
 
 use crate::error::{Limit, Value};
 use crate::formation::{Formation, LawError};
+use crate::framework::{FrameworkError, check_len};
 use crate::graph::{Edge, Graph};
 use crate::math::{FiniteCheck, Real, all_finite, c};
 
@@ -183,8 +184,9 @@ pub trait FormationLaw<T: Real, const D: usize> {
     /// Computes the inputs into `u[..n]`.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], velocity errors where velocities
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)), velocity errors where velocities
     /// are read, [`LawError::NonFiniteOutput`] on overflow.
     fn compute(
         &self,
@@ -371,20 +373,15 @@ pub(crate) fn prepare<'u, T: Real, const D: usize, const N: usize>(
     x: &[SVector<T, D>],
     u: &'u mut [SVector<T, D>],
 ) -> Result<&'u mut [SVector<T, D>], LawError> {
-    if u.len() < n {
-        return Err(LawError::BufferTooSmall {
-            buffer: "u",
-            needed: n,
-            got: u.len(),
-        });
-    }
+    check_len("u", n, u.len())?;
     let u = &mut u[..n];
     zero_out::<T, D, N>(u);
     if x.len() != n {
-        return Err(LawError::PositionCount {
+        return Err(FrameworkError::PositionCount {
             expected: n,
             got: x.len(),
-        });
+        }
+        .into());
     }
     Ok(u)
 }
@@ -493,7 +490,7 @@ fn finish_cold<T: Real, const D: usize>(
 ) -> Result<(), LawError> {
     let bad = |p: &SVector<T, D>| !all_finite(p.as_slice());
     let err = if let Some(agent) = x.iter().position(bad) {
-        Some(LawError::NonFinitePosition { agent })
+        Some(FrameworkError::NonFinitePosition { agent }.into())
     } else if let Some(agent) = v.and_then(|v| v.iter().position(bad)) {
         Some(LawError::NonFiniteVelocity { agent })
     } else {
@@ -775,10 +772,11 @@ pub(crate) fn agent_pass<T: Real, const D: usize, M>(
     mut coef: impl FnMut(&EdgeTerm<T>, M, &Edge, &SVector<T, D>, T) -> T,
 ) -> Result<SVector<T, D>, LawError> {
     if x.len() != n {
-        return Err(LawError::PositionCount {
+        return Err(FrameworkError::PositionCount {
             expected: n,
             got: x.len(),
-        });
+        }
+        .into());
     }
     if a >= n {
         return Err(LawError::AgentOutOfRange { agent: a, n });
@@ -832,7 +830,7 @@ fn agent_pass_cold<T: Real, const D: usize>(
     let first_bad =
         |s: &[SVector<T, D>]| (0..s.len()).find(|&k| involved(k) && s.get(k).is_some_and(bad));
     if let Some(agent) = first_bad(x) {
-        LawError::NonFinitePosition { agent }
+        FrameworkError::NonFinitePosition { agent }.into()
     } else if let Some(agent) = v.and_then(first_bad) {
         LawError::NonFiniteVelocity { agent }
     } else {

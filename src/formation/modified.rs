@@ -848,8 +848,10 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     /// layout and error behaviour; on error the filter memory is reset.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::MissingVelocities`],
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)),
+    /// [`LawError::MissingVelocities`],
     /// [`LawError::VelocityCount`], [`LawError::NonFiniteVelocity`],
     /// [`LawError::NonFiniteOutput`].
     fn compute(

@@ -4,6 +4,7 @@ use nalgebra::SVector;
 
 use crate::error::{Limit, Value};
 use crate::formation::LawError;
+use crate::framework::FrameworkError;
 use crate::math::{Real, Scaled, all_finite, sqrt};
 use crate::formation::law::check_parameter;
 
@@ -128,7 +129,7 @@ impl<T: Real> VelocityLimit<T> {
     /// long) it receives `true` for each saturated agent, `false` otherwise.
     ///
     /// # Errors
-    /// [`LawError::BufferTooSmall`] when `flags` is shorter than `u` (then
+    /// [`FrameworkError::BufferTooSmall`] (as [`LawError::Framework`]) when `flags` is shorter than `u` (then
     /// nothing is changed).
     pub fn apply<const D: usize>(
         &self,
@@ -154,11 +155,12 @@ impl<T: Real> VelocityLimit<T> {
         if let Some(f) = flags.as_deref()
             && f.len() < u.len()
         {
-            return Err(LawError::BufferTooSmall {
+            return Err(FrameworkError::BufferTooSmall {
                 buffer: "flags",
                 needed: u.len(),
                 got: f.len(),
-            });
+            }
+            .into());
         }
         let mut rep = SaturationReport {
             count: 0,

@@ -82,8 +82,9 @@ impl<T: Real> StepBound<T> {
     /// `workspace` needs `(D n)²` scalars. `O((D n)³)`: a set-up call.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::NonFinitePosition`],
-    /// [`LawError::BufferTooSmall`].
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall)).
     pub fn try_new<const D: usize, const N: usize, const E: usize>(
         law: &GradientLaw<T, N, E>,
         x_star: &[SVector<T, D>],
