@@ -48,7 +48,7 @@ use core::fmt;
 
 use nalgebra::{SVector, Vector2};
 
-use crate::graph::Graph;
+use crate::graph::{Adjacency, Graph};
 use crate::math::{self, Real, norm};
 
 /// What is wrong with a framework, its positions or a buffer passed in.
@@ -506,124 +506,278 @@ pub struct PebbleReport {
 /// The number of independent edges is the generic rank of `R`, and the graph
 /// is generically rigid iff it reaches `2n − 3` (Laman's theorem).
 ///
-/// Fixed storage of `O(N + E)`; time `O(n·|E|)` per pebble search.
+/// Fixed storage of `O(N + E)`. Each pebble search follows the accepted
+/// edges out of the agents it reaches, read from the graph's adjacency in
+/// `O(deg)`: `O(n + |E|)` per search at worst, and on a graph whose free
+/// pebbles stay near the edges being added (a strip, built along its
+/// length) a few agents.
 pub fn pebble_game_2d<const N: usize, const E: usize>(graph: &Graph<N, E>) -> PebbleReport {
-    let n = graph.agent_count();
-    let edges = graph.edges();
-    let mut pebbles = [2u8; N];
-    // accepted[k]: edge k is in the independent set; tail[k]: the agent the
-    // accepted edge is directed away from (it "owns" the edge).
-    let mut accepted = [false; E];
-    let mut tail = [0usize; E];
-    let mut visited = [false; N];
-    let mut via = [0usize; N];
-    let mut stack = [0usize; N];
-    let mut independent = 0usize;
+    pebble_game(&Adjacency::new(graph))
+}
 
-    for (k, e) in edges.iter().enumerate() {
-        let (u, v) = (e.i, e.j);
-        // The graph keeps `u, v < n ≤ N` and `k < |E| ≤ E`; skipping what
-        // would be out of range keeps the game free of panics.
-        if u.max(v) >= N || k >= E || n > N {
-            continue;
-        }
-        for root in [u, v] {
-            while pebbles.get(root).is_some_and(|&p| p < 2) {
-                visited[..n].fill(false);
-                visited[u] = true;
-                visited[v] = true;
-                if !find_pebble(
-                    root,
-                    edges,
-                    &accepted,
-                    &mut tail,
-                    &mut pebbles,
-                    &mut visited,
-                    &mut via,
-                    &mut stack,
-                ) {
-                    break;
-                }
-            }
-        }
-        if pebbles[u] + pebbles[v] == 4 {
-            accepted[k] = true;
-            tail[k] = u;
-            pebbles[u] -= 1;
-            independent += 1;
-        }
-    }
+/// [`pebble_game_2d`] on a graph's adjacency, built by the caller (who
+/// may need it for other checks too).
+pub(crate) fn pebble_game<const N: usize, const E: usize>(
+    adj: &Adjacency<'_, N, E>,
+) -> PebbleReport {
+    let graph = adj.graph();
+    let mut game = PebbleGame::new(adj);
+    let independent = graph
+        .edges()
+        .iter()
+        .enumerate()
+        .filter(|&(k, e)| game.insert(k, e.i, e.j))
+        .count();
+    let (n, m) = (graph.agent_count(), graph.edge_count());
     let full = full_rank(n, 2);
     PebbleReport {
         independent,
-        redundant: edges.len() - independent,
+        redundant: m - independent,
         rigid: independent == full,
-        minimally_rigid: independent == full && edges.len() == full,
+        minimally_rigid: independent == full && m == full,
     }
 }
 
-/// Searches along directed accepted edges from `root` for an agent with a
-/// free pebble; on success moves it to `root`, reversing the path.
-#[allow(clippy::too_many_arguments)]
-fn find_pebble<const N: usize>(
-    root: usize,
-    edges: &[crate::graph::Edge],
-    accepted: &[bool],
-    tail: &mut [usize],
-    pebbles: &mut [u8; N],
-    visited: &mut [bool; N],
-    via: &mut [usize; N],
-    stack: &mut [usize; N],
-) -> bool {
-    let mut top = 1usize;
-    stack[0] = root;
-    while let Some(&x) = top.checked_sub(1).and_then(|t| stack.get(t)) {
-        top -= 1;
-        let mut found = None;
-        for (k, e) in edges.iter().enumerate() {
-            let (Some(&true), Some(&owner)) = (accepted.get(k), tail.get(k)) else {
-                continue;
-            };
-            if owner != x {
-                continue;
-            }
-            let y = if e.i == x { e.j } else { e.i };
-            // `y < N` by the graph, and each agent is stacked at most once:
-            // the `get`s below always succeed, and keep the search free of
-            // panics.
-            let Some(seen) = visited.get_mut(y) else {
-                continue;
-            };
-            if *seen {
-                continue;
-            }
-            *seen = true;
-            via[y] = k;
-            if pebbles[y] > 0 {
-                found = Some(y);
-                break;
-            }
-            if let Some(slot) = stack.get_mut(top) {
-                *slot = y;
-                top += 1;
-            }
-        }
-        if let Some(y) = found {
-            // Move the pebble from y back to root: each edge on the path
-            // is re-covered by its head, so it reverses.
-            pebbles[y] -= 1;
-            let mut w = y;
-            while w != root {
-                let Some(owner) = via.get(w).and_then(|&k| tail.get_mut(k)) else {
-                    break;
-                };
-                core::mem::swap(owner, &mut w);
-            }
-            pebbles[root] += 1;
-            return true;
+/// The state of the (2,3) pebble game: the free pebbles on each agent, the
+/// accepted edges and their directions, the rigid sets found so far, and
+/// the scratch of the searches.
+///
+/// Every access is a `get`: the graph keeps agents below `N` and labels
+/// below `E`, and each agent is stacked at most once per search, so none
+/// fails, and the game is free of panics.
+struct PebbleGame<'a, 'g, const N: usize, const E: usize> {
+    adj: &'a Adjacency<'g, N, E>,
+    pebbles: [u8; N],
+    /// Edge `k` is in the independent set.
+    accepted: [bool; E],
+    /// The agent accepted edge `k` is directed away from (it "owns" the
+    /// edge and paid its pebble).
+    tail: [usize; E],
+    /// The rigid set each agent was last put in (0: none). Agents with the
+    /// same non-zero set are in one generically rigid set of the edges so
+    /// far, so an edge between them is redundant without a search. Sets
+    /// only grow (rigidity is kept as edges are added), so a label stays
+    /// true; an agent moved to a newer set is only forgotten by the older.
+    set: [u32; N],
+    /// The last set number handed out.
+    sets: u32,
+    /// For an agent outside a set: the set and the agent of it its first
+    /// accepted edge into that set reached. A second accepted edge into the
+    /// same set, at another agent, makes the agent rigid with the set
+    /// (two bars to a rigid body, Henneberg's vertex addition).
+    anchor: [(u32, usize); N],
+    /// `seen[a] == search`: agent `a` was reached by the current search
+    /// (a counter, so that starting a search clears nothing).
+    seen: [u32; N],
+    search: u32,
+    /// The accepted edge the current search reached each agent by.
+    via: [usize; N],
+    stack: [usize; N],
+}
+
+impl<'a, 'g, const N: usize, const E: usize> PebbleGame<'a, 'g, N, E> {
+    fn new(adj: &'a Adjacency<'g, N, E>) -> Self {
+        Self {
+            adj,
+            pebbles: [2; N],
+            accepted: [false; E],
+            tail: [0; E],
+            set: [0; N],
+            sets: 0,
+            anchor: [(0, 0); N],
+            seen: [0; N],
+            search: 0,
+            via: [0; N],
+            stack: [0; N],
         }
     }
-    false
+
+    fn free(&self, a: usize) -> u8 {
+        self.pebbles.get(a).copied().unwrap_or(0)
+    }
+
+    fn set_of(&self, a: usize) -> u32 {
+        self.set.get(a).copied().unwrap_or(0)
+    }
+
+    /// Decides whether edge `k = (u, v)` is independent of the edges
+    /// before it, and accepts it if so. An edge inside a known rigid set is
+    /// redundant at once; otherwise it gathers as many pebbles as it can on
+    /// `u` and `v` (two each at most), and the edge is independent when all
+    /// four are there.
+    fn insert(&mut self, k: usize, u: usize, v: usize) -> bool {
+        if self.set_of(u) != 0 && self.set_of(u) == self.set_of(v) {
+            return false;
+        }
+        for root in [u, v] {
+            while self.free(root) < 2 && self.fetch(root, [u, v]) {}
+        }
+        if self.free(u) + self.free(v) < 4 {
+            self.record_rigid_set(u, v);
+            return false;
+        }
+        let (Some(accepted), Some(tail), Some(p)) = (
+            self.accepted.get_mut(k),
+            self.tail.get_mut(k),
+            self.pebbles.get_mut(u),
+        ) else {
+            return false;
+        };
+        *accepted = true;
+        *tail = u;
+        *p -= 1;
+        self.attach(u, v);
+        self.attach(v, u);
+        true
+    }
+
+    /// After an accepted edge `(w, p)`: `w` joins `p`'s rigid set on its
+    /// second accepted edge into that set at another agent.
+    fn attach(&mut self, w: usize, p: usize) {
+        let s = self.set_of(p);
+        if s == 0 || s == self.set_of(w) {
+            return;
+        }
+        let Some(anchor) = self.anchor.get_mut(w) else {
+            return;
+        };
+        if anchor.0 == s && anchor.1 != p {
+            if let Some(label) = self.set.get_mut(w) {
+                *label = s;
+            }
+        } else {
+            *anchor = (s, p);
+        }
+    }
+
+    /// Starts a search: no agent is reached yet.
+    fn start_search(&mut self) {
+        self.search = self.search.wrapping_add(1);
+        if self.search == 0 {
+            // Wrapped around: forget every earlier search.
+            self.seen = [0; N];
+            self.search = 1;
+        }
+    }
+
+    /// Marks agent `a` reached by the current search; `false` when it was
+    /// already (or is not an agent).
+    fn reach(&mut self, a: usize) -> bool {
+        match self.seen.get_mut(a) {
+            Some(s) if *s != self.search => {
+                *s = self.search;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The agent accepted edge `k` leads to from `x`, when `x` owns it.
+    fn out_edge(&self, x: usize, k: usize) -> Option<usize> {
+        let owned = self.accepted.get(k).copied().unwrap_or(false) && self.tail.get(k) == Some(&x);
+        owned.then(|| self.adj.graph().edge(k)?.other(x)).flatten()
+    }
+
+    /// Searches depth-first along directed accepted edges from `root`,
+    /// never entering `held` (the edge's endpoints), for an agent with a
+    /// free pebble; on success moves it to `root`, reversing the path.
+    fn fetch(&mut self, root: usize, held: [usize; 2]) -> bool {
+        self.start_search();
+        for a in held {
+            self.reach(a);
+        }
+        let adj = self.adj;
+        let mut top = 0usize;
+        if let Some(slot) = self.stack.get_mut(0) {
+            *slot = root;
+            top = 1;
+        }
+        while let Some(&x) = top.checked_sub(1).and_then(|t| self.stack.get(t)) {
+            top -= 1;
+            for &k in adj.edges_at(x) {
+                let Some(y) = self.out_edge(x, k) else {
+                    continue;
+                };
+                if !self.reach(y) {
+                    continue;
+                }
+                if let Some(w) = self.via.get_mut(y) {
+                    *w = k;
+                }
+                if self.free(y) > 0 {
+                    self.reverse_path(root, y);
+                    return true;
+                }
+                if let Some(slot) = self.stack.get_mut(top) {
+                    *slot = y;
+                    top += 1;
+                }
+            }
+        }
+        false
+    }
+
+    /// Moves a pebble from `y` back to `root` along the search's path: each
+    /// edge on it is re-covered by its head, so it reverses.
+    fn reverse_path(&mut self, root: usize, y: usize) {
+        if let Some(p) = self.pebbles.get_mut(y) {
+            *p -= 1;
+        }
+        let mut w = y;
+        while w != root {
+            let Some(owner) = self.via.get(w).and_then(|&k| self.tail.get_mut(k)) else {
+                break;
+            };
+            core::mem::swap(owner, &mut w);
+        }
+        if let Some(p) = self.pebbles.get_mut(root) {
+            *p += 1;
+        }
+    }
+
+    /// After edge `(u, v)` was found redundant: the agents reachable from
+    /// `u` and `v` along directed accepted edges form a set `R` with no edge
+    /// leaving it, so it spans `2|R| − free(R)` accepted edges (each agent's
+    /// two pebbles are free or pay for an edge it owns). Sparsity keeps
+    /// `free(R) ≥ 3`, and `free(R) = 3` makes `R` tight: rigid, and
+    /// recorded as a new set.
+    fn record_rigid_set(&mut self, u: usize, v: usize) {
+        self.start_search();
+        let (adj, mut len, mut free) = (self.adj, 0usize, 0u32);
+        for a in [u, v] {
+            if self.reach(a)
+                && let Some(slot) = self.stack.get_mut(len)
+            {
+                *slot = a;
+                len += 1;
+                free += u32::from(self.free(a));
+            }
+        }
+        // Breadth-first, so that `stack[..len]` ends up holding all of `R`.
+        let mut head = 0;
+        while let Some(&x) = self.stack.get(head).filter(|_| head < len) {
+            head += 1;
+            for &k in adj.edges_at(x) {
+                let Some(y) = self.out_edge(x, k).filter(|&y| self.reach(y)) else {
+                    continue;
+                };
+                if let Some(slot) = self.stack.get_mut(len) {
+                    *slot = y;
+                    len += 1;
+                    free += u32::from(self.free(y));
+                }
+            }
+        }
+        let Some(s) = self.sets.checked_add(1).filter(|_| free == 3) else {
+            return;
+        };
+        self.sets = s;
+        for i in 0..len {
+            if let Some(label) = self.stack.get(i).and_then(|&a| self.set.get_mut(a)) {
+                *label = s;
+            }
+        }
+    }
 }
 
 /// A reproducible pseudo-random coordinate in `[−1, 1)`: SplitMix64 of

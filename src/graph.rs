@@ -37,6 +37,17 @@ impl Edge {
             None
         }
     }
+
+    /// The other endpoint of this edge, labelled `k`, as a neighbour of
+    /// `agent`; `None` when `agent` is not on the edge.
+    #[inline]
+    fn neighbour_of(&self, agent: usize, k: usize) -> Option<Neighbour> {
+        Some(Neighbour {
+            agent: self.other(agent)?,
+            edge: k,
+            sign: if agent == self.i { 1 } else { -1 },
+        })
+    }
 }
 
 /// A neighbour `j` of an agent `i`, as seen from `i`.
@@ -361,23 +372,10 @@ impl<const N: usize, const E: usize> Graph<N, E> {
     /// The neighbours `N_i` of agent `i` with edge labels and orientation, in
     /// edge-label order. Empty when `i` is not an agent. `O(|E|)`.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = Neighbour> + '_ {
-        self.edges.iter().enumerate().filter_map(move |(k, e)| {
-            if e.i == i {
-                Some(Neighbour {
-                    agent: e.j,
-                    edge: k,
-                    sign: 1,
-                })
-            } else if e.j == i {
-                Some(Neighbour {
-                    agent: e.i,
-                    edge: k,
-                    sign: -1,
-                })
-            } else {
-                None
-            }
-        })
+        self.edges
+            .iter()
+            .enumerate()
+            .filter_map(move |(k, e)| e.neighbour_of(i, k))
     }
 
     /// The number of neighbours of agent `i`.
@@ -412,6 +410,101 @@ impl<const N: usize, const E: usize> Graph<N, E> {
                 return reached == self.n;
             }
         }
+    }
+}
+
+/// The edges at each agent of a [`Graph`], in compressed sparse rows: built
+/// once in `O(N + |E|)`, so that the set-up algorithms (the pebble game,
+/// the realisability checks) find an agent's edges in `O(deg)` rather than
+/// by scanning the edge list. Fixed storage, like the graph's.
+pub(crate) struct Adjacency<'g, const N: usize, const E: usize> {
+    graph: &'g Graph<N, E>,
+    /// Where agent `i`'s labels begin in `labels`; they end where agent
+    /// `i + 1`'s begin, or at `2|E|` for the last agent of the capacity.
+    start: [usize; N],
+    /// The `2|E|` edge labels, two slots per edge (one per endpoint), held
+    /// as `E` pairs because the capacity `2 E` cannot be written as a const
+    /// generic; each agent's labels in increasing order.
+    labels: [[usize; 2]; E],
+}
+
+impl<'g, const N: usize, const E: usize> Adjacency<'g, N, E> {
+    /// The adjacency of `graph`, by a counting sort of the edge labels on
+    /// their endpoints.
+    pub(crate) fn new(graph: &'g Graph<N, E>) -> Self {
+        let mut start = [0usize; N];
+        // Degrees, then their running sums: the end of each agent's slots.
+        for e in graph.edges() {
+            for a in [e.i, e.j] {
+                if let Some(s) = start.get_mut(a) {
+                    *s += 1;
+                }
+            }
+        }
+        let mut end = 0;
+        for s in start.iter_mut() {
+            end += *s;
+            *s = end;
+        }
+        // Filled from the last label down, each agent's slots come out in
+        // increasing label order and its `start` moves back to its first.
+        let mut labels = [[0usize; 2]; E];
+        let slots = labels.as_flattened_mut();
+        for (k, e) in graph.edges().iter().enumerate().rev() {
+            for a in [e.i, e.j] {
+                if let Some(s) = start.get_mut(a) {
+                    *s -= 1;
+                    if let Some(slot) = slots.get_mut(*s) {
+                        *slot = k;
+                    }
+                }
+            }
+        }
+        Self {
+            graph,
+            start,
+            labels,
+        }
+    }
+
+    /// The graph this is the adjacency of.
+    #[inline]
+    pub(crate) fn graph(&self) -> &'g Graph<N, E> {
+        self.graph
+    }
+
+    /// The labels of the edges at agent `i`, in increasing order; empty when
+    /// `i` is not an agent.
+    #[inline]
+    pub(crate) fn edges_at(&self, i: usize) -> &[usize] {
+        let Some(&lo) = self.start.get(i) else {
+            return &[];
+        };
+        let hi = match self.start.get(i + 1) {
+            Some(&hi) => hi,
+            None => 2 * self.graph.edge_count(),
+        };
+        self.labels.as_flattened().get(lo..hi).unwrap_or(&[])
+    }
+
+    /// The neighbours of agent `i`, as [`Graph::neighbours`] gives them (in
+    /// edge-label order), in `O(deg i)`.
+    pub(crate) fn neighbours(&self, i: usize) -> impl Iterator<Item = Neighbour> + '_ {
+        self.edges_at(i)
+            .iter()
+            .filter_map(move |&k| self.graph.edge(k)?.neighbour_of(i, k))
+    }
+
+    /// The label of the edge `{i, j}`, as [`Graph::edge_between`] gives it,
+    /// in `O(min(deg i, deg j))`.
+    pub(crate) fn edge_between(&self, i: usize, j: usize) -> Option<usize> {
+        let (a, b) = if self.edges_at(i).len() <= self.edges_at(j).len() {
+            (i, j)
+        } else {
+            (j, i)
+        };
+        let joins = |k: usize| self.graph.edge(k).and_then(|e| e.other(a)) == Some(b);
+        self.edges_at(a).iter().copied().find(|&k| joins(k))
     }
 }
 
@@ -541,6 +634,28 @@ mod tests {
                 .unwrap()
                 .is_connected()
         );
+    }
+
+    /// The adjacency gives each agent's neighbours and edges exactly as the
+    /// edge-list scans do, on a graph whose labels are not sorted by agent
+    /// and with an isolated agent and spare capacity.
+    #[test]
+    fn adjacency_agrees_with_the_edge_list() {
+        let g = Graph::<7, 9>::from_edges(6, &[(3, 1), (0, 5), (2, 1), (5, 3), (0, 1), (4, 3)])
+            .unwrap();
+        let adj = Adjacency::new(&g);
+        for i in 0..8 {
+            let want: heapless::Vec<Neighbour, 9> = g.neighbours(i).collect();
+            let got: heapless::Vec<Neighbour, 9> = adj.neighbours(i).collect();
+            assert_eq!(got, want, "agent {i}");
+            assert_eq!(adj.edges_at(i).len(), g.degree(i), "agent {i}");
+            for j in 0..8 {
+                assert_eq!(adj.edge_between(i, j), g.edge_between(i, j), "{i}-{j}");
+            }
+        }
+        assert!(adj.edges_at(2).len() == 1 && adj.edges_at(6).is_empty());
+        let empty = Graph::<3, 2>::new(3).unwrap();
+        assert_eq!(Adjacency::new(&empty).neighbours(0).count(), 0);
     }
 
     #[test]

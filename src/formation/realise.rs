@@ -13,7 +13,7 @@
 //! flexible in space too).
 
 use crate::formation::FormationError;
-use crate::graph::Graph;
+use crate::graph::Adjacency;
 use crate::math::{Real, c};
 
 /// The squared-area measure `16 A² / (4 a⁴)` (dimensionless, `= (h_a/a)²`
@@ -56,20 +56,22 @@ fn tolerance<T: Real>() -> T {
 }
 
 /// Refuses distances `d` (m, by edge label) that no configuration meets on
-/// a triangle or tetrahedron of `graph`, or that make a triangle collinear.
-/// Each triangle `i < j < k` is found once from its edge `(i, j)` and the
-/// neighbours `k > j` of `i`, and each tetrahedron from its triangle and
-/// the neighbours `l > k` of `i`: `O(|E| · deg · |E|)` edge look-ups, a
-/// set-up cost.
+/// a triangle or tetrahedron of the graph, or that make a triangle
+/// collinear. Each triangle `i < j < k` is found once from its edge
+/// `(i, j)` and the neighbours `k > j` of `i`, and each tetrahedron from its
+/// triangle and the neighbours `l > k` of `i`, all read from the graph's
+/// adjacency: `O(|E| · deg³)` at most, a set-up cost. The first refused
+/// triangle or tetrahedron is the first in that order (edges by label,
+/// neighbours by edge label).
 pub(crate) fn check_realisable<T: Real, const N: usize, const E: usize>(
-    graph: &Graph<N, E>,
+    adj: &Adjacency<'_, N, E>,
     d: &[T],
 ) -> Result<(), FormationError> {
-    let dist = |i: usize, j: usize| graph.edge_between(i, j).and_then(|k| d.get(k).copied());
-    for (kij, e) in graph.edges().iter().enumerate() {
+    let dist = |i: usize, j: usize| adj.edge_between(i, j).and_then(|k| d.get(k).copied());
+    for (kij, e) in adj.graph().edges().iter().enumerate() {
         let (i, j) = (e.i.min(e.j), e.i.max(e.j));
         let dij = d.get(kij).copied().unwrap_or(T::zero());
-        for nk in graph.neighbours(i).filter(|nb| nb.agent > j) {
+        for nk in adj.neighbours(i).filter(|nb| nb.agent > j) {
             let k = nk.agent;
             let Some(djk) = dist(j, k) else { continue };
             let dik = d.get(nk.edge).copied().unwrap_or(T::zero());
@@ -81,7 +83,7 @@ pub(crate) fn check_realisable<T: Real, const N: usize, const E: usize>(
             if q <= tolerance::<T>() {
                 return Err(FormationError::DegenerateTriangle { agents });
             }
-            check_apexes(graph, d, agents, [dij, dik, djk])?;
+            check_apexes(adj, d, agents, [dij, dik, djk])?;
         }
     }
     Ok(())
@@ -90,13 +92,13 @@ pub(crate) fn check_realisable<T: Real, const N: usize, const E: usize>(
 /// The tetrahedra on the triangle `[i, j, k]` (`i < j < k`, sides
 /// `d_ij, d_ik, d_jk`) with a fourth agent `l > k` adjacent to all three.
 fn check_apexes<T: Real, const N: usize, const E: usize>(
-    graph: &Graph<N, E>,
+    adj: &Adjacency<'_, N, E>,
     d: &[T],
     [i, j, k]: [usize; 3],
     [dij, dik, djk]: [T; 3],
 ) -> Result<(), FormationError> {
-    let dist = |a: usize, b: usize| graph.edge_between(a, b).and_then(|e| d.get(e).copied());
-    for nl in graph.neighbours(i).filter(|nb| nb.agent > k) {
+    let dist = |a: usize, b: usize| adj.edge_between(a, b).and_then(|e| d.get(e).copied());
+    for nl in adj.neighbours(i).filter(|nb| nb.agent > k) {
         let l = nl.agent;
         let (Some(djl), Some(dkl)) = (dist(j, l), dist(k, l)) else {
             continue;

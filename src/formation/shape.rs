@@ -7,8 +7,8 @@ use nalgebra::SVector;
 
 use crate::error::Value;
 use crate::formation::realise::check_realisable;
-use crate::framework::{FrameworkError, check_positions, pebble_game_2d};
-use crate::graph::{Graph, GraphError};
+use crate::framework::{FrameworkError, check_positions, pebble_game};
+use crate::graph::{Adjacency, Graph, GraphError};
 use crate::math::{Real, c, sqrt};
 
 /// What is wrong with a formation, or with the data passed to one.
@@ -207,9 +207,14 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             let _ = dv.push(dk);
             let _ = d2.push(dk * dk);
         }
-        check_realisable(&graph, d)?;
+        // One adjacency for both set-up checks, which read it many times.
+        let rigid = {
+            let adj = Adjacency::new(&graph);
+            check_realisable(&adj, d)?;
+            pebble_game(&adj).rigid
+        };
         Ok(Self {
-            rigid: pebble_game_2d(&graph).rigid,
+            rigid,
             graph,
             d: dv,
             d2,
