@@ -114,3 +114,85 @@ fn check_apexes<T: Real, const N: usize, const E: usize>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+
+    /// The checks as they were written before the adjacency: the same
+    /// scans over the edge list (`Graph::neighbours`, `Graph::edge_between`).
+    fn by_edge_list<const N: usize, const E: usize>(
+        graph: &Graph<N, E>,
+        d: &[f64],
+    ) -> Result<(), FormationError> {
+        let dist = |i: usize, j: usize| graph.edge_between(i, j).and_then(|k| d.get(k).copied());
+        for (kij, e) in graph.edges().iter().enumerate() {
+            let (i, j, dij) = (e.i, e.j, d[kij]);
+            for nk in graph.neighbours(i).filter(|nb| nb.agent > j) {
+                let k = nk.agent;
+                let Some(djk) = dist(j, k) else { continue };
+                let dik = d[nk.edge];
+                let q = triangle_measure([dij, dik, djk]);
+                if q < -tolerance::<f64>() {
+                    return Err(FormationError::ImpossibleTriangle { agents: [i, j, k] });
+                }
+                if q <= tolerance::<f64>() {
+                    return Err(FormationError::DegenerateTriangle { agents: [i, j, k] });
+                }
+                for nl in graph.neighbours(i).filter(|nb| nb.agent > k) {
+                    let l = nl.agent;
+                    let (Some(djl), Some(dkl)) = (dist(j, l), dist(k, l)) else {
+                        continue;
+                    };
+                    let sq = [dij, dik, d[nl.edge], djk, djl, dkl].map(|v| v * v);
+                    if tetrahedron_measure(sq) < -tolerance::<f64>() {
+                        return Err(FormationError::ImpossibleTetrahedron {
+                            agents: [i, j, k, l],
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// On dense random graphs (labels in random order, so that an agent's
+    /// edges are not contiguous) with distances from a small set (so that
+    /// impossible, collinear and possible triangles and tetrahedra all
+    /// occur), the adjacency's checks give exactly the edge-list scan's
+    /// answer, the same first triangle or tetrahedron included.
+    #[test]
+    fn same_answer_as_the_edge_list_scan() {
+        let mut z = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = |m: usize| {
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            (z % m as u64) as usize
+        };
+        let lengths = [1.0, 1.0, 1.0, 1.2, 2.0, 3.0, 0.9];
+        // Accepted, impossible triangle, collinear triangle, impossible
+        // tetrahedron.
+        let mut seen = [0; 4];
+        for _ in 0..400 {
+            let n = 4 + next(5);
+            let mut g = Graph::<8, 28>::new(n).unwrap();
+            for _ in 0..3 * n {
+                let _ = g.add_edge(next(n), next(n));
+            }
+            let d: heapless::Vec<f64, 28> =
+                (0..g.edge_count()).map(|_| lengths[next(lengths.len())]).collect();
+            let want = by_edge_list(&g, &d);
+            assert_eq!(check_realisable(&Adjacency::new(&g), &d), want, "{:?} {d:?}", g.edges());
+            seen[match want {
+                Ok(()) => 0,
+                Err(FormationError::ImpossibleTriangle { .. }) => 1,
+                Err(FormationError::DegenerateTriangle { .. }) => 2,
+                Err(_) => 3,
+            }] += 1;
+        }
+        // Every answer is common, so the comparison means something.
+        assert!(seen.iter().all(|&s| s >= 10), "{seen:?}");
+    }
+}
