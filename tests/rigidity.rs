@@ -6,8 +6,8 @@ mod common;
 use common::{Rng, for_both_floats, from64, prop_for_both_floats, tol, v2, v3};
 use hitl_formation::framework::{FrameworkError, full_rank, generic_rigidity_report};
 use hitl_formation::{
-    Real, formation::Formation, framework::Framework, framework::generic_rigidity,
-    framework::pebble_game_2d, graph::Graph,
+    Real, formation::Formation, formation::FormationError, framework::Framework,
+    framework::generic_rigidity, framework::pebble_game_2d, graph::Graph,
 };
 use nalgebra::{Rotation2, Rotation3, SVector, Vector2, Vector3};
 use proptest::prelude::*;
@@ -306,6 +306,102 @@ proptest! {
         // Another seed, through the allocating wrapper, agrees.
         prop_assert_eq!(p.independent, generic_rigidity_report::<2, 8, 28>(&g).rank);
     }
+}
+
+/// A random graph on `n ≤ 24` agents: `m` distinct random pairs (labels
+/// in random order), from sparse (flexible, several components) to dense
+/// (rigid, many redundant edges), so that the pebble game records rigid
+/// sets, attaches agents to them and refuses edges inside them.
+fn random_larger_graph(seed: u64, n: usize, m: usize) -> Graph<24, 96> {
+    let mut rng = Rng(seed);
+    let mut g = Graph::<24, 96>::new(n).unwrap();
+    while g.edge_count() < m.min(n * (n - 1) / 2) {
+        let _ = g.add_edge(rng.below(n), rng.below(n));
+    }
+    g
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// As above, on graphs of up to 24 agents and 96 edges, where rigid
+    /// sets grow and overlap: the count of independent edges is the rank.
+    #[test]
+    fn pebble_game_equals_numeric_rank_larger(seed in any::<u64>(), n in 9usize..=24, density in 1usize..=4) {
+        let g = random_larger_graph(seed, n, density * n);
+        let p = pebble_game_2d(&g);
+        let r = generic::<2, 24, 96>(&g);
+        prop_assert_eq!(p.independent, r.rank, "graph {:?}", g.edges());
+        prop_assert_eq!(p.rigid, r.infinitesimally_rigid);
+    }
+}
+
+/// Runs `f` on a thread with a stack for 10,000-agent graphs (built by
+/// value, and the pebble game's fixed storage).
+fn with_large_stack(f: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+/// Known answers on 10,000 agents (the edge-list pebble game took minutes
+/// here): the triangulated strip is minimally rigid in the plane and one
+/// edge fewer leaves it flexible; the tetrahedral strip (`3n − 6` edges)
+/// has rank `2n − 3` in the plane, so `n − 3` redundant edges.
+#[test]
+fn pebble_game_on_long_strips() {
+    with_large_stack(|| {
+        const N: usize = 10_000;
+        let strip = Box::new(Graph::<N, { 3 * N }>::triangulated_strip(N).unwrap());
+        let p = pebble_game_2d(&strip);
+        assert!(p.rigid && p.minimally_rigid, "{p:?}");
+        assert_eq!((p.independent, p.redundant), (2 * N - 3, 0));
+        // Without the middle edge of agent N/2's two: flexible, one short.
+        let cut = strip.edge_between(N / 2 - 1, N / 2).unwrap();
+        let mut less = Box::new(Graph::<N, { 3 * N }>::new(N).unwrap());
+        for (k, e) in strip.edges().iter().enumerate() {
+            if k != cut {
+                less.add_edge(e.i, e.j).unwrap();
+            }
+        }
+        let p = pebble_game_2d(&less);
+        assert!(!p.rigid && !p.minimally_rigid, "{p:?}");
+        assert_eq!((p.independent, p.redundant), (2 * N - 4, 0));
+        let tet = Box::new(Graph::<N, { 3 * N }>::tetrahedral_strip(N).unwrap());
+        let p = pebble_game_2d(&tet);
+        assert!(p.rigid && !p.minimally_rigid, "{p:?}");
+        assert_eq!((p.independent, p.redundant), (2 * N - 3, N - 3));
+    });
+}
+
+/// A 10,000-agent tetrahedral strip of unit distances (regular tetrahedra
+/// face to face, which space holds) is a rigid formation; one edge
+/// `(i − 1, i)` stretched to 2.5 m is refused on the first tetrahedron of
+/// the scan that holds it (edges by label, then the third agent, then the
+/// fourth): agents `i − 3 … i`, found from their edge `(i − 3, i − 2)`,
+/// which comes before every edge of a triangle on the stretched edge.
+#[test]
+fn long_strip_formation() {
+    with_large_stack(|| {
+        const N: usize = 10_000;
+        let strip = Box::new(Graph::<N, { 3 * N }>::tetrahedral_strip(N).unwrap());
+        let mut d = vec![1.0; strip.edge_count()];
+        let f =
+            Box::new(Formation::<f64, N, { 3 * N }>::from_distances((*strip).clone(), &d).unwrap());
+        assert!(!f.is_flexible());
+        let i = N / 2;
+        d[strip.edge_between(i - 1, i).unwrap()] = 2.5;
+        let err = Formation::<f64, N, { 3 * N }>::from_distances((*strip).clone(), &d).map(|_| ());
+        assert_eq!(
+            err,
+            Err(FormationError::ImpossibleTetrahedron {
+                agents: [i - 3, i - 2, i - 1, i]
+            })
+        );
+    });
 }
 
 fn rotation3(axis: [f64; 3], angle: f64) -> Rotation3<f64> {
