@@ -7,7 +7,7 @@
 //! | control path (f32-only image), bytes | `count-m4`, call-graph closure of the tick | ≤ 36,864 (36 KiB) |
 //! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 26,624 (26 KiB), provisional |
 //! | host elbow FK+J, f64, instructions per call (harness included) | `count-host`, `fkj/elbow/f64` | 208 + 10 % |
-//! | host law (6), 3D, f64, 1,000 agents, instructions per edge | `count-host`, `law6/3d/1000/f64` | 48.05 + 10 % |
+//! | host law (6), 3D, f64, 10,000 agents, instructions per edge | `count-host`, `law6/3d/10000/f64` | 48.05 + 10 % |
 //! | elbow FK+J, `k`'s count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/k` | ≥ 24 |
 //! | elbow FK+J, Pinocchio's count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/pinocchio` | ≥ 8 |
 //!
@@ -87,12 +87,11 @@ pub const M4_CONSTRUCTION: Budget = Budget {
 
 /// Host elbow FK+J baseline (f64, per call, harness included).
 pub const HOST_FKJ_BASELINE: f64 = 208.0;
-/// Host law (6) baseline (3D, f64, 10,000 agents, per edge), gated on the
-/// 1,000-agent formation: the per-edge count does not depend on the size
-/// there (48.10 at 1,000 agents, 48.05 at 10,000), and the set-up checks
-/// that every formation now passes at construction (the pebble game and
-/// the realisability of its triangles, which scan the edge list) take
-/// minutes natively at 10,000 agents, too long under callgrind in CI.
+/// Host law (6) baseline (3D, f64, 10,000 agents, per edge), gated at the
+/// size it was set at. (It was gated on 1,000 agents while the set-up
+/// checks every formation passes at construction scanned the edge list and
+/// took minutes at 10,000; they now read an adjacency, and the whole count
+/// takes seconds under callgrind.)
 pub const HOST_LAW6_BASELINE: f64 = 48.05;
 
 /// The host gates: workload name in the counting harness, whether the
@@ -110,10 +109,10 @@ pub const HOST: [(&str, bool, Budget); 2] = [
         },
     ),
     (
-        "law6/3d/1000/f64",
+        "law6/3d/10000/f64",
         true,
         Budget {
-            figure: "host law (6) (3D, f64, 1,000 agents, per edge)",
+            figure: "host law (6) (3D, f64, 10,000 agents, per edge)",
             unit: "instructions",
             limit: HOST_LAW6_BASELINE * (1.0 + HOST_SLACK),
             bound: Bound::AtMost,

@@ -235,13 +235,13 @@ mod tests {
     #[test]
     fn host_table_marks_the_gated_rows() {
         let c = Count {
-            name: "law6/3d/1000/f64".into(),
+            name: "law6/3d/10000/f64".into(),
             iters: 10,
-            total: 1_441_500,
-            units: 3_000,
+            total: 14_415_000,
+            units: 30_000,
             unit: "edge".into(),
         };
         let t = host_table(&[c], "valgrind-3.19.0, rustc 1.95.0");
-        assert!(t.contains("| `law6/3d/1000/f64` | 10 | 144150.0 | 48.05 / edge | ≤ 52.86 |"));
+        assert!(t.contains("| `law6/3d/10000/f64` | 10 | 1441500.0 | 48.05 / edge | ≤ 52.86 |"));
     }
 }
