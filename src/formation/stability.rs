@@ -73,6 +73,22 @@ pub struct GainCheck<T> {
     pub max_period: T,
 }
 
+/// The checks of the step bounds' inputs: `x_star` one finite position for
+/// each of `n` agents, `workspace` at least `len` scalars; its first `len`
+/// are returned zeroed.
+fn checked_workspace<'w, T: Real, const D: usize>(
+    x_star: &[SVector<T, D>],
+    n: usize,
+    workspace: &'w mut [T],
+    len: usize,
+) -> Result<&'w mut [T], LawError> {
+    check_positions(n, x_star)?;
+    check_len("workspace", len, workspace.len())?;
+    let w = &mut workspace[..len];
+    w.fill(T::zero());
+    Ok(w)
+}
+
 impl<T: Real> StepBound<T> {
     /// The exact bound of law (6): `λ_max` of `2R(x*)ᵀΔR(x*)` by Jacobi
     /// eigenvalues, with gains and formation from `law`. (For law (9) use
@@ -92,11 +108,8 @@ impl<T: Real> StepBound<T> {
     ) -> Result<Self, LawError> {
         let g = law.formation().graph();
         let n = g.agent_count();
-        check_positions(n, x_star)?;
         let m = D * n;
-        check_len("workspace", m * m, workspace.len())?;
-        let a = &mut workspace[..m * m];
-        a.fill(T::zero());
+        let a = checked_workspace(x_star, n, workspace, m * m)?;
         let two: T = c(2.0);
         for (e, &dk) in g.edges().iter().zip(law.delta()) {
             let z = x_star[e.i] - x_star[e.j];
@@ -138,10 +151,7 @@ impl<T: Real> StepBound<T> {
     ) -> Result<Self, LawError> {
         let g = law.formation().graph();
         let n = g.agent_count();
-        check_positions(n, x_star)?;
-        check_len("workspace", n, workspace.len())?;
-        let s = &mut workspace[..n];
-        s.fill(T::zero());
+        let s = checked_workspace(x_star, n, workspace, n)?;
         for (e, &dk) in g.edges().iter().zip(law.delta()) {
             let w = dk * (x_star[e.i] - x_star[e.j]).norm_squared();
             s[e.i] += w;
