@@ -613,7 +613,12 @@ impl<'a, 'g, const N: usize, const E: usize> PebbleGame<'a, 'g, N, E> {
             while self.free(root) < 2 && self.fetch(root, [u, v]) {}
         }
         if self.free(u) + self.free(v) < 4 {
-            self.record_rigid_set(u, v);
+            // Redundant: one more search from an endpoint short of pebbles
+            // fails too, and what it reaches is a rigid set.
+            let short = if self.free(u) < 2 { u } else { v };
+            if !self.fetch(short, [u, v]) {
+                self.record_rigid_set();
+            }
             return false;
         }
         let (Some(accepted), Some(tail), Some(p)) = (
@@ -680,7 +685,10 @@ impl<'a, 'g, const N: usize, const E: usize> PebbleGame<'a, 'g, N, E> {
 
     /// Searches depth-first along directed accepted edges from `root`,
     /// never entering `held` (the edge's endpoints), for an agent with a
-    /// free pebble; on success moves it to `root`, reversing the path.
+    /// free pebble; on success moves it to `root`, reversing the path. Out
+    /// of line: one copy for its three callers keeps the set-up's flash
+    /// small.
+    #[inline(never)]
     fn fetch(&mut self, root: usize, held: [usize; 2]) -> bool {
         self.start_search();
         for a in held {
@@ -735,45 +743,21 @@ impl<'a, 'g, const N: usize, const E: usize> PebbleGame<'a, 'g, N, E> {
         }
     }
 
-    /// After edge `(u, v)` was found redundant: the agents reachable from
-    /// `u` and `v` along directed accepted edges form a set `R` with no edge
-    /// leaving it, so it spans `2|R| − free(R)` accepted edges (each agent's
-    /// two pebbles are free or pay for an edge it owns). Sparsity keeps
-    /// `free(R) ≥ 3`, and `free(R) = 3` makes `R` tight: rigid, and
-    /// recorded as a new set.
-    fn record_rigid_set(&mut self, u: usize, v: usize) {
-        self.start_search();
-        let (adj, mut len, mut free) = (self.adj, 0usize, 0u32);
-        for a in [u, v] {
-            if self.reach(a)
-                && let Some(slot) = self.stack.get_mut(len)
-            {
-                *slot = a;
-                len += 1;
-                free += u32::from(self.free(a));
-            }
-        }
-        // Breadth-first, so that `stack[..len]` ends up holding all of `R`.
-        let mut head = 0;
-        while let Some(&x) = self.stack.get(head).filter(|_| head < len) {
-            head += 1;
-            for &k in adj.edges_at(x) {
-                let Some(y) = self.out_edge(x, k).filter(|&y| self.reach(y)) else {
-                    continue;
-                };
-                if let Some(slot) = self.stack.get_mut(len) {
-                    *slot = y;
-                    len += 1;
-                    free += u32::from(self.free(y));
-                }
-            }
-        }
-        let Some(s) = self.sets.checked_add(1).filter(|_| free == 3) else {
+    /// After a failed search from `a`, an endpoint of edge `(a, b)` with at
+    /// most one free pebble: the set `R` it reached (with `a` and `b`)
+    /// holds no other free pebble, and every accepted edge directed out of
+    /// an agent of `R` but `b` ends in `R`, or the search would have gone
+    /// on. Each agent's two pebbles are free or pay for an edge it owns, so
+    /// `R` spans at least `2(|R| − 1) − 1 = 2|R| − 3` accepted edges, as many
+    /// as independent edges on `|R|` agents can be: `R` is tight, hence
+    /// rigid, and is recorded as a new set.
+    fn record_rigid_set(&mut self) {
+        let Some(s) = self.sets.checked_add(1) else {
             return;
         };
         self.sets = s;
-        for i in 0..len {
-            if let Some(label) = self.stack.get(i).and_then(|&a| self.set.get_mut(a)) {
+        for (label, &seen) in self.set.iter_mut().zip(&self.seen) {
+            if seen == self.search {
                 *label = s;
             }
         }

@@ -496,15 +496,12 @@ impl<'g, const N: usize, const E: usize> Adjacency<'g, N, E> {
     }
 
     /// The label of the edge `{i, j}`, as [`Graph::edge_between`] gives it,
-    /// in `O(min(deg i, deg j))`.
+    /// in `O(deg i)`. Out of line: the set-up checks call it from several
+    /// places, and one copy keeps their flash small.
+    #[inline(never)]
     pub(crate) fn edge_between(&self, i: usize, j: usize) -> Option<usize> {
-        let (a, b) = if self.edges_at(i).len() <= self.edges_at(j).len() {
-            (i, j)
-        } else {
-            (j, i)
-        };
-        let joins = |k: usize| self.graph.edge(k).and_then(|e| e.other(a)) == Some(b);
-        self.edges_at(a).iter().copied().find(|&k| joins(k))
+        let joins = |k: usize| self.graph.edge(k).and_then(|e| e.other(i)) == Some(j);
+        self.edges_at(i).iter().copied().find(|&k| joins(k))
     }
 }
 
