@@ -29,6 +29,7 @@ use crate::math::Real;
 /// payload equals itself, `0` and `−0` differ), which keeps every error
 /// type `Eq` and lets a test compare an error that carries a NaN.
 #[derive(Clone, Copy, Debug)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Value(f64);
 
 impl Value {
@@ -79,6 +80,7 @@ impl fmt::Display for Value {
 
 /// The range a parameter must lie in, as an error reports it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Limit {
     /// Finite and `> 0`.
@@ -127,6 +129,7 @@ macro_rules! crate_error {
     }) => {
         $(#[$meta])*
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[cfg_attr(feature = "defmt", derive(defmt::Format))]
         #[non_exhaustive]
         pub enum Error {
             $($(#[$doc])* $variant($ty),)*

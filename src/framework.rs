@@ -53,6 +53,7 @@ use crate::math::{self, Real, norm};
 
 /// What is wrong with a framework, its positions or a buffer passed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum FrameworkError {
     /// The number of positions differs from the number of agents.

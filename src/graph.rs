@@ -17,6 +17,7 @@ use heapless::Vec;
 /// The edge vector of the edge is `z_k = x_i − x_j`
 /// (`docs/design.md#conventions`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Edge {
     /// The lower-numbered endpoint.
     pub i: usize,
@@ -56,6 +57,7 @@ pub struct Neighbour {
 
 /// What is wrong with a graph being built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum GraphError {
     /// More agents were asked for than the capacity `N` holds.

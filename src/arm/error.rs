@@ -11,6 +11,7 @@ use crate::Real;
 /// where there is one, the limit it broke (`"> 0"`), never a value of a
 /// fixed float type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum ArmError {
     /// A parameter or an input is NaN or infinite where a finite value is

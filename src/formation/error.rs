@@ -13,6 +13,7 @@ use crate::framework::FrameworkError;
 /// constructors; data errors (counts, non-finite inputs) come from the
 /// control-path calls, which then leave their outputs zeroed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum LawError {
     /// The number of gains differs from the number of edges.

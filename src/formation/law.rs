@@ -56,6 +56,7 @@ impl<'a, T: Real, const D: usize> LawInput<'a, T, D> {
 
 /// How the conjugate-gradient solve of the exact closed loop went.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SolverReport<T> {
     /// Conjugate-gradient iterations used.
     pub iterations: usize,
@@ -69,6 +70,7 @@ pub struct SolverReport<T> {
 
 /// What a successful law call reports beside its output.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct LawReport<T> {
     /// Edges with `|z_k| < COLLAPSED_LENGTH_RATIO · d_k` (coincident agents):
     /// see [`COLLAPSED_LENGTH_RATIO`]. Zero in normal operation.

@@ -60,6 +60,7 @@ fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Optio
 
 /// Which agents a [`VelocityLimit`] scaled.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SaturationReport<T> {
     /// Number of agents scaled down.
     pub count: usize,

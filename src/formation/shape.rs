@@ -13,6 +13,7 @@ use crate::math::{Real, c, sqrt};
 
 /// What is wrong with a formation, or with the data passed to one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum FormationError {
     /// The number of distances differs from the number of edges.

@@ -11,6 +11,7 @@ use super::HitlFault;
 
 /// What a tick flags beside its outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct HitlFlags {
     /// `Some` when the tick gave the safe output. The flags of the outputs
     /// ([`speed_limited`](Self::speed_limited),

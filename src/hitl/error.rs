@@ -14,6 +14,7 @@ use crate::impedance::Fault;
 /// `"max_follower_step"`, and `"rate.sigma0"` or `"rate.lambda_max"` for
 /// the fields of [`rate`](super::HitlBuilder::rate)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum HitlError {
     /// The law has more agents than the loop can hold: the capacity `N`, and
@@ -101,6 +102,7 @@ impl core::error::Error for HitlError {}
 
 /// Why a tick gave the safe output (zero torque, every follower holding).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum HitlFault {
     /// The number of follower readings differs from the number of followers.

@@ -78,6 +78,22 @@ impl<T: Real> FollowerReading<T> {
     }
 }
 
+/// The joint vectors as `[q1, q2, q3]`: nalgebra's vectors have no
+/// `defmt::Format` of their own.
+#[cfg(feature = "defmt")]
+impl<T: Real + defmt::Format> defmt::Format for FollowerReading<T> {
+    fn format(&self, f: defmt::Formatter<'_>) {
+        let qd = self.qd.map(|v| [v.x, v.y, v.z]);
+        defmt::write!(
+            f,
+            "FollowerReading {{ q: {}, qd: {}, age: {} }}",
+            [self.q.x, self.q.y, self.q.z],
+            qd,
+            self.age
+        );
+    }
+}
+
 /// The inputs of one tick.
 ///
 /// `hitl` below is the loop of the [`Hitl`](super::Hitl) example: three

@@ -11,6 +11,7 @@ use crate::math::c;
 
 /// How per-joint torque limits are enforced on `τ = Jᵀ F (+ g)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum TorqueLimitMode {
     /// Scale the haptic part `Jᵀ F` by one factor `s ∈ [0, 1]`, the largest

@@ -9,6 +9,7 @@ use core::fmt;
 /// `"torque_limits"`, `"torque_rate_limit"`, `"device_damping"`), except
 /// [`ImpedanceError::NotPassive`], whose payload names the failing axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum ImpedanceError {
     /// The parameter holds a NaN or an infinity.
@@ -57,6 +58,7 @@ impl core::error::Error for ImpedanceError {}
 /// later update returns zero and the same fault until
 /// [`ImpedanceState::reset`](super::ImpedanceState::reset).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Fault {
     /// An input held a NaN or an infinity; the payload names it

@@ -84,6 +84,7 @@ impl<T: Real> ImpedanceState<T> {
 
 /// What limited or stopped an update. All `false`/`None` is nominal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub struct Status {
     /// The Cartesian force was scaled down to the force limit.
