@@ -143,6 +143,11 @@ impl core::error::Error for GraphError {}
 /// assert_eq!(g.neighbours(0).count(), 3);
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "crate::config::RawGraph<E>", into = "crate::config::RawGraph<E>")
+)]
 pub struct Graph<const N: usize, const E: usize> {
     n: usize,
     edges: Vec<Edge, E>,

@@ -31,6 +31,8 @@ macro_rules! with_math {
 
 with_math! {
     pub mod arm;
+    #[cfg(feature = "serde")]
+    pub mod config;
     pub mod error;
     pub mod formation;
     pub mod framework;

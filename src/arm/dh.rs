@@ -62,6 +62,7 @@ use crate::math::{FiniteCheck, sin_cos};
 
 /// Whether a joint rotates (`q` in rad) or slides (`q` in m).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum JointKind {
     /// Rotation about the joint axis: `θ = q + offset`.
     Revolute,
@@ -71,6 +72,7 @@ pub enum JointKind {
 
 /// Which DH convention a chain's parameters follow (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DhConvention {
     /// Standard (distal) DH: `A = Rz(θ) Tz(d) Tx(a) Rx(α)`.
     Standard,
@@ -93,6 +95,11 @@ pub enum DhConvention {
 /// assert_eq!(hinge.theta_d(0.25), (0.75, 0.1)); // (θ = q + offset, d)
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub enum DhJoint<T> {
     /// A revolute joint: `θ = q + offset`.
     Revolute {
@@ -223,6 +230,12 @@ impl<T: Real> DhJoint<T> {
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawDhChain<T>", into = "crate::config::RawDhChain<T>")
+)]
 pub struct DhChain<T> {
     convention: DhConvention,
     joints: [DhJoint<T>; 3],

@@ -96,6 +96,11 @@ pub(crate) fn col<T: Real, const K: usize>(m: &Matrix3<T>) -> Vector3<T> {
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub enum Kinematics<T> {
     /// Anthropomorphic (elbow) RRR arm.
     Elbow(ElbowDims<T>),
@@ -198,6 +203,12 @@ impl<T: Real> Kinematics<T> {
 /// # Ok::<(), ArmError>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawJointLimits<T>", into = "crate::config::RawJointLimits<T>")
+)]
 pub struct JointLimits<T> {
     /// Lower position limits.
     pub lo: Vector3<T>,
@@ -336,6 +347,12 @@ impl<T: Real> JointLimits<T> {
 /// assert!((p - Vector3::new(0.0, 0.5, 0.7)).norm() < 1e-12);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawArm<T>", into = "crate::config::RawArm<T>")
+)]
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,
     base: Base<T>,

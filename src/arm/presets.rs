@@ -62,6 +62,11 @@ fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
 /// workspace) and where `r = 0` (wrist over the base axis, `q1` free).
 /// `|det J| = a2 a3 |s3| |r|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct ElbowDims<T> {
     /// Shoulder height above the base origin along `z0` (m).
     pub d1: T,
@@ -84,6 +89,11 @@ pub struct ElbowDims<T> {
 /// Singular where `s2 = 0` (stretched or folded in the plane);
 /// `|det J| = a1 a2 |s2|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct ScaraDims<T> {
     /// Height of the arm plane above the base origin (m).
     pub d1: T,
@@ -108,6 +118,11 @@ pub struct ScaraDims<T> {
 /// the vertical through the shoulder, `q1` moves it only if `d2 ≠ 0`);
 /// `|det J| = q3² |s2|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct SphericalDims<T> {
     /// Shoulder height above the base origin (m).
     pub d1: T,
@@ -128,6 +143,11 @@ pub struct SphericalDims<T> {
 ///
 /// Singular where `q3 = 0` (tool on the column axis); `|det J| = |q3|`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct CylindricalDims<T> {
     /// Height of the column base above the base origin (m).
     pub d1: T,
@@ -146,6 +166,11 @@ pub struct CylindricalDims<T> {
 ///
 /// Never singular: `J` is a constant permutation, `|det J| = 1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct CartesianDims<T> {
     /// Position `(ox, oy, oz)` of the tool at `q = 0` (m).
     pub offset: Vector3<T>,

@@ -49,6 +49,12 @@ use crate::math::Real;
 /// assert!((u[0] + u[1] + u[2]).norm() < 1e-12);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawGradientLaw<T, N, E>", into = "crate::config::RawGradientLaw<T, N, E>")
+)]
 pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     formation: Formation<T, N, E>,
     delta: Vec<T, E>,

@@ -41,6 +41,12 @@ use crate::math::{Real, all_finite, c, sqrt};
 /// a neighbour was dropped) only primes the memory: `e_{n−1} := e_n`,
 /// `r_n := 0`. The filter assumes it is called exactly once per period `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawDifferenceFilter<T>", into = "crate::config::RawDifferenceFilter<T>")
+)]
 pub struct DifferenceFilter<T> {
     period: T,
     cutoff: Option<T>,
@@ -176,6 +182,12 @@ impl<T: Real> DifferenceFilter<T> {
 
 /// Settings of the conjugate-gradient solve of the exact closed loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawExactSolver<T>", into = "crate::config::RawExactSolver<T>")
+)]
 pub struct ExactSolver<T> {
     rel_tol: T,
     max_iterations: usize,
@@ -263,6 +275,11 @@ impl<T: Real> Default for ExactSolver<T> {
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub enum RateSource<T> {
     /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
     /// needs [`LawInput::velocities`].
@@ -389,6 +406,12 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawModifiedLaw<T, N, E>", into = "crate::config::RawModifiedLaw<T, N, E>")
+)]
 pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
     gradient: GradientLaw<T, N, E>,
     eta: Vec<T, E>,

@@ -32,6 +32,12 @@ use crate::formation::law::check_parameter;
 /// assert_eq!(flags, [true, false]);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawVelocityLimit<T>", into = "crate::config::RawVelocityLimit<T>")
+)]
 pub struct VelocityLimit<T> {
     v_max: T,
     v_max2: T,

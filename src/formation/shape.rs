@@ -160,6 +160,12 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 /// assert!(f.potential(&x).unwrap() < 1e-20);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawFormation<T, N, E>", into = "crate::config::RawFormation<T, N, E>")
+)]
 pub struct Formation<T: Real, const N: usize, const E: usize> {
     graph: Graph<N, E>,
     d: Vec<T, E>,

@@ -40,6 +40,12 @@ use super::HitlError;
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawHitlParams<T>", into = "crate::config::RawHitlParams<T>")
+)]
 pub struct HitlParams<T: Real> {
     pub(super) period: T,
     pub(super) leak: T,
@@ -204,5 +210,24 @@ fn square<T: Real>(name: &'static str, x: T) -> Result<T, HitlError> {
         Ok(x2)
     } else {
         Err(HitlError::OutOfRange(name))
+    }
+}
+
+/// A file's parameters pass the builder's checks, in the builder's order.
+#[cfg(feature = "serde")]
+impl<T: Real> TryFrom<crate::config::RawHitlParams<T>> for HitlParams<T> {
+    type Error = HitlError;
+    fn try_from(r: crate::config::RawHitlParams<T>) -> Result<Self, HitlError> {
+        RawParams {
+            period: Some(r.period),
+            leak: r.leak,
+            speed_limit: r.speed_limit,
+            rate: r.rate,
+            max_age: r.max_age,
+            max_master_step: r.max_master_step,
+            max_follower_step: r.max_follower_step,
+            freeze_ticks: r.freeze_ticks,
+        }
+        .validate(r.period)
     }
 }

@@ -11,6 +11,7 @@ use crate::math::c;
 
 /// How per-joint torque limits are enforced on `τ = Jᵀ F (+ g)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum TorqueLimitMode {
@@ -58,6 +59,12 @@ pub enum TorqueLimitMode {
 /// # Ok::<(), hitl_formation::impedance::ImpedanceError>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawImpedance<T>", into = "crate::config::RawImpedance<T>")
+)]
 pub struct Impedance<T: Real> {
     pub(crate) period: T,
     pub(crate) cutoff: T,
