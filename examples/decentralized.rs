@@ -3,16 +3,23 @@
 //! to the centralised HITL loop of the same scenario.
 //!
 //! ```text
-//! cargo run --release --example decentralized
+//! cargo run --release --example decentralized [-- --config FILE]
 //! ```
+//!
+//! `--config FILE` takes the base scenario from a TOML or JSON file
+//! (`examples/configs/paper.toml` is the paper's).
 //!
 //! With no delay and no dropouts the two runs agree to rounding; with them
 //! the formation still holds, and the table says by how much it degrades.
 
-use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
+#[path = "common/config.rs"]
+mod config;
+
+use hitl_sim::{DecentralizedScenario, LawKind};
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
-    let base = PaperScenario::<f64>::paper(LawKind::Modified, false);
+    let (file, _) = config::take_config(std::env::args().collect())?;
+    let base = config::scenario(file.as_deref(), LawKind::Modified, false)?;
     println!(
         "{:>9} {:>8} {:>16} {:>18} {:>18} {:>9}",
         "delay", "dropout", "max |Δx| [m]", "central dist pk", "decentral dist pk", "dropped"

@@ -3,8 +3,11 @@
 //! without feedback, law (9) without feedback, law (9) with haptic feedback.
 //!
 //! ```text
-//! cargo run --release --example paper_figures [-- OUT_DIR]
+//! cargo run --release --example paper_figures [-- [--config FILE] [OUT_DIR]]
 //! ```
+//!
+//! `--config FILE` runs the scenario of a TOML or JSON file instead;
+//! `examples/configs/paper.toml` is the paper's, and prints the same tables.
 //!
 //! Writes PNG figures in the manner of Figs. 5–11 to `target/figures/` (or
 //! `OUT_DIR`) and prints two Markdown tables: the followers' errors over
@@ -13,13 +16,15 @@
 //! the hand's deviation from its intended path and the leader's speed. The scenario is `PaperScenario::paper`; its docs list every
 //! parameter.
 
+#[path = "common/config.rs"]
+mod config;
 #[path = "common/plot.rs"]
 mod plot;
 
 use core::error::Error;
 use std::path::PathBuf;
 
-use hitl_sim::{LawKind, PaperScenario, Sample, Summary};
+use hitl_sim::{LawKind, Sample, Summary};
 use plotters::prelude::{BLUE, GREEN, RED};
 
 struct Trace {
@@ -35,8 +40,12 @@ fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn run(law: LawKind, feedback: bool) -> Result<(Summary<f64>, Trace), Box<dyn Error>> {
-    let scenario = PaperScenario::<f64>::paper(law, feedback);
+fn run(
+    file: Option<&str>,
+    law: LawKind,
+    feedback: bool,
+) -> Result<(Summary<f64>, Trace), Box<dyn Error>> {
+    let scenario = config::scenario(file, law, feedback)?;
     let mut tr = Trace {
         t: Vec::new(),
         desired: [Vec::new(), Vec::new()],
@@ -108,8 +117,9 @@ fn print_whole_run(summaries: &[(&str, Summary<f64>)]) {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let out: PathBuf = std::env::args()
-        .nth(1)
+    let (file, args) = config::take_config(std::env::args().collect())?;
+    let out: PathBuf = args
+        .get(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target/figures"));
     std::fs::create_dir_all(&out)?;
@@ -131,7 +141,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
-        let (s, tr) = run(law, feedback)?;
+        let (s, tr) = run(file.as_deref(), law, feedback)?;
         print_row(title, &s);
         summaries.push((title, s));
         for i in 0..2 {

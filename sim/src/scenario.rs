@@ -42,16 +42,36 @@ pub enum LawKind {
 
 /// The parameters of one run. [`PaperScenario::paper`] gives the documented
 /// defaults; every field can be changed for sweeps.
+///
+/// With the `serde` feature a scenario reads from a file (the paper's is
+/// `examples/configs/paper.toml`): `control` is the [`PaperConfig`],
+/// checked by building its loops; `law` and `feedback` are not in the
+/// file, since each run chooses them (a file reads as the modified law
+/// without feedback).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        bound(
+            serialize = "T: Real + serde::Serialize",
+            deserialize = "T: Real + serde::Deserialize<'de>"
+        ),
+        deny_unknown_fields
+    )
+)]
 pub struct PaperScenario<T: Real> {
     /// The followers' law.
+    #[cfg_attr(feature = "serde", serde(skip, default = "modified"))]
     pub law: LawKind,
     /// Whether the haptic force reaches the hand (Fig. 11) or not (Figs. 5–10).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub feedback: bool,
     /// The control side: arms, shape, gains, impedance and HITL parameters.
     /// Its `period` is the tick period and the integration step (s), its
     /// `offset` the leader's offset `x_offs` (m), its `joint_rate_limit`
     /// the followers' plant saturation too (rad/s).
+    #[cfg_attr(feature = "serde", serde(rename = "control"))]
     pub config: PaperConfig<T>,
     /// Simulated time (s).
     pub duration: T,
@@ -63,6 +83,10 @@ pub struct PaperScenario<T: Real> {
     /// as its periodic window.
     pub periodic_window: T,
     /// The leader stops (its intention holds still) from this time on (s).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
     pub rest_after: Option<T>,
     /// Leader amplitude `A` (m).
     pub amplitude: Vector3<T>,
@@ -72,6 +96,12 @@ pub struct PaperScenario<T: Real> {
     pub actuator_lag: T,
     /// Hand mass (kg), stiffness (N/m), damping (N·s/m).
     pub hand: (T, T, T),
+}
+
+/// The law a scenario read from a file runs until a run chooses.
+#[cfg(feature = "serde")]
+fn modified() -> LawKind {
+    LawKind::Modified
 }
 
 impl<T: Real> PaperScenario<T> {

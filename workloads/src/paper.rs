@@ -34,7 +34,23 @@ pub type PaperHitl<T, L> = Hitl<T, L, 3, 3>;
 /// assert_eq!(hitl.followers().len(), 2);
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
+///
+/// With the `serde` feature it reads from a file through the same builders:
+/// a file is accepted only if both laws and the loop build from it, and
+/// the error is the library's (see `examples/configs/paper.toml`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        bound(
+            serialize = "T: Real + serde::Serialize",
+            deserialize = "T: Real + serde::Deserialize<'de>"
+        ),
+        try_from = "Unchecked<T>",
+        into = "Unchecked<T>"
+    )
+)]
 pub struct PaperConfig<T: Real> {
     /// Tick period `dt` (s).
     pub period: T,
@@ -268,5 +284,93 @@ impl<T: Real> PaperConfig<T> {
                 .max_master_step(self.max_master_step)
                 .build()?,
         )
+    }
+}
+
+/// [`PaperConfig`]'s fields as a file holds them, before the builders have
+/// checked them (the same names and units).
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Unchecked<T: Real> {
+    period: T,
+    offset: Vector3<T>,
+    delta: T,
+    eta: T,
+    rate_cutoff: T,
+    master_rate_limit: T,
+    joint_rate_limit: T,
+    stiffness: T,
+    damping: T,
+    mass: T,
+    force_limit: T,
+    impedance_cutoff: T,
+    leak: T,
+    max_master_step: T,
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> From<PaperConfig<T>> for Unchecked<T> {
+    fn from(c: PaperConfig<T>) -> Self {
+        let PaperConfig {
+            period,
+            offset,
+            delta,
+            eta,
+            rate_cutoff,
+            master_rate_limit,
+            joint_rate_limit,
+            stiffness,
+            damping,
+            mass,
+            force_limit,
+            impedance_cutoff,
+            leak,
+            max_master_step,
+        } = c;
+        Self {
+            period,
+            offset,
+            delta,
+            eta,
+            rate_cutoff,
+            master_rate_limit,
+            joint_rate_limit,
+            stiffness,
+            damping,
+            mass,
+            force_limit,
+            impedance_cutoff,
+            leak,
+            max_master_step,
+        }
+    }
+}
+
+/// One validation path: the loop of each law must build, exactly as
+/// [`PaperConfig::hitl`] builds it for a run.
+#[cfg(feature = "serde")]
+impl<T: Real> TryFrom<Unchecked<T>> for PaperConfig<T> {
+    type Error = Error;
+    fn try_from(u: Unchecked<T>) -> Result<Self, Error> {
+        let c = Self {
+            period: u.period,
+            offset: u.offset,
+            delta: u.delta,
+            eta: u.eta,
+            rate_cutoff: u.rate_cutoff,
+            master_rate_limit: u.master_rate_limit,
+            joint_rate_limit: u.joint_rate_limit,
+            stiffness: u.stiffness,
+            damping: u.damping,
+            mass: u.mass,
+            force_limit: u.force_limit,
+            impedance_cutoff: u.impedance_cutoff,
+            leak: u.leak,
+            max_master_step: u.max_master_step,
+        };
+        c.hitl(c.gradient_law()?)?;
+        c.hitl(c.modified_law()?)?;
+        Ok(c)
     }
 }
