@@ -199,7 +199,7 @@ pub struct RawDifferenceFilter<T: Real> {
     /// `T` (s).
     pub period: T,
     /// `ω_c` (rad/s); the plain backward difference when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub cutoff: Option<T>,
     /// [`DifferenceFilter::allow_unstable`]; `false` when left out.
     #[serde(default)]
@@ -301,28 +301,30 @@ impl<T: Real> TryFrom<RawRateOptions<T>> for RateOptions<T> {
     }
 }
 
-/// [`JointLimits`] as a file holds them (rad or m, rad/s or m/s). JSON has
-/// no infinity: leave a limit out of the file for none.
+/// [`JointLimits`] as a file holds them (rad or m, rad/s or m/s), one
+/// entry per joint: an entry left empty (`null` in JSON, which has no
+/// infinity) or a vector left out is no limit (`−∞` below, `+∞` above and
+/// for the rate).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RawJointLimits<T: Real> {
-    /// Lower position limits; `−∞` when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lo: Option<Vector3<T>>,
-    /// Upper position limits; `+∞` when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hi: Option<Vector3<T>>,
-    /// Rate limits; `+∞` when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rate: Option<Vector3<T>>,
+    /// Lower position limits.
+    #[serde(default)]
+    pub lo: [Option<T>; 3],
+    /// Upper position limits.
+    #[serde(default)]
+    pub hi: [Option<T>; 3],
+    /// Rate limits.
+    #[serde(default)]
+    pub rate: [Option<T>; 3],
 }
 
 impl<T: Real> From<JointLimits<T>> for RawJointLimits<T> {
     fn from(l: JointLimits<T>) -> Self {
-        let finite = |v: Vector3<T>| v.iter().any(|x| x.finite()).then_some(v);
+        let entries = |v: Vector3<T>| [0, 1, 2].map(|i| v[i].finite().then_some(v[i]));
         Self {
-            lo: finite(l.lo),
-            hi: finite(l.hi),
-            rate: finite(l.rate),
+            lo: entries(l.lo),
+            hi: entries(l.hi),
+            rate: entries(l.rate),
         }
     }
 }
@@ -330,12 +332,9 @@ impl<T: Real> From<JointLimits<T>> for RawJointLimits<T> {
 impl<T: Real> TryFrom<RawJointLimits<T>> for JointLimits<T> {
     type Error = ArmError;
     fn try_from(r: RawJointLimits<T>) -> Result<Self, ArmError> {
-        let none = JointLimits::unbounded();
-        JointLimits::try_new(
-            r.lo.unwrap_or(none.lo),
-            r.hi.unwrap_or(none.hi),
-            r.rate.unwrap_or(none.rate),
-        )
+        let inf = T::one() / T::zero();
+        let vector = |e: [Option<T>; 3], none: T| Vector3::from(e.map(|x| x.unwrap_or(none)));
+        JointLimits::try_new(vector(r.lo, -inf), vector(r.hi, inf), vector(r.rate, inf))
     }
 }
 
@@ -414,21 +413,21 @@ pub struct RawImpedance<T: Real> {
     #[serde(default = "Matrix3::zeros")]
     pub stiffness: Matrix3<T>,
     /// Force limit (N); none when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub force_limit: Option<T>,
     /// Per-joint torque limits (N·m); none when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub torque_limits: Option<Vector3<T>>,
     /// How the torque limits act.
     #[serde(default)]
     pub torque_limit_mode: TorqueLimitMode,
     /// Per-joint torque-rate limits (N·m/s); none when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub torque_rate_limit: Option<Vector3<T>>,
     /// [`ImpedanceBuilder::require_passive`] on a device of this damping
     /// (N·s/m per axis): checked when the file is read, not stored in the
-    /// [`Impedance`] (so never written).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// [`Impedance`] (so written as none).
+    #[serde(default)]
     pub require_passive: Option<Vector3<T>>,
 }
 
@@ -484,7 +483,7 @@ pub struct RawHitlParams<T: Real> {
     #[serde(default = "T::zero")]
     pub leak: T,
     /// The followers' task-velocity limit (m/s); none when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub speed_limit: Option<T>,
     /// The resolved-rate damping; [`RateOptions::default`] when left out.
     #[serde(default)]
@@ -493,10 +492,10 @@ pub struct RawHitlParams<T: Real> {
     #[serde(default = "default_max_age")]
     pub max_age: u32,
     /// Master jump bound (m); `5 m/s · T` when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub max_master_step: Option<T>,
     /// Follower jump bound (m); `5 m/s · T` when left out.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub max_follower_step: Option<T>,
     /// Freeze detection (ticks, 0 off); 50 when left out.
     #[serde(default = "default_freeze_ticks")]

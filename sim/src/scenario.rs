@@ -83,10 +83,7 @@ pub struct PaperScenario<T: Real> {
     /// as its periodic window.
     pub periodic_window: T,
     /// The leader stops (its intention holds still) from this time on (s).
-    #[cfg_attr(
-        feature = "serde",
-        serde(default, skip_serializing_if = "Option::is_none")
-    )]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub rest_after: Option<T>,
     /// Leader amplitude `A` (m).
     pub amplitude: Vector3<T>,
