@@ -23,7 +23,15 @@
 //! | [`DhChain`] | [`RawDhChain`] | [`DhChain::try_new`] |
 //! | [`Arm3`] | [`RawArm`] | [`Arm3::try_new`] |
 //! | [`Impedance`] | [`RawImpedance`] | [`ImpedanceBuilder::build`] |
-//! | [`HitlParams`] | [`RawHitlParams`] | the checks of [`HitlBuilder::build`](crate::hitl::HitlBuilder::build) |
+//! | [`HitlParams`] | [`RawHitlParams`] | the checks of [`HitlBuilder::build`] |
+//! | [`GravityModel`] | [`RawGravityModel`] | [`GravityModel::try_new`] |
+//! | [`Hitl`] | [`RawHitl`] | [`HitlBuilder::build`] |
+//!
+//! A [`Hitl`] is the configuration of the whole loop: its file holds the
+//! law (formation, gains, leaders, rate source), the master and follower
+//! arms, the impedance, the optional gravity model of the master and the
+//! loop's parameters (the tick period among them), and reading it builds
+//! the loop, with every check of the builder.
 //!
 //! The plain data types ([`RateSource`], [`DhJoint`], [`DhConvention`],
 //! [`JointKind`], [`Kinematics`] and the preset dimensions,
@@ -41,14 +49,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::Real;
 use crate::arm::{
-    Arm3, ArmError, DhChain, DhConvention, DhJoint, JointLimits, Kinematics, RateOptions,
+    Arm3, ArmError, DhChain, DhConvention, DhJoint, GravityModel, JointLimits, Kinematics, LinkMass,
+    RateOptions,
 };
 use crate::formation::{
-    DifferenceFilter, ExactSolver, Formation, FormationError, GradientLaw, LawError, ModifiedLaw,
-    RateSource, VelocityLimit,
+    DifferenceFilter, ExactSolver, Formation, FormationError, FormationLaw, GradientLaw, LawError,
+    ModifiedLaw, RateSource, VelocityLimit,
 };
 use crate::graph::{Graph, GraphError};
-use crate::hitl::HitlParams;
+use crate::hitl::{Hitl, HitlBuilder, HitlError, HitlParams};
 use crate::impedance::{Impedance, ImpedanceBuilder, ImpedanceError, TorqueLimitMode};
 
 /// A [`Graph`] as a file holds it: the agent count and the edge list, in
@@ -301,26 +310,30 @@ impl<T: Real> TryFrom<RawRateOptions<T>> for RateOptions<T> {
     }
 }
 
-/// [`JointLimits`] as a file holds them (rad or m, rad/s or m/s), one
-/// entry per joint: an entry left empty (`null` in JSON, which has no
-/// infinity) or a vector left out is no limit (`−∞` below, `+∞` above and
-/// for the rate).
+/// [`JointLimits`] as a file holds them (rad or m, rad/s or m/s): a vector
+/// left out is no limit on any joint, an empty entry (`null` in JSON, which
+/// has no infinity) no limit on that joint (`−∞` below, `+∞` above and for
+/// the rate). TOML has no empty entry but has `inf`; a TOML writer refuses
+/// a vector with some entries infinite and others not.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RawJointLimits<T: Real> {
     /// Lower position limits.
     #[serde(default)]
-    pub lo: [Option<T>; 3],
+    pub lo: Option<[Option<T>; 3]>,
     /// Upper position limits.
     #[serde(default)]
-    pub hi: [Option<T>; 3],
+    pub hi: Option<[Option<T>; 3]>,
     /// Rate limits.
     #[serde(default)]
-    pub rate: [Option<T>; 3],
+    pub rate: Option<[Option<T>; 3]>,
 }
 
 impl<T: Real> From<JointLimits<T>> for RawJointLimits<T> {
     fn from(l: JointLimits<T>) -> Self {
-        let entries = |v: Vector3<T>| [0, 1, 2].map(|i| v[i].finite().then_some(v[i]));
+        let entries = |v: Vector3<T>| {
+            let e = [0, 1, 2].map(|i| v[i].finite().then_some(v[i]));
+            e.iter().any(Option::is_some).then_some(e)
+        };
         Self {
             lo: entries(l.lo),
             hi: entries(l.hi),
@@ -333,7 +346,9 @@ impl<T: Real> TryFrom<RawJointLimits<T>> for JointLimits<T> {
     type Error = ArmError;
     fn try_from(r: RawJointLimits<T>) -> Result<Self, ArmError> {
         let inf = T::one() / T::zero();
-        let vector = |e: [Option<T>; 3], none: T| Vector3::from(e.map(|x| x.unwrap_or(none)));
+        let vector = |e: Option<[Option<T>; 3]>, none: T| {
+            Vector3::from(e.unwrap_or([None; 3]).map(|x| x.unwrap_or(none)))
+        };
         JointLimits::try_new(vector(r.lo, -inf), vector(r.hi, inf), vector(r.rate, inf))
     }
 }
@@ -522,6 +537,91 @@ impl<T: Real> From<HitlParams<T>> for RawHitlParams<T> {
             max_follower_step: Some(p.max_follower_step()),
             freeze_ticks: p.freeze_ticks(),
         }
+    }
+}
+
+/// A [`GravityModel`] as a file holds it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RawGravityModel<T: Real> {
+    /// The three links' masses (kg) and centres of mass (m, link frames).
+    pub links: [LinkMass<T>; 3],
+    /// Gravity acceleration in the world frame (m/s²).
+    pub g: Vector3<T>,
+}
+
+impl<T: Real> From<GravityModel<T>> for RawGravityModel<T> {
+    fn from(m: GravityModel<T>) -> Self {
+        Self {
+            links: *m.links(),
+            g: *m.gravity(),
+        }
+    }
+}
+
+impl<T: Real> TryFrom<RawGravityModel<T>> for GravityModel<T> {
+    type Error = ArmError;
+    fn try_from(r: RawGravityModel<T>) -> Result<Self, ArmError> {
+        GravityModel::try_new(r.links, r.g)
+    }
+}
+
+/// A [`Hitl`] loop as a file holds it: the builder's inputs. The parts are
+/// checked as they are read (each by its constructor), the whole by
+/// [`HitlBuilder::build`] (agent and follower counts, leaders, periods,
+/// the sampled loop's stability).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RawHitl<T: Real, L, const N: usize> {
+    /// The followers' formation law; agent 0, the master, its only leader.
+    pub law: L,
+    /// The master arm (agent 0).
+    pub master: Arm3<T>,
+    /// The follower arms, agent `i` at index `i − 1`.
+    pub followers: Vec<Arm3<T>, N>,
+    /// The impedance law (13) of the haptic feedback.
+    pub impedance: Impedance<T>,
+    /// Gravity compensation of the master; none when left out.
+    #[serde(default)]
+    pub gravity: Option<GravityModel<T>>,
+    /// The loop's parameters.
+    pub params: HitlParams<T>,
+    /// [`HitlBuilder::allow_unstable`]; `false` when left out (a built
+    /// loop does not record it, so it is written as `false`).
+    #[serde(default)]
+    pub allow_unstable: bool,
+}
+
+impl<T: Real, L: Clone, const N: usize, const E: usize> From<Hitl<T, L, N, E>> for RawHitl<T, L, N>
+where
+    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
+{
+    fn from(h: Hitl<T, L, N, E>) -> Self {
+        Self {
+            followers: collect(h.followers()),
+            law: h.law().clone(),
+            master: *h.master(),
+            impedance: *h.impedance(),
+            gravity: h.gravity().copied(),
+            params: *h.params(),
+            allow_unstable: false,
+        }
+    }
+}
+
+impl<T: Real, L, const N: usize, const E: usize> TryFrom<RawHitl<T, L, N>> for Hitl<T, L, N, E>
+where
+    L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>>,
+{
+    type Error = HitlError;
+    fn try_from(r: RawHitl<T, L, N>) -> Result<Self, HitlError> {
+        let mut b: HitlBuilder<'_, T, L, N, E> =
+            Hitl::builder(r.law, r.master, &r.followers, r.impedance).params(&r.params);
+        if let Some(g) = r.gravity {
+            b = b.gravity(g);
+        }
+        if r.allow_unstable {
+            b = b.allow_unstable();
+        }
+        b.build()
     }
 }
 

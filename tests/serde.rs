@@ -10,17 +10,18 @@ use core::fmt::Debug;
 
 use common::*;
 use hitl_formation::arm::{
-    Arm3, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, ElbowDims, JointLimits,
-    Kinematics, RateOptions, ScaraDims, SphericalDims,
+    Arm3, CartesianDims, CylindricalDims, DhChain, DhConvention, DhJoint, ElbowDims, GravityModel,
+    JointLimits, Kinematics, LinkMass, RateOptions, ScaraDims, SphericalDims,
 };
 use hitl_formation::config::{
-    RawDifferenceFilter, RawFormation, RawGradientLaw, RawHitlParams, RawImpedance, RawJointLimits,
+    RawDifferenceFilter, RawFormation, RawGradientLaw, RawHitl, RawHitlParams, RawImpedance,
+    RawJointLimits,
 };
 use hitl_formation::formation::{
     DifferenceFilter, ExactSolver, Formation, GradientLaw, ModifiedLaw, RateSource, VelocityLimit,
 };
 use hitl_formation::graph::Graph;
-use hitl_formation::hitl::HitlParams;
+use hitl_formation::hitl::{Hitl, HitlParams};
 use hitl_formation::impedance::{Impedance, TorqueLimitMode};
 use hitl_formation::{Real, arm::ArmError};
 use hitl_sim::{LawKind, PaperScenario};
@@ -282,6 +283,49 @@ prop_for_both_floats!(
     paper::<T>(delta, eta, rest)
 );
 
+/// The paper's loop with moved gains, with and without gravity
+/// compensation of the master: a loop has no `PartialEq` (its law's
+/// precomputed terms follow from the rest), so its file forms compare.
+fn hitl_loops<T>(delta: f64, eta: f64, mass: f64) -> Result<(), TestCaseError>
+where
+    T: Real + Serialize + DeserializeOwned,
+{
+    let mut c = PaperConfig::<T>::paper();
+    c.delta = t(delta);
+    c.eta = t(eta);
+    let law = c.modified_law().unwrap();
+    let hitl = c.hitl(law.clone()).unwrap();
+    let link = LinkMass {
+        mass: t::<T>(mass),
+        com: v3(0.0, 0.0, 0.1),
+    };
+    let gravity = GravityModel::try_with_standard_gravity([link; 3]).unwrap();
+    round_trip(&gravity)?;
+    let followers = c.followers().unwrap();
+    let weighed = Hitl::builder(law, c.master().unwrap(), &followers, c.impedance().unwrap())
+        .params(hitl.params())
+        .gravity(gravity)
+        .build()
+        .unwrap();
+    for h in [hitl, weighed] {
+        let json = serde_json::to_string(&h).unwrap();
+        let back: Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3> = serde_json::from_str(&json).unwrap();
+        prop_assert_eq!(RawHitl::from(back), RawHitl::from(h.clone()));
+        let mut buf = [0u8; 4096];
+        let bytes = postcard::to_slice(&h, &mut buf).unwrap();
+        let back: Hitl<T, ModifiedLaw<T, 3, 3>, 3, 3> = postcard::from_bytes(bytes).unwrap();
+        prop_assert_eq!(RawHitl::from(back), RawHitl::from(h));
+    }
+    Ok(())
+}
+
+prop_for_both_floats!(
+    hitl_round_trip,
+    8,
+    (delta in 50.0..250.0f64, eta in 0.0..80.0f64, mass in 0.0..2.0f64),
+    hitl_loops::<T>(delta, eta, mass)
+);
+
 // ---- invalid values are the constructors' refusals ----------------------
 
 /// A formation, a law, a filter, limits, an impedance and HITL parameters,
@@ -323,9 +367,9 @@ where
     let hi = Vector3::repeat(t::<T>(bad));
     let entries = |v: Vector3<T>| [0, 1, 2].map(|i| Some(v[i]));
     let limits = RawJointLimits {
-        lo: entries(lo),
-        hi: entries(hi),
-        rate: [None; 3],
+        lo: Some(entries(lo)),
+        hi: Some(entries(hi)),
+        rate: None,
     };
     let expected: ArmError = JointLimits::try_new(lo, hi, Vector3::repeat(t(1.0))).unwrap_err();
     refused_as::<JointLimits<T>, _, _>(&limits, expected)?;
@@ -376,6 +420,18 @@ where
 }
 
 for_both_floats!(paper_toml_is_the_paper_scenario);
+
+/// `examples/configs/paper_loop.toml` is the loop `PaperConfig::paper`
+/// builds around law (9) (in `f64`, the type its distances were written
+/// from).
+#[test]
+fn paper_loop_toml_is_the_paper_loop() {
+    let text = include_str!("../examples/configs/paper_loop.toml");
+    let file: Hitl<f64, ModifiedLaw<f64, 3, 3>, 3, 3> = toml::from_str(text).unwrap();
+    let c = PaperConfig::<f64>::paper();
+    let paper = c.hitl(c.modified_law().unwrap()).unwrap();
+    assert_eq!(RawHitl::from(file), RawHitl::from(paper));
+}
 
 /// paper.toml with `line` replaced, or removed when `by` is empty.
 fn edited(line: &str, by: &str) -> String {

@@ -13,6 +13,11 @@ use crate::math::c;
 /// documented on their dimension types), so a point mass at the tool of an
 /// elbow arm's forearm is `com = 0` on link 3.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub struct LinkMass<T> {
     /// Mass (kg), `≥ 0`.
     pub mass: T,
@@ -22,6 +27,15 @@ pub struct LinkMass<T> {
 
 /// Point masses (or COM + mass) of the three links and the gravity vector.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(
+        try_from = "crate::config::RawGravityModel<T>",
+        into = "crate::config::RawGravityModel<T>"
+    )
+)]
 pub struct GravityModel<T> {
     links: [LinkMass<T>; 3],
     g: Vector3<T>,

@@ -218,6 +218,20 @@ use crate::{arm::RateOptions, formation::VelocityLimit, math::FiniteCheck};
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Debug)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize, \
+                     L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>> + Clone + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>, \
+                       L: FormationLaw<T, 3> + AsRef<Formation<T, N, E>> + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawHitl<T, L, N>",
+        into = "crate::config::RawHitl<T, L, N>"
+    )
+)]
 pub struct Hitl<T: Real, L, const N: usize, const E: usize> {
     law: L,
     master: Arm3<T>,
