@@ -15,11 +15,15 @@
 #[path = "common/config.rs"]
 mod config;
 
-use hitl_sim::{DecentralizedScenario, LawKind};
+use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
-    let (file, _) = config::take_config(std::env::args().collect())?;
-    let base = config::scenario(file.as_deref(), LawKind::Modified, false)?;
+    let (file, _) = config::from_args();
+    let base = PaperScenario {
+        law: LawKind::Modified,
+        feedback: false,
+        ..file
+    };
     println!(
         "{:>9} {:>8} {:>16} {:>18} {:>18} {:>9}",
         "delay", "dropout", "max |Δx| [m]", "central dist pk", "decentral dist pk", "dropped"

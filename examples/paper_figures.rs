@@ -24,7 +24,7 @@ mod plot;
 use core::error::Error;
 use std::path::PathBuf;
 
-use hitl_sim::{LawKind, Sample, Summary};
+use hitl_sim::{LawKind, PaperScenario, Sample, Summary};
 use plotters::prelude::{BLUE, GREEN, RED};
 
 struct Trace {
@@ -41,11 +41,15 @@ fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
 }
 
 fn run(
-    file: Option<&str>,
+    base: &PaperScenario<f64>,
     law: LawKind,
     feedback: bool,
 ) -> Result<(Summary<f64>, Trace), Box<dyn Error>> {
-    let scenario = config::scenario(file, law, feedback)?;
+    let scenario = PaperScenario {
+        law,
+        feedback,
+        ..*base
+    };
     let mut tr = Trace {
         t: Vec::new(),
         desired: [Vec::new(), Vec::new()],
@@ -117,7 +121,7 @@ fn print_whole_run(summaries: &[(&str, Summary<f64>)]) {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let (file, args) = config::take_config(std::env::args().collect())?;
+    let (base, args) = config::from_args();
     let out: PathBuf = args
         .get(1)
         .map(PathBuf::from)
@@ -141,7 +145,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
-        let (s, tr) = run(file.as_deref(), law, feedback)?;
+        let (s, tr) = run(&base, law, feedback)?;
         print_row(title, &s);
         summaries.push((title, s));
         for i in 0..2 {
