@@ -644,3 +644,51 @@ fn leaders<const N: usize>(agents: impl Iterator<Item = usize>) -> Vec<usize, N>
     }
     v
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An infinite limit is an empty entry and back; the largest finite
+    /// value is a limit like any other; a vector of no limits is left out.
+    fn joint_limits_map_infinity_to_empty<T: Real>() {
+        let (inf, max) = (T::one() / T::zero(), T::max_value().unwrap());
+        let one = T::one();
+        let l = JointLimits::try_new(
+            Vector3::new(-inf, -max, -one),
+            Vector3::new(inf, max, one),
+            Vector3::repeat(inf),
+        )
+        .unwrap();
+        let r = RawJointLimits::from(l);
+        assert_eq!(r.lo, Some([None, Some(-max), Some(-one)]));
+        assert_eq!(r.hi, Some([None, Some(max), Some(one)]));
+        assert_eq!(r.rate, None);
+        assert_eq!(JointLimits::try_from(r), Ok(l));
+        let none = RawJointLimits::from(JointLimits::<T>::unbounded());
+        assert_eq!((none.lo, none.hi, none.rate), (None, None, None));
+        assert_eq!(JointLimits::try_from(none), Ok(JointLimits::unbounded()));
+    }
+
+    #[test]
+    fn joint_limits_map_infinity_to_empty_f32() {
+        joint_limits_map_infinity_to_empty::<f32>();
+    }
+
+    #[test]
+    fn joint_limits_map_infinity_to_empty_f64() {
+        joint_limits_map_infinity_to_empty::<f64>();
+    }
+
+    /// A filter without a cutoff is the plain difference, and the opt-out
+    /// of the stability check survives the file.
+    #[test]
+    fn difference_filter_forms() {
+        let raw = DifferenceFilter::<f64>::raw(1e-3).unwrap().allow_unstable();
+        let r = RawDifferenceFilter::from(raw);
+        assert_eq!((r.cutoff, r.allow_unstable), (None, true));
+        assert_eq!(DifferenceFilter::try_from(r), Ok(raw));
+        let bad = RawDifferenceFilter { period: 0.0, cutoff: None, allow_unstable: false };
+        assert_eq!(DifferenceFilter::try_from(bad), DifferenceFilter::raw(0.0));
+    }
+}

@@ -10,7 +10,7 @@ use hitl_sim::{LawKind, PaperScenario};
 /// The scenario of a file (the law and the feedback are each run's
 /// choice: set them on the result).
 pub fn load(path: &Path) -> Result<PaperScenario<f64>, String> {
-    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let at = |e: &dyn core::fmt::Display| format!("{}: {e}", path.display());
     let text = std::fs::read_to_string(path).map_err(|e| at(&e))?;
     match path.extension().and_then(|e| e.to_str()) {
         Some("toml") => toml::from_str(&text).map_err(|e| at(&e)),
