@@ -34,7 +34,7 @@
 //! the loop, with every check of the builder.
 //!
 //! The plain data types ([`RateSource`], [`DhJoint`], [`DhConvention`],
-//! [`JointKind`], [`Kinematics`] and the preset dimensions,
+//! [`JointKind`](crate::arm::JointKind), [`Kinematics`] and the preset dimensions,
 //! [`TorqueLimitMode`]) serialise as they are: they hold no invariant of
 //! their own, and the types above that use them validate them.
 //!
@@ -488,7 +488,7 @@ impl<T: Real> TryFrom<RawImpedance<T>> for Impedance<T> {
 }
 
 /// [`HitlParams`] as a file holds them: the inputs of the
-/// [`HitlBuilder`](crate::hitl::HitlBuilder)'s parameter methods, each
+/// [`HitlBuilder`]'s parameter methods, each
 /// named as its method, with the builder's defaults when left out.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RawHitlParams<T: Real> {
