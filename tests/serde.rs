@@ -433,6 +433,28 @@ fn paper_loop_toml_is_the_paper_loop() {
     assert_eq!(RawHitl::from(file), RawHitl::from(paper));
 }
 
+/// Parts that each pass but do not fit together are refused by the
+/// loop's builder: a tick period that is not the impedance's, one
+/// follower for two followers.
+#[test]
+fn a_loop_file_whose_parts_do_not_fit_is_refused_by_the_builder() {
+    type Loop = Hitl<f64, ModifiedLaw<f64, 3, 3>, 3, 3>;
+    let text = include_str!("../examples/configs/paper_loop.toml");
+    let params = "[params]\nperiod = 0.001";
+    assert!(text.contains(params));
+    let slow = text.replacen(params, "[params]\nperiod = 0.002", 1);
+    let e = toml::from_str::<Loop>(&slow).unwrap_err();
+    assert_eq!(
+        e.message(),
+        "the sample period of `impedance` differs from the tick period"
+    );
+    let second = text.rfind("[[followers]]").unwrap();
+    let end = text[second..].find("[impedance]").unwrap() + second;
+    let one = format!("{}{}", &text[..second], &text[end..]);
+    let e = toml::from_str::<Loop>(&one).unwrap_err();
+    assert_eq!(e.message(), "1 follower arms for 2 followers");
+}
+
 /// paper.toml with `line` replaced, or removed when `by` is empty.
 fn edited(line: &str, by: &str) -> String {
     assert!(PAPER_TOML.contains(line), "{line}");
