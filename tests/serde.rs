@@ -491,6 +491,11 @@ fn bad_toml_files_name_the_field_and_the_value() {
         toml_error(&edited("duration = 20.0", "duratoin = 20.0"))
             .starts_with("unknown field `duratoin`")
     );
+    // The simulation's own settings are checked by its models.
+    assert_eq!(
+        toml_error(&edited("duration = 20.0", "duration = -20.0")),
+        "parameter `duration` must be positive, got -20"
+    );
 }
 
 #[test]

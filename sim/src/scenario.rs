@@ -44,7 +44,8 @@ pub enum LawKind {
 /// defaults; every field can be changed for sweeps.
 ///
 /// With the `serde` feature a scenario reads from a file (the paper's is
-/// `examples/configs/paper.toml`): `control` is the [`PaperConfig`],
+/// `examples/configs/paper.toml`), checked by the models a run builds:
+/// `control` is the [`PaperConfig`],
 /// checked by building its loops; `law` and `feedback` are not in the
 /// file, since each run chooses them (a file reads as the modified law
 /// without feedback).
@@ -57,21 +58,19 @@ pub enum LawKind {
             serialize = "T: Real + serde::Serialize",
             deserialize = "T: Real + serde::Deserialize<'de>"
         ),
-        deny_unknown_fields
+        try_from = "Unchecked<T>",
+        into = "Unchecked<T>"
     )
 )]
 pub struct PaperScenario<T: Real> {
     /// The followers' law.
-    #[cfg_attr(feature = "serde", serde(skip, default = "modified"))]
     pub law: LawKind,
     /// Whether the haptic force reaches the hand (Fig. 11) or not (Figs. 5–10).
-    #[cfg_attr(feature = "serde", serde(skip))]
     pub feedback: bool,
     /// The control side: arms, shape, gains, impedance and HITL parameters.
     /// Its `period` is the tick period and the integration step (s), its
     /// `offset` the leader's offset `x_offs` (m), its `joint_rate_limit`
     /// the followers' plant saturation too (rad/s).
-    #[cfg_attr(feature = "serde", serde(rename = "control"))]
     pub config: PaperConfig<T>,
     /// Simulated time (s).
     pub duration: T,
@@ -83,7 +82,6 @@ pub struct PaperScenario<T: Real> {
     /// as its periodic window.
     pub periodic_window: T,
     /// The leader stops (its intention holds still) from this time on (s).
-    #[cfg_attr(feature = "serde", serde(default))]
     pub rest_after: Option<T>,
     /// Leader amplitude `A` (m).
     pub amplitude: Vector3<T>,
@@ -95,10 +93,65 @@ pub struct PaperScenario<T: Real> {
     pub hand: (T, T, T),
 }
 
-/// The law a scenario read from a file runs until a run chooses.
+/// A [`PaperScenario`] as a file holds it, before the models have checked
+/// it: every field but the run's choices, `law` and `feedback`.
 #[cfg(feature = "serde")]
-fn modified() -> LawKind {
-    LawKind::Modified
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Unchecked<T: Real> {
+    control: PaperConfig<T>,
+    duration: T,
+    first_end: T,
+    periodic_window: T,
+    #[serde(default)]
+    rest_after: Option<T>,
+    amplitude: Vector3<T>,
+    omega: Vector3<T>,
+    actuator_lag: T,
+    hand: (T, T, T),
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real> From<PaperScenario<T>> for Unchecked<T> {
+    fn from(s: PaperScenario<T>) -> Self {
+        Self {
+            control: s.config,
+            duration: s.duration,
+            first_end: s.first_end,
+            periodic_window: s.periodic_window,
+            rest_after: s.rest_after,
+            amplitude: s.amplitude,
+            omega: s.omega,
+            actuator_lag: s.actuator_lag,
+            hand: s.hand,
+        }
+    }
+}
+
+/// One validation path: the models and the windows a run builds first
+/// (the `control` part was checked by building its loops). A file reads
+/// as the modified law without feedback.
+#[cfg(feature = "serde")]
+impl<T: Real> TryFrom<Unchecked<T>> for PaperScenario<T> {
+    type Error = SimError;
+    fn try_from(u: Unchecked<T>) -> Result<Self, SimError> {
+        let s = Self {
+            law: LawKind::Modified,
+            feedback: false,
+            config: u.control,
+            duration: u.duration,
+            first_end: u.first_end,
+            periodic_window: u.periodic_window,
+            rest_after: u.rest_after,
+            amplitude: u.amplitude,
+            omega: u.omega,
+            actuator_lag: u.actuator_lag,
+            hand: u.hand,
+        };
+        Models::new(&s)?;
+        Summary::new(&s)?;
+        Ok(s)
+    }
 }
 
 impl<T: Real> PaperScenario<T> {
