@@ -3,16 +3,27 @@
 //! to the centralised HITL loop of the same scenario.
 //!
 //! ```text
-//! cargo run --release --example decentralized
+//! cargo run --release --example decentralized [-- --config FILE]
 //! ```
+//!
+//! `--config FILE` takes the base scenario from a TOML or JSON file
+//! (`examples/configs/paper.toml` is the paper's).
 //!
 //! With no delay and no dropouts the two runs agree to rounding; with them
 //! the formation still holds, and the table says by how much it degrades.
 
+#[path = "common/config.rs"]
+mod config;
+
 use hitl_sim::{DecentralizedScenario, LawKind, PaperScenario};
 
 fn main() -> Result<(), Box<dyn core::error::Error>> {
-    let base = PaperScenario::<f64>::paper(LawKind::Modified, false);
+    let (file, _) = config::from_args();
+    let base = PaperScenario {
+        law: LawKind::Modified,
+        feedback: false,
+        ..file
+    };
     println!(
         "{:>9} {:>8} {:>16} {:>18} {:>18} {:>9}",
         "delay", "dropout", "max |Δx| [m]", "central dist pk", "decentral dist pk", "dropped"

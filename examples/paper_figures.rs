@@ -3,8 +3,11 @@
 //! without feedback, law (9) without feedback, law (9) with haptic feedback.
 //!
 //! ```text
-//! cargo run --release --example paper_figures [-- OUT_DIR]
+//! cargo run --release --example paper_figures [-- [--config FILE] [OUT_DIR]]
 //! ```
+//!
+//! `--config FILE` runs the scenario of a TOML or JSON file instead;
+//! `examples/configs/paper.toml` is the paper's, and prints the same tables.
 //!
 //! Writes PNG figures in the manner of Figs. 5–11 to `target/figures/` (or
 //! `OUT_DIR`) and prints two Markdown tables: the followers' errors over
@@ -13,6 +16,8 @@
 //! the hand's deviation from its intended path and the leader's speed. The scenario is `PaperScenario::paper`; its docs list every
 //! parameter.
 
+#[path = "common/config.rs"]
+mod config;
 #[path = "common/plot.rs"]
 mod plot;
 
@@ -35,8 +40,16 @@ fn arr(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn run(law: LawKind, feedback: bool) -> Result<(Summary<f64>, Trace), Box<dyn Error>> {
-    let scenario = PaperScenario::<f64>::paper(law, feedback);
+fn run(
+    base: &PaperScenario<f64>,
+    law: LawKind,
+    feedback: bool,
+) -> Result<(Summary<f64>, Trace), Box<dyn Error>> {
+    let scenario = PaperScenario {
+        law,
+        feedback,
+        ..*base
+    };
     let mut tr = Trace {
         t: Vec::new(),
         desired: [Vec::new(), Vec::new()],
@@ -98,8 +111,9 @@ fn print_whole_run(summaries: &[(&str, Summary<f64>)]) {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let out: PathBuf = std::env::args()
-        .nth(1)
+    let (base, args) = config::from_args();
+    let out: PathBuf = args
+        .get(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target/figures"));
     std::fs::create_dir_all(&out)?;
@@ -121,7 +135,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut summaries = Vec::new();
     for (title, stem, law, feedback) in runs {
-        let (s, tr) = run(law, feedback)?;
+        let (s, tr) = run(&base, law, feedback)?;
         print_row(title, &s);
         summaries.push((title, s));
         for i in 0..2 {

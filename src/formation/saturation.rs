@@ -33,6 +33,12 @@ use crate::formation::law::check_parameter;
 /// assert_eq!(flags, [true, false]);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawVelocityLimit<T>", into = "crate::config::RawVelocityLimit<T>")
+)]
 pub struct VelocityLimit<T> {
     v_max: T,
     v_max2: T,
@@ -61,6 +67,7 @@ fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Optio
 
 /// Which agents a [`VelocityLimit`] scaled.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SaturationReport<T> {
     /// Number of agents scaled down.
     pub count: usize,

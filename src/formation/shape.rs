@@ -13,6 +13,7 @@ use crate::math::{Real, c, sqrt};
 
 /// What is wrong with a formation, or with the data passed to one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum FormationError {
     /// The number of distances differs from the number of edges.
@@ -159,6 +160,12 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 /// assert!(f.potential(&x).unwrap() < 1e-20);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawFormation<T, N, E>", into = "crate::config::RawFormation<T, N, E>")
+)]
 pub struct Formation<T: Real, const N: usize, const E: usize> {
     graph: Graph<N, E>,
     d: Vec<T, E>,
