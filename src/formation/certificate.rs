@@ -561,7 +561,10 @@ fn ker_projector<T: Real, const E: usize>(gram: &EdgeGram<T, E>) -> SMatrix<T, E
     let scale = columns().fold(T::zero(), |s, g_k| s.max(g_k.norm_squared()));
     let tol2 = scale * T::RANK_TOL * T::RANK_TOL;
     for g_k in columns() {
-        let mut v = g_k.into_owned();
+        // Copied rather than `into_owned`, which fills from an iterator
+        // and keeps a panic for one that ends early.
+        let mut v = SVector::<T, E>::zeros();
+        v.copy_from(&g_k);
         for _ in 0..2 {
             for qr in q.column_iter().take(rank) {
                 v -= qr * qr.dot(&v);

@@ -588,7 +588,11 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let eta = &self.eta[..];
         let ModifiedState { r, p, q, .. } = state;
-        let (r, p, q) = (&mut r[..n], &mut p[..n], &mut q[..n]);
+        // `n ≤ N` by construction; were it not, the solve would see empty
+        // slices and refuse them.
+        let r = r.get_mut(..n).unwrap_or_default();
+        let p = p.get_mut(..n).unwrap_or_default();
+        let q = q.get_mut(..n).unwrap_or_default();
 
         // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r; v_L (zero for
         // the followers) in p, scratch until the solve.

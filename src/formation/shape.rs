@@ -253,7 +253,15 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
         check_positions(graph.agent_count(), x_ref)?;
         let mut d: Vec<T, E> = Vec::new();
         for (edge, e) in graph.edges().iter().enumerate() {
-            let z = x_ref[e.i] - x_ref[e.j];
+            // One position per agent (checked above) and endpoints are
+            // agents, so both are found.
+            let (Some(xi), Some(xj)) = (x_ref.get(e.i), x_ref.get(e.j)) else {
+                return Err(FormationError::Framework(FrameworkError::PositionCount {
+                    expected: graph.agent_count(),
+                    got: x_ref.len(),
+                }));
+            };
+            let z = xi - xj;
             if z.iter().all(|v| *v == T::zero()) {
                 return Err(FormationError::ZeroLengthEdge { edge });
             }

@@ -34,10 +34,10 @@ pub(crate) fn validate_psd<T: Real>(
     }
     let scale = a.amax();
     let tol = T::RANK_TOL * scale;
-    for (i, j) in [(0usize, 1usize), (0, 2), (1, 2)] {
-        if (a[(i, j)] - a[(j, i)]).abs() > tol {
-            return Err(ImpedanceError::Asymmetric(name));
-        }
+    // The entries above the diagonal and their mirrors, by name.
+    let mirrored = [(a.m12, a.m21), (a.m13, a.m31), (a.m23, a.m32)];
+    if mirrored.iter().any(|&(u, l)| (u - l).abs() > tol) {
+        return Err(ImpedanceError::Asymmetric(name));
     }
     if a.diagonal().iter().any(|&x| x < T::zero()) {
         return Err(ImpedanceError::Negative(name));

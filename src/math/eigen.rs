@@ -326,18 +326,20 @@ fn one_sided<T: Real>(j: &Matrix3<T>) -> Vector3<T> {
             break;
         }
     }
-    let mut s = [
-        sqrt(dot3(&c0, &c0)),
-        sqrt(dot3(&c1, &c1)),
-        sqrt(dot3(&c2, &c2)),
-    ];
-    // Sorting network (NaN stays in place, still reaching the output).
-    for (a, b) in [(0, 1), (1, 2), (0, 1)] {
-        if s[a] < s[b] {
-            s.swap(a, b);
-        }
-    }
-    Vector3::new(s[0], s[1], s[2])
+    let norm = |x: &[T; 3]| sqrt(dot3(x, x));
+    // Sorting network on named values, no indexing (NaN stays in place,
+    // still reaching the output).
+    let (s0, s1) = descending(norm(&c0), norm(&c1));
+    let (s1, s2) = descending(s1, norm(&c2));
+    let (s0, s1) = descending(s0, s1);
+    Vector3::new(s0, s1, s2)
+}
+
+/// `(a, b)` in descending order; kept as is when they compare false
+/// (NaN).
+#[inline(always)]
+fn descending<T: Real>(a: T, b: T) -> (T, T) {
+    if a < b { (b, a) } else { (a, b) }
 }
 
 #[inline(always)]
