@@ -103,14 +103,44 @@ fn opt_shown(o: &Options) -> &str {
     o.opt.as_deref().unwrap_or("3")
 }
 
+/// The release opt-levels at which the image has no reachable panic path;
+/// `cargo xtask ci` checks each ([`panic_never_levels`]).
+pub const PANIC_FREE_OPT_LEVELS: [&str; 3] = ["2", "3", "s"];
+
+/// [`panic_never`] at `o`'s opt-level, or at every level of
+/// [`PANIC_FREE_OPT_LEVELS`] when `o` names none; leaves the ordinary image
+/// of `o` built, for a run or count that follows.
+pub fn panic_never_levels(o: &Options) -> Result {
+    let levels: Vec<Option<String>> = match &o.opt {
+        Some(opt) => vec![Some(opt.clone())],
+        None => PANIC_FREE_OPT_LEVELS
+            .iter()
+            .map(|l| Some(l.to_string()))
+            .collect(),
+    };
+    for opt in levels {
+        panic_never(&Options { opt })?;
+    }
+    build(o, &[]).map(|_| ())
+}
+
 /// Links with `panic-never` (must link: no reachable panic path), then with
-/// a deliberate panic (must fail to link: the check is not blind).
+/// a deliberate panic (must fail to link: the check is not blind), at `o`'s
+/// opt-level.
 pub fn panic_never(o: &Options) -> Result {
-    step("panic-never: the image must link with no panic path");
-    build(o, &["panic-never"])
-        .map_err(|e| format!("panic-never: FAIL: the firmware has a reachable panic path ({e})"))?;
-    println!("panic-never: links (no reachable panic)");
-    step("panic-never: a deliberate panic path must fail the link");
+    let level = opt_shown(o);
+    step(&format!(
+        "panic-never (opt-level {level}): the image must link with no panic path"
+    ));
+    build(o, &["panic-never"]).map_err(|e| {
+        format!(
+            "panic-never: FAIL at opt-level {level}: the firmware has a reachable panic path ({e})"
+        )
+    })?;
+    println!("panic-never: links at opt-level {level} (no reachable panic)");
+    step(&format!(
+        "panic-never (opt-level {level}): a deliberate panic path must fail the link"
+    ));
     let mut c = cargo(&[
         "build",
         "--release",
@@ -123,18 +153,21 @@ pub fn panic_never(o: &Options) -> Result {
     let out = ctx(c.stdout(Stdio::null()).output(), "cargo build")?;
     let log = String::from_utf8_lossy(&out.stderr);
     if out.status.success() {
-        return Err(
-            "panic-never: FAIL: the deliberate panic path linked; the check is blind".into(),
-        );
+        return Err(format!(
+            "panic-never: FAIL at opt-level {level}: the deliberate panic path linked; the check is blind"
+        ));
     }
     let Some(line) = log.lines().find(|l| l.contains("panicking branch")) else {
         eprintln!("{log}");
-        return Err("panic-never: FAIL: the build failed for another reason".into());
+        return Err(format!(
+            "panic-never: FAIL at opt-level {level}: the build failed for another reason"
+        ));
     };
-    println!("panic-never: deliberate panic rejected at link time, as it must be:");
+    println!(
+        "panic-never: deliberate panic rejected at link time (opt-level {level}), as it must be:"
+    );
     println!("  {}", line.trim());
-    // Leave the ordinary image built, for a run or count that follows.
-    build(o, &[]).map(|_| ())
+    Ok(())
 }
 
 /// Flash, RAM, workloads, code by crate.

@@ -1,7 +1,7 @@
 //! The project's tooling: `cargo xtask <command>`.
 //!
 //! ```text
-//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, fuzz smoke
+//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, board, fuzz smoke
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
@@ -9,6 +9,7 @@
 //! cargo xtask footprint [--opt LEVEL] [--list]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
 //! cargo xtask downstream
+//! cargo xtask board
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
@@ -16,6 +17,7 @@
 //! Pinocchio from PyPI into the target directory). The
 //! budgets the gates enforce are in `budget.rs`.
 
+mod board;
 mod budget;
 mod docs;
 mod downstream;
@@ -37,12 +39,14 @@ usage: cargo xtask <command> [options]
 
 commands:
   ci [--fuzz-seconds N]
-      firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4, count-host and count-peers with their gates, downstream,
-      fuzz fmt and smoke (20 s each)
+      firmware fmt/clippy, firmware run under QEMU, panic-never link check
+      (opt-levels 2, 3, s), count-m4, count-host and count-peers with their
+      gates, downstream, the board example's build, fuzz fmt and smoke
+      (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
-      link it with panic-never (must link) and with a deliberate panic (must not)
+      link it with panic-never (must link) and with a deliberate panic (must
+      not), at LEVEL or, without --opt, at each of opt-levels 2, 3 and s
   count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
       instructions per firmware region under QEMU, stack high-water mark,
       footprint and control path; gates: tick, stack, control path
@@ -59,7 +63,11 @@ commands:
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
   downstream
       a user's crates written from the docs (downstream/): the no_std one
-      built for the host and thumbv7em-none-eabihf, the host one run
+      built for the host and thumbv7em-none-eabihf (opt-levels 3 and s),
+      the host one run
+  board
+      the real-time example (boards/stm32f4-rtic, RTIC 2 on an STM32F411):
+      fmt, clippy, release build for thumbv7em-none-eabihf
 ";
 
 /// The command line, split into flags (with their values) and positionals.
@@ -164,6 +172,7 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
         "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
         "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
+        "board" => Args::parse(args, &[]).and_then(|_| board::run()),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())
@@ -177,8 +186,8 @@ fn firmware_cmd(a: &Args) -> Result {
     firmware::ensure_tools()?;
     match a.positional.first().map_or("run", String::as_str) {
         "run" => firmware::run(&o),
-        "panic-never" => firmware::panic_never(&o),
-        "all" => firmware::run(&o).and_then(|()| firmware::panic_never(&o)),
+        "panic-never" => firmware::panic_never_levels(&o),
+        "all" => firmware::run(&o).and_then(|()| firmware::panic_never_levels(&o)),
         other => Err(format!(
             "firmware: unknown mode {other:?} (run | panic-never | all)"
         )),
@@ -318,7 +327,7 @@ fn ci(a: &Args) -> Result {
         &[&["--release"], &["--release", "--features", "f32-only"]],
     )?;
     firmware::run(&o)?;
-    firmware::panic_never(&o)?;
+    firmware::panic_never_levels(&o)?;
     let m4 = firmware::count_m4(&o, None, false)?;
     // The gated workloads only: the full table is `count-host --write-docs`.
     let gated_only = host::Options {
@@ -333,6 +342,7 @@ fn ci(a: &Args) -> Result {
     all.extend(peers::ratios(&counts, &p));
     budget::gate(&all)?;
     downstream::run()?;
+    board::run()?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
     fuzz::run(&fuzz::Options {
