@@ -32,6 +32,8 @@ pub const M4: &str = "count-m4";
 pub const HOST: &str = "count-host";
 /// See [`M4`].
 pub const PEERS: &str = "count-peers";
+/// See [`M4`] (`cargo xtask footprint --write-docs`).
+pub const FOOTPRINT: &str = "footprint";
 
 /// Rewrites the section `name` of `docs/performance.md`.
 pub fn write(name: &str, body: &str) -> Result {
@@ -124,6 +126,33 @@ pub fn m4_tables(c: &M4Counts) -> String {
         s.push_str(&format!("| {what} | {v} | {b} |\n"));
     }
     s.push_str(&format!("\nMeasured with {}.\n", c.tools));
+    s
+}
+
+/// The footprint and tick count of the image at each opt-level measured,
+/// `(level, counts)` in order; the budgets apply to the first (the image's
+/// own level).
+pub fn footprint_table(rows: &[(&str, M4Counts)]) -> String {
+    let mut s = String::from(
+        "| opt-level | tick (`Hitl::tick_into`), instructions net | control path | construction | flash of the f32-only image |\n|---|---|---|---|---|\n",
+    );
+    let kib = |n: u64| format!("{} B ({:.1} KiB)", thousands(n), n as f64 / 1024.0);
+    for (level, c) in rows {
+        let tick = c
+            .regions
+            .iter()
+            .find(|r| r.name == "tick")
+            .map_or(f64::NAN, |r| r.net);
+        s.push_str(&format!(
+            "| `{level}` | {tick:.0} | {} | {} | {} |\n",
+            kib(c.control.tick),
+            kib(c.control.construction),
+            kib(c.f32_only_flash)
+        ));
+    }
+    if let Some((_, c)) = rows.first() {
+        s.push_str(&format!("\nMeasured with {}.\n", c.tools));
+    }
     s
 }
 
@@ -225,11 +254,45 @@ mod tests {
     fn performance_md_has_every_generated_section() {
         let path = util::root().join("docs").join("performance.md");
         let doc = fs::read_to_string(path).unwrap();
-        for name in [M4, HOST, PEERS] {
+        for name in [M4, HOST, PEERS, FOOTPRINT] {
             let body = format!("generated {name}");
             let new = splice(&doc, name, &body).unwrap();
             assert!(new.contains(&body), "{name}");
         }
+    }
+
+    #[test]
+    fn footprint_table_has_one_row_per_level_in_order() {
+        let counts = |tick: f64, control: u64| M4Counts {
+            tools: "QEMU 7.2, rustc 1.95.0".into(),
+            regions: vec![crate::m4count::Region {
+                name: "tick".into(),
+                runs: 1,
+                min: 0,
+                max: 0,
+                mean: tick + 13.0,
+                net: tick,
+            }],
+            stack: 956,
+            flash: 0,
+            ram: 0,
+            f32_only_flash: 74_076,
+            library: 0,
+            control: crate::footprint::ControlPath {
+                tick: control,
+                construction: 25_326,
+                builtins: 0,
+                tick_list: Vec::new(),
+                construction_list: Vec::new(),
+            },
+        };
+        let t = footprint_table(&[("3", counts(2571.0, 32_370)), ("s", counts(3100.0, 20_480))]);
+        let three = t.find(
+            "| `3` | 2571 | 32,370 B (31.6 KiB) | 25,326 B (24.7 KiB) | 74,076 B (72.3 KiB) |",
+        );
+        let s = t.find("| `s` | 3100 | 20,480 B (20.0 KiB) |");
+        assert!(three.is_some() && s.is_some() && three < s, "{t}");
+        assert!(t.ends_with("Measured with QEMU 7.2, rustc 1.95.0.\n"));
     }
 
     #[test]

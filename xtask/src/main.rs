@@ -6,7 +6,7 @@
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
 //! cargo xtask count-peers [--no-gate] [--write-docs]
-//! cargo xtask footprint [--opt LEVEL] [--list]
+//! cargo xtask footprint [--opt LEVEL] [--list] [--write-docs]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
 //! cargo xtask downstream
 //! cargo xtask board
@@ -57,8 +57,10 @@ commands:
       the elbow FK+J of k and of Pinocchio (installed from PyPI) under
       callgrind, each checked against ours first; gates: their counts over
       ours at least the floors
-  footprint [--opt LEVEL] [--list]
-      flash, RAM, code by crate and by workload, library share, control path
+  footprint [--opt LEVEL] [--list] [--write-docs]
+      flash, RAM, code by crate and by workload, library share, control path;
+      --write-docs: control path, construction and tick count at opt-levels
+      3, s and z into docs/performance.md
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
   downstream
@@ -169,7 +171,7 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
             &["--iters", "--annotate", "--no-gate", "--write-docs"],
         )?),
         "count-peers" => count_peers(&Args::parse(args, &["--no-gate", "--write-docs"])?),
-        "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
+        "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list", "--write-docs"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
         "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
         "board" => Args::parse(args, &[]).and_then(|_| board::run()),
@@ -262,6 +264,9 @@ fn fkj_only() -> host::Options {
 
 fn footprint_cmd(a: &Args) -> Result {
     firmware::ensure_tools()?;
+    if a.has("--write-docs") {
+        return footprint_by_level(a);
+    }
     let o = a.firmware();
     step("footprint of the measurement image");
     let elf = firmware::build(&o, &[])?;
@@ -272,6 +277,28 @@ fn footprint_cmd(a: &Args) -> Result {
     footprint::print_library_share(&elf::nm(&small, &["-C"])?);
     footprint::print_control_path(&small, a.has("--list"))?;
     Ok(())
+}
+
+/// The release opt-levels of the footprint table: the image's own (3)
+/// first, then the two most firmware ships for flash.
+const FOOTPRINT_LEVELS: [&str; 3] = ["3", "s", "z"];
+
+/// Counts the image at each of [`FOOTPRINT_LEVELS`] and rewrites the
+/// footprint table of `docs/performance.md`.
+fn footprint_by_level(a: &Args) -> Result {
+    if a.has("--opt") {
+        return Err("footprint --write-docs measures every opt-level: drop --opt".into());
+    }
+    let mut rows = Vec::new();
+    for level in FOOTPRINT_LEVELS {
+        let o = firmware::Options {
+            opt: Some(level.to_string()),
+        };
+        rows.push((level, firmware::count_m4(&o, None, a.has("--list"))?));
+    }
+    // Leave the default image built, for a run or count that follows.
+    firmware::build(&firmware::Options::default(), &[])?;
+    docs::write(docs::FOOTPRINT, &docs::footprint_table(&rows))
 }
 
 fn fuzz_cmd(a: &Args) -> Result {
