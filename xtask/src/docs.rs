@@ -5,7 +5,7 @@
 use std::fs;
 
 use crate::budget::{self, Bound, Budget};
-use crate::firmware::M4Counts;
+use crate::firmware::{LevelFootprint, M4Counts};
 use crate::host::Count;
 use crate::util::{self, Result, ctx, thousands};
 
@@ -130,30 +130,43 @@ pub fn m4_tables(c: &M4Counts) -> String {
 }
 
 /// The footprint and tick count of the image at each opt-level measured,
-/// `(level, counts)` in order; the budgets apply to the first (the image's
+/// `(level, row)` in order; the budgets apply to the first (the image's
 /// own level).
-pub fn footprint_table(rows: &[(&str, M4Counts)]) -> String {
+pub fn footprint_table(rows: &[(&str, LevelFootprint)]) -> String {
     let mut s = String::from(
         "| opt-level | tick (`Hitl::tick_into`), instructions net | control path | construction | flash of the f32-only image |\n|---|---|---|---|---|\n",
     );
     let kib = |n: u64| format!("{} B ({:.1} KiB)", thousands(n), n as f64 / 1024.0);
-    for (level, c) in rows {
-        let tick = c
-            .regions
-            .iter()
-            .find(|r| r.name == "tick")
-            .map_or(f64::NAN, |r| r.net);
+    let mut unmeasured = Vec::new();
+    for (level, r) in rows {
+        let (control, construction) = match &r.control {
+            Ok(c) => (kib(c.tick), kib(c.construction)),
+            Err(e) => {
+                unmeasured.push(format!("`{level}`: {e}"));
+                ("not measured".into(), "not measured".into())
+            }
+        };
         s.push_str(&format!(
-            "| `{level}` | {tick:.0} | {} | {} | {} |\n",
-            kib(c.control.tick),
-            kib(c.control.construction),
-            kib(c.f32_only_flash)
+            "| `{level}` | {:.0} | {control} | {construction} | {} |\n",
+            r.tick,
+            kib(r.f32_only_flash)
         ));
     }
-    if let Some((_, c)) = rows.first() {
-        s.push_str(&format!("\nMeasured with {}.\n", c.tools));
+    for u in unmeasured {
+        s.push_str(&format!("\nNot measured at {}.\n", truncated(&u, 160)));
+    }
+    if let Some((_, r)) = rows.first() {
+        s.push_str(&format!("\nMeasured with {}.\n", r.tools));
     }
     s
+}
+
+/// `s` cut to `n` characters, with `…` when cut.
+fn truncated(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
 }
 
 /// The host table.
@@ -263,36 +276,37 @@ mod tests {
 
     #[test]
     fn footprint_table_has_one_row_per_level_in_order() {
-        let counts = |tick: f64, control: u64| M4Counts {
+        let row = |tick: f64, control: u64| LevelFootprint {
             tools: "QEMU 7.2, rustc 1.95.0".into(),
-            regions: vec![crate::m4count::Region {
-                name: "tick".into(),
-                runs: 1,
-                min: 0,
-                max: 0,
-                mean: tick + 13.0,
-                net: tick,
-            }],
-            stack: 956,
-            flash: 0,
-            ram: 0,
+            tick,
             f32_only_flash: 74_076,
-            library: 0,
-            control: crate::footprint::ControlPath {
+            control: Ok(crate::footprint::ControlPath {
                 tick: control,
                 construction: 25_326,
                 builtins: 0,
                 tick_list: Vec::new(),
                 construction_list: Vec::new(),
-            },
+            }),
         };
-        let t = footprint_table(&[("3", counts(2571.0, 32_370)), ("s", counts(3100.0, 20_480))]);
+        let z = LevelFootprint {
+            control: Err("control path: register-indirect calls".into()),
+            ..row(13352.0, 0)
+        };
+        let t = footprint_table(&[
+            ("3", row(2571.0, 32_370)),
+            ("s", row(3100.0, 20_480)),
+            ("z", z),
+        ]);
         let three = t.find(
             "| `3` | 2571 | 32,370 B (31.6 KiB) | 25,326 B (24.7 KiB) | 74,076 B (72.3 KiB) |",
         );
         let s = t.find("| `s` | 3100 | 20,480 B (20.0 KiB) |");
-        assert!(three.is_some() && s.is_some() && three < s, "{t}");
+        let z = t.find("| `z` | 13352 | not measured | not measured | 74,076 B (72.3 KiB) |");
+        assert!(three.is_some() && three < s && s < z, "{t}");
+        assert!(t.contains("Not measured at `z`: control path: register-indirect calls."));
         assert!(t.ends_with("Measured with QEMU 7.2, rustc 1.95.0.\n"));
+        assert_eq!(truncated("abcdef", 3), "abc…");
+        assert_eq!(truncated("abc", 3), "abc");
     }
 
     #[test]

@@ -216,9 +216,18 @@ pub fn firmware_value(output: &str, key: &str) -> Option<u64> {
         .find_map(|l| l.strip_prefix(key)?.strip_prefix('=')?.trim().parse().ok())
 }
 
-/// Counts every region under QEMU, the stack, the footprints; `profile`
-/// adds one region's instructions by function.
-pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Counts> {
+/// What one counted run of the measurement image gives.
+struct M4Run {
+    tools: String,
+    regions: Vec<Region>,
+    stack: u64,
+    sections: elf::Sections,
+}
+
+/// Builds the measurement image, runs it under QEMU with one instruction
+/// per block, counts every region and reads the stack; `profile` adds one
+/// region's instructions by function.
+fn run_counted(o: &Options, profile: Option<&str>) -> Result<M4Run> {
     step(&format!("build (opt-level {})", opt_shown(o)));
     let elf = build(o, &[])?;
     let (flags, qemu) = one_insn_per_block()?;
@@ -250,7 +259,26 @@ pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Coun
     print_footprint(&elf)?;
     let stack = firmware_value(&text, "stack_tick_bytes").ok_or("count-m4: no stack_tick_bytes")?;
     println!("stack high-water (painting): {stack} bytes");
+    Ok(M4Run {
+        tools: format!("{qemu}, {}", util::rustc_version()),
+        regions,
+        stack,
+        sections,
+    })
+}
 
+/// The net instructions of the region `tick` (infinite when it is missing).
+pub fn tick_net(regions: &[Region]) -> f64 {
+    regions
+        .iter()
+        .find(|r| r.name == "tick")
+        .map_or(f64::INFINITY, |r| r.net)
+}
+
+/// Counts every region under QEMU, the stack, the footprints; `profile`
+/// adds one region's instructions by function.
+pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Counts> {
+    let run = run_counted(o, profile)?;
     step("footprint of the f32 control path alone (features f32-only: no f64 reference checks)");
     let small = build(o, &["f32-only"])?;
     let small_sections = elf::sections(&small)?;
@@ -259,13 +287,46 @@ pub fn count_m4(o: &Options, profile: Option<&str>, list: bool) -> Result<M4Coun
     let control = footprint::print_control_path(&small, list)?;
     build(o, &[])?;
     Ok(M4Counts {
-        tools: format!("{qemu}, {}", util::rustc_version()),
-        regions,
-        stack,
-        flash: sections.flash(),
-        ram: sections.ram(),
+        tools: run.tools,
+        regions: run.regions,
+        stack: run.stack,
+        flash: run.sections.flash(),
+        ram: run.sections.ram(),
         f32_only_flash: small_sections.flash(),
         library,
+        control,
+    })
+}
+
+/// One row of the footprint table: the image at one opt-level.
+pub struct LevelFootprint {
+    /// The tools that measured: QEMU and rustc versions.
+    pub tools: String,
+    /// The tick's net instructions.
+    pub tick: f64,
+    /// Flash of the f32-only image.
+    pub f32_only_flash: u64,
+    /// The control path and construction, or why they could not be
+    /// measured (at `"z"` reached code calls through registers).
+    pub control: std::result::Result<footprint::ControlPath, String>,
+}
+
+/// The tick count, the f32-only flash and the control path of the image
+/// at `o`'s opt-level; only the control path may fail to be measured.
+pub fn footprint_at(o: &Options, list: bool) -> Result<LevelFootprint> {
+    let run = run_counted(o, None)?;
+    step("footprint of the f32 control path alone (features f32-only: no f64 reference checks)");
+    let small = build(o, &["f32-only"])?;
+    let small_sections = elf::sections(&small)?;
+    footprint::print_sections(&small_sections);
+    let control = footprint::print_control_path(&small, list);
+    if let Err(e) = &control {
+        println!("(not measured: {e})");
+    }
+    Ok(LevelFootprint {
+        tools: run.tools,
+        tick: tick_net(&run.regions),
+        f32_only_flash: small_sections.flash(),
         control,
     })
 }
@@ -290,13 +351,8 @@ fn print_profile(elf: &Path, region: &str, log: &Path) -> Result {
 
 /// The Cortex-M4 gates on what [`count_m4`] measured.
 pub fn gates(c: &M4Counts) -> Vec<(Budget, f64)> {
-    let tick = c
-        .regions
-        .iter()
-        .find(|r| r.name == "tick")
-        .map_or(f64::INFINITY, |r| r.net);
     vec![
-        (budget::M4_TICK, tick),
+        (budget::M4_TICK, tick_net(&c.regions)),
         (budget::M4_STACK, c.stack as f64),
         (budget::M4_CONTROL_PATH, c.control.tick as f64),
         (budget::M4_CONSTRUCTION, c.control.construction as f64),

@@ -294,7 +294,7 @@ fn footprint_by_level(a: &Args) -> Result {
         let o = firmware::Options {
             opt: Some(level.to_string()),
         };
-        rows.push((level, firmware::count_m4(&o, None, a.has("--list"))?));
+        rows.push((level, firmware::footprint_at(&o, a.has("--list"))?));
     }
     // Leave the default image built, for a run or count that follows.
     firmware::build(&firmware::Options::default(), &[])?;
