@@ -147,7 +147,7 @@ mod app {
             tick_timer, hitl, state, out, master_rx, follower_rx, command_tx,
             master: Option<MasterSample> = None, master_age: u32 = 0,
             follower: Option<FollowerSample> = None, follower_age: u32 = 0,
-            last_start: u32 = 0,
+            last_start: Option<u32> = None,
         ]
     )]
     fn tick(mut cx: tick::Context) {
@@ -183,8 +183,11 @@ mod app {
 
         let end = DWT::cycle_count();
         let overran = l.tick_timer.flags().contains(Flag::Update);
-        let since_last = start.wrapping_sub(*l.last_start);
-        *l.last_start = start;
+        // The first tick has no previous start: one period, by definition.
+        let since_last = l
+            .last_start
+            .map_or(PERIOD_CYCLES, |t| start.wrapping_sub(t));
+        *l.last_start = Some(start);
         let out = &*l.out;
         cx.shared.stats.lock(|s| {
             s.record(out);
