@@ -588,8 +588,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let eta = &self.eta[..];
         let ModifiedState { r, p, q, .. } = state;
-        // `n ≤ N` by construction; were it not, the solve would see empty
-        // slices and refuse them.
+        // `n ≤ N` by construction; were it not, the empty scratch would
+        // leave the solve an empty right-hand side, and zero commands.
         let r = r.get_mut(..n).unwrap_or_default();
         let p = p.get_mut(..n).unwrap_or_default();
         let q = q.get_mut(..n).unwrap_or_default();
