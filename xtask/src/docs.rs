@@ -142,7 +142,10 @@ pub fn footprint_table(rows: &[(&str, LevelFootprint)]) -> String {
         let (control, construction) = match &r.control {
             Ok(c) => (kib(c.tick), kib(c.construction)),
             Err(e) => {
-                unmeasured.push(format!("`{level}`: {e}"));
+                // The reason, without the list of functions (`footprint
+                // --opt LEVEL` prints it).
+                let reason = e.split(" in reached code").next().unwrap_or(e);
+                unmeasured.push(format!("`{level}` ({reason})"));
                 ("not measured".into(), "not measured".into())
             }
         };
@@ -153,20 +156,15 @@ pub fn footprint_table(rows: &[(&str, LevelFootprint)]) -> String {
         ));
     }
     for u in unmeasured {
-        s.push_str(&format!("\nNot measured at {}.\n", truncated(&u, 160)));
+        s.push_str(&format!(
+            "\nNot measured at {u}: the closure would miss their callees; \
+             `cargo xtask footprint --opt LEVEL` lists the functions.\n"
+        ));
     }
     if let Some((_, r)) = rows.first() {
         s.push_str(&format!("\nMeasured with {}.\n", r.tools));
     }
     s
-}
-
-/// `s` cut to `n` characters, with `…` when cut.
-fn truncated(s: &str, n: usize) -> String {
-    match s.char_indices().nth(n) {
-        Some((i, _)) => format!("{}…", &s[..i]),
-        None => s.to_string(),
-    }
 }
 
 /// The host table.
@@ -289,7 +287,7 @@ mod tests {
             }),
         };
         let z = LevelFootprint {
-            control: Err("control path: register-indirect calls".into()),
+            control: Err("control path: register-indirect calls in reached code: f, g".into()),
             ..row(13352.0, 0)
         };
         let t = footprint_table(&[
@@ -303,10 +301,9 @@ mod tests {
         let s = t.find("| `s` | 3100 | 20,480 B (20.0 KiB) |");
         let z = t.find("| `z` | 13352 | not measured | not measured | 74,076 B (72.3 KiB) |");
         assert!(three.is_some() && three < s && s < z, "{t}");
-        assert!(t.contains("Not measured at `z`: control path: register-indirect calls."));
+        assert!(t.contains("Not measured at `z` (control path: register-indirect calls): the"));
+        assert!(!t.contains("f, g"));
         assert!(t.ends_with("Measured with QEMU 7.2, rustc 1.95.0.\n"));
-        assert_eq!(truncated("abcdef", 3), "abc…");
-        assert_eq!(truncated("abc", 3), "abc");
     }
 
     #[test]
