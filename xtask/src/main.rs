@@ -19,6 +19,7 @@
 
 mod board;
 mod budget;
+mod cabi;
 mod docs;
 mod downstream;
 mod elf;
@@ -49,7 +50,8 @@ commands:
       not), at LEVEL or, without --opt, at each of opt-levels 2, 3 and s
   count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
       instructions per firmware region under QEMU, stack high-water mark,
-      footprint and control path; gates: tick, stack, control path
+      footprint and control path, the C ABI's f32 staticlib (bindings/c)
+      built and sized; gates: tick, stack, control path
   count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
       instructions per call and per unit of host workloads under callgrind
       (PATTERN: name or glob with *); gates: elbow FK+J, law (6) per edge
@@ -58,9 +60,10 @@ commands:
       callgrind, each checked against ours first; gates: their counts over
       ours at least the floors
   footprint [--opt LEVEL] [--list] [--write-docs]
-      flash, RAM, code by crate and by workload, library share, control path;
-      --write-docs: control path, construction and tick count at opt-levels
-      3, s and z into docs/performance.md
+      flash, RAM, code by crate and by workload, library share, control path,
+      the C ABI's f32 staticlib linked from its tick and init; --write-docs:
+      control path, construction and tick count at opt-levels 3, s and z
+      into docs/performance.md
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
   downstream
@@ -276,6 +279,7 @@ fn footprint_cmd(a: &Args) -> Result {
     footprint::print_sections(&elf::sections(&small)?);
     footprint::print_library_share(&elf::nm(&small, &["-C"])?);
     footprint::print_control_path(&small, a.has("--list"))?;
+    cabi::footprint()?;
     Ok(())
 }
 
