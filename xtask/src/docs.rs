@@ -5,7 +5,7 @@
 use std::fs;
 
 use crate::budget::{self, Bound, Budget};
-use crate::firmware::M4Counts;
+use crate::firmware::{LevelFootprint, M4Counts};
 use crate::host::Count;
 use crate::util::{self, Result, ctx, thousands};
 
@@ -32,6 +32,8 @@ pub const M4: &str = "count-m4";
 pub const HOST: &str = "count-host";
 /// See [`M4`].
 pub const PEERS: &str = "count-peers";
+/// See [`M4`] (`cargo xtask footprint --write-docs`).
+pub const FOOTPRINT: &str = "footprint";
 
 /// Rewrites the section `name` of `docs/performance.md`.
 pub fn write(name: &str, body: &str) -> Result {
@@ -137,6 +139,44 @@ pub fn m4_tables(c: &M4Counts) -> String {
     s
 }
 
+/// The footprint and tick count of the image at each opt-level measured,
+/// `(level, row)` in order; the budgets apply to the first (the image's
+/// own level).
+pub fn footprint_table(rows: &[(&str, LevelFootprint)]) -> String {
+    let mut s = String::from(
+        "| opt-level | tick (`Hitl::tick_into`), instructions net | control path | construction | flash of the f32-only image |\n|---|---|---|---|---|\n",
+    );
+    let kib = |n: u64| format!("{} B ({:.1} KiB)", thousands(n), n as f64 / 1024.0);
+    let mut unmeasured = Vec::new();
+    for (level, r) in rows {
+        let (control, construction) = match &r.control {
+            Ok(c) => (kib(c.tick), kib(c.construction)),
+            Err(e) => {
+                // The reason, without the list of functions (`footprint
+                // --opt LEVEL` prints it).
+                let reason = e.split(" in reached code").next().unwrap_or(e);
+                unmeasured.push(format!("`{level}` ({reason})"));
+                ("not measured".into(), "not measured".into())
+            }
+        };
+        s.push_str(&format!(
+            "| `{level}` | {:.0} | {control} | {construction} | {} |\n",
+            r.tick,
+            kib(r.f32_only_flash)
+        ));
+    }
+    for u in unmeasured {
+        s.push_str(&format!(
+            "\nNot measured at {u}: the closure would miss their callees; \
+             `cargo xtask footprint --opt LEVEL` lists the functions.\n"
+        ));
+    }
+    if let Some((_, r)) = rows.first() {
+        s.push_str(&format!("\nMeasured with {}.\n", r.tools));
+    }
+    s
+}
+
 /// The host table.
 pub fn host_table(counts: &[Count], tools: &str) -> String {
     let mut s = String::from(
@@ -235,11 +275,45 @@ mod tests {
     fn performance_md_has_every_generated_section() {
         let path = util::root().join("docs").join("performance.md");
         let doc = fs::read_to_string(path).unwrap();
-        for name in [M4, HOST, PEERS] {
+        for name in [M4, HOST, PEERS, FOOTPRINT] {
             let body = format!("generated {name}");
             let new = splice(&doc, name, &body).unwrap();
             assert!(new.contains(&body), "{name}");
         }
+    }
+
+    #[test]
+    fn footprint_table_has_one_row_per_level_in_order() {
+        let row = |tick: f64, control: u64| LevelFootprint {
+            tools: "QEMU 7.2, rustc 1.95.0".into(),
+            tick,
+            f32_only_flash: 74_076,
+            control: Ok(crate::footprint::ControlPath {
+                tick: control,
+                construction: 25_326,
+                builtins: 0,
+                tick_list: Vec::new(),
+                construction_list: Vec::new(),
+            }),
+        };
+        let z = LevelFootprint {
+            control: Err("control path: register-indirect calls in reached code: f, g".into()),
+            ..row(13352.0, 0)
+        };
+        let t = footprint_table(&[
+            ("3", row(2571.0, 32_370)),
+            ("s", row(3100.0, 20_480)),
+            ("z", z),
+        ]);
+        let three = t.find(
+            "| `3` | 2571 | 32,370 B (31.6 KiB) | 25,326 B (24.7 KiB) | 74,076 B (72.3 KiB) |",
+        );
+        let s = t.find("| `s` | 3100 | 20,480 B (20.0 KiB) |");
+        let z = t.find("| `z` | 13352 | not measured | not measured | 74,076 B (72.3 KiB) |");
+        assert!(three.is_some() && three < s && s < z, "{t}");
+        assert!(t.contains("Not measured at `z` (control path: register-indirect calls): the"));
+        assert!(!t.contains("f, g"));
+        assert!(t.ends_with("Measured with QEMU 7.2, rustc 1.95.0.\n"));
     }
 
     #[test]

@@ -1,14 +1,15 @@
 //! The project's tooling: `cargo xtask <command>`.
 //!
 //! ```text
-//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, fuzz smoke
+//! cargo xtask ci [--fuzz-seconds N]     firmware checks, panic-never, the count gates, downstream, board, fuzz smoke
 //! cargo xtask firmware [run|panic-never|all] [--opt LEVEL]
 //! cargo xtask count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
 //! cargo xtask count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
 //! cargo xtask count-peers [--no-gate] [--write-docs]
-//! cargo xtask footprint [--opt LEVEL] [--list]
+//! cargo xtask footprint [--opt LEVEL] [--list] [--write-docs]
 //! cargo xtask fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
 //! cargo xtask downstream
+//! cargo xtask board
 //! ```
 //!
 //! Each command installs what it needs when it is missing (QEMU and the ARM
@@ -16,6 +17,7 @@
 //! Pinocchio from PyPI into the target directory). The
 //! budgets the gates enforce are in `budget.rs`.
 
+mod board;
 mod budget;
 mod cabi;
 mod docs;
@@ -38,12 +40,14 @@ usage: cargo xtask <command> [options]
 
 commands:
   ci [--fuzz-seconds N]
-      firmware fmt/clippy, firmware run under QEMU, panic-never link check,
-      count-m4, count-host and count-peers with their gates, downstream,
-      fuzz fmt and smoke (20 s each)
+      firmware fmt/clippy, firmware run under QEMU, panic-never link check
+      (opt-levels 2, 3, s), count-m4, count-host and count-peers with their
+      gates, downstream, the board example's build, fuzz fmt and smoke
+      (20 s each)
   firmware [run|panic-never|all] [--opt LEVEL]
       build the Cortex-M4F image and run it under QEMU (pass/fail), and/or
-      link it with panic-never (must link) and with a deliberate panic (must not)
+      link it with panic-never (must link) and with a deliberate panic (must
+      not), at LEVEL or, without --opt, at each of opt-levels 2, 3 and s
   count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
       instructions per firmware region under QEMU, stack high-water mark,
       footprint and control path, the C ABI's f32 staticlib (bindings/c)
@@ -55,14 +59,20 @@ commands:
       the elbow FK+J of k and of Pinocchio (installed from PyPI) under
       callgrind, each checked against ours first; gates: their counts over
       ours at least the floors
-  footprint [--opt LEVEL] [--list]
+  footprint [--opt LEVEL] [--list] [--write-docs]
       flash, RAM, code by crate and by workload, library share, control path,
-      the C ABI's f32 staticlib linked from its tick and init
+      the C ABI's f32 staticlib linked from its tick and init; --write-docs:
+      control path, construction and tick count at opt-levels 3, s and z
+      into docs/performance.md
   fuzz [SECONDS] [TARGET...] [--sanitizer NAME]
       each cargo-fuzz target for SECONDS (default 300); fails on a crash
   downstream
       a user's crates written from the docs (downstream/): the no_std one
-      built for the host and thumbv7em-none-eabihf, the host one run
+      built for the host and thumbv7em-none-eabihf (opt-levels 3 and s),
+      the host one run
+  board
+      the real-time example (boards/stm32f4-rtic, RTIC 2 on an STM32F411):
+      fmt, clippy, release build for thumbv7em-none-eabihf
 ";
 
 /// The command line, split into flags (with their values) and positionals.
@@ -164,9 +174,10 @@ fn dispatch(cmd: &str, args: impl Iterator<Item = String>) -> Result {
             &["--iters", "--annotate", "--no-gate", "--write-docs"],
         )?),
         "count-peers" => count_peers(&Args::parse(args, &["--no-gate", "--write-docs"])?),
-        "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list"])?),
+        "footprint" => footprint_cmd(&Args::parse(args, &["--opt", "--list", "--write-docs"])?),
         "fuzz" => fuzz_cmd(&Args::parse(args, &["--sanitizer"])?),
         "downstream" => Args::parse(args, &[]).and_then(|_| downstream::run()),
+        "board" => Args::parse(args, &[]).and_then(|_| board::run()),
         "help" | "-h" | "--help" => {
             print!("{USAGE}");
             Ok(())
@@ -180,8 +191,8 @@ fn firmware_cmd(a: &Args) -> Result {
     firmware::ensure_tools()?;
     match a.positional.first().map_or("run", String::as_str) {
         "run" => firmware::run(&o),
-        "panic-never" => firmware::panic_never(&o),
-        "all" => firmware::run(&o).and_then(|()| firmware::panic_never(&o)),
+        "panic-never" => firmware::panic_never_levels(&o),
+        "all" => firmware::run(&o).and_then(|()| firmware::panic_never_levels(&o)),
         other => Err(format!(
             "firmware: unknown mode {other:?} (run | panic-never | all)"
         )),
@@ -256,6 +267,9 @@ fn fkj_only() -> host::Options {
 
 fn footprint_cmd(a: &Args) -> Result {
     firmware::ensure_tools()?;
+    if a.has("--write-docs") {
+        return footprint_by_level(a);
+    }
     let o = a.firmware();
     step("footprint of the measurement image");
     let elf = firmware::build(&o, &[])?;
@@ -267,6 +281,28 @@ fn footprint_cmd(a: &Args) -> Result {
     footprint::print_control_path(&small, a.has("--list"))?;
     cabi::footprint()?;
     Ok(())
+}
+
+/// The release opt-levels of the footprint table: the image's own (3)
+/// first, then the two most firmware ships for flash.
+const FOOTPRINT_LEVELS: [&str; 3] = ["3", "s", "z"];
+
+/// Counts the image at each of [`FOOTPRINT_LEVELS`] and rewrites the
+/// footprint table of `docs/performance.md`.
+fn footprint_by_level(a: &Args) -> Result {
+    if a.has("--opt") {
+        return Err("footprint --write-docs measures every opt-level: drop --opt".into());
+    }
+    let mut rows = Vec::new();
+    for level in FOOTPRINT_LEVELS {
+        let o = firmware::Options {
+            opt: Some(level.to_string()),
+        };
+        rows.push((level, firmware::footprint_at(&o, a.has("--list"))?));
+    }
+    // Leave the default image built, for a run or count that follows.
+    firmware::build(&firmware::Options::default(), &[])?;
+    docs::write(docs::FOOTPRINT, &docs::footprint_table(&rows))
 }
 
 fn fuzz_cmd(a: &Args) -> Result {
@@ -322,7 +358,7 @@ fn ci(a: &Args) -> Result {
         &[&["--release"], &["--release", "--features", "f32-only"]],
     )?;
     firmware::run(&o)?;
-    firmware::panic_never(&o)?;
+    firmware::panic_never_levels(&o)?;
     let m4 = firmware::count_m4(&o, None, false)?;
     // The gated workloads only: the full table is `count-host --write-docs`.
     let gated_only = host::Options {
@@ -337,6 +373,7 @@ fn ci(a: &Args) -> Result {
     all.extend(peers::ratios(&counts, &p));
     budget::gate(&all)?;
     downstream::run()?;
+    board::run()?;
     step("fuzz crate: fmt");
     lint("fuzz", &[])?;
     fuzz::run(&fuzz::Options {
