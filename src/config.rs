@@ -49,8 +49,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::Real;
 use crate::arm::{
-    Arm3, ArmError, DhChain, DhConvention, DhJoint, GravityModel, JointLimits, Kinematics, LinkMass,
-    RateOptions,
+    Arm3, ArmError, DhChain, DhConvention, DhJoint, GravityModel, JointLimits, Kinematics,
+    LinkMass, RateOptions,
 };
 use crate::formation::{
     DifferenceFilter, ExactSolver, Formation, FormationError, FormationLaw, GradientLaw, LawError,
@@ -114,7 +114,9 @@ impl<T: Real, const N: usize, const E: usize> From<Formation<T, N, E>> for RawFo
     }
 }
 
-impl<T: Real, const N: usize, const E: usize> TryFrom<RawFormation<T, N, E>> for Formation<T, N, E> {
+impl<T: Real, const N: usize, const E: usize> TryFrom<RawFormation<T, N, E>>
+    for Formation<T, N, E>
+{
     type Error = FormationError;
     fn try_from(r: RawFormation<T, N, E>) -> Result<Self, FormationError> {
         let f = Formation::from_distances(r.graph, &r.distances)?;
@@ -688,7 +690,11 @@ mod tests {
         let r = RawDifferenceFilter::from(raw);
         assert_eq!((r.cutoff, r.allow_unstable), (None, true));
         assert_eq!(DifferenceFilter::try_from(r), Ok(raw));
-        let bad = RawDifferenceFilter { period: 0.0, cutoff: None, allow_unstable: false };
+        let bad = RawDifferenceFilter {
+            period: 0.0,
+            cutoff: None,
+            allow_unstable: false,
+        };
         assert_eq!(DifferenceFilter::try_from(bad), DifferenceFilter::raw(0.0));
     }
 }

@@ -225,7 +225,10 @@ mod tests {
                 .into(),
                 "formation: ",
             ),
-            (FrameworkError::NonFinitePosition { agent: 0 }.into(), "framework: "),
+            (
+                FrameworkError::NonFinitePosition { agent: 0 }.into(),
+                "framework: ",
+            ),
             (LawError::MissingVelocities.into(), "formation law: "),
             (ArmError::Unreachable.into(), "arm: "),
             (ImpedanceError::NonFinite("mass").into(), "impedance: "),

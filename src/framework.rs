@@ -383,7 +383,11 @@ fn report_from_singular<T: Real>(
     // The rigidity eigenvalue of RᵀR is the square of the singular value
     // of rank `full` from the top.
     let s = sigma.get(m - full.min(m)).copied().unwrap_or(T::zero());
-    let margin = if full == 0 || m == 0 { T::zero() } else { s * s };
+    let margin = if full == 0 || m == 0 {
+        T::zero()
+    } else {
+        s * s
+    };
     let rigid = rank >= full;
     RigidityReport {
         rank,

@@ -157,7 +157,10 @@ impl core::error::Error for GraphError {}
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(try_from = "crate::config::RawGraph<E>", into = "crate::config::RawGraph<E>")
+    serde(
+        try_from = "crate::config::RawGraph<E>",
+        into = "crate::config::RawGraph<E>"
+    )
 )]
 pub struct Graph<const N: usize, const E: usize> {
     n: usize,

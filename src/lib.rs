@@ -17,36 +17,38 @@ compile_error!(
      or, on targets without std, the `libm` feature"
 );
 
-/// Every item of the crate, only with a math feature: without one, the
-/// `compile_error!` above is the only error (not a cascade of missing
-/// `RealField` implementations from nalgebra).
-macro_rules! with_math {
-    ($($item:item)*) => {
-        $(
-            #[cfg(any(feature = "std", feature = "libm"))]
-            $item
-        )*
-    };
-}
+// Every item of the crate needs a math feature: without one, the
+// `compile_error!` above is the only error (not a cascade of missing
+// `RealField` implementations from nalgebra). The modules are declared
+// plainly, one `cfg` each (not through a macro), so that the tools that
+// walk the module tree find them: rustfmt, and cargo-mutants.
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod arm;
+#[cfg(all(feature = "serde", any(feature = "std", feature = "libm")))]
+pub mod config;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod error;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod formation;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod framework;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod graph;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod hitl;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod impedance;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod math;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub mod prelude;
 
-with_math! {
-    pub mod arm;
-    #[cfg(feature = "serde")]
-    pub mod config;
-    pub mod error;
-    pub mod formation;
-    pub mod framework;
-    pub mod graph;
-    pub mod hitl;
-    pub mod impedance;
-    pub mod math;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub use error::Error;
+#[cfg(any(feature = "std", feature = "libm"))]
+pub use math::Real;
 
-    pub mod prelude;
-
-    pub use error::Error;
-    pub use math::Real;
-
-    /// The `nalgebra` this crate is built on (its vectors and matrices are in
-    /// every signature), so that users need not match its version by hand.
-    pub use nalgebra;
-}
+/// The `nalgebra` this crate is built on (its vectors and matrices are in
+/// every signature), so that users need not match its version by hand.
+#[cfg(any(feature = "std", feature = "libm"))]
+pub use nalgebra;

@@ -16,8 +16,8 @@
 pub use crate::Error;
 pub use crate::arm::{Arm3, JointLimits, Kinematics};
 pub use crate::formation::{
-    AgentController, DifferenceFilter, Formation, FormationLaw, GradientLaw, LawInput,
-    ModifiedLaw, RateSource,
+    AgentController, DifferenceFilter, Formation, FormationLaw, GradientLaw, LawInput, ModifiedLaw,
+    RateSource,
 };
 pub use crate::framework::Framework;
 pub use crate::graph::Graph;

@@ -98,7 +98,10 @@ pub enum DhConvention {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub enum DhJoint<T> {
     /// A revolute joint: `θ = q + offset`.
@@ -233,8 +236,14 @@ impl<T: Real> DhJoint<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawDhChain<T>", into = "crate::config::RawDhChain<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawDhChain<T>",
+        into = "crate::config::RawDhChain<T>"
+    )
 )]
 pub struct DhChain<T> {
     convention: DhConvention,

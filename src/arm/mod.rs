@@ -99,7 +99,10 @@ pub(crate) fn col<T: Real, const K: usize>(m: &Matrix3<T>) -> Vector3<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub enum Kinematics<T> {
     /// Anthropomorphic (elbow) RRR arm.
@@ -206,8 +209,14 @@ impl<T: Real> Kinematics<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawJointLimits<T>", into = "crate::config::RawJointLimits<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawJointLimits<T>",
+        into = "crate::config::RawJointLimits<T>"
+    )
 )]
 pub struct JointLimits<T> {
     /// Lower position limits.
@@ -350,8 +359,14 @@ impl<T: Real> JointLimits<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawArm<T>", into = "crate::config::RawArm<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawArm<T>",
+        into = "crate::config::RawArm<T>"
+    )
 )]
 pub struct Arm3<T: Real> {
     kin: Kinematics<T>,

@@ -65,7 +65,10 @@ fn pri<T: Real>(a: T, alpha: T, theta: T, offset: T) -> DhJoint<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub struct ElbowDims<T> {
     /// Shoulder height above the base origin along `z0` (m).
@@ -92,7 +95,10 @@ pub struct ElbowDims<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub struct ScaraDims<T> {
     /// Height of the arm plane above the base origin (m).
@@ -121,7 +127,10 @@ pub struct ScaraDims<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub struct SphericalDims<T> {
     /// Shoulder height above the base origin (m).
@@ -146,7 +155,10 @@ pub struct SphericalDims<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub struct CylindricalDims<T> {
     /// Height of the column base above the base origin (m).
@@ -169,7 +181,10 @@ pub struct CylindricalDims<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub struct CartesianDims<T> {
     /// Position `(ox, oy, oz)` of the tool at `q = 0` (m).

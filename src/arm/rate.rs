@@ -25,8 +25,14 @@ use crate::math::{adjugate, all_finite, c, dls_solve, solve_scaled, sqrt};
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawRateOptions<T>", into = "crate::config::RawRateOptions<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawRateOptions<T>",
+        into = "crate::config::RawRateOptions<T>"
+    )
 )]
 pub struct RateOptions<T> {
     /// Threshold `σ0 > 0` below which damping starts.

@@ -3,9 +3,9 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::Real;
-use crate::math::singular_values3;
 #[cfg(test)]
 use crate::math::c;
+use crate::math::singular_values3;
 
 /// Singular values `σ1 ≥ σ2 ≥ σ3 ≥ 0` of a 3×3 matrix (a Jacobian: m/rad
 /// for revolute columns), by one-sided Jacobi on its columns: no

@@ -59,11 +59,13 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::error::{Limit, Value};
 use crate::formation::law::check_parameter;
-use crate::formation::{DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource};
+use crate::formation::{
+    DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource,
+};
 use crate::framework::check_positions;
-use crate::math::{Square, symmetric_eigenvalues};
 use crate::graph::Graph;
 use crate::math::{Real, c, sqrt};
+use crate::math::{Square, symmetric_eigenvalues};
 
 /// The sampled loop a [`Certificate`] is about: the loop period, the source
 /// of `ė`, and an optional first-order actuator lag.
@@ -258,10 +260,7 @@ impl<T: Real, const E: usize> EdgeGram<T, E> {
                 }
             }
         }
-        Some(Self {
-            g,
-            m: edges.len(),
-        })
+        Some(Self { g, m: edges.len() })
     }
 
     /// At the realisation `x`.
@@ -540,9 +539,8 @@ impl<T: Real, const E: usize> FullMap<T, E> {
     /// live `m × m` (entries read by `get`: `m ≤ E`).
     fn square_into(&self, out: &mut Self) {
         let m = self.m;
-        let at = |b: &SMatrix<T, E, E>, r: usize, c: usize| {
-            b.get((r, c)).copied().unwrap_or(T::zero())
-        };
+        let at =
+            |b: &SMatrix<T, E, E>, r: usize, c: usize| b.get((r, c)).copied().unwrap_or(T::zero());
         for (a_row, out_row) in self.blocks.iter().zip(out.blocks.iter_mut()) {
             for (j, o) in out_row.iter_mut().enumerate() {
                 for r in 0..m {
@@ -629,9 +627,7 @@ fn build_map<T: Real, const E: usize>(
         }
     };
     let p = ker_projector(gram);
-    let entry = |x: &SMatrix<T, E, E>, r: usize, c: usize| {
-        x.get((r, c)).copied().unwrap_or(zero)
-    };
+    let entry = |x: &SMatrix<T, E, E>, r: usize, c: usize| x.get((r, c)).copied().unwrap_or(zero);
     let mut a = FullMap::<T, E>::zeros(m);
     for r in 0..m {
         for c in 0..m {
@@ -678,12 +674,16 @@ fn ker_projector<T: Real, const E: usize>(gram: &EdgeGram<T, E>) -> SMatrix<T, E
         }
         let n2 = v.norm_squared();
         // `rank ≤ k < m ≤ E`: the column exists.
-        if let (true, Some(mut q_rank)) = (n2 > tol2 && scale > T::zero(), q.column_iter_mut().nth(rank)) {
+        if let (true, Some(mut q_rank)) = (
+            n2 > tol2 && scale > T::zero(),
+            q.column_iter_mut().nth(rank),
+        ) {
             q_rank.copy_from(&(v / sqrt(n2)));
             rank += 1;
         }
     }
-    let mut p = SMatrix::<T, E, E>::from_fn(|i, j| if i == j && i < m { T::one() } else { T::zero() });
+    let mut p =
+        SMatrix::<T, E, E>::from_fn(|i, j| if i == j && i < m { T::one() } else { T::zero() });
     for qr in q.column_iter().take(rank) {
         p -= qr * qr.transpose();
     }
@@ -736,7 +736,11 @@ pub(crate) fn largest_stable<T: Real>(
     let (mut lo, mut hi);
     if stable(start) {
         lo = start;
-        hi = if start > T::zero() { start * two } else { T::one() };
+        hi = if start > T::zero() {
+            start * two
+        } else {
+            T::one()
+        };
         let mut n = 0;
         while stable(hi) {
             lo = hi;
@@ -796,7 +800,11 @@ pub(crate) fn report_gram<T: Real, const E: usize>(
         let mut scaled = [T::zero(); E];
         largest_stable(eta_max, true, |h| {
             for (s, &v) in scaled.iter_mut().zip(eta) {
-                *s = if eta_max > T::zero() { v / eta_max * h } else { h };
+                *s = if eta_max > T::zero() {
+                    v / eta_max * h
+                } else {
+                    h
+                };
             }
             let gains = Gains::of(delta, &scaled[..eta.len()]);
             certify_gram(gram, gains, lp).stable
@@ -818,7 +826,8 @@ pub(crate) fn report_gram<T: Real, const E: usize>(
             } else {
                 let start = f.cutoff().unwrap_or(T::one() / tf);
                 largest_stable(start, false, |w| {
-                    DifferenceFilter::try_new(tf, w).is_ok_and(|f| with(RateSource::Filtered(f), lp.period))
+                    DifferenceFilter::try_new(tf, w)
+                        .is_ok_and(|f| with(RateSource::Filtered(f), lp.period))
                 })
             })
         }
@@ -856,10 +865,17 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     }
 
     /// The edge Gram at `x_star`, checked.
-    fn gram_at<const D: usize>(&self, x_star: &[SVector<T, D>]) -> Result<EdgeGram<T, E>, LawError> {
+    fn gram_at<const D: usize>(
+        &self,
+        x_star: &[SVector<T, D>],
+    ) -> Result<EdgeGram<T, E>, LawError> {
         let n = self.formation().graph().agent_count();
         check_positions(n, x_star)?;
-        Ok(EdgeGram::at(self.formation().graph(), self.follower(), x_star))
+        Ok(EdgeGram::at(
+            self.formation().graph(),
+            self.follower(),
+            x_star,
+        ))
     }
 
     /// The stability certificate of this law run every `period` seconds

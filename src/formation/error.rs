@@ -144,7 +144,10 @@ impl LawError {
             ),
             Self::Flexible => write!(f, "the formation's graph is flexible (not rigid)"),
             Self::RealisationNeeded => {
-                write!(f, "the distances do not determine the shape's linearisation")
+                write!(
+                    f,
+                    "the distances do not determine the shape's linearisation"
+                )
             }
             // Only the three above are passed here.
             _ => fmt::Debug::fmt(self, f),

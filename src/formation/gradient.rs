@@ -3,12 +3,12 @@
 use heapless::Vec;
 use nalgebra::SVector;
 
+use crate::error::Limit;
+use crate::formation::certificate::refuse_unstable;
 use crate::formation::law::{
     EdgeTerm, Leaders, agent_pass, check_gain, check_gains, edge_pass, edge_terms,
     every_agent_linked, finish, prepare, reported,
 };
-use crate::error::Limit;
-use crate::formation::certificate::refuse_unstable;
 use crate::formation::{
     Formation, FormationLaw, LawError, LawInput, LawReport, RateSource, SampledLoop,
 };
@@ -52,8 +52,14 @@ use crate::math::Real;
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawGradientLaw<T, N, E>", into = "crate::config::RawGradientLaw<T, N, E>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawGradientLaw<T, N, E>",
+        into = "crate::config::RawGradientLaw<T, N, E>"
+    )
 )]
 pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     formation: Formation<T, N, E>,
@@ -75,7 +81,12 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
     /// first edge whose gain is not finite and `> 0`; [`LawError::Flexible`]
     /// for a flexible formation not [opted out](Formation::allow_flexible).
     pub fn try_new(formation: Formation<T, N, E>, delta: &[T]) -> Result<Self, LawError> {
-        check_gains("delta", delta, formation.graph().edge_count(), Limit::Positive)?;
+        check_gains(
+            "delta",
+            delta,
+            formation.graph().edge_count(),
+            Limit::Positive,
+        )?;
         check_rigid(&formation)?;
         Ok(Self::with_gains(formation, delta.iter().copied()))
     }
@@ -88,7 +99,10 @@ impl<T: Real, const N: usize, const E: usize> GradientLaw<T, N, E> {
         check_gain("delta", delta, 0, Limit::Positive)?;
         check_rigid(&formation)?;
         let edges = formation.graph().edge_count();
-        Ok(Self::with_gains(formation, core::iter::repeat_n(delta, edges)))
+        Ok(Self::with_gains(
+            formation,
+            core::iter::repeat_n(delta, edges),
+        ))
     }
 
     /// The law of validated gains `delta`, one per edge.

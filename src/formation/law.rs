@@ -859,10 +859,8 @@ mod tests {
                     *slot = c % values.len();
                     c /= values.len();
                 }
-                let ts: heapless::Vec<T, 4> = seq[..len]
-                    .iter()
-                    .map(|&k| T::of_f64(values[k]))
-                    .collect();
+                let ts: heapless::Vec<T, 4> =
+                    seq[..len].iter().map(|&k| T::of_f64(values[k])).collect();
                 let want = ts.iter().any(|&t| t < T::zero());
                 let (mut sign, mut min) = (SignFlag::<T>::new(), MinFlag::<T>::new());
                 for &t in &ts {

@@ -33,9 +33,7 @@ mod stability;
 pub use agent::{
     AgentController, AgentOutput, AgentRate, AgentState, NeighbourGains, NeighbourReading,
 };
-pub use certificate::{
-    Certificate, Method, SampledLoop, StabilityReport, StableLimit,
-};
+pub use certificate::{Certificate, Method, SampledLoop, StabilityReport, StableLimit};
 pub use error::LawError;
 pub use gradient::GradientLaw;
 pub use law::{COLLAPSED_LENGTH_RATIO, FormationLaw, LawInput, LawReport, SolverReport};

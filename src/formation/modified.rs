@@ -4,14 +4,14 @@
 use heapless::Vec;
 use nalgebra::SVector;
 
-use crate::formation::law::{
-    EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_parameter,
-    check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
-};
 use crate::error::{Limit, Value};
 #[cfg(doc)]
 use crate::formation::Certificate;
 use crate::formation::certificate::refuse_unstable;
+use crate::formation::law::{
+    EdgeTerm, agent_of_whole, agent_pass, at, check_gain, check_gains, check_parameter,
+    check_velocity_count, edge_pass, edge_terms, finish, prepare, report, reported,
+};
 use crate::formation::{
     Formation, FormationLaw, GradientLaw, LawError, LawInput, LawReport, SampledLoop, SolverReport,
 };
@@ -44,8 +44,14 @@ use crate::math::{Real, all_finite, c, sqrt};
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawDifferenceFilter<T>", into = "crate::config::RawDifferenceFilter<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawDifferenceFilter<T>",
+        into = "crate::config::RawDifferenceFilter<T>"
+    )
 )]
 pub struct DifferenceFilter<T> {
     period: T,
@@ -185,8 +191,14 @@ impl<T: Real> DifferenceFilter<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawExactSolver<T>", into = "crate::config::RawExactSolver<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawExactSolver<T>",
+        into = "crate::config::RawExactSolver<T>"
+    )
 )]
 pub struct ExactSolver<T> {
     rel_tol: T,
@@ -278,7 +290,10 @@ impl<T: Real> Default for ExactSolver<T> {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    ))
 )]
 pub enum RateSource<T> {
     /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
@@ -409,8 +424,14 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawModifiedLaw<T, N, E>", into = "crate::config::RawModifiedLaw<T, N, E>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawModifiedLaw<T, N, E>",
+        into = "crate::config::RawModifiedLaw<T, N, E>"
+    )
 )]
 pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
     gradient: GradientLaw<T, N, E>,

@@ -181,10 +181,16 @@ mod tests {
             for _ in 0..3 * n {
                 let _ = g.add_edge(next(n), next(n));
             }
-            let d: heapless::Vec<f64, 28> =
-                (0..g.edge_count()).map(|_| lengths[next(lengths.len())]).collect();
+            let d: heapless::Vec<f64, 28> = (0..g.edge_count())
+                .map(|_| lengths[next(lengths.len())])
+                .collect();
             let want = by_edge_list(&g, &d);
-            assert_eq!(check_realisable(&Adjacency::new(&g), &d), want, "{:?} {d:?}", g.edges());
+            assert_eq!(
+                check_realisable(&Adjacency::new(&g), &d),
+                want,
+                "{:?} {d:?}",
+                g.edges()
+            );
             seen[match want {
                 Ok(()) => 0,
                 Err(FormationError::ImpossibleTriangle { .. }) => 1,

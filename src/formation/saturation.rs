@@ -4,9 +4,9 @@ use nalgebra::SVector;
 
 use crate::error::{Limit, Value};
 use crate::formation::LawError;
+use crate::formation::law::check_parameter;
 use crate::framework::FrameworkError;
 use crate::math::{Real, Scaled, all_finite, sqrt};
-use crate::formation::law::check_parameter;
 
 /// A speed limit `|u_i| ≤ v_max` (m/s) applied by scaling: an input over
 /// the limit becomes `u_i · v_max / |u_i|`, so its direction is kept.
@@ -36,8 +36,14 @@ use crate::formation::law::check_parameter;
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawVelocityLimit<T>", into = "crate::config::RawVelocityLimit<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawVelocityLimit<T>",
+        into = "crate::config::RawVelocityLimit<T>"
+    )
 )]
 pub struct VelocityLimit<T> {
     v_max: T,

@@ -105,7 +105,9 @@ impl fmt::Display for FormationError {
                 f,
                 "distances of triangle ({i}, {j}, {k}) make it collinear (not rigid)"
             ),
-            Self::ImpossibleTetrahedron { agents: [i, j, k, l] } => write!(
+            Self::ImpossibleTetrahedron {
+                agents: [i, j, k, l],
+            } => write!(
                 f,
                 "distances of tetrahedron ({i}, {j}, {k}, {l}) violate the Cayley-Menger condition"
             ),
@@ -163,8 +165,14 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawFormation<T, N, E>", into = "crate::config::RawFormation<T, N, E>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawFormation<T, N, E>",
+        into = "crate::config::RawFormation<T, N, E>"
+    )
 )]
 pub struct Formation<T: Real, const N: usize, const E: usize> {
     graph: Graph<N, E>,

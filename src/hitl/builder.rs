@@ -171,7 +171,10 @@ where
         let n = self.law.agent_count();
         let capacity = N.min(64);
         if n > capacity {
-            return Err(HitlError::TooManyAgents { agents: n, capacity });
+            return Err(HitlError::TooManyAgents {
+                agents: n,
+                capacity,
+            });
         }
         // An empty law has no agent 0 to lead it.
         if n == 0 {

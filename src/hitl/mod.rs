@@ -295,7 +295,11 @@ where
 
     /// Runs one tick (see the module docs for what it computes and how it
     /// treats bad readings).
-    pub fn tick(&self, s: &mut HitlState<T, L::State, N>, input: &HitlInput<'_, T>) -> HitlOutput<T, N, E> {
+    pub fn tick(
+        &self,
+        s: &mut HitlState<T, L::State, N>,
+        input: &HitlInput<'_, T>,
+    ) -> HitlOutput<T, N, E> {
         let mut out = HitlOutput::new();
         self.tick_into(s, input, &mut out);
         out

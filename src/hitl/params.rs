@@ -43,8 +43,14 @@ use super::HitlError;
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawHitlParams<T>", into = "crate::config::RawHitlParams<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawHitlParams<T>",
+        into = "crate::config::RawHitlParams<T>"
+    )
 )]
 pub struct HitlParams<T: Real> {
     pub(super) period: T,

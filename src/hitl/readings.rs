@@ -241,7 +241,10 @@ fn master_culprit<T: Real>(
         Some(HitlFault::NonFiniteMaster)
     } else if stale {
         Some(HitlFault::MasterStale)
-    } else if !(all_finite(x_h.as_slice()) && all_finite(j.as_slice()) && all_finite(xd_h.as_slice())) {
+    } else if !(all_finite(x_h.as_slice())
+        && all_finite(j.as_slice())
+        && all_finite(xd_h.as_slice()))
+    {
         Some(HitlFault::Kinematics)
     } else {
         None

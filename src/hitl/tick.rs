@@ -47,7 +47,8 @@ where
         let e = self.haptic_feedback(s, &input.q_master, &hand, out)?;
         s.advance_reference(&hand, &u_0, &e, self.params.leak, self.params.period)?;
         out.reference = s.x_m;
-        out.potential = formation_errors(self.law.as_ref(), &out.positions, &mut out.distance_errors);
+        out.potential =
+            formation_errors(self.law.as_ref(), &out.positions, &mut out.distance_errors);
         out.flags.fault = None;
         Ok(())
     }
@@ -138,7 +139,11 @@ where
         (flags.speed_limited, flags.rate_limited, flags.damped) = (0, 0, 0);
         let Work { jac, u, .. } = &s.work;
         let slots = (u.iter().zip(jac.iter()))
-            .zip(out.task_velocities.iter_mut().zip(out.follower_rates.iter_mut()))
+            .zip(
+                out.task_velocities
+                    .iter_mut()
+                    .zip(out.follower_rates.iter_mut()),
+            )
             .zip(s.followers.iter_mut());
         for (a, (((u_a, j), (task, rate)), m)) in (0usize..).zip(slots) {
             // `a < n ≤ 64` for an agent: the bit exists.
@@ -217,10 +222,15 @@ where
     ) -> Result<Vector3<T>, HitlFault> {
         let e = s.x_m - hand.x;
         let tau_g = match &self.gravity {
-            Some(g) => Some(g.torques(&self.master, q_m).map_err(|_| HitlFault::Kinematics)?),
+            Some(g) => Some(
+                g.torques(&self.master, q_m)
+                    .map_err(|_| HitlFault::Kinematics)?,
+            ),
             None => None,
         };
-        let imp = self.impedance.step(&mut s.impedance, &e, &s.work.jac[0], tau_g.as_ref());
+        let imp = self
+            .impedance
+            .step(&mut s.impedance, &e, &s.work.jac[0], tau_g.as_ref());
         if let Some(f) = imp.status.fault {
             return Err(HitlFault::Impedance(f));
         }

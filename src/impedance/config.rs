@@ -62,8 +62,14 @@ pub enum TorqueLimitMode {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
-    serde(try_from = "crate::config::RawImpedance<T>", into = "crate::config::RawImpedance<T>")
+    serde(bound(
+        serialize = "T: crate::Real + serde::Serialize",
+        deserialize = "T: crate::Real + serde::Deserialize<'de>"
+    )),
+    serde(
+        try_from = "crate::config::RawImpedance<T>",
+        into = "crate::config::RawImpedance<T>"
+    )
 )]
 pub struct Impedance<T: Real> {
     pub(crate) period: T,

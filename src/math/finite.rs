@@ -99,7 +99,10 @@ mod tests {
         assert!(ok.all_finite(), "the empty check is finite");
         ok.add_all(&Vector3::new(T::one(), -T::one(), T::zero()));
         assert!(ok.all_finite());
-        for bad in [T::of_f64(f64::NAN), T::max_value().unwrap() * T::of_f64(2.0)] {
+        for bad in [
+            T::of_f64(f64::NAN),
+            T::max_value().unwrap() * T::of_f64(2.0),
+        ] {
             let mut c = ok;
             c.add(bad);
             assert!(!c.all_finite());

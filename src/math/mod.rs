@@ -30,12 +30,13 @@ mod sqrt;
 pub(crate) mod stacked;
 mod trig;
 
-pub(crate) use eigen::{Square, singular_values, singular_values3, sym_eigenvalues3, symmetric_eigenvalues};
+pub(crate) use eigen::{
+    Square, singular_values, singular_values3, sym_eigenvalues3, symmetric_eigenvalues,
+};
 pub use finite::{FiniteCheck, all_finite};
 pub(crate) use linalg::{adjugate, cholesky3, dls_solve, solve_scaled};
 pub(crate) use norm::{Scaled, norm};
-pub(crate) use real::c;
 pub use real::Real;
+pub(crate) use real::c;
 pub use sqrt::sqrt;
 pub use trig::{SIN_COS_F32_REDUCTION_MAX, atan2, sin_cos, sin_cos3};
-

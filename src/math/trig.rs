@@ -401,7 +401,6 @@ fn abs_f32(x: f32) -> f32 {
 mod tests {
     use super::*;
 
-
     /// Largest absolute error of `sin_cos::<f32>` against `f64` over
     /// `n + 1` evenly spaced points of `[lo, hi]`, plus the points next to
     /// each multiple of π/4 in that range (quadrant edges).
