@@ -11,13 +11,13 @@ use crate::error::arg;
 
 /// `obj` as a C-contiguous float64 array (converted by numpy if needed).
 pub(crate) fn floats<'py>(obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
-        if a.is_c_contiguous() {
-            return Ok(a);
-        }
+    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>()
+        && a.is_c_contiguous()
+    {
+        return Ok(a);
     }
     let numpy = obj.py().import("numpy")?;
-    let c = numpy.call_method1("ascontiguousarray", (obj, "float64"))?;
+    let c = numpy.call_method1("require", (obj, "float64", "C"))?;
     Ok(c.extract::<PyReadonlyArrayDyn<'py, f64>>()?)
 }
 
@@ -35,6 +35,9 @@ pub(crate) fn points<const D: usize>(flat: &[f64]) -> PyResult<&[SVector<f64, D>
 pub(crate) fn points_mut<const D: usize>(flat: &mut [f64]) -> PyResult<&mut [SVector<f64, D>]> {
     bytemuck::try_cast_slice_mut(flat).map_err(|e| arg("array", format_args!("{e:?}")))
 }
+
+/// A float64 array for Python.
+pub(crate) type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 
 /// A new float64 array of `shape` holding `data` (C order), without copying.
 pub(crate) fn array<'py>(
@@ -66,34 +69,65 @@ impl Stack {
         let (batch, rows, d, batched) = match *shape {
             [rows, d] => (1, rows, d, false),
             [batch, rows, d] => (batch, rows, d, true),
-            _ => return Err(arg(name, format_args!("must be (n, d) or (batch, n, d), got shape {shape:?}"))),
+            _ => {
+                return Err(arg(
+                    name,
+                    format_args!(
+                        "must be (n, d) or (batch, n, d), got shape {}",
+                        Shape(shape)
+                    ),
+                ));
+            }
         };
         if rows != n || !dims.contains(&d) {
             return Err(arg(
                 name,
-                format_args!("must have n = {n} rows of d in {dims:?} coordinates, got shape {shape:?}"),
+                format_args!(
+                    "must have n = {n} rows of d in {dims:?} coordinates, got shape {}",
+                    Shape(shape)
+                ),
             ));
         }
-        Ok(Self { batch, n, d, batched })
+        Ok(Self {
+            batch,
+            n,
+            d,
+            batched,
+        })
     }
+}
 
-    /// The shape of an output of `per` values per agent (`per = d` for a
-    /// vector per agent).
-    pub(crate) fn shape(&self, per: &[usize]) -> Vec<usize> {
-        let mut s = if self.batched { vec![self.batch, self.n] } else { vec![self.n] };
-        s.extend_from_slice(per);
-        s
+/// A shape as Python writes it: `(5, 3)`, `(3,)`, `()`.
+pub(crate) struct Shape<'a>(pub(crate) &'a [usize]);
+
+impl core::fmt::Display for Shape<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.0 {
+            [one] => write!(f, "({one},)"),
+            s => {
+                let inner: Vec<String> = s.iter().map(usize::to_string).collect();
+                write!(f, "({})", inner.join(", "))
+            }
+        }
     }
 }
 
 /// A stack of 3-vectors: `(3,)` (one, `None` returned as the batch) or
 /// `(m, 3)`.
-pub(crate) fn vec3s(name: &str, a: &PyReadonlyArrayDyn<'_, f64>) -> PyResult<(Option<usize>, Vec<Vector3<f64>>)> {
+pub(crate) fn vec3s(
+    name: &str,
+    a: &PyReadonlyArrayDyn<'_, f64>,
+) -> PyResult<(Option<usize>, Vec<Vector3<f64>>)> {
     let v = values(a)?;
     let batch = match *a.shape() {
         [3] => None,
         [m, 3] => Some(m),
-        ref s => return Err(arg(name, format_args!("must have shape (3,) or (m, 3), got {s:?}"))),
+        ref s => {
+            return Err(arg(
+                name,
+                format_args!("must have shape (3,) or (m, 3), got {}", Shape(s)),
+            ));
+        }
     };
     Ok((batch, points::<3>(v)?.to_vec()))
 }
@@ -103,16 +137,10 @@ pub(crate) fn vec3(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vector3<f64>>
     let a = floats(obj)?;
     match (a.shape(), values(&a)?) {
         ([3], v) => Ok(Vector3::new(v[0], v[1], v[2])),
-        (s, _) => Err(arg(name, format_args!("must have shape (3,), got {s:?}"))),
-    }
-}
-
-/// A 3×3 matrix from a `(3, 3)` array-like (rows first, as numpy stores it).
-pub(crate) fn mat3(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
-    let a = floats(obj)?;
-    match (a.shape(), values(&a)?) {
-        ([3, 3], v) => Ok(Matrix3::from_row_slice(v)),
-        (s, _) => Err(arg(name, format_args!("must have shape (3, 3), got {s:?}"))),
+        (s, _) => Err(arg(
+            name,
+            format_args!("must have shape (3,), got {}", Shape(s)),
+        )),
     }
 }
 
@@ -123,7 +151,10 @@ pub(crate) fn mat3_or_diag(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Matri
         ([3, 3], v) => Ok(Matrix3::from_row_slice(v)),
         ([3], v) => Ok(Matrix3::from_diagonal(&Vector3::new(v[0], v[1], v[2]))),
         ([], v) => Ok(Matrix3::from_diagonal_element(v[0])),
-        (s, _) => Err(arg(name, format_args!("must be a scalar, (3,) or (3, 3), got shape {s:?}"))),
+        (s, _) => Err(arg(
+            name,
+            format_args!("must be a scalar, (3,) or (3, 3), got shape {}", Shape(s)),
+        )),
     }
 }
 

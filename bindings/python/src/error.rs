@@ -39,7 +39,11 @@ fn message(m: impl Display) -> PyErr {
 
 /// An error of the library on row `row` of a stacked input `parameter`
 /// (`None` for an input without a batch axis).
-pub(crate) fn lib_at<E: Into<hitl_formation::Error>>(parameter: &str, row: Option<usize>, e: E) -> PyErr {
+pub(crate) fn lib_at<E: Into<hitl_formation::Error>>(
+    parameter: &str,
+    row: Option<usize>,
+    e: E,
+) -> PyErr {
     match row {
         Some(k) => message(format_args!("{parameter}[{k}]: {}", e.into())),
         None => lib(e),

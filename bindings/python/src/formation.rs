@@ -11,7 +11,7 @@ use nalgebra::SVector;
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use crate::arrays::{Stack, array, floats, points, points_mut, values};
+use crate::arrays::{Shape, Stack, array, floats, points, points_mut, values};
 use crate::error::{arg, lib, lib_at};
 use crate::graph::{DIMS, Graph, GraphT};
 use crate::tier::{build, each_tier, map_tier, tiered};
@@ -46,18 +46,30 @@ impl Formation {
     fn new(py: Python<'_>, graph: &Bound<'_, Graph>, distances: Vec<f64>) -> PyResult<Self> {
         let inner = map_tier!(py, GraphT => FormationT, &graph.get().inner,
             g => LibFormation::from_distances((**g).clone(), &distances))?;
-        Ok(Self { inner: inner.map_err(lib)? })
+        Ok(Self {
+            inner: inner.map_err(lib)?,
+        })
     }
 
     /// The formation of `graph` whose distances are those of the reference
     /// configuration `x_ref` (m), `(n, 2)` or `(n, 3)`.
     #[staticmethod]
-    fn from_reference(py: Python<'_>, graph: &Bound<'_, Graph>, x_ref: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_reference(
+        py: Python<'_>,
+        graph: &Bound<'_, Graph>,
+        x_ref: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
         let g = &graph.get().inner;
         let a = floats(x_ref)?;
         let s = Stack::of("x_ref", a.shape(), g.agent_count(), &DIMS)?;
         if s.batched {
-            return Err(arg("x_ref", format_args!("must be one configuration (n, d), got shape {:?}", a.shape())));
+            return Err(arg(
+                "x_ref",
+                format_args!(
+                    "must be one configuration (n, d), got shape {}",
+                    Shape(a.shape())
+                ),
+            ));
         }
         let x = values(&a)?;
         let inner = match s.d {
@@ -70,7 +82,9 @@ impl Formation {
                 map_tier!(py, GraphT => FormationT, g, g => LibFormation::from_reference((**g).clone(), p))
             }
         }?;
-        Ok(Self { inner: inner.map_err(lib)? })
+        Ok(Self {
+            inner: inner.map_err(lib)?,
+        })
     }
 
     /// The same formation, accepted by the laws even if its graph is
@@ -102,13 +116,21 @@ impl Formation {
 
     /// The errors `e_k = |z_k|² - d_k²` (eq. 7, m²) at `x`: `(|E|,)` for
     /// `x` of shape `(n, d)`, `(batch, |E|)` for `(batch, n, d)`.
-    fn errors<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn errors<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let a = floats(x)?;
         let s = Stack::of("x", a.shape(), self.n(), &DIMS)?;
         let m = each_tier!(FormationT, &self.inner, f => f.graph().edge_count());
         let mut out = vec![0.0; s.batch * m];
         let x = values(&a)?;
-        for (k, (row, o)) in x.chunks_exact(s.n * s.d).zip(out.chunks_exact_mut(m)).enumerate() {
+        for (k, (row, o)) in x
+            .chunks_exact(s.n * s.d)
+            .zip(out.chunks_exact_mut(m))
+            .enumerate()
+        {
             each_tier!(FormationT, &self.inner, f => match s.d {
                 2 => f.errors(points::<2>(row)?, o),
                 _ => f.errors(points::<3>(row)?, o),
@@ -153,7 +175,13 @@ fn gains(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(f64, Option<Vec<f64>>)
     match a.shape() {
         [] => Ok((v[0], None)),
         [_] => Ok((0.0, Some(v.to_vec()))),
-        s => Err(arg(name, format_args!("must be a scalar or one value per edge, got shape {s:?}"))),
+        s => Err(arg(
+            name,
+            format_args!(
+                "must be a scalar or one value per edge, got shape {}",
+                Shape(s)
+            ),
+        )),
     }
 }
 
@@ -195,7 +223,12 @@ impl GradientLaw {
     /// 1/(m²·s)) and the agents `leaders` held still.
     #[new]
     #[pyo3(signature = (formation, delta, leaders = Vec::new()))]
-    fn new(py: Python<'_>, formation: &Bound<'_, Formation>, delta: &Bound<'_, PyAny>, leaders: Vec<usize>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        formation: &Bound<'_, Formation>,
+        delta: &Bound<'_, PyAny>,
+        leaders: Vec<usize>,
+    ) -> PyResult<Self> {
         let (d, per_edge) = gains("delta", delta)?;
         let inner = map_tier!(py, FormationT => Law6T, &formation.get().inner, f => {
             let f = (**f).clone();
@@ -205,12 +238,18 @@ impl GradientLaw {
             }
             .and_then(|l| l.with_leaders(&leaders))
         })?;
-        Ok(Self { inner: inner.map_err(lib)? })
+        Ok(Self {
+            inner: inner.map_err(lib)?,
+        })
     }
 
     /// The law's output `u` (m/s) at positions `x` (m): `(n, d)` or
     /// `(batch, n, d)` in, the same shape out, one call for the stack.
-    fn compute<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn compute<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let a = floats(x)?;
         let n = each_tier!(Law6T, &self.inner, l => FormationLaw::<f64, 3>::agent_count(&**l));
         let s = Stack::of("x", a.shape(), n, &DIMS)?;
@@ -229,6 +268,16 @@ impl GradientLaw {
     #[getter]
     fn n(&self) -> usize {
         each_tier!(Law6T, &self.inner, l => FormationLaw::<f64, 3>::agent_count(&**l))
+    }
+}
+
+impl GradientLaw {
+    /// The law, if it is in the small tier.
+    pub(crate) fn small(&self) -> Option<Lib6<f64, 16, 64>> {
+        match &self.inner {
+            Law6T::S(l) => Some((**l).clone()),
+            _ => None,
+        }
     }
 }
 
@@ -262,17 +311,29 @@ impl LawState {
         py: Python<'_>,
     ) -> PyResult<&mut ModifiedState<f64, D, N, E>> {
         if self.inner.is_none() {
-            self.inner = Some(build(py, || Box::new(ModifiedState::<f64, D, N, E>::new()) as Box<dyn Any + Send + Sync>)?);
+            self.inner = Some(build(py, || {
+                Box::new(ModifiedState::<f64, D, N, E>::new()) as Box<dyn Any + Send + Sync>
+            })?);
         }
         self.inner
             .as_mut()
             .and_then(|b| b.downcast_mut())
-            .ok_or_else(|| arg("state", "belongs to a law of another size or dimension: use a fresh LawState"))
+            .ok_or_else(|| {
+                arg(
+                    "state",
+                    "belongs to a law of another size or dimension: use a fresh LawState",
+                )
+            })
     }
 }
 
 /// The rate source of law (9) named `rate`.
-fn rate_source(rate: &str, period: Option<f64>, cutoff: Option<f64>, allow_unstable: bool) -> PyResult<RateSource<f64>> {
+fn rate_source(
+    rate: &str,
+    period: Option<f64>,
+    cutoff: Option<f64>,
+    allow_unstable: bool,
+) -> PyResult<RateSource<f64>> {
     match (rate, period) {
         ("measured", _) => Ok(RateSource::Measured),
         ("exact", _) => Ok(RateSource::Exact(ExactSolver::default())),
@@ -282,10 +343,20 @@ fn rate_source(rate: &str, period: Option<f64>, cutoff: Option<f64>, allow_unsta
                 None => DifferenceFilter::raw(t),
             }
             .map_err(lib)?;
-            Ok(RateSource::Filtered(if allow_unstable { f.allow_unstable() } else { f }))
+            Ok(RateSource::Filtered(if allow_unstable {
+                f.allow_unstable()
+            } else {
+                f
+            }))
         }
-        ("filtered", None) => Err(arg("period", "is needed by rate=\"filtered\" (the sample period, s)")),
-        (other, _) => Err(arg("rate", format_args!("must be \"filtered\", \"measured\" or \"exact\", got {other:?}"))),
+        ("filtered", None) => Err(arg(
+            "period",
+            "is needed by rate=\"filtered\" (the sample period, s)",
+        )),
+        (other, _) => Err(arg(
+            "rate",
+            format_args!("must be \"filtered\", \"measured\" or \"exact\", got {other:?}"),
+        )),
     }
 }
 
@@ -334,7 +405,9 @@ impl ModifiedLaw {
             }
             .and_then(|l| l.with_leaders(&leaders))
         })?;
-        Ok(Self { inner: inner.map_err(lib)? })
+        Ok(Self {
+            inner: inner.map_err(lib)?,
+        })
     }
 
     /// The law's output `u` (m/s) at positions `x` (m), with velocities
@@ -353,10 +426,17 @@ impl ModifiedLaw {
         let a = floats(x)?;
         let s = Stack::of("x", a.shape(), self.n(), &DIMS)?;
         let va = v.map(floats).transpose()?;
-        if let Some(va) = &va {
-            if va.shape() != a.shape() {
-                return Err(arg("v", format_args!("must have the shape of x, {:?}, got {:?}", a.shape(), va.shape())));
-            }
+        if let Some(va) = &va
+            && va.shape() != a.shape()
+        {
+            return Err(arg(
+                "v",
+                format_args!(
+                    "must have the shape of x, {}, got {}",
+                    Shape(a.shape()),
+                    Shape(va.shape())
+                ),
+            ));
         }
         let x = values(&a)?;
         let v = va.as_ref().map(values).transpose()?;

@@ -11,7 +11,7 @@ use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{Stack, array, floats, points, values};
+use crate::arrays::{Shape, Stack, array, floats, points, values};
 use crate::error::{arg, lib};
 use crate::tier::{Tier, each_tier, in_tier, tiered};
 
@@ -110,14 +110,18 @@ impl Graph {
     /// (`2n - 3` edges, minimally rigid in the plane).
     #[staticmethod]
     fn triangulated_strip(py: Python<'_>, n: usize) -> PyResult<Self> {
-        graph!(py, n, (2 * n).saturating_sub(3), |G| G::triangulated_strip(n))
+        graph!(py, n, (2 * n).saturating_sub(3), |G| G::triangulated_strip(
+            n
+        ))
     }
 
     /// The tetrahedral strip: agent `i` joined to `i-1`, `i-2` and `i-3`
     /// (`3n - 6` edges, minimally rigid in space).
     #[staticmethod]
     fn tetrahedral_strip(py: Python<'_>, n: usize) -> PyResult<Self> {
-        graph!(py, n, (3 * n).saturating_sub(6), |G| G::tetrahedral_strip(n))
+        graph!(py, n, (3 * n).saturating_sub(6), |G| G::tetrahedral_strip(
+            n
+        ))
     }
 
     /// The number of agents `n`.
@@ -136,7 +140,10 @@ impl Graph {
     #[getter]
     fn edges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let list = self.inner.edge_list();
-        let flat = list.iter().flat_map(|&(i, j)| [i as i64, j as i64]).collect();
+        let flat = list
+            .iter()
+            .flat_map(|&(i, j)| [i as i64, j as i64])
+            .collect();
         let a = Array2::from_shape_vec((list.len(), 2), flat).map_err(|e| arg("edges", e))?;
         Ok(a.into_pyarray(py))
     }
@@ -155,7 +162,10 @@ impl Graph {
     /// dict of `independent`, `redundant` (edge counts), `rigid` and
     /// `minimally_rigid`.
     fn pebble_game<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = crate::tier::build(py, || each_tier!(GraphT, &self.inner, g => pebble_game_2d(g)))?;
+        let r = crate::tier::build(
+            py,
+            || each_tier!(GraphT, &self.inner, g => pebble_game_2d(g)),
+        )?;
         pebble_dict(py, &r)
     }
 
@@ -163,7 +173,13 @@ impl Graph {
     /// seeded random positions (`tol` relative to `sigma_max`): the dict of
     /// `Framework.rigidity`.
     #[pyo3(signature = (dim = 3, seed = 1, tol = 1e-9))]
-    fn generic_rigidity<'py>(&self, py: Python<'py>, dim: usize, seed: u64, tol: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn generic_rigidity<'py>(
+        &self,
+        py: Python<'py>,
+        dim: usize,
+        seed: u64,
+        tol: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.inner.agent_count();
         check_rigidity_size(n, dim)?;
         let mut ws = vec![0.0; (dim * n) * (dim * n)];
@@ -187,7 +203,10 @@ fn check_rigidity_size(n: usize, d: usize) -> PyResult<()> {
     if d * n > MAX_RIGIDITY_COLUMNS {
         return Err(arg(
             "graph",
-            format_args!("has D·n = {} columns in its rigidity matrix, rigidity is computed up to {MAX_RIGIDITY_COLUMNS}", d * n),
+            format_args!(
+                "has D·n = {} columns in its rigidity matrix, rigidity is computed up to {MAX_RIGIDITY_COLUMNS}",
+                d * n
+            ),
         ));
     }
     Ok(())
@@ -230,9 +249,19 @@ impl Framework {
         let a = floats(x)?;
         let s = Stack::of("x", a.shape(), graph.get().inner.agent_count(), &DIMS)?;
         if s.batched {
-            return Err(arg("x", format_args!("must be one configuration (n, d), got shape {:?}", a.shape())));
+            return Err(arg(
+                "x",
+                format_args!(
+                    "must be one configuration (n, d), got shape {}",
+                    Shape(a.shape())
+                ),
+            ));
         }
-        let fw = Self { graph: graph.unbind(), x: values(&a)?.to_vec(), d: s.d };
+        let fw = Self {
+            graph: graph.unbind(),
+            x: values(&a)?.to_vec(),
+            d: s.d,
+        };
         fw.with(x.py(), |f| f.check())?;
         Ok(fw)
     }
@@ -296,7 +325,11 @@ impl Framework {
     }
 
     /// `f` on the library's framework of the tier and dimension at hand.
-    fn with<R>(&self, py: Python<'_>, f: impl FnOnce(&dyn AnyFramework) -> PyResult<R>) -> PyResult<R> {
+    fn with<R>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&dyn AnyFramework) -> PyResult<R>,
+    ) -> PyResult<R> {
         let g = self.graph.bind(py).get();
         each_tier!(GraphT, &g.inner, g => match self.d {
             2 => f(&Fw::<2, _, _> { g, x: points::<2>(&self.x)? }),

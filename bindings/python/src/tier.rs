@@ -42,7 +42,10 @@ impl Tier {
         } else {
             Err(arg(
                 "graph",
-                format_args!("has {n} agents and {m} edges, the package holds at most {} and {}", l.0, l.1),
+                format_args!(
+                    "has {n} agents and {m} edges, the package holds at most {} and {}",
+                    l.0, l.1
+                ),
             ))
         }
     }
