@@ -83,7 +83,11 @@ impl Stack {
             return Err(arg(
                 name,
                 format_args!(
-                    "must have n = {n} rows of d in {dims:?} coordinates, got shape {}",
+                    "must have n = {n} rows of d = {} coordinates, got shape {}",
+                    dims.iter()
+                        .map(usize::to_string)
+                        .collect::<Vec<_>>()
+                        .join(" or "),
                     Shape(shape)
                 ),
             ));

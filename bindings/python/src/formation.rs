@@ -211,7 +211,8 @@ fn rows<L: FormationLaw<f64, D>, const D: usize>(
 }
 
 /// The gradient law (6): `u_i = -Σ_j δ_k e_k z_ij` (m/s), `δ` in
-/// 1/(m²·s); leaders get `u = 0`.
+/// 1/(m²·s). A leader's entry is the law's output for it, which the
+/// caller does not apply (the leader is moved from outside).
 #[pyclass(module = "hitl_formation", frozen)]
 pub(crate) struct GradientLaw {
     pub(crate) inner: Law6T,
@@ -392,6 +393,18 @@ impl ModifiedLaw {
         let source = rate_source(rate, period, cutoff, allow_unstable)?;
         let (d, d_edges) = gains("delta", delta)?;
         let (h, h_edges) = gains("eta", eta)?;
+        if let FormationT::L(f) = &formation.get().inner {
+            return Err(arg(
+                "formation",
+                format_args!(
+                    "has {} agents and {} edges: law (9) holds at most {} and {} here (its certificate works on E × E matrices)",
+                    f.graph().agent_count(),
+                    f.graph().edge_count(),
+                    crate::tier::TIERS[1].0,
+                    crate::tier::TIERS[1].1
+                ),
+            ));
+        }
         let inner = map_tier!(py, FormationT => Law9T, &formation.get().inner, f => {
             let f = (**f).clone();
             let m = f.graph().edge_count();

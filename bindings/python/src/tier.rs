@@ -6,8 +6,12 @@
 //! | tier | agents `N` | edges `E` |
 //! |---|---|---|
 //! | small | 16 | 64 |
-//! | medium | 1,024 | 4,096 |
+//! | medium | 128 | 512 |
 //! | large | 16,384 | 65,536 |
+//!
+//! Law (9) stops at the medium tier: its stability certificate keeps
+//! `E × E` matrices on the stack (tens of megabytes at `E = 512`,
+//! gigabytes beyond).
 //!
 //! Every object of the tiers is boxed; the large tier's are megabytes, and
 //! the library's constructors return them by value, so every construction
@@ -19,7 +23,7 @@ use crate::error::arg;
 
 /// Capacities of the tiers, smallest first: `(N, E)` (the macros below
 /// spell them out, in the same order).
-pub(crate) const TIERS: [(usize, usize); 3] = [(16, 64), (1024, 4096), (16384, 65536)];
+pub(crate) const TIERS: [(usize, usize); 3] = [(16, 64), (128, 512), (16384, 65536)];
 
 /// Which tier holds `n` agents and `m` edges.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +62,7 @@ macro_rules! tiered {
         $(#[$meta])*
         pub(crate) enum $name {
             S(Box<$alias<16, 64>>),
-            M(Box<$alias<1024, 4096>>),
+            M(Box<$alias<128, 512>>),
             L(Box<$alias<16384, 65536>>),
         }
     };
@@ -90,8 +94,8 @@ macro_rules! in_tier {
                 $crate::tier::build($py, || $body.map(|v| $to::S(Box::new(v))))
             }
             $crate::tier::Tier::M => {
-                const $n: usize = 1024;
-                const $e: usize = 4096;
+                const $n: usize = 128;
+                const $e: usize = 512;
                 $crate::tier::build($py, || $body.map(|v| $to::M(Box::new(v))))
             }
             $crate::tier::Tier::L => {
