@@ -40,6 +40,10 @@ class Numpy:
         # One bincount over (agent, coordinate) slots for all edges.
         c = np.arange(3)
         self.slots = np.concatenate([3 * self.i[:, None] + c, 3 * self.j[:, None] + c]).ravel()
+        # Edges grouped by endpoint, for segment sums (np.add.reduceat).
+        self.by_i, self.by_j = np.argsort(self.i, kind="stable"), np.argsort(self.j, kind="stable")
+        self.agents_i, self.starts_i = np.unique(self.i[self.by_i], return_index=True)
+        self.agents_j, self.starts_j = np.unique(self.j[self.by_j], return_index=True)
 
     def terms(self, x):
         z = x[self.i] - x[self.j]
@@ -59,12 +63,22 @@ class Numpy:
         ]
         return np.stack(cols, axis=1)
 
+    def reduceat(self, x):
+        g = self.terms(x)
+        u = np.zeros((self.n, 3))
+        u[self.agents_i] -= np.add.reduceat(g[self.by_i], self.starts_i)
+        u[self.agents_j] += np.add.reduceat(g[self.by_j], self.starts_j)
+        return u
+
     def add_at(self, x):
         g = self.terms(x)
         u = np.zeros((self.n, 3))
         np.add.at(u, self.i, -g)
         np.add.at(u, self.j, g)
         return u
+
+
+FORMS = ("bincount", "bincount_per_axis", "reduceat", "add_at")
 
 
 def median_ns(f, x, runs):
@@ -90,7 +104,7 @@ def main():
     ref = Numpy(graph.edges, formation.distances, 1.0, args.agents)
 
     ours = law.compute(x)
-    for name in ("bincount", "bincount_per_axis", "add_at"):
+    for name in FORMS:
         diff = np.max(np.abs(getattr(ref, name)(x) - ours))
         assert diff < 1e-10, f"numpy {name} differs from the package by {diff}"
 
@@ -98,7 +112,7 @@ def main():
     print(f"law (6), {args.agents} agents, {graph.edge_count} edges, median of {args.runs} runs (wall-clock)")
     print(f"  hitl_formation GradientLaw.compute: {t_ours / 1e3:9.1f} µs")
     best = None
-    for name in ("bincount", "bincount_per_axis", "add_at"):
+    for name in FORMS:
         t = median_ns(getattr(ref, name), x, args.runs)
         print(f"  numpy ({name}): {t / 1e3:9.1f} µs  ({t / t_ours:.1f}x ours)")
         best = t if best is None else min(best, t)
