@@ -26,6 +26,19 @@ pub(crate) fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> PyResult<&'a [f6
     a.as_slice().map_err(|e| arg("array", e))
 }
 
+/// Row `k` of a flat buffer of rows of `per` values (empty rows for
+/// `per = 0`, where `chunks_exact` would panic).
+pub(crate) fn row(flat: &[f64], k: usize, per: usize) -> PyResult<&[f64]> {
+    flat.get(k * per..(k + 1) * per)
+        .ok_or_else(|| arg("array", format_args!("has no row {k}")))
+}
+
+/// [`row`] of an output buffer.
+pub(crate) fn row_mut(flat: &mut [f64], k: usize, per: usize) -> PyResult<&mut [f64]> {
+    flat.get_mut(k * per..(k + 1) * per)
+        .ok_or_else(|| arg("output", format_args!("has no row {k}")))
+}
+
 /// A flat buffer of `D`-vectors as a slice of them, without copying.
 pub(crate) fn points<const D: usize>(flat: &[f64]) -> PyResult<&[SVector<f64, D>]> {
     bytemuck::try_cast_slice(flat).map_err(|e| arg("array", format_args!("{e:?}")))

@@ -11,7 +11,7 @@ use nalgebra::SVector;
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use crate::arrays::{Shape, Stack, array, floats, points, points_mut, values};
+use crate::arrays::{Shape, Stack, array, floats, points, points_mut, row, row_mut, values};
 use crate::error::{arg, lib, lib_at};
 use crate::graph::{DIMS, Graph, GraphT};
 use crate::tier::{build, each_tier, map_tier, tiered};
@@ -126,11 +126,8 @@ impl Formation {
         let m = each_tier!(FormationT, &self.inner, f => f.graph().edge_count());
         let mut out = vec![0.0; s.batch * m];
         let x = values(&a)?;
-        for (k, (row, o)) in x
-            .chunks_exact(s.n * s.d)
-            .zip(out.chunks_exact_mut(m))
-            .enumerate()
-        {
+        for k in 0..s.batch {
+            let (row, o) = (row(x, k, s.n * s.d)?, row_mut(&mut out, k, m)?);
             each_tier!(FormationT, &self.inner, f => match s.d {
                 2 => f.errors(points::<2>(row)?, o),
                 _ => f.errors(points::<3>(row)?, o),
@@ -147,7 +144,9 @@ impl Formation {
         let a = floats(x)?;
         let s = Stack::of("x", a.shape(), self.n(), &DIMS)?;
         let mut out = Vec::with_capacity(s.batch);
-        for (k, row) in values(&a)?.chunks_exact(s.n * s.d).enumerate() {
+        let x = values(&a)?;
+        for k in 0..s.batch {
+            let row = row(x, k, s.n * s.d)?;
             let v = each_tier!(FormationT, &self.inner, f => match s.d {
                 2 => f.potential(points::<2>(row)?),
                 _ => f.potential(points::<3>(row)?),
@@ -196,15 +195,13 @@ fn rows<L: FormationLaw<f64, D>, const D: usize>(
     out: &mut [f64],
 ) -> PyResult<()> {
     let per = s.n * D;
-    let xs = x.chunks_exact(per);
-    let mut vs = v.map(|v| v.chunks_exact(per));
-    for (k, (xk, uk)) in xs.zip(out.chunks_exact_mut(per)).enumerate() {
-        let xk: &[SVector<f64, D>] = points(xk)?;
-        let input = match vs.as_mut().and_then(Iterator::next) {
-            Some(vk) => LawInput::with_velocities(xk, points(vk)?),
+    for k in 0..s.batch {
+        let xk: &[SVector<f64, D>] = points(row(x, k, per)?)?;
+        let input = match v {
+            Some(v) => LawInput::with_velocities(xk, points(row(v, k, per)?)?),
             None => LawInput::positions(xk),
         };
-        law.compute(state, input, points_mut(uk)?)
+        law.compute(state, input, points_mut(row_mut(out, k, per)?)?)
             .map_err(|e| lib_at("x", s.batched.then_some(k), e))?;
     }
     Ok(())

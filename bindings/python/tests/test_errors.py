@@ -109,3 +109,20 @@ def test_law9_size_boundary():
     assert hf.ModifiedLaw(strip_formation(128), 1.0, 0.5, rate="measured").n == 128
     with pytest.raises(hf.Error, match="law \\(9\\) holds at most 128 and 512"):
         hf.ModifiedLaw(strip_formation(129), 1.0, 0.5, rate="measured")
+
+
+def test_empty_sizes_are_handled():
+    """No edges, no agents, an empty stack: empty results or a named refusal."""
+    g = hf.Graph(3, [])
+    f = hf.Formation(g, [])
+    x = np.zeros((3, 3))
+    assert f.errors(x).shape == (0,) and f.potential(x) == 0.0
+    assert f.errors(np.zeros((0, 3, 3))).shape == (0, 0)
+    law = hf.GradientLaw(hf.Formation.from_reference(hf.Graph.triangle(), np.eye(3)), 1.0)
+    assert law.compute(np.zeros((0, 3, 3))).shape == (0, 3, 3)
+    empty = hf.Graph(0, [])
+    assert hf.Framework(empty, np.zeros((0, 2))).rigidity()["rank"] == 0
+    try:
+        hf.GradientLaw(hf.Formation(empty, []).allow_flexible(), 1.0).compute(np.zeros((0, 3)))
+    except hf.Error:
+        pass  # a refusal is fine; a crash or a panic is not
