@@ -4,9 +4,10 @@ process, call overhead included.
 
     python bindings/python/bench/law6_numpy.py [--agents 10000] [--runs 200]
 
-The formation is the 3-D tetrahedral strip of the workloads crate (agent i
-joined to i-1, i-2, i-3; 3n - 6 edges), its reference a seeded walk along
-x with edges of order 1 m, the positions seeded within 0.1 m of it. Both
+The formation is the workloads crate's 3-D case, drawn here with numpy:
+the tetrahedral strip (agent i joined to i-1, i-2, i-3; 3n - 6 edges), its
+reference a seeded walk along x with edges of order 1 m, the positions
+within 0.1 m of it. Both
 sides get the same arrays; numpy's edge list, distances and scatter
 indices are prepared once, outside the timing, as a fair user would.
 """

@@ -152,13 +152,16 @@ where
     Ok(Box::new(b.build().map_err(lib)?))
 }
 
-/// The HITL loop holds at most the small tier's agents (the library's
-/// loop holds at most 64).
-fn small<T>(law: &str, tier: Option<T>) -> PyResult<T> {
+/// The HITL loop takes laws of the small tier (the library's loop holds at
+/// most 64 agents; the package compiles it for the small tier only).
+fn small<T>(tier: Option<T>) -> PyResult<T> {
+    let (n, m) = crate::tier::TIERS[0];
     tier.ok_or_else(|| {
         arg(
             "law",
-            format_args!("{law} of more than 16 agents: the HITL loop holds at most 16 here"),
+            format_args!(
+                "is on more than {n} agents or {m} edges: the HITL loop holds at most that here"
+            ),
         )
     })
 }
@@ -194,16 +197,13 @@ impl Hitl {
             allow_unstable,
         };
         let inner = if let Ok(l) = law.cast::<GradientLaw>() {
-            let l = small("law", l.get().small())?;
+            let l = small(l.get().small())?;
             build::<_, 16, 64>(l, master, &followers, impedance, o)?
         } else if let Ok(l) = law.cast::<ModifiedLaw>() {
-            let l = small(
-                "law",
-                match &l.get().inner {
-                    Law9T::S(l) => Some((**l).clone()),
-                    _ => None,
-                },
-            )?;
+            let l = small(match &l.get().inner {
+                Law9T::S(l) => Some((**l).clone()),
+                _ => None,
+            })?;
             build::<_, 16, 64>(l, master, &followers, impedance, o)?
         } else {
             return Err(arg("law", "must be a GradientLaw or a ModifiedLaw"));

@@ -70,5 +70,5 @@ def gantry_loop(n):
 
 def test_loop_capacity_boundary():
     assert gantry_loop(16).n == 16
-    with pytest.raises(hf.Error, match="at most 16"):
+    with pytest.raises(hf.Error, match="more than 16 agents or 64 edges"):
         gantry_loop(17)
