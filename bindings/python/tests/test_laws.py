@@ -123,8 +123,8 @@ def test_potential_and_errors_match_numpy(rng):
 
 
 def test_large_tier_law6(rng):
-    """A formation beyond the medium tier (1,024 agents) runs in the large."""
-    n = 1500
+    """A formation beyond the medium tier (128 agents) runs in the large."""
+    n = 200
     g = hf.Graph.tetrahedral_strip(n)
     xr = reference(rng, n, 3)
     f = hf.Formation.from_reference(g, xr)
