@@ -60,6 +60,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::{Limit, Value};
 use crate::formation::law::check_parameter;
 use crate::formation::{DifferenceFilter, Formation, FormationLaw, LawError, ModifiedLaw, RateSource};
+use crate::framework::check_positions;
 use crate::math::{Square, symmetric_eigenvalues};
 use crate::graph::Graph;
 use crate::math::{Real, c, sqrt};
@@ -666,7 +667,10 @@ fn ker_projector<T: Real, const E: usize>(gram: &EdgeGram<T, E>) -> SMatrix<T, E
     let scale = columns().fold(T::zero(), |s, g_k| s.max(g_k.norm_squared()));
     let tol2 = scale * T::RANK_TOL * T::RANK_TOL;
     for g_k in columns() {
-        let mut v = g_k.into_owned();
+        // Copied rather than `into_owned`, which fills from an iterator
+        // and keeps a panic for one that ends early.
+        let mut v = SVector::<T, E>::zeros();
+        v.copy_from(&g_k);
         for _ in 0..2 {
             for qr in q.column_iter().take(rank) {
                 v -= qr * qr.dot(&v);
@@ -854,15 +858,7 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// The edge Gram at `x_star`, checked.
     fn gram_at<const D: usize>(&self, x_star: &[SVector<T, D>]) -> Result<EdgeGram<T, E>, LawError> {
         let n = self.formation().graph().agent_count();
-        if x_star.len() != n {
-            return Err(LawError::PositionCount {
-                expected: n,
-                got: x_star.len(),
-            });
-        }
-        if let Some(agent) = x_star.iter().position(|p| p.iter().any(|v| !v.finite())) {
-            return Err(LawError::NonFinitePosition { agent });
-        }
+        check_positions(n, x_star)?;
         Ok(EdgeGram::at(self.formation().graph(), self.follower(), x_star))
     }
 
@@ -896,7 +892,8 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
     /// of Gelfand's formula): a set-up call.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::NonFinitePosition`].
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)).
     pub fn certify_at<const D: usize>(
         &self,
         lp: &SampledLoop<T>,

@@ -49,6 +49,12 @@ use crate::math::Real;
 /// assert!((u[0] + u[1] + u[2]).norm() < 1e-12);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawGradientLaw<T, N, E>", into = "crate::config::RawGradientLaw<T, N, E>")
+)]
 pub struct GradientLaw<T: Real, const N: usize, const E: usize> {
     formation: Formation<T, N, E>,
     delta: Vec<T, E>,
@@ -181,8 +187,10 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     /// output layout and error behaviour.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::NonFiniteOutput`].
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)),
+    /// [`LawError::NonFiniteOutput`].
     fn compute(
         &self,
         _state: &mut (),

@@ -41,6 +41,12 @@ use crate::math::{Real, all_finite, c, sqrt};
 /// a neighbour was dropped) only primes the memory: `e_{n−1} := e_n`,
 /// `r_n := 0`. The filter assumes it is called exactly once per period `T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawDifferenceFilter<T>", into = "crate::config::RawDifferenceFilter<T>")
+)]
 pub struct DifferenceFilter<T> {
     period: T,
     cutoff: Option<T>,
@@ -176,6 +182,12 @@ impl<T: Real> DifferenceFilter<T> {
 
 /// Settings of the conjugate-gradient solve of the exact closed loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawExactSolver<T>", into = "crate::config::RawExactSolver<T>")
+)]
 pub struct ExactSolver<T> {
     rel_tol: T,
     max_iterations: usize,
@@ -263,6 +275,11 @@ impl<T: Real> Default for ExactSolver<T> {
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>"))
+)]
 pub enum RateSource<T> {
     /// (a) From measured velocities: `ė_k = 2 z_kᵀ (ẋ_i − ẋ_j)`. Every call
     /// needs [`LawInput::velocities`].
@@ -389,6 +406,12 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> Default
 /// # Ok::<(), hitl_formation::Error>(())
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawModifiedLaw<T, N, E>", into = "crate::config::RawModifiedLaw<T, N, E>")
+)]
 pub struct ModifiedLaw<T: Real, const N: usize, const E: usize> {
     gradient: GradientLaw<T, N, E>,
     eta: Vec<T, E>,
@@ -588,7 +611,11 @@ impl<T: Real, const N: usize, const E: usize> ModifiedLaw<T, N, E> {
         let (edges, d2) = (f.graph().edges(), f.distances_squared());
         let eta = &self.eta[..];
         let ModifiedState { r, p, q, .. } = state;
-        let (r, p, q) = (&mut r[..n], &mut p[..n], &mut q[..n]);
+        // `n ≤ N` by construction; were it not, the empty scratch would
+        // leave the solve an empty right-hand side, and zero commands.
+        let r = r.get_mut(..n).unwrap_or_default();
+        let p = p.get_mut(..n).unwrap_or_default();
+        let q = q.get_mut(..n).unwrap_or_default();
 
         // Right-hand side b = −R_Fᵀ(Δe + 2 H R_L v_L) into r; v_L (zero for
         // the followers) in p, scratch until the solve.
@@ -848,8 +875,10 @@ impl<T: Real, const D: usize, const N: usize, const E: usize> FormationLaw<T, D>
     /// layout and error behaviour; on error the filter memory is reset.
     ///
     /// # Errors
-    /// [`LawError::PositionCount`], [`LawError::BufferTooSmall`],
-    /// [`LawError::NonFinitePosition`], [`LawError::MissingVelocities`],
+    /// [`LawError::Framework`] ([`PositionCount`](crate::framework::FrameworkError::PositionCount),
+    /// [`BufferTooSmall`](crate::framework::FrameworkError::BufferTooSmall),
+    /// [`NonFinitePosition`](crate::framework::FrameworkError::NonFinitePosition)),
+    /// [`LawError::MissingVelocities`],
     /// [`LawError::VelocityCount`], [`LawError::NonFiniteVelocity`],
     /// [`LawError::NonFiniteOutput`].
     fn compute(

@@ -4,6 +4,7 @@ use nalgebra::SVector;
 
 use crate::error::{Limit, Value};
 use crate::formation::LawError;
+use crate::framework::FrameworkError;
 use crate::math::{Real, Scaled, all_finite, sqrt};
 use crate::formation::law::check_parameter;
 
@@ -32,6 +33,12 @@ use crate::formation::law::check_parameter;
 /// assert_eq!(flags, [true, false]);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawVelocityLimit<T>", into = "crate::config::RawVelocityLimit<T>")
+)]
 pub struct VelocityLimit<T> {
     v_max: T,
     v_max2: T,
@@ -60,6 +67,7 @@ fn clamp_cold<T: Real, const D: usize>(u: &mut SVector<T, D>, v_max: T) -> Optio
 
 /// Which agents a [`VelocityLimit`] scaled.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SaturationReport<T> {
     /// Number of agents scaled down.
     pub count: usize,
@@ -128,7 +136,7 @@ impl<T: Real> VelocityLimit<T> {
     /// long) it receives `true` for each saturated agent, `false` otherwise.
     ///
     /// # Errors
-    /// [`LawError::BufferTooSmall`] when `flags` is shorter than `u` (then
+    /// [`FrameworkError::BufferTooSmall`] (as [`LawError::Framework`]) when `flags` is shorter than `u` (then
     /// nothing is changed).
     pub fn apply<const D: usize>(
         &self,
@@ -154,11 +162,12 @@ impl<T: Real> VelocityLimit<T> {
         if let Some(f) = flags.as_deref()
             && f.len() < u.len()
         {
-            return Err(LawError::BufferTooSmall {
+            return Err(FrameworkError::BufferTooSmall {
                 buffer: "flags",
                 needed: u.len(),
                 got: f.len(),
-            });
+            }
+            .into());
         }
         let mut rep = SaturationReport {
             count: 0,

@@ -7,12 +7,13 @@ use nalgebra::SVector;
 
 use crate::error::Value;
 use crate::formation::realise::check_realisable;
-use crate::framework::{FrameworkError, check_positions, pebble_game_2d};
-use crate::graph::{Graph, GraphError};
+use crate::framework::{FrameworkError, check_positions, pebble_game};
+use crate::graph::{Adjacency, Graph, GraphError};
 use crate::math::{Real, c, sqrt};
 
 /// What is wrong with a formation, or with the data passed to one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum FormationError {
     /// The number of distances differs from the number of edges.
@@ -159,6 +160,12 @@ pub(crate) fn check_square<T: Real>(dk: T, edge: usize) -> Result<(), FormationE
 /// assert!(f.potential(&x).unwrap() < 1e-20);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(bound(serialize = "T: crate::Real + serde::Serialize", deserialize = "T: crate::Real + serde::Deserialize<'de>")),
+    serde(try_from = "crate::config::RawFormation<T, N, E>", into = "crate::config::RawFormation<T, N, E>")
+)]
 pub struct Formation<T: Real, const N: usize, const E: usize> {
     graph: Graph<N, E>,
     d: Vec<T, E>,
@@ -207,9 +214,14 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
             let _ = dv.push(dk);
             let _ = d2.push(dk * dk);
         }
-        check_realisable(&graph, d)?;
+        // One adjacency for both set-up checks, which read it many times.
+        let rigid = {
+            let adj = Adjacency::new(&graph);
+            check_realisable(&adj, d)?;
+            pebble_game(&adj).rigid
+        };
         Ok(Self {
-            rigid: pebble_game_2d(&graph).rigid,
+            rigid,
             graph,
             d: dv,
             d2,
@@ -253,7 +265,15 @@ impl<T: Real, const N: usize, const E: usize> Formation<T, N, E> {
         check_positions(graph.agent_count(), x_ref)?;
         let mut d: Vec<T, E> = Vec::new();
         for (edge, e) in graph.edges().iter().enumerate() {
-            let z = x_ref[e.i] - x_ref[e.j];
+            // One position per agent (checked above) and endpoints are
+            // agents, so both are found.
+            let (Some(xi), Some(xj)) = (x_ref.get(e.i), x_ref.get(e.j)) else {
+                return Err(FormationError::Framework(FrameworkError::PositionCount {
+                    expected: graph.agent_count(),
+                    got: x_ref.len(),
+                }));
+            };
+            let z = xi - xj;
             if z.iter().all(|v| *v == T::zero()) {
                 return Err(FormationError::ZeroLengthEdge { edge });
             }
