@@ -860,6 +860,69 @@ fn per_robot_age_limit_is_inclusive<T: Real>() {
 
 for_both_floats!(per_robot_age_limit_is_inclusive);
 
+/// `NeighbourGains` keeps what it was given, and `AgentState::reset`
+/// restarts every filter: after a reset, the tick is the tick of fresh
+/// memory (no derivative from the samples before it).
+fn neighbour_gains_and_reset<T: Real>() {
+    let g = NeighbourGains::try_new(3, 7, t::<T>(0.25), t(2.0), t(0.5)).unwrap();
+    assert_eq!((g.agent(), g.edge()), (3, 7));
+    assert_eq!(
+        (g.distance(), g.delta(), g.eta()),
+        (t(0.25), t(2.0), t(0.5))
+    );
+    let (_, x, _, ctl) = agent_zero::<T>();
+    let shifted = |j: usize, s: f64| {
+        reading_of(&x, j, 0.0).map(|r| NeighbourReading {
+            offset: r.offset + v2(s, 0.0),
+            ..r
+        })
+    };
+    let mut st = AgentState::new();
+    for k in 0..3 {
+        let s = 0.05 * k as f64;
+        ctl.compute(&mut st, &[shifted(1, s), shifted(2, s)])
+            .unwrap();
+    }
+    let now = [shifted(1, 0.3), shifted(2, 0.3)];
+    let mut kept = st.clone();
+    st.reset();
+    let after = ctl.compute(&mut st, &now).unwrap();
+    let fresh = ctl.compute(&mut AgentState::new(), &now).unwrap();
+    assert_eq!(after.u, fresh.u);
+    // Without the reset the filters difference across the jump: not equal.
+    let primed = ctl.compute(&mut kept, &now).unwrap();
+    assert!(
+        (primed.u - fresh.u).norm() > t(1.0),
+        "{} vs {}",
+        primed.u,
+        fresh.u
+    );
+}
+
+for_both_floats!(neighbour_gains_and_reset);
+
+/// A neighbour is flagged collapsed below `COLLAPSED_LENGTH_RATIO · d`
+/// (here 1 mm for `d = 1 m`), on both sides of the threshold, and not at
+/// half the prescribed distance.
+fn per_robot_collapse_threshold<T: Real>() {
+    let (_, x, _, ctl) = agent_zero::<T>();
+    let rho = COLLAPSED_LENGTH_RATIO;
+    for (len, collapsed) in [(0.9 * rho, 0b10), (1.1 * rho, 0), (0.5, 0)] {
+        let near = Some(NeighbourReading {
+            offset: v2::<T>(len, 0.0),
+            velocity: None,
+            age: t(0.0),
+        });
+        let out = ctl
+            .compute(&mut AgentState::new(), &[reading_of(&x, 1, 0.0), near])
+            .unwrap();
+        assert_eq!(out.collapsed, collapsed, "|p| = {len} m");
+        assert_eq!(out.used, 2);
+    }
+}
+
+for_both_floats!(per_robot_collapse_threshold);
+
 /// The per-robot controller's errors: reading count, a centralised rate,
 /// agent and capacity out of range, bad age limit and gains.
 fn per_robot_errors<T: Real>() {
