@@ -208,6 +208,19 @@ fn saturation<T: Real>() {
     assert_eq!(u[1], before[1]);
     assert_eq!(u[3], Vector2::zeros());
     assert!((rep.worst_ratio.as_f64() > 1e30) || is_f32::<T>());
+    // |u|² overflows but u is finite: scaled through u / max|u_i|, same
+    // direction, and the ratio is still |u| / v_max.
+    let big = if is_f32::<T>() { 1e20 } else { 1e200 };
+    let mut u = [v2::<T>(big, -big)];
+    let rep = lim.apply(&mut u, None).unwrap();
+    assert!((u[0].norm().as_f64() - 0.5).abs() < 1e-6, "{}", u[0]);
+    assert!((u[0].x.as_f64() + u[0].y.as_f64()).abs() < 1e-6);
+    let want = big * 2f64.sqrt() / 0.5;
+    assert!(
+        (rep.worst_ratio.as_f64() / want - 1.0).abs() < 1e-5,
+        "{}",
+        rep.worst_ratio
+    );
     // Only followers.
     let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
@@ -902,23 +915,37 @@ fn neighbour_gains_and_reset<T: Real>() {
 for_both_floats!(neighbour_gains_and_reset);
 
 /// A neighbour is flagged collapsed below `COLLAPSED_LENGTH_RATIO · d`
-/// (here 1 mm for `d = 1 m`), on both sides of the threshold, and not at
-/// half the prescribed distance.
+/// (here 2 mm for `d = 2 m`), on both sides of the threshold, and not at
+/// half the prescribed distance. A contribution that overflows is dropped
+/// and rejected, and the other neighbour still counts.
 fn per_robot_collapse_threshold<T: Real>() {
-    let (_, x, _, ctl) = agent_zero::<T>();
-    let rho = COLLAPSED_LENGTH_RATIO;
-    for (len, collapsed) in [(0.9 * rho, 0b10), (1.1 * rho, 0), (0.5, 0)] {
-        let near = Some(NeighbourReading {
+    let gains = [
+        NeighbourGains::try_new(1, 0, t::<T>(2.0), t(1.0), t(0.0)).unwrap(),
+        NeighbourGains::try_new(2, 1, t::<T>(2.0), t(1.0), t(0.0)).unwrap(),
+    ];
+    let ctl = AgentController::<T, 4>::try_new(&gains, AgentRate::Proportional, t(0.02)).unwrap();
+    let at = |len: f64| {
+        Some(NeighbourReading {
             offset: v2::<T>(len, 0.0),
             velocity: None,
             age: t(0.0),
-        });
+        })
+    };
+    let rho = COLLAPSED_LENGTH_RATIO;
+    for (len, collapsed) in [(1.8 * rho, 0b10), (2.2 * rho, 0), (1.0, 0)] {
         let out = ctl
-            .compute(&mut AgentState::new(), &[reading_of(&x, 1, 0.0), near])
+            .compute(&mut AgentState::new(), &[at(2.0), at(len)])
             .unwrap();
         assert_eq!(out.collapsed, collapsed, "|p| = {len} m");
-        assert_eq!(out.used, 2);
+        assert_eq!((out.used, out.dropped), (2, 0));
     }
+    // |p| finite, |p|² finite, but p (δ e) overflows.
+    let huge = if is_f32::<T>() { 1e13 } else { 1e120 };
+    let out = ctl
+        .compute(&mut AgentState::new(), &[at(2.0), at(huge)])
+        .unwrap();
+    assert_eq!((out.used, out.dropped, out.rejected), (1, 0b10, 0b10));
+    assert!(out.u.iter().all(|v| v.finite()));
 }
 
 for_both_floats!(per_robot_collapse_threshold);
