@@ -213,6 +213,7 @@ fn saturation<T: Real>() {
     let big = if is_f32::<T>() { 1e20 } else { 1e200 };
     let mut u = [v2::<T>(big, -big)];
     let rep = lim.apply(&mut u, None).unwrap();
+    assert!(rep.active());
     assert!((u[0].norm().as_f64() - 0.5).abs() < 1e-6, "{}", u[0]);
     assert!((u[0].x.as_f64() + u[0].y.as_f64()).abs() < 1e-6);
     let want = big * 2f64.sqrt() / 0.5;
@@ -221,6 +222,12 @@ fn saturation<T: Real>() {
         "{}",
         rep.worst_ratio
     );
+    // Nothing over the limit (the second at it exactly): nothing changed,
+    // nothing reported.
+    let mut slow = [v2::<T>(0.3, 0.4), v2(0.0, -0.5)];
+    let rep = lim.apply(&mut slow, None).unwrap();
+    assert!(!rep.active() && rep.count == 0 && rep.first.is_none());
+    assert_eq!(slow, [v2::<T>(0.3, 0.4), v2(0.0, -0.5)]);
     // Only followers.
     let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
