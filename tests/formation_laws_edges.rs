@@ -957,6 +957,65 @@ fn per_robot_collapse_threshold<T: Real>() {
 
 for_both_floats!(per_robot_collapse_threshold);
 
+/// The collapse test is strict, `|p|² < ρ² d²`: an offset whose square is
+/// the threshold to the last bit is not collapsed, the next one below is.
+/// `d = 1.5 m` is a distance for which such an offset exists in both
+/// `f32` and `f64` (found by stepping through the floats around the root).
+fn per_robot_collapse_boundary_is_strict<T: Real>() {
+    let d = t::<T>(1.5);
+    let gains = [NeighbourGains::try_new(1, 0, d, t(1.0), t(0.0)).unwrap()];
+    let ctl = AgentController::<T, 2>::try_new(&gains, AgentRate::Proportional, t(0.02)).unwrap();
+    let thr = t::<T>(COLLAPSED_LENGTH_RATIO * COLLAPSED_LENGTH_RATIO) * (d * d);
+    let (on, below) = if is_f32::<T>() {
+        let (on, below) = boundary_f32(thr.as_f64() as f32);
+        (f64::from(on), f64::from(below))
+    } else {
+        boundary_f64(thr.as_f64())
+    };
+    for (len, collapsed) in [(on, 0), (below, 0b1)] {
+        let p = v2::<T>(len, 0.0);
+        let reading = Some(NeighbourReading {
+            offset: p,
+            velocity: None,
+            age: t(0.0),
+        });
+        let out = ctl.compute(&mut AgentState::new(), &[reading]).unwrap();
+        assert_eq!(
+            out.collapsed,
+            collapsed,
+            "|p| = {len:e} m, |p|² = {:e}",
+            p.norm_squared().as_f64()
+        );
+    }
+}
+
+for_both_floats!(per_robot_collapse_boundary_is_strict);
+
+/// `fn $name(thr) -> (on, below)`: the offset whose square is `thr`
+/// exactly, and the largest below it whose square is less, in `$f`.
+macro_rules! boundary {
+    ($name:ident, $f:ty) => {
+        fn $name(thr: $f) -> ($f, $f) {
+            let mut y = thr.sqrt();
+            for _ in 0..60 {
+                y = y.next_down();
+            }
+            let on = (0..120)
+                .map(|k| (0..k).fold(y, |v, _| v.next_up()))
+                .find(|v| v * v == thr)
+                .expect("an exact root near sqrt(thr)");
+            let mut below = on.next_down();
+            while below * below >= thr {
+                below = below.next_down();
+            }
+            (on, below)
+        }
+    };
+}
+
+boundary!(boundary_f64, f64);
+boundary!(boundary_f32, f32);
+
 /// The per-robot controller's errors: reading count, a centralised rate,
 /// agent and capacity out of range, bad age limit and gains.
 fn per_robot_errors<T: Real>() {
