@@ -40,8 +40,16 @@ fn realisable<const D: usize, const N: usize, const E: usize>(
         let p: Vec<SVector<f64, D>> = (0..g.agent_count())
             .map(|_| SVector::from_fn(|_, _| 1.5 * rng.symmetric().abs()))
             .collect();
+        // Accepted in f32 as well: a nearly flat triangle can pass the
+        // set-up checks in f64 and be refused once its distances are
+        // rounded to f32 (`DegenerateTriangle`), and the tests that draw
+        // here run in both types.
         if let Ok(f) = Formation::from_reference(g.clone(), &p) {
-            return f.distances().to_vec();
+            let d = f.distances().to_vec();
+            let d32: Vec<f32> = d.iter().map(|&v| v as f32).collect();
+            if Formation::<f32, N, E>::from_distances(g.clone(), &d32).is_ok() {
+                return d;
+            }
         }
     }
 }
