@@ -1,5 +1,5 @@
-//! Property and integration tests of the formation laws (6) and (9)
-//! (issue 3): invariants, per-robot agreement, step bound, bad input.
+//! Property and integration tests of the formation laws (6) and (9):
+//! invariants, per-robot agreement, step bound, bad input.
 
 mod common;
 

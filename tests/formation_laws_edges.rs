@@ -1,5 +1,5 @@
 //! The Euler step bound, the derivative filter, saturation, leaders, and
-//! bad input for the formation laws (issue 3). Each test runs for f32 and
+//! bad input for the formation laws. Each test runs for f32 and
 //! f64.
 
 mod common;

@@ -29,7 +29,7 @@
 //! 36 KiB gate would leave construction about 4.5 KB beside today's control
 //! path (32,370 B), less than the validating constructors of the arms, the
 //! impedance law and the formation take without any certificate (see
-//! `docs/performance.md#flash`).
+//! `docs/performance.md#flash-what-construction-is-made-of`).
 
 /// One gated figure.
 #[derive(Clone, Copy, Debug)]

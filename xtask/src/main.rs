@@ -51,7 +51,7 @@ commands:
   count-m4 [--opt LEVEL] [--profile REGION] [--list] [--no-gate] [--write-docs]
       instructions per firmware region under QEMU, stack high-water mark,
       footprint and control path, the C ABI's f32 staticlib (bindings/c)
-      built and sized; gates: tick, stack, control path
+      built and sized; gates: tick, stack, control path, construction
   count-host [PATTERN...] [--iters N] [--annotate] [--no-gate] [--write-docs]
       instructions per call and per unit of host workloads under callgrind
       (PATTERN: name or glob with *); gates: elbow FK+J, law (6) per edge

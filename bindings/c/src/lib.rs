@@ -44,9 +44,8 @@
 //! **Panics.** No panic may cross the boundary, and the control path (tick,
 //! FK+J, the laws) has no reachable panic: every pointer and length is
 //! checked here before use, and the library's control path is panic-free
-//! (its firmware image links with `panic-never`). One bounds check of law
-//! (9)'s exact solver (`RateSource::Exact`, which this ABI never builds)
-//! stays linked into the tick of the staticlib, unreachable. Construction
+//! (its firmware image links with `panic-never`; the staticlib itself is
+//! not link-checked with `panic-never`). Construction
 //! is guarded too: on `std` builds each init runs under `catch_unwind`, so
 //! a panic (a bug) becomes `HITL_ERR_PANIC` rather than an abort of the
 //! process (which is what an unwind out of an `extern "C"` function does).
