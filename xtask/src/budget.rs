@@ -5,7 +5,7 @@
 //! | Cortex-M4 tick (`Hitl::tick_into`, f32), instructions net of the harness | `count-m4`, region `tick` | ≤ 2,600 |
 //! | tick stack high-water mark, bytes | `count-m4`, stack painting | ≤ 2,048 (2 KiB) |
 //! | control path (f32-only image), bytes | `count-m4`, call-graph closure of the tick | ≤ 36,864 (36 KiB) |
-//! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 22,528 (22 KiB) |
+//! | construction (f32-only image), bytes | `count-m4`, call-graph closure of `build`, not the tick | ≤ 23,552 (23 KiB) |
 //! | host elbow FK+J, f64, instructions per call (harness included) | `count-host`, `fkj/elbow/f64` | 208 + 10 % |
 //! | host law (6), 3D, f64, 10,000 agents, instructions per edge | `count-host`, `law6/3d/10000/f64` | 48.05 + 10 % |
 //! | elbow FK+J, `k`'s count over ours (f64, per call) | `count-peers`, `fkj/elbow/f64/k` | ≥ 24 |
@@ -25,7 +25,10 @@
 //! at its own period) and checks the shape (realisability, the pebble
 //! game), set-up code that the tick never runs, so the two are gated apart:
 //! the control path keeps the 36 KiB, and construction has a ceiling just
-//! above what it measures (22,216 B), to catch regressions. One combined
+//! above what it measures, to catch regressions: 22 KiB when the certificate
+//! came down to 22,216 B, then 23 KiB for the pebble game's and the
+//! realisability checks' adjacency (22,822 B), which builds a 10,000-agent
+//! formation in milliseconds instead of minutes. One combined
 //! 36 KiB gate would leave construction about 4.5 KB beside today's control
 //! path (32,370 B), less than the validating constructors of the arms, the
 //! impedance law and the formation take without any certificate (see
@@ -85,7 +88,7 @@ pub const M4_CONTROL_PATH: Budget = Budget {
 pub const M4_CONSTRUCTION: Budget = Budget {
     figure: "Cortex-M4 construction",
     unit: "bytes",
-    limit: 22.0 * 1024.0,
+    limit: 23.0 * 1024.0,
     bound: Bound::AtMost,
 };
 
