@@ -475,8 +475,13 @@ fn construction_checks_parameters() {
     let build = |law, fol| Hitl::<f64, _, 3, 3>::builder(law, master, fol, imp).params(&p);
     type Builder<'a> = hitl_formation::hitl::HitlBuilder<'a, f64, Law<f64>, 3, 3>;
     type Set = fn(Builder<'_>) -> Builder<'_>;
-    let cases: [(HitlError, Set); 8] = [
+    let cases: [(HitlError, Set); 10] = [
         (HitlError::NotPositive("period"), |b| b.period(0.0)),
+        // Positive, but `1/T` overflows (found by the fuzzer): out of range.
+        (HitlError::OutOfRange("period"), |b| b.period(1e-310)),
+        (HitlError::OutOfRange("period"), |b| {
+            b.period(f64::MIN_POSITIVE / 8.0)
+        }),
         (HitlError::Negative("leak"), |b| b.leak(-1.0)),
         (HitlError::NonFinite("max_master_step"), |b| {
             b.max_master_step(f64::NAN)

@@ -328,6 +328,9 @@ fn expected_error<T: Real, L: FormationLaw<T, 3>>(
     };
     let checks = [
         bad("period", p.period, true, false),
+        // A positive period whose reciprocal overflows is out of range.
+        (p.period > T::zero() && p.period.finite() && !(T::one() / p.period).finite())
+            .then_some(HitlError::OutOfRange("period")),
         bad("leak", p.leak, false, false),
         bad("max_master_step", p.max_master_step, true, true),
         bad("max_follower_step", p.max_follower_step, true, true),

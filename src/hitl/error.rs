@@ -44,7 +44,7 @@ pub enum HitlError {
     Negative(&'static str),
     /// The parameter's square leaves the type's normal range (the tick
     /// compares squared lengths), e.g. a `max_follower_step` above `10¹⁹` m
-    /// in `f32`.
+    /// in `f32`; or, for `"period"`, its reciprocal does (`1/T` overflows).
     OutOfRange(&'static str),
     /// A component's sample period differs from the tick period (beyond
     /// 10⁻⁶ relative); the payload names it: `"impedance"`, or `"law"` for

@@ -158,6 +158,12 @@ impl<T: Real> RawParams<T> {
     /// is the impedance's, used when no period was set.
     pub fn validate(&self, default_period: T) -> Result<HitlParams<T>, HitlError> {
         let period = positive("period", self.period.unwrap_or(default_period))?;
+        // The loop divides by its period (the rates, the certificate's
+        // sampled model): a period so small that `1/T` overflows is out of
+        // range, not a period the certificate could judge.
+        if !(T::one() / period).finite() {
+            return Err(HitlError::OutOfRange("period"));
+        }
         let leak = finite("leak", self.leak)?;
         if leak < T::zero() {
             return Err(HitlError::Negative("leak"));
