@@ -232,6 +232,13 @@ fn saturation<T: Real>() {
     let mut u = [v2::<T>(3.0, -4.0), v2(3.0, 0.0)];
     let rep = lim.apply_where(&mut u, None, |i| i != 0).unwrap();
     assert_eq!((rep.count, rep.first), (1, Some(1)));
+    // |u_1| / v_max = 3 / 0.5.
+    assert!(
+        (rep.worst_ratio.as_f64() - 6.0).abs() < 1e-5,
+        "{}",
+        rep.worst_ratio
+    );
+    assert_eq!(lim.v_max(), t(0.5));
     assert_eq!(u[0], v2(3.0, -4.0));
     // A short flag buffer is refused with nothing changed: `u[0]` is over
     // the limit and stays as it was, and so does the flag.
